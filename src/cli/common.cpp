@@ -1,0 +1,72 @@
+#include "cli/common.hpp"
+
+#include <unistd.h>
+
+#include <cstdio>
+#include <iostream>
+
+#include "cli/command.hpp"
+#include "core/error.hpp"
+
+namespace binpick::cli {
+
+std::vector<CommandSpec>& CommandRegistry() {
+  static std::vector<CommandSpec> registry;
+  return registry;
+}
+
+GlobalOptions& Globals() {
+  static GlobalOptions g;
+  return g;
+}
+
+namespace {
+LogLevel g_level = LogLevel::kInfo;
+}
+
+LogLevel CurrentLogLevel() { return g_level; }
+
+void SetLogLevel(const std::string& name) {
+  if (name == "error") g_level = LogLevel::kError;
+  else if (name == "warn" || name == "warning") g_level = LogLevel::kWarn;
+  else if (name == "info") g_level = LogLevel::kInfo;
+  else if (name == "debug") g_level = LogLevel::kDebug;
+  else throw UsageError("--log-level: unknown level '" + name + "' (use error, warn, info or debug)");
+}
+
+void Log(LogLevel level, std::string_view message) {
+  if (int(level) > int(g_level)) return;
+  static const char* kNames[] = {"error", "warning", "info", "debug"};
+  std::cerr << "binpick: " << (level == LogLevel::kInfo ? "" : std::string(kNames[int(level)]) + ": ") << message << '\n';
+}
+
+ProgressBar::ProgressBar(std::string label) : label_(std::move(label)) {
+  enabled_ = ::isatty(STDERR_FILENO) && int(g_level) >= int(LogLevel::kInfo);
+}
+
+ProgressBar::~ProgressBar() {
+  if (enabled_ && last_permille_ >= 0) std::fprintf(stderr, "\n");
+}
+
+void ProgressBar::Update(double fraction, std::string_view stage) {
+  if (!enabled_) return;
+  fraction = fraction < 0 ? 0 : fraction > 1 ? 1 : fraction;
+  const int permille = int(fraction * 1000);
+  if (permille == last_permille_) return;
+  last_permille_ = permille;
+  constexpr int kWidth = 30;
+  const int filled = int(fraction * kWidth);
+  std::string bar(std::size_t(filled), '#');
+  bar.resize(kWidth, '.');
+  std::fprintf(stderr, "\r%s [%s] %5.1f%% %-24.*s", label_.c_str(), bar.c_str(), fraction * 100.0,
+               int(stage.size()), stage.data());
+  std::fflush(stderr);
+}
+
+ProgressFn ProgressBar::AsCallback() {
+  return [this](double f, std::string_view stage) { Update(f, stage); };
+}
+
+void PrintJson(const nlohmann::json& j) { std::cout << j.dump(2) << std::endl; }
+
+}  // namespace binpick::cli

@@ -1,0 +1,57 @@
+#pragma once
+// Shared CLI plumbing: global options, logging to stderr, progress bars, JSON output.
+#include <cstdint>
+#include <memory>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <string_view>
+
+#include "core/progress.hpp"
+
+namespace binpick::cli {
+
+inline constexpr int kExitOk = 0;
+inline constexpr int kExitFailure = 1;
+inline constexpr int kExitUsage = 2;
+inline constexpr int kExitBadInput = 3;
+
+enum class LogLevel { kError = 0, kWarn = 1, kInfo = 2, kDebug = 3 };
+
+struct GlobalOptions {
+  int threads = 0;           // 0 = all hardware threads
+  std::uint64_t seed = 1;    // every random choice derives from it
+  std::string log_level = "info";
+  bool json = false;         // machine-readable output on stdout
+};
+
+// Parsed once by main; read by everything else.
+GlobalOptions& Globals();
+LogLevel CurrentLogLevel();
+void SetLogLevel(const std::string& name);  // throws UsageError for unknown names
+
+// Messages go to stderr, prefixed with the level; stdout is kept for results.
+void Log(LogLevel level, std::string_view message);
+inline void LogInfo(std::string_view m) { Log(LogLevel::kInfo, m); }
+inline void LogWarn(std::string_view m) { Log(LogLevel::kWarn, m); }
+inline void LogDebug(std::string_view m) { Log(LogLevel::kDebug, m); }
+
+// A progress bar on stderr when stderr is a terminal and the log level is at
+// least info; a no-op otherwise. Use MakeProgress() to get a ProgressFn.
+class ProgressBar {
+ public:
+  explicit ProgressBar(std::string label);
+  ~ProgressBar();
+  void Update(double fraction, std::string_view stage = {});
+  ProgressFn AsCallback();
+  bool enabled() const { return enabled_; }
+
+ private:
+  std::string label_;
+  bool enabled_ = false;
+  int last_permille_ = -1;
+};
+
+// Prints JSON to stdout (pretty, with a trailing newline).
+void PrintJson(const nlohmann::json& j);
+
+}  // namespace binpick::cli

@@ -1,0 +1,58 @@
+// binpick command-line entry point: parses global options, dispatches to the
+// registered subcommand and maps errors to exit codes
+// (0 ok, 1 other failure, 2 usage error, 3 bad input data).
+#include <CLI/CLI.hpp>
+#include <algorithm>
+#include <iostream>
+#include <map>
+
+#include "binpick/version.hpp"
+#include "cli/command.hpp"
+#include "cli/common.hpp"
+#include "core/error.hpp"
+
+int main(int argc, char** argv) {
+  using namespace binpick;
+  using namespace binpick::cli;
+  CLI::App app{"binpick: 6-DoF pose estimation and pick planning for random bin picking"};
+  app.set_version_flag("--version", std::string("binpick ") + kVersion);
+  app.require_subcommand(1);
+  app.fallthrough();
+  GlobalOptions& g = Globals();
+  app.add_option("--threads", g.threads, "Worker threads (0 = all cores)")->check(CLI::NonNegativeNumber);
+  app.add_option("--seed", g.seed, "Random seed; the same seed gives the same result");
+  app.add_option("--log-level", g.log_level, "error, warn, info or debug")->check(CLI::IsMember({"error", "warn", "warning", "info", "debug"}));
+  app.add_flag("--json", g.json, "Machine-readable JSON on stdout");
+
+  std::map<CLI::App*, Action> actions;
+  std::vector<std::pair<CLI::App*, const CommandSpec*>> subs;
+  std::vector<const CommandSpec*> specs;
+  for (const auto& spec : CommandRegistry()) specs.push_back(&spec);
+  std::sort(specs.begin(), specs.end(), [](auto* a, auto* b) { return a->name < b->name; });
+  for (const auto* spec : specs) subs.emplace_back(app.add_subcommand(spec->name, spec->help), spec);
+  try {
+    for (auto& [sub, spec] : subs) actions[sub] = spec->setup(*sub, g);
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    const int code = app.exit(e);
+    return code == 0 ? kExitOk : kExitUsage;
+  } catch (const UsageError& e) {
+    std::cerr << "binpick: usage error: " << e.what() << '\n';
+    return kExitUsage;
+  }
+  try {
+    SetLogLevel(g.log_level);
+    for (auto& [sub, action] : actions)
+      if (sub->parsed()) return action();
+    return kExitUsage;
+  } catch (const InputError& e) {
+    std::cerr << "binpick: error: " << e.what() << '\n';
+    return kExitBadInput;
+  } catch (const UsageError& e) {
+    std::cerr << "binpick: usage error: " << e.what() << '\n';
+    return kExitUsage;
+  } catch (const std::exception& e) {
+    std::cerr << "binpick: failure: " << e.what() << '\n';
+    return kExitFailure;
+  }
+}

@@ -1,0 +1,1 @@
+# binpick::detect — the detect component. Sources are added as the component is built.

@@ -1,0 +1,14 @@
+add_library(binpick_io
+  atomic_file.cpp
+  ply.cpp
+  stl.cpp
+  obj.cpp
+  pcd.cpp
+  mesh_io.cpp
+  image_io.cpp
+  bop.cpp)
+add_library(binpick::io ALIAS binpick_io)
+target_link_libraries(binpick_io
+  PUBLIC binpick::core nlohmann_json::nlohmann_json
+  PRIVATE ${OpenCV_LIBS} binpick::warnings)
+target_include_directories(binpick_io PRIVATE ${OpenCV_INCLUDE_DIRS})

@@ -1,0 +1,35 @@
+#pragma once
+// Depth, gray and mask images. Depth files: 16-bit single-channel PNG where
+// depth_mm = value * depth_scale (BOP convention),
+// or 32-bit float single-channel TIFF/EXR holding depth in mm (scale applied too).
+// Errors name the file, e.g. "scene.png: expected a 16-bit single-channel depth
+// image, got 8-bit RGB".
+#include <string>
+#include <vector>
+
+#include "core/image.hpp"
+
+namespace binpick::io {
+
+DepthImage ReadDepthImage(const std::string& path, double depth_scale = 1.0);
+// 16-bit PNG, value = round(depth_mm / depth_scale); throws when values overflow 65535.
+void WriteDepthPng(const std::string& path, const DepthImage& depth, double depth_scale = 1.0);
+// 32-bit float TIFF (.tif/.tiff) or EXR (.exr), depth in mm.
+void WriteDepthFloat(const std::string& path, const DepthImage& depth);
+
+// 8-bit gray; colour inputs are converted to gray.
+GrayImage ReadGrayImage(const std::string& path);
+void WriteGrayPng(const std::string& path, const GrayImage& image);
+// Masks: any nonzero pixel is inside (stored 0/255).
+Mask ReadMask(const std::string& path);
+void WriteMaskPng(const std::string& path, const Mask& mask);
+
+// 8-bit RGB image (for overlays): data holds r,g,b interleaved, width*height*3.
+struct RgbImage {
+  int width = 0, height = 0;
+  std::vector<unsigned char> data;
+};
+RgbImage ReadRgbImage(const std::string& path);
+void WriteRgbPng(const std::string& path, const RgbImage& image);
+
+}  // namespace binpick::io

@@ -1,0 +1,1 @@
+# binpick::pick — the pick component. Sources are added as the component is built.
