@@ -1,0 +1,101 @@
+#pragma once
+// Everything detection and pick planning need about one part, built once by
+// training (model/train.hpp) and stored in a .bpm file (model/model_file.hpp).
+// All geometry in the object frame, mm.
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "core/mesh.hpp"
+#include "core/point_cloud.hpp"
+#include "core/types.hpp"
+#include "model/ppf.hpp"
+
+namespace binpick {
+
+// Training parameters; stored in the model file. Defaults live here only.
+struct TrainConfig {
+  // Sampling step relative to the model diameter (Drost 2010 uses 0.05;
+  // Hinterstoisser 2016 / Vidal 2018 use about 0.025-0.04). 0.04 balances
+  // accuracy against speed for bin-picking-sized parts.
+  double sampling_rel = 0.04;
+  // Angle quantisation step, degrees (Drost 2010: 12 deg, 30 bins over 2 pi).
+  double angle_step_deg = 12.0;
+  // Virtual views on a sphere for visibility (001 §2.1; 003's appearance models).
+  int view_count = 162;
+  // Keep only point pairs seen together from at least one view (Hinterstoisser 2016).
+  bool visible_pairs_only = true;
+  // Symmetry detection tolerance, relative to the diameter.
+  double symmetry_tolerance_rel = 0.01;
+  // Suction cup radius used to generate suction grasps, mm.
+  double suction_cup_radius_mm = 10.0;
+  // Maximum jaw opening used to generate parallel-jaw grasps, mm.
+  double max_jaw_width_mm = 80.0;
+  int threads = 0;  // 0 = all cores; results do not depend on it
+};
+
+// Flat PPF hash table (CSR): entries for key k are entries[offsets[k] .. offsets[k+1]).
+// Keys are PpfQuantizer::Key over the model's quantizer.
+struct PpfEntry {
+  std::uint32_t model_point;  // index into PartModel::samples (the reference point m_r)
+  float alpha_model;          // PlaneAngle(AlignToXAxis(m_r, n_r), m_i), radians
+};
+struct PpfTable {
+  PpfQuantizer quantizer;
+  std::vector<std::uint32_t> offsets;  // size quantizer.KeyCount() + 1
+  std::vector<PpfEntry> entries;       // sorted by key, then model_point, then alpha
+  std::size_t MemoryBytes() const { return offsets.size() * sizeof(std::uint32_t) + entries.size() * sizeof(PpfEntry); }
+};
+
+// Sampled views: view_dirs[v] is the unit direction from the object centre
+// towards the camera; visible[v] lists sample indices visible from it (sorted).
+struct ViewSet {
+  std::vector<Vec3f> view_dirs;
+  std::vector<std::vector<std::uint32_t>> visible;
+};
+
+struct ContinuousSymmetry {
+  Vec3d axis = Vec3d::UnitZ();   // unit, object frame
+  Vec3d offset = Vec3d::Zero();  // point on the axis, mm
+};
+struct Symmetries {
+  // T_object_object' such that the mesh maps onto itself; identity excluded.
+  std::vector<Pose3d> discrete;
+  std::vector<ContinuousSymmetry> continuous;
+};
+
+struct SuctionGrasp {
+  Vec3f position = Vec3f::Zero();  // on the surface, mm, object frame
+  Vec3f approach = -Vec3f::UnitZ();  // unit direction the cup moves along (into the surface)
+  float flat_radius_mm = 0;        // radius of the flat patch around it
+  float quality = 0;               // [0, 1], higher is better
+};
+struct ParallelGrasp {
+  Vec3f center = Vec3f::Zero();     // between the jaws, mm, object frame
+  Vec3f closing_axis = Vec3f::UnitX();  // unit, jaws move along +/- this axis
+  Vec3f approach = -Vec3f::UnitZ();     // unit, the hand moves along it to reach the centre
+  float width_mm = 0;               // opening needed (object width at the jaws)
+  float quality = 0;
+};
+struct Grasps {
+  std::vector<SuctionGrasp> suction;
+  std::vector<ParallelGrasp> parallel;
+  bool user_defined = false;  // true when they came from a user file
+};
+
+struct PartModel {
+  std::string name;
+  TrainConfig config;
+  TriangleMesh mesh;        // may be empty for a model from a scanned segment
+  double diameter = 0;      // mm
+  Vec3f bbox_min = Vec3f::Zero();
+  Vec3f bbox_size = Vec3f::Zero();
+  double sampling_step = 0; // mm = sampling_rel * diameter
+  PointCloud samples;       // subsampled surface points with outward normals
+  PpfTable ppf;
+  ViewSet views;
+  Symmetries symmetries;
+  Grasps grasps;
+};
+
+}  // namespace binpick
