@@ -1,0 +1,1 @@
+// Implemented by the simulator work; see core/render.hpp.

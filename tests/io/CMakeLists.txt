@@ -1,0 +1,2 @@
+binpick_add_test(test_io_mesh SOURCES test_ply.cpp test_stl_obj.cpp test_pcd.cpp test_atomic.cpp LIBS binpick::io)
+binpick_add_test(test_io_bop SOURCES test_image_io.cpp test_bop.cpp test_shared_data.cpp LIBS binpick::io)
