@@ -34,7 +34,8 @@ bench: deps
 # Each fuzz target runs for FUZZ_SECONDS (default 60) on its seed corpus.
 FUZZ_SECONDS ?= 60
 fuzz: deps
-	@CC=clang CXX=clang++ cmake -S . -B build-fuzz -DCMAKE_BUILD_TYPE=RelWithDebInfo -DBINPICK_BUILD_FUZZ=ON -DBINPICK_BUILD_TESTS=OFF >/dev/null
+	@CC=clang CXX=clang++ cmake -S . -B build-fuzz -DCMAKE_BUILD_TYPE=RelWithDebInfo -DBINPICK_BUILD_FUZZ=ON -DBINPICK_BUILD_TESTS=OFF \
+	  "-DCMAKE_CXX_FLAGS=-fsanitize=fuzzer-no-link,address -fno-omit-frame-pointer" >/dev/null
 	@cmake --build build-fuzz -j $(JOBS) --target fuzz_all
 	@fuzz/run-all build-fuzz $(FUZZ_SECONDS)
 

@@ -31,13 +31,22 @@ double Diameter(const std::vector<Vec3f>& points) {
     return std::sqrt(best);
   };
   if (n <= 3000) return exact(points);
-  // Candidates: points extreme along many fixed directions (a deterministic
-  // spherical Fibonacci set). The diameter is attained by two hull vertices,
-  // each extreme along the direction joining them, so with enough directions
-  // the candidates contain (or closely approximate) both ends.
-  constexpr int kDirs = 500;
-  std::vector<std::size_t> idx;
-  idx.reserve(2 * kDirs);
+  // Exact for any size: with c the bounding-box centre and R the largest
+  // |p - c|, a pair farther apart than a known lower bound D0 needs both ends
+  // with |p - c| > D0 - R (triangle inequality). D0 comes from points extreme
+  // along fixed directions, which is already within a fraction of a percent,
+  // so the filter keeps only a thin shell of candidates.
+  Vec3f lo = points[0], hi = points[0];
+  for (const auto& p : points) {
+    lo = lo.cwiseMin(p);
+    hi = hi.cwiseMax(p);
+  }
+  const Vec3f c = 0.5f * (lo + hi);
+  double R = 0;
+  for (const auto& p : points) R = std::max(R, double((p - c).norm()));
+  constexpr int kDirs = 200;
+  std::vector<Vec3f> extreme;
+  extreme.reserve(2 * kDirs);
   const double golden = M_PI * (3.0 - std::sqrt(5.0));
   for (int k = 0; k < kDirs; ++k) {
     const double z = 1.0 - 2.0 * (k + 0.5) / kDirs;
@@ -50,15 +59,19 @@ double Diameter(const std::vector<Vec3f>& points) {
       if (v < vmin) { vmin = v; imin = i; }
       if (v > vmax) { vmax = v; imax = i; }
     }
-    idx.push_back(imin);
-    idx.push_back(imax);
+    extreme.push_back(points[imin]);
+    extreme.push_back(points[imax]);
   }
-  std::sort(idx.begin(), idx.end());
-  idx.erase(std::unique(idx.begin(), idx.end()), idx.end());
+  const double d0 = exact(extreme);
+  const double shell = d0 - R - 1e-3;
   std::vector<Vec3f> cand;
-  cand.reserve(idx.size());
-  for (auto i : idx) cand.push_back(points[i]);
-  return exact(cand);
+  for (const auto& p : points)
+    if (double((p - c).norm()) >= shell) cand.push_back(p);
+  if (cand.size() > 20000) {
+    // Degenerate spread (e.g. points on a sphere): fall back to the full O(n^2) scan.
+    return exact(points);
+  }
+  return std::max(d0, exact(cand));
 }
 
 std::vector<Vec3f> ComputeVertexNormals(const TriangleMesh& mesh) {

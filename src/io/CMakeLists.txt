@@ -11,4 +11,4 @@ add_library(binpick::io ALIAS binpick_io)
 target_link_libraries(binpick_io
   PUBLIC binpick::core nlohmann_json::nlohmann_json
   PRIVATE ${OpenCV_LIBS} binpick::warnings)
-target_include_directories(binpick_io PRIVATE ${OpenCV_INCLUDE_DIRS})
+target_include_directories(binpick_io SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})

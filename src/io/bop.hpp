@@ -8,6 +8,7 @@
 #include <map>
 #include <optional>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "core/camera.hpp"
@@ -104,5 +105,37 @@ struct BopDatasetIndex {
   std::map<int, std::vector<int>> images; // scene id -> sorted image ids (from scene_camera.json)
 };
 BopDatasetIndex IndexBopDataset(const std::string& root, const std::string& split = "test");
+
+// ---------------------------------------------------------------------------
+// Additions (I/O engineer): in-memory parsers, whole-scene reading, image headers.
+
+// The Parse* variants parse an in-memory buffer; `source` names it in errors
+// (the Read* functions pass the path). They are what fuzz/fuzz_bop_json.cpp calls.
+BopCamera ParseBopCamera(std::string_view bytes, const std::string& source);
+std::map<int, BopSceneCamera> ParseSceneCamera(std::string_view bytes, const std::string& source, int width, int height);
+std::map<int, std::vector<BopGtInstance>> ParseSceneGt(std::string_view bytes, const std::string& source);
+std::map<int, std::vector<BopGtInfo>> ParseSceneGtInfo(std::string_view bytes, const std::string& source);
+std::map<int, BopModelInfo> ParseModelsInfo(std::string_view bytes, const std::string& source);
+std::vector<BopTarget> ParseTargets(std::string_view bytes, const std::string& source);
+std::vector<BopResult> ParseResultsCsv(std::string_view bytes, const std::string& source);
+
+// Throws InputError(source, ...) when scene_gt_info does not describe the same
+// images as scene_gt with one entry per instance ("image 3 has 8 instances in
+// scene_gt.json but 7 entries in scene_gt_info.json").
+void CheckGtInfoMatchesGt(const std::map<int, std::vector<BopGtInstance>>& gt,
+                          const std::map<int, std::vector<BopGtInfo>>& info, const std::string& source);
+
+// One scene folder read together: scene_camera.json (required), scene_gt.json
+// and scene_gt_info.json (each optional: empty when the file is absent, e.g.
+// for test splits without public ground truth). Cross-checks that every image
+// of scene_gt is in scene_camera, and that scene_gt_info matches scene_gt.
+struct BopScene {
+  std::string dir;
+  std::map<int, BopSceneCamera> cameras;
+  std::map<int, std::vector<BopGtInstance>> gt;
+  std::map<int, std::vector<BopGtInfo>> gt_info;
+  bool has_gt = false, has_gt_info = false;
+};
+BopScene ReadBopScene(const std::string& scene_dir, int width, int height);
 
 }  // namespace binpick::io

@@ -32,4 +32,20 @@ struct RgbImage {
 RgbImage ReadRgbImage(const std::string& path);
 void WriteRgbPng(const std::string& path, const RgbImage& image);
 
+
+// What an image file holds, without converting it (used by `binpick info`).
+// For 16-bit and 32-bit float single-channel images (depth), the valid-pixel
+// count and the depth range in mm (value * depth_scale) are filled too.
+struct ImageFileInfo {
+  int width = 0, height = 0;
+  int channels = 0;
+  int bits = 0;            // bits per channel
+  bool is_float = false;
+  std::string description; // e.g. "16-bit gray", "8-bit RGB"
+  bool is_depth = false;   // 16-bit or 32-bit float, single channel
+  std::size_t valid_depth_pixels = 0;  // > 0 and finite after scaling
+  double min_depth_mm = 0, max_depth_mm = 0;  // over valid pixels; 0 when none
+};
+ImageFileInfo DescribeImageFile(const std::string& path, double depth_scale = 1.0);
+
 }  // namespace binpick::io

@@ -31,7 +31,9 @@ struct TrainConfig {
   double suction_cup_radius_mm = 10.0;
   // Maximum jaw opening used to generate parallel-jaw grasps, mm.
   double max_jaw_width_mm = 80.0;
-  int threads = 0;  // 0 = all cores; results do not depend on it
+  int threads = 0;  // 0 = all cores; results do not depend on it (not stored in the model file)
+  // Seed of the dense surface sampling and of the subsampling order.
+  std::uint64_t seed = 1;
 };
 
 // Flat PPF hash table (CSR): entries for key k are entries[offsets[k] .. offsets[k+1]).
@@ -96,6 +98,11 @@ struct PartModel {
   ViewSet views;
   Symmetries symmetries;
   Grasps grasps;
+  Vec3d surface_centroid = Vec3d::Zero();  // mm, area-weighted; every rotational symmetry fixes it
+  // Problems found while training (inward or inconsistent winding, implausible
+  // size, ...), for the person who supplied the geometry. Stored in the file.
+  std::vector<std::string> warnings;
+  double train_seconds = 0;  // wall time of training; 0 when loaded from a file (not stored)
 };
 
 }  // namespace binpick

@@ -1,1 +1,19 @@
-# binpick::sim — the sim component. Sources are added as the component is built.
+# binpick::sim — parts library, Bullet bin physics, virtual depth camera,
+# sensor noise and the BOP dataset writer.
+add_library(binpick_sim
+  mesh_builders.cpp
+  parts.cpp
+  physics.cpp
+  camera_presets.cpp
+  scene_render.cpp
+  noise.cpp
+  simulate.cpp
+  dataset.cpp)
+add_library(binpick::sim ALIAS binpick_sim)
+target_link_libraries(binpick_sim
+  PUBLIC binpick::core binpick::io
+  PRIVATE BulletDynamics BulletCollision LinearMath binpick::warnings)
+# Bullet's headers are third-party: include them as system headers so their
+# warnings do not trip -Werror.
+target_include_directories(binpick_sim SYSTEM PRIVATE ${BULLET_ROOT_DIR}/${BULLET_INCLUDE_DIRS})
+target_compile_definitions(binpick_sim PRIVATE ${BULLET_DEFINITIONS})

@@ -43,7 +43,7 @@ TEST(Diameter, LargeSetMatchesBruteForce) {
   double brute = 0;
   for (std::size_t i = 0; i < pts.size(); ++i)
     for (std::size_t j = i + 1; j < pts.size(); ++j) brute = std::max(brute, double((pts[i] - pts[j]).norm()));
-  EXPECT_NEAR(Diameter(pts), brute, brute * 1e-3);
+  EXPECT_NEAR(Diameter(pts), brute, 1e-3);  // exact, not approximate
 }
 
 TEST(Pose, OrthonormalizeRepairsDrift) {

@@ -1,0 +1,106 @@
+// `binpick sim`: simulated bins of parts written as a BOP dataset.
+//   binpick sim --part bracket --count 30 --scenes 10 --camera kinect-640x480 --seed 1 --out DIR
+//   binpick sim --part bracket:10 --part ring:10 --part my_part.ply:5 --out DIR
+// A --part without ":COUNT" gets --count parts.
+#include <cstdio>
+#include <memory>
+#include <sstream>
+
+#include "cli/command.hpp"
+#include "core/error.hpp"
+#include "io/atomic_file.hpp"
+#include "io/mesh_io.hpp"
+#include "sim/dataset.hpp"
+#include "sim/parts.hpp"
+
+namespace binpick::cli {
+namespace {
+
+struct SimOptions {
+  std::vector<std::string> parts;
+  int count = 30;
+  int scenes = 1;
+  std::string camera = "kinect-640x480";
+  std::string noise = "on";
+  std::string bin = "400x300x200";
+  double wall_mm = sim::BinGeometry{}.wall_thickness_mm;
+  double distance_mm = 0;
+  double tilt_deg = 0;
+  std::string out;
+  bool overwrite = false;
+};
+
+// "NAME", "NAME:COUNT", "FILE", "FILE:COUNT".
+sim::PartCount ParsePart(const std::string& spec, int default_count) {
+  std::string name = spec;
+  int count = default_count;
+  const auto colon = spec.rfind(':');
+  if (colon != std::string::npos && colon + 1 < spec.size() && spec.find_first_not_of("0123456789", colon + 1) == std::string::npos) {
+    name = spec.substr(0, colon);
+    count = std::stoi(spec.substr(colon + 1));
+  }
+  if (name.empty()) throw UsageError("--part '" + spec + "': no part name");
+  if (sim::IsBuiltinPart(name)) return {sim::BuiltinSimPart(name), count};
+  const std::string ext = io::LowerExtension(name);
+  if (ext != "ply" && ext != "stl" && ext != "obj") sim::MakeBuiltinPart(name);  // throws: unknown part, lists the known ones
+  std::string warning;
+  sim::SimPartType t = sim::MeshSimPart(io::ReadMesh(name), name, &warning);
+  if (!warning.empty()) LogWarn(warning);
+  return {t, count};
+}
+
+Vec3d ParseBin(const std::string& s) {
+  double x = 0, y = 0, z = 0;
+  char a = 0, b = 0;
+  std::istringstream in(s);
+  if (!(in >> x >> a >> y >> b >> z) || a != 'x' || b != 'x' || !(x > 0 && y > 0 && z > 0) || !in.eof())
+    throw UsageError("--bin '" + s + "': expected the inner size as XxYxZ in mm, e.g. 400x300x200");
+  return {x, y, z};
+}
+
+const Registrar kSim{"sim", "Simulate bins of parts and write a BOP dataset", [](CLI::App& app, const GlobalOptions& g) -> Action {
+  auto o = std::make_shared<SimOptions>();
+  app.add_option("--part", o->parts, "Part: built-in name or mesh file (mm), optionally NAME:COUNT; repeat for a mix")->required();
+  app.add_option("--count", o->count, "Parts per --part given without a count")->check(CLI::NonNegativeNumber)->capture_default_str();
+  app.add_option("--scenes", o->scenes, "Number of scenes (one image each)")->check(CLI::PositiveNumber)->capture_default_str();
+  app.add_option("--camera", o->camera, "Camera preset: kinect-640x480, ensenso-n35-1280x1024, zivid-1944x1200")->capture_default_str();
+  app.add_option("--noise", o->noise, "'on' (the preset's sensor noise) or 'none' (clean depth)")->check(CLI::IsMember({"on", "none"}))->capture_default_str();
+  app.add_option("--bin", o->bin, "Bin inner size XxYxZ in mm")->capture_default_str();
+  app.add_option("--wall-mm", o->wall_mm, "Bin wall thickness, mm")->check(CLI::PositiveNumber)->capture_default_str();
+  app.add_option("--distance-mm", o->distance_mm, "Camera height above the floor, mm (0 = the preset's)")->check(CLI::NonNegativeNumber);
+  app.add_option("--tilt-deg", o->tilt_deg, "Random camera tilt up to this angle, degrees")->check(CLI::Range(0.0, 79.0));
+  app.add_option("--out", o->out, "Output dataset folder")->required();
+  app.add_flag("--overwrite", o->overwrite, "Replace a dataset already in --out");
+  return [o, &g]() -> int {
+    sim::DatasetConfig c;
+    c.sim.bin.inner_size_mm = ParseBin(o->bin);
+    c.sim.bin.wall_thickness_mm = o->wall_mm;
+    for (const std::string& p : o->parts) c.sim.parts.push_back(ParsePart(p, o->count));
+    c.sim.seed = g.seed;
+    c.camera = o->camera;
+    sim::FindCameraPreset(c.camera);  // fail before simulating
+    c.noise = o->noise != "none";
+    c.camera_distance_mm = o->distance_mm;
+    c.max_tilt_deg = o->tilt_deg;
+    c.scenes = o->scenes;
+    c.overwrite = o->overwrite;
+    c.threads = g.threads;
+    ProgressBar bar("sim");
+    const sim::DatasetSummary s = sim::WriteBopDataset(c, o->out, bar.AsCallback());
+    nlohmann::json j = {{"root", s.root}, {"scenes", nlohmann::json::array()}};
+    for (const auto& sc : s.scenes) {
+      j["scenes"].push_back({{"scene_id", sc.scene_id}, {"requested", sc.requested}, {"settled", sc.settled},
+                             {"removed_outside", sc.removed_outside}, {"at_rest", sc.at_rest}, {"max_penetration_mm", sc.max_penetration_mm}});
+      if (sc.removed_outside > 0)
+        LogWarn("scene " + std::to_string(sc.scene_id) + ": more parts than fit: " + std::to_string(sc.settled) + " of " +
+                std::to_string(sc.requested) + " settled inside the bin, " + std::to_string(sc.removed_outside) + " fell outside and were removed");
+      if (!sc.at_rest) LogWarn("scene " + std::to_string(sc.scene_id) + ": the pile had not come fully to rest at the time cap");
+    }
+    if (g.json) PrintJson(j);
+    else LogInfo("wrote " + std::to_string(s.scenes.size()) + " scenes to " + s.root);
+    return kExitOk;
+  };
+}};
+
+}  // namespace
+}  // namespace binpick::cli

@@ -1,0 +1,254 @@
+#include "model/symmetry.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+#include <random>
+
+#include <Eigen/Eigenvalues>
+
+#include "core/parallel.hpp"
+#include "model/point_index.hpp"
+#include "model/views.hpp"
+
+namespace binpick {
+namespace {
+
+using model_detail::PointIndex;
+
+constexpr double kNormalCos = 0.866;  // normals within 30 deg match
+// Rotations closer than this are one symmetry: at a tolerance of 1% of the
+// diameter, 2 degrees is about what the surface test can resolve.
+constexpr double kAxisResolution = 2.0 * M_PI / 180.0;
+
+// Error of one probe point; sets `outlier` when it has no compatible match.
+double PointError(const PointIndex& index, const SymmetrySurface& s, const Vec3f& q, const Vec3f& nq, float slack,
+                  float outlier_mm, bool& outlier) {
+  constexpr std::size_t kK = 4;
+  std::size_t idx[kK];
+  float d2[kK];
+  float best = outlier_mm;
+  bool found = false;
+  const std::size_t got = index.Knn(q, kK, idx, d2);
+  for (std::size_t k = 0; k < got; ++k) {
+    const Vec3f& p = (*s.dense_positions)[idx[k]];
+    const Vec3f& n = (*s.dense_normals)[idx[k]];
+    if (n.dot(nq) < float(kNormalCos)) continue;
+    const float plane = std::abs((q - p).dot(n));
+    const float tangential = std::sqrt(std::max(0.0f, (q - p).squaredNorm() - plane * plane));
+    const float t = std::max(0.0f, tangential - slack);
+    const float e = std::sqrt(plane * plane + t * t);
+    if (e < best) {
+      best = e;
+      found = true;
+    }
+  }
+  outlier = !found;
+  return best;
+}
+
+// Returns the error; stops early (returning a failing value) once the outlier
+// allowance is exceeded when `early_exit`.
+SymmetryError Evaluate(const PointIndex& index, const SymmetrySurface& s, const Pose3d& T, const SymmetryConfig& c,
+                       bool early_exit, const std::vector<std::uint32_t>& order) {
+  SymmetryError err;
+  const PointCloud& probe = *s.probe;
+  if (order.empty()) return err;
+  const Pose3f Tf = T.cast<float>();
+  const Mat3f R = Tf.linear();
+  const float slack = float(1.5 * s.dense_spacing);
+  const float outlier_mm = float(2.0 * c.tolerance_mm);
+  const std::size_t allowed = std::size_t(c.max_outlier_fraction * double(order.size()));
+  std::size_t outliers = 0;
+  double sum = 0;
+  for (std::size_t k = 0; k < order.size(); ++k) {
+    const std::uint32_t i = order[k];
+    bool outlier = false;
+    sum += PointError(index, s, Tf * probe.positions[i], R * probe.normals[i], slack, outlier_mm, outlier);
+    if (outlier) ++outliers;
+    if (early_exit && outliers > allowed) {
+      err.mean_mm = std::numeric_limits<double>::infinity();
+      err.outlier_fraction = 1.0;
+      return err;
+    }
+  }
+  err.mean_mm = sum / double(order.size());
+  err.outlier_fraction = double(outliers) / double(order.size());
+  return err;
+}
+
+bool Accept(const SymmetryError& e, const SymmetryConfig& c) {
+  return e.mean_mm <= c.tolerance_mm && e.outlier_fraction <= c.max_outlier_fraction;
+}
+
+void AddAxis(std::vector<Vec3d>& axes, Vec3d a) {
+  const double len = a.norm();
+  if (!(len > 1e-9)) return;
+  a /= len;
+  for (const Vec3d& b : axes)
+    if (std::abs(a.dot(b)) > std::cos(kAxisResolution)) return;
+  axes.push_back(a);
+}
+
+// Principal axes of the dense surface, then the dominant normal directions and
+// their pairwise bisectors and cross products (the cube's 2- and 3-fold axes
+// follow from its 4-fold ones by group closure anyway).
+std::vector<Vec3d> CandidateAxes(const SymmetrySurface& s) {
+  std::vector<Vec3d> axes;
+
+  // Dominant normal directions: histogram over a fixed direction lattice.
+  const std::vector<Vec3f> bins = SphereViewDirections(600);
+  std::vector<std::size_t> counts(bins.size(), 0);
+  const auto& normals = s.probe->normals;
+  std::vector<std::uint32_t> bin_of(normals.size());
+  for (std::size_t i = 0; i < normals.size(); ++i) {
+    std::uint32_t best = 0;
+    float best_dot = -2;
+    for (std::uint32_t b = 0; b < bins.size(); ++b) {
+      const float d = bins[b].dot(normals[i]);
+      if (d > best_dot) {
+        best_dot = d;
+        best = b;
+      }
+    }
+    bin_of[i] = best;
+    ++counts[best];
+  }
+  std::vector<std::uint32_t> order(bins.size());
+  std::iota(order.begin(), order.end(), 0u);
+  std::stable_sort(order.begin(), order.end(), [&](std::uint32_t a, std::uint32_t b) { return counts[a] > counts[b]; });
+  std::vector<Vec3d> clusters;
+  for (std::uint32_t b : order) {
+    if (clusters.size() >= 8 || double(counts[b]) < 0.02 * double(normals.size())) break;
+    Vec3d mean = Vec3d::Zero();
+    for (std::size_t i = 0; i < normals.size(); ++i)
+      if (normals[i].dot(bins[b]) > std::cos(10.0 * M_PI / 180.0)) mean += normals[i].cast<double>();
+    if (mean.norm() < 1e-9) continue;
+    mean.normalize();
+    bool dup = false;
+    for (const Vec3d& c : clusters) dup = dup || std::abs(c.dot(mean)) > std::cos(5.0 * M_PI / 180.0);
+    if (!dup) clusters.push_back(mean);
+  }
+  for (const Vec3d& c : clusters) AddAxis(axes, c);
+  for (std::size_t i = 0; i < clusters.size() && i < 6; ++i)
+    for (std::size_t j = i + 1; j < clusters.size() && j < 6; ++j) {
+      AddAxis(axes, clusters[i] + clusters[j]);
+      AddAxis(axes, clusters[i] - clusters[j]);
+      AddAxis(axes, clusters[i].cross(clusters[j]));
+    }
+  // Principal axes last: they carry the sampling noise of the dense points, so
+  // an exact face-normal axis wins the de-duplication.
+  Mat3d cov = Mat3d::Zero();
+  for (const Vec3f& p : *s.dense_positions) {
+    const Vec3d d = p.cast<double>() - s.centre;
+    cov += d * d.transpose();
+  }
+  Eigen::SelfAdjointEigenSolver<Mat3d> eig(cov);
+  for (int k = 2; k >= 0; --k) AddAxis(axes, eig.eigenvectors().col(k));
+  if (axes.size() > 64) axes.resize(64);
+  return axes;
+}
+
+bool SamePose(const Pose3d& a, const Pose3d& b, double tol_mm) {
+  return RotationAngle(a.linear(), b.linear()) < kAxisResolution && (a.translation() - b.translation()).norm() < tol_mm;
+}
+
+// True when T is a rotation about the continuous axis (axis and point fixed).
+bool IsAboutAxis(const Pose3d& T, const ContinuousSymmetry& c, double tol_mm) {
+  const Eigen::AngleAxisd aa(T.linear());
+  if (std::abs(aa.angle()) < 1e-6) return (T.translation()).norm() < tol_mm;
+  return std::abs(aa.axis().dot(c.axis)) > std::cos(1.0 * M_PI / 180.0) && (T * c.offset - c.offset).norm() < tol_mm;
+}
+
+}  // namespace
+
+Pose3d RotationAboutLine(const Vec3d& axis, const Vec3d& point, double angle) {
+  Pose3d T = Pose3d::Identity();
+  T.linear() = Eigen::AngleAxisd(angle, axis.normalized()).toRotationMatrix();
+  T.translation() = point - T.linear() * point;
+  return T;
+}
+
+SymmetryError MeasureSymmetryError(const SymmetrySurface& surface, const Pose3d& T, const SymmetryConfig& config) {
+  if (!surface.dense_positions || !surface.probe || surface.dense_positions->empty()) return {};
+  PointIndex index(*surface.dense_positions);
+  std::vector<std::uint32_t> order(surface.probe->size());
+  std::iota(order.begin(), order.end(), 0u);
+  return Evaluate(index, surface, T, config, false, order);
+}
+
+Symmetries DetectSymmetries(const SymmetrySurface& s, const SymmetryConfig& config) {
+  Symmetries out;
+  if (!s.dense_positions || !s.dense_normals || !s.probe || s.dense_positions->size() < 3 || s.probe->size() < 3 ||
+      !s.probe->HasNormals())
+    return out;
+  PointIndex index(*s.dense_positions);
+  // A fixed shuffled probe order makes early exits fire on the first few points.
+  std::vector<std::uint32_t> order(s.probe->size());
+  std::iota(order.begin(), order.end(), 0u);
+  std::mt19937 rng(20101);
+  std::shuffle(order.begin(), order.end(), rng);
+
+  const std::vector<Vec3d> axes = CandidateAxes(s);
+  // Angles unrelated to any 2 pi / k, k <= 12, for the continuous test.
+  const double kContinuousAngles[] = {0.37, 1.1, 1.9, 2.71, 3.53, 4.4, 5.3};
+  struct AxisResult {
+    bool continuous = false;
+    std::vector<int> orders;  // k with 2 pi / k a symmetry
+  };
+  std::vector<AxisResult> results(axes.size());
+  ParallelFor(axes.size(), config.threads, [&](std::size_t a) {
+    bool continuous = true;
+    for (double angle : kContinuousAngles) {
+      if (!Accept(Evaluate(index, s, RotationAboutLine(axes[a], s.centre, angle), config, true, order), config)) {
+        continuous = false;
+        break;
+      }
+    }
+    results[a].continuous = continuous;
+    if (continuous) return;
+    for (int k = 2; k <= config.max_order; ++k)
+      if (Accept(Evaluate(index, s, RotationAboutLine(axes[a], s.centre, 2.0 * M_PI / k), config, true, order), config))
+        results[a].orders.push_back(k);
+  }, 1);
+
+  std::vector<Pose3d> generators;
+  for (std::size_t a = 0; a < axes.size(); ++a) {
+    if (results[a].continuous) {
+      ContinuousSymmetry c;
+      c.axis = axes[a];
+      c.offset = s.centre;
+      out.continuous.push_back(c);
+    }
+    for (int k : results[a].orders) generators.push_back(RotationAboutLine(axes[a], s.centre, 2.0 * M_PI / k));
+  }
+
+  // Close the discrete set under composition.
+  const double tol = std::max(config.tolerance_mm, 1e-6);
+  std::vector<Pose3d> group{Pose3d::Identity()};
+  constexpr std::size_t kMaxGroup = 128;
+  for (std::size_t i = 0; i < group.size() && group.size() < kMaxGroup; ++i)
+    for (const Pose3d& g : generators) {
+      const Pose3d p = OrthonormalizePose(g * group[i]);
+      if (std::none_of(group.begin(), group.end(), [&](const Pose3d& q) { return SamePose(p, q, tol); }))
+        group.push_back(p);
+      if (group.size() >= kMaxGroup) break;
+    }
+  // Keep verified elements that add something beyond the continuous symmetries.
+  std::vector<Pose3d> kept;
+  for (std::size_t i = 1; i < group.size(); ++i) {
+    const Pose3d& g = group[i];
+    bool redundant = false;
+    for (const ContinuousSymmetry& c : out.continuous) {
+      redundant = redundant || IsAboutAxis(g, c, tol);
+      for (const Pose3d& k : kept) redundant = redundant || IsAboutAxis(k.inverse() * g, c, tol);
+    }
+    if (redundant) continue;
+    if (!Accept(Evaluate(index, s, g, config, true, order), config)) continue;
+    kept.push_back(g);
+  }
+  out.discrete = std::move(kept);
+  return out;
+}
+
+}  // namespace binpick

@@ -1,0 +1,48 @@
+#pragma once
+// Rotational symmetries of a part's surface: the rotations T_object_object'
+// that map the surface onto itself within a tolerance (BOP's
+// symmetries_discrete / symmetries_continuous). Candidate axes pass through the
+// surface centroid, which every proper rotational symmetry fixes.
+#include <vector>
+
+#include "core/point_cloud.hpp"
+#include "model/part_model.hpp"
+
+namespace binpick {
+
+struct SymmetryConfig {
+  double tolerance_mm = 1.0;          // mean surface distance allowed after the rotation
+  double max_outlier_fraction = 0.02; // samples allowed farther than 2 * tolerance (or with a flipped normal)
+  int max_order = 12;                 // discrete rotations 2 pi / k for k = 2 .. max_order
+  int threads = 0;
+};
+
+// The surface: `dense` positions/normals (a dense sampling, mean spacing
+// `dense_spacing` mm) is the reference; `probe` (the training samples) is
+// rotated and compared against it. `centre` is the surface centroid (mm).
+struct SymmetrySurface {
+  const std::vector<Vec3f>* dense_positions = nullptr;
+  const std::vector<Vec3f>* dense_normals = nullptr;
+  double dense_spacing = 0;
+  const PointCloud* probe = nullptr;
+  Vec3d centre = Vec3d::Zero();
+};
+
+// Mean distance (mm) between the rotated probe and the surface, and the fraction
+// of outliers; the probe is visited in full (no early exit).
+struct SymmetryError {
+  double mean_mm = 0;
+  double outlier_fraction = 0;
+};
+SymmetryError MeasureSymmetryError(const SymmetrySurface& surface, const Pose3d& T, const SymmetryConfig& config);
+
+// Continuous axes (axis + a point on it, BOP style) and the discrete group,
+// closed under composition, identity excluded. Discrete rotations about a
+// continuous axis, and those equal to another up to such a rotation, are left
+// out. Deterministic for any thread count.
+Symmetries DetectSymmetries(const SymmetrySurface& surface, const SymmetryConfig& config);
+
+// Rotation by `angle` radians about the line through `point` along unit `axis`.
+Pose3d RotationAboutLine(const Vec3d& axis, const Vec3d& point, double angle);
+
+}  // namespace binpick

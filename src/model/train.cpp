@@ -1,0 +1,226 @@
+// Training, the offline phase (000 §III-A, 001 §2, 003 §II):
+//   RepairOrientation -> SampleSurfaceDense -> SubsampleUniform -> ComputeViews
+//   -> BuildPpfTable -> DetectSymmetries -> GenerateGrasps
+#include "model/train.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+
+#include <Eigen/Eigenvalues>
+
+#include "core/error.hpp"
+#include "core/parallel.hpp"
+#include "model/grasps.hpp"
+#include "model/point_index.hpp"
+#include "model/ppf_table.hpp"
+#include "model/sampling.hpp"
+#include "model/symmetry.hpp"
+#include "model/units.hpp"
+#include "model/views.hpp"
+
+namespace binpick {
+namespace {
+
+constexpr double kClusterNormalAngle = 30.0 * M_PI / 180.0;  // Vidal 2018: keep both sides of thin walls
+
+void Report(const ProgressFn& progress, double f, std::string_view stage) {
+  if (progress) progress(f, stage);
+}
+
+void ValidateConfig(const TrainConfig& c) {
+  auto bad = [](const std::string& field, const std::string& why) {
+    throw UsageError("training parameter " + field + " " + why);
+  };
+  if (!(c.sampling_rel > 0 && c.sampling_rel <= 0.5)) bad("sampling_rel", "must be in (0, 0.5]");
+  if (!(c.angle_step_deg >= 1 && c.angle_step_deg <= 90)) bad("angle_step_deg", "must be in [1, 90] degrees");
+  if (c.view_count < 0 || c.view_count > 10000) bad("view_count", "must be in [0, 10000]");
+  if (c.visible_pairs_only && c.view_count == 0) bad("view_count", "must be positive when visible_pairs_only is set");
+  if (!(c.symmetry_tolerance_rel > 0 && c.symmetry_tolerance_rel < 0.2)) bad("symmetry_tolerance_rel", "must be in (0, 0.2)");
+  if (!(c.suction_cup_radius_mm > 0 && std::isfinite(c.suction_cup_radius_mm))) bad("suction_cup_radius_mm", "must be positive");
+  if (!(c.max_jaw_width_mm > 0 && std::isfinite(c.max_jaw_width_mm))) bad("max_jaw_width_mm", "must be positive");
+}
+
+void SetExtent(PartModel& m, const std::vector<Vec3f>& points) {
+  Vec3f lo = points.front(), hi = points.front();
+  for (const Vec3f& p : points) {
+    lo = lo.cwiseMin(p);
+    hi = hi.cwiseMax(p);
+  }
+  m.bbox_min = lo;
+  m.bbox_size = hi - lo;
+  m.diameter = Diameter(points);
+  if (const auto w = CheckDiameterPlausible(m.diameter, LengthUnit::kMillimetre)) m.warnings.push_back(*w);
+  m.sampling_step = m.config.sampling_rel * m.diameter;
+}
+
+// Views, PPF table, symmetries and grasps: the same for meshes and scans.
+void BuildDescriptors(PartModel& m, const std::vector<Vec3f>& dense_positions, const std::vector<Vec3f>& dense_normals,
+                      double dense_spacing, const ProgressFn& progress) {
+  const TrainConfig& c = m.config;
+  Report(progress, 0.3, "views");
+  m.views = ComputeViews(m.samples, m.mesh.faces.empty() ? nullptr : &m.mesh, SphereViewDirections(c.view_count),
+                         m.sampling_step, c.threads);
+
+  Report(progress, 0.4, "point pair features");
+  PpfBuildConfig ppf;
+  ppf.quantizer = PpfQuantizer::Make(float(m.diameter), float(m.sampling_step), float(c.angle_step_deg * M_PI / 180.0));
+  std::size_t words = 0;
+  const std::vector<std::uint64_t> bits = VisibilityBits(m.views, m.samples.size(), words);
+  if (c.visible_pairs_only) {
+    ppf.visibility = &bits;
+    ppf.visibility_words = words;
+  }
+  ppf.threads = c.threads;
+  m.ppf = BuildPpfTable(m.samples, ppf);
+
+  Report(progress, 0.7, "symmetries");
+  SymmetrySurface surface;
+  surface.dense_positions = &dense_positions;
+  surface.dense_normals = &dense_normals;
+  surface.dense_spacing = dense_spacing;
+  surface.probe = &m.samples;
+  surface.centre = m.surface_centroid;
+  SymmetryConfig sym;
+  sym.tolerance_mm = c.symmetry_tolerance_rel * m.diameter;
+  sym.threads = c.threads;
+  m.symmetries = DetectSymmetries(surface, sym);
+
+  Report(progress, 0.85, "grasps");
+  GraspSurface gs;
+  gs.dense_positions = &dense_positions;
+  gs.dense_normals = &dense_normals;
+  gs.dense_spacing = dense_spacing;
+  gs.samples = &m.samples;
+  gs.centre = m.surface_centroid;
+  gs.diameter = m.diameter;
+  gs.sampling_step = m.sampling_step;
+  GraspConfig gc;
+  gc.cup_radius_mm = c.suction_cup_radius_mm;
+  gc.max_jaw_width_mm = c.max_jaw_width_mm;
+  m.grasps = GenerateGrasps(gs, gc, c.threads);
+  Report(progress, 1.0, "done");
+}
+
+// PCA normals over the k nearest neighbours, oriented towards the sensor (the
+// frame origin) when it lies outside the cloud's bounds, as for a camera-frame
+// scan, else away from the centroid (a scan merged all around the part).
+std::vector<Vec3f> EstimateNormals(const std::vector<Vec3f>& points, const std::vector<Vec3f>& given, int threads) {
+  model_detail::PointIndex index(points);
+  Vec3f lo = points.front(), hi = points.front();
+  Vec3d centroid = Vec3d::Zero();
+  for (const Vec3f& p : points) {
+    lo = lo.cwiseMin(p);
+    hi = hi.cwiseMax(p);
+    centroid += p.cast<double>();
+  }
+  centroid /= double(points.size());
+  const bool origin_outside = (lo.array() > 0).any() || (hi.array() < 0).any();
+  std::vector<Vec3f> normals(points.size());
+  ParallelFor(points.size(), threads, [&](std::size_t i) {
+    if (i < given.size() && given[i].allFinite() && std::abs(given[i].norm() - 1.0f) < 1e-2f) {
+      normals[i] = given[i];
+      return;
+    }
+    constexpr std::size_t kK = 12;
+    std::size_t idx[kK];
+    float d2[kK];
+    const std::size_t got = index.Knn(points[i], kK, idx, d2);
+    Vec3d mean = Vec3d::Zero();
+    for (std::size_t k = 0; k < got; ++k) mean += points[idx[k]].cast<double>();
+    mean /= double(got);
+    Mat3d cov = Mat3d::Zero();
+    for (std::size_t k = 0; k < got; ++k) {
+      const Vec3d d = points[idx[k]].cast<double>() - mean;
+      cov += d * d.transpose();
+    }
+    Eigen::SelfAdjointEigenSolver<Mat3d> eig(cov);
+    Vec3f n = eig.eigenvectors().col(0).cast<float>();
+    const Vec3f towards = origin_outside ? Vec3f(-points[i]) : Vec3f(points[i] - centroid.cast<float>());
+    if (n.dot(towards) < 0) n = -n;
+    normals[i] = n;
+  });
+  return normals;
+}
+
+double MedianNeighbourSpacing(const std::vector<Vec3f>& points) {
+  model_detail::PointIndex index(points);
+  std::vector<float> d;
+  const std::size_t stride = std::max<std::size_t>(1, points.size() / 2000);
+  for (std::size_t i = 0; i < points.size(); i += stride) {
+    std::size_t idx[2];
+    float d2[2];
+    if (index.Knn(points[i], 2, idx, d2) == 2) d.push_back(std::sqrt(d2[1]));
+  }
+  if (d.empty()) return 0;
+  std::nth_element(d.begin(), d.begin() + d.size() / 2, d.end());
+  return d[d.size() / 2];
+}
+
+double Seconds(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+}  // namespace
+
+PartModel TrainFromMesh(const TriangleMesh& mesh, const TrainConfig& config, const std::string& name,
+                        const ProgressFn& progress) {
+  const auto t0 = std::chrono::steady_clock::now();
+  ValidateConfig(config);
+  if (mesh.vertices.empty() || mesh.faces.empty()) throw InputError(name, "the mesh has no triangles to train from");
+  for (const Vec3f& v : mesh.vertices)
+    if (!v.allFinite()) throw InputError(name, "the mesh has a vertex with a non-finite coordinate");
+  const int nv = int(mesh.vertices.size());
+  for (const Vec3i& f : mesh.faces)
+    if (f.minCoeff() < 0 || f.maxCoeff() >= nv) throw InputError(name, "a mesh face refers to a vertex that does not exist");
+
+  PartModel m;
+  m.name = name;
+  m.config = config;
+  m.mesh = mesh;
+  Report(progress, 0.0, "orientation");
+  OrientationRepair repair = RepairOrientation(m.mesh);
+  m.warnings = std::move(repair.warnings);
+  m.mesh.normals = m.mesh.HasNormals() ? ComputeVertexNormals(m.mesh) : std::vector<Vec3f>{};
+  SetExtent(m, m.mesh.vertices);
+  if (!(m.diameter > 0)) throw InputError(name, "the mesh has zero size (all vertices coincide)");
+  m.surface_centroid = SurfaceCentroid(m.mesh);
+
+  Report(progress, 0.05, "sampling");
+  const double dense_spacing = std::min(m.sampling_step / 4.0, config.suction_cup_radius_mm / 6.0);
+  const DenseSurface dense = SampleSurfaceDense(m.mesh, dense_spacing, config.seed);
+  if (dense.positions.empty()) throw InputError(name, "the mesh has no triangles with non-zero area");
+  m.samples = SubsampleUniform(dense.positions, dense.normals, m.sampling_step, kClusterNormalAngle, config.seed + 1);
+  BuildDescriptors(m, dense.positions, dense.normals, dense.spacing, progress);
+  m.train_seconds = Seconds(t0);
+  return m;
+}
+
+PartModel TrainFromCloud(const PointCloud& cloud, const TrainConfig& config, const std::string& name,
+                         const ProgressFn& progress) {
+  const auto t0 = std::chrono::steady_clock::now();
+  ValidateConfig(config);
+  const PointCloud valid = RemoveInvalid(cloud);
+  if (valid.size() < 10)
+    throw InputError(name, "the point cloud has " + std::to_string(valid.size()) +
+                               " valid points; training needs at least 10");
+  PartModel m;
+  m.name = name;
+  m.config = config;
+  Report(progress, 0.0, "normals");
+  const std::vector<Vec3f> normals =
+      EstimateNormals(valid.positions, valid.HasNormals() ? valid.normals : std::vector<Vec3f>{}, config.threads);
+  SetExtent(m, valid.positions);
+  if (!(m.diameter > 0)) throw InputError(name, "the point cloud has zero size (all points coincide)");
+  Vec3d centroid = Vec3d::Zero();
+  for (const Vec3f& p : valid.positions) centroid += p.cast<double>();
+  m.surface_centroid = centroid / double(valid.size());
+
+  Report(progress, 0.1, "sampling");
+  m.samples = SubsampleUniform(valid.positions, normals, m.sampling_step, kClusterNormalAngle, config.seed + 1);
+  BuildDescriptors(m, valid.positions, normals, MedianNeighbourSpacing(valid.positions), progress);
+  m.train_seconds = Seconds(t0);
+  return m;
+}
+
+}  // namespace binpick

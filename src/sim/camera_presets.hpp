@@ -1,0 +1,33 @@
+#pragma once
+// Virtual depth cameras: pinhole intrinsics and sensor-noise settings that
+// approximate real sensors used over bins, and camera placement above the bin.
+#include <random>
+#include <string>
+#include <vector>
+
+#include "core/camera.hpp"
+#include "core/types.hpp"
+#include "sim/noise.hpp"
+
+namespace binpick::sim {
+
+struct CameraPreset {
+  std::string name;            // e.g. "kinect-640x480"
+  CameraIntrinsics K;
+  double mounting_distance_mm = 1000;  // camera centre above the bin floor, default
+  NoiseModel noise;            // this sensor's noise (see noise.hpp for each effect)
+  std::string source;          // where the numbers come from
+};
+
+// In a stable order: kinect-640x480, ensenso-n35-1280x1024, zivid-1944x1200.
+std::vector<CameraPreset> CameraPresets();
+// Throws UsageError naming the unknown preset and listing the known ones.
+CameraPreset FindCameraPreset(const std::string& name);
+
+// Camera above the bin floor centre at `distance_mm`, looking straight down
+// (camera z = -world z, camera x = world x, camera y = -world y), then tilted
+// about a random horizontal axis through the floor centre by an angle drawn
+// uniformly from [0, max_tilt_rad] (0: exactly top-down; no random draw).
+Pose3d TopDownCameraPose(double distance_mm, double max_tilt_rad, std::mt19937_64& rng);
+
+}  // namespace binpick::sim

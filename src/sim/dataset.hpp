@@ -1,0 +1,50 @@
+#pragma once
+// Adapter: simulated bins written as a BOP dataset (bop_toolkit layout):
+//   ROOT/camera.json
+//   ROOT/models/models_info.json, ROOT/models/obj_%06d.ply (obj_id = part type + 1)
+//   ROOT/test/%06d/{scene_camera.json, scene_gt.json, scene_gt_info.json,
+//                   depth/%06d.png, gray/%06d.png, mask/%06d_%06d.png, mask_visib/...}
+// One image (im_id 0) per scene. Symmetries in models_info.json are written
+// as empty lists: they are not computed here (the training component does).
+#include <string>
+#include <vector>
+
+#include "core/progress.hpp"
+#include "sim/simulate.hpp"
+
+namespace binpick::sim {
+
+struct DatasetConfig {
+  SimConfig sim;                          // bin, parts and the base seed
+  std::string camera = "kinect-640x480";  // a CameraPresets() name
+  double camera_distance_mm = 0;          // camera above the floor; 0 = the preset's mounting distance
+  double max_tilt_deg = 0;                // random tilt of the top-down camera, up to this
+  bool noise = true;                      // false: clean depth (--noise none)
+  int scenes = 1;
+  std::string split = "test";
+  double depth_scale = 0.1;               // mm per depth PNG unit (range up to 6553 mm)
+  bool overwrite = false;                 // replace an existing dataset in ROOT
+  int threads = 1;                        // rendering threads (results do not depend on it)
+};
+
+struct DatasetSceneSummary {
+  int scene_id = 0;
+  int requested = 0, settled = 0, removed_outside = 0;
+  bool at_rest = false;
+  double max_penetration_mm = 0;
+};
+
+struct DatasetSummary {
+  std::string root;
+  std::vector<DatasetSceneSummary> scenes;
+};
+
+// Per-scene seed: derived from (base seed, scene id) only.
+std::uint64_t SceneSeed(std::uint64_t base_seed, int scene_id);
+
+// Simulates and writes `config.scenes` scenes. Throws InputError when ROOT
+// already holds a dataset (camera.json or ROOT/<split>) and overwrite is off,
+// or for an unknown camera (UsageError). Writes are atomic per file.
+DatasetSummary WriteBopDataset(const DatasetConfig& config, const std::string& root, const ProgressFn& progress = {});
+
+}  // namespace binpick::sim

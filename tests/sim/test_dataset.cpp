@@ -1,0 +1,135 @@
+// The written dataset reads back through the BOP reader and matches the
+// simulation; the same seed gives identical bytes; existing datasets are kept.
+#include <gtest/gtest.h>
+
+#include <unistd.h>
+
+#include <filesystem>
+
+#include "core/error.hpp"
+#include "io/atomic_file.hpp"
+#include "io/bop.hpp"
+#include "io/image_io.hpp"
+#include "io/mesh_io.hpp"
+#include "sim/dataset.hpp"
+
+namespace binpick::sim {
+namespace {
+namespace fs = std::filesystem;
+
+fs::path TempDir(const std::string& name) {
+  const fs::path p = fs::temp_directory_path() / ("binpick_sim_" + name + "_" + std::to_string(::getpid()));
+  fs::remove_all(p);
+  return p;
+}
+
+DatasetConfig Small() {
+  DatasetConfig c;
+  c.sim.bin.inner_size_mm = Vec3d(250, 200, 120);
+  c.sim.parts.push_back({BuiltinSimPart("bracket"), 3});
+  c.sim.parts.push_back({BuiltinSimPart("ring"), 2});
+  c.sim.seed = 4;
+  c.scenes = 2;
+  return c;
+}
+
+std::map<std::string, std::string> AllFiles(const fs::path& root) {
+  std::map<std::string, std::string> out;
+  for (const auto& e : fs::recursive_directory_iterator(root))
+    if (e.is_regular_file()) out[fs::relative(e.path(), root).string()] = io::ReadFileBytes(e.path().string());
+  return out;
+}
+
+TEST(Dataset, ReadsBackThroughTheBopReaderAndMatchesTheSimulation) {
+  const fs::path root = TempDir("readback");
+  const DatasetConfig c = Small();
+  const DatasetSummary s = WriteBopDataset(c, root.string());
+  ASSERT_EQ(s.scenes.size(), 2u);
+  const io::BopCamera cam = io::ReadBopCamera((root / "camera.json").string());
+  EXPECT_EQ(cam.K.width, 640);
+  const auto models = io::ReadModelsInfo((root / "models" / "models_info.json").string());
+  ASSERT_EQ(models.size(), 2u);
+  EXPECT_NEAR(models.at(2).diameter, 80, 0.5);  // the ring
+  EXPECT_TRUE(ComputeMeshStats(io::ReadMesh(io::BopModelPath(root.string(), 1))).closed);
+  const io::BopDatasetIndex index = io::IndexBopDataset(root.string());
+  ASSERT_EQ(index.images.size(), 2u);
+  for (int scene = 0; scene < 2; ++scene) {
+    const std::string dir = io::BopSceneDir(root.string(), "test", scene);
+    const auto gt = io::ReadSceneGt(dir + "/scene_gt.json").at(0);
+    const auto info = io::ReadSceneGtInfo(dir + "/scene_gt_info.json").at(0);
+    const auto sc = io::ReadSceneCamera(dir + "/scene_camera.json", cam.K.width, cam.K.height).at(0);
+    ASSERT_EQ(int(gt.size()), s.scenes[scene].settled);
+    ASSERT_EQ(info.size(), gt.size());
+    ASSERT_TRUE(sc.T_camera_world.has_value());
+    // The poses written are those of the simulation of this scene's seed.
+    SimConfig sim = c.sim;
+    sim.seed = SceneSeed(c.sim.seed, scene);
+    const SimBin bin = SimulateBin(sim);
+    ASSERT_EQ(bin.instances.size(), gt.size());
+    for (std::size_t i = 0; i < gt.size(); ++i) {
+      const Pose3d expect = *sc.T_camera_world * bin.instances[i].T_world_object;
+      EXPECT_LT((gt[i].T_camera_object.translation() - expect.translation()).norm(), 1e-3);
+      EXPECT_LT(RotationAngle(gt[i].T_camera_object.linear(), expect.linear()), 1e-5);
+      const Mask m = io::ReadMask(io::BopMaskPath(dir, "mask", 0, int(i)));
+      const Mask mv = io::ReadMask(io::BopMaskPath(dir, "mask_visib", 0, int(i)));
+      int all = 0, vis = 0;
+      for (auto p : m.data) all += p != 0;
+      for (auto p : mv.data) vis += p != 0;
+      EXPECT_EQ(all, info[i].px_count_all);
+      EXPECT_EQ(vis, info[i].px_count_visib);
+      EXPECT_NEAR(info[i].visib_fract, all ? double(vis) / all : 0.0, 1e-6);
+    }
+    const DepthImage depth = io::ReadDepthImage(io::BopImagePath(dir, "depth", 0), sc.depth_scale);
+    EXPECT_EQ(depth.width, 640);
+    EXPECT_EQ(io::ReadGrayImage(io::BopImagePath(dir, "gray", 0)).height, 480);
+  }
+  fs::remove_all(root);
+}
+
+TEST(Dataset, CleanDepthEqualsTheRenderedGroundTruth) {
+  const fs::path root = TempDir("clean");
+  DatasetConfig c = Small();
+  c.scenes = 1;
+  c.noise = false;
+  c.depth_scale = 0.1;
+  WriteBopDataset(c, root.string());
+  const std::string dir = io::BopSceneDir(root.string(), "test", 0);
+  const DepthImage depth = io::ReadDepthImage(io::BopImagePath(dir, "depth", 0), 0.1);
+  SimConfig sim = c.sim;
+  sim.seed = SceneSeed(c.sim.seed, 0);
+  const SimBin bin = SimulateBin(sim);
+  const auto sc = io::ReadSceneCamera(dir + "/scene_camera.json", 640, 480).at(0);
+  const SceneImage img = RenderSceneImage(bin, *sc.T_camera_world, FindCameraPreset(c.camera).K);
+  ASSERT_EQ(depth.data.size(), img.depth.data.size());
+  for (std::size_t p = 0; p < depth.data.size(); ++p) ASSERT_NEAR(depth.data[p], img.depth.data[p], 0.05 + 1e-3) << p;  // PNG step 0.1 mm
+  fs::remove_all(root);
+}
+
+TEST(Dataset, SameSeedGivesIdenticalBytesAndExistingDatasetIsRefused) {
+  const fs::path a = TempDir("det_a"), b = TempDir("det_b");
+  DatasetConfig c = Small();
+  c.scenes = 1;
+  WriteBopDataset(c, a.string());
+  c.threads = 3;  // thread count must not matter
+  WriteBopDataset(c, b.string());
+  EXPECT_EQ(AllFiles(a), AllFiles(b));
+  try {
+    WriteBopDataset(c, a.string());
+    FAIL();
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("--overwrite"), std::string::npos);
+  }
+  c.overwrite = true;
+  EXPECT_NO_THROW(WriteBopDataset(c, a.string()));
+  fs::remove_all(a);
+  fs::remove_all(b);
+}
+
+TEST(Dataset, UnknownCameraIsAUsageError) {
+  DatasetConfig c = Small();
+  c.camera = "realsense";
+  EXPECT_THROW(WriteBopDataset(c, TempDir("cam").string()), UsageError);
+}
+
+}  // namespace
+}  // namespace binpick::sim
