@@ -4,8 +4,13 @@
 // voting with the improvements of Hinterstoisser et al. 2016 and Vidal et al. 2018).
 //
 //   Detect(scene, models, config):
-//     SelectRoi -> SampleScene -> EstimateNormals -> VotePairs -> ClusterPoses
-//     -> Verify -> RefineIcp -> SuppressOverlaps
+//     SelectRoi -> SampleScene (normals, voxel subsampling) -> per model:
+//     VotePairs -> ClusterPoses -> Verify -> RefineIcp -> Verify
+//     -> SuppressOverlaps (across models)
+//
+// Frames: the scene is in the camera frame (x right, y down, z forward, mm);
+// models in their object frame (mm). Results are T_camera_object.
+#include <cstdint>
 #include <optional>
 #include <string>
 #include <vector>
@@ -25,6 +30,7 @@ struct DetectScene {
   std::optional<CameraIntrinsics> K;
   std::optional<GrayImage> gray;
   // ... or an unorganized cloud (normals optional; estimated when missing).
+  // Missing normals are oriented towards the camera at the origin.
   std::optional<PointCloud> cloud;
 };
 
@@ -34,6 +40,104 @@ struct DetectRoi {
   Vec3d box_size = Vec3d::Zero();      // mm, full extents along the box axes
   double min_depth_mm = 0;             // z band, camera frame; 0 = no limit
   double max_depth_mm = 0;
+};
+
+// All detection parameters. Defaults live here and nowhere else. Lengths
+// "_rel" are relative to the model's sampling step unless stated otherwise.
+struct DetectConfig {
+  // --- Preprocessing (000/001 voxel filter; Vidal 2018 normal clustering) ---
+  // Scene voxel size relative to the model sampling step (1 = the step the
+  // model was trained with). With several models, the smallest step is used.
+  double scene_sampling_rel = 1.0;
+  // Normal radius relative to the sampling step (physical radius of the
+  // organized neighbourhood used for the cross-product normal).
+  double normal_radius_rel = 1.0;
+  // A neighbour whose depth differs by more than this (relative to the normal
+  // radius) is across a depth discontinuity (3 admits slopes up to ~70 deg).
+  double depth_jump_rel = 3.0;
+  // Points inside one voxel whose normals differ by more than this (degrees)
+  // are kept as separate samples (Vidal 2018: keeps edges and corners).
+  double voxel_normal_split_deg = 30.0;
+
+  // --- Voting (Drost 2010 §3.3; Hinterstoisser 2016; Vidal 2018) ---
+  // Every k-th scene sample is a reference point (Drost 2010 uses 5).
+  int reference_stride = 5;
+  // Alpha (rotation about the normal) bins over 2 pi (Drost: 30).
+  int alpha_bins = 30;
+  // Also vote with the neighbouring quantisation bin of each feature
+  // dimension whose value lies within this fraction of a bin from the
+  // boundary (only the nearer neighbour; Vidal 2018). 0 disables spreading.
+  double spread_fraction = 0.25;
+  // Suppress repeated votes of the same (feature key, scene alpha bin) for one
+  // reference point (Hinterstoisser 2016 §3.3).
+  bool suppress_duplicate_votes = true;
+  // Peaks kept per reference point, and the minimum fraction of that
+  // reference point's best peak a further peak needs.
+  int peaks_per_reference = 3;
+  double peak_ratio = 0.8;
+  // Reference points on a depth discontinuity are skipped (unreliable normals).
+  bool skip_edge_references = true;
+  // A key holding more model entries than this (pairs on flat patches) votes
+  // through every s-th entry with weight s, s = ceil(entries / cap): bounded
+  // cost per pair, the same expected votes.
+  int max_key_entries = 256;
+  // A reference point is skipped when at least this fraction of its
+  // neighbours lie in its tangent plane with a parallel normal (both within
+  // planar_angle_deg): a flat floor or wall cannot localise a part. 1 disables.
+  double planar_reference_fraction = 0.9;
+  double planar_angle_deg = 25.0;
+
+  // --- Clustering (Drost 2010 §3.4; 000 §III-B; 001 §3.2) ---
+  // Translation threshold relative to the model diameter (of the object centre).
+  double cluster_translation_rel = 0.1;
+  // Rotation threshold, degrees (minimised over the model's symmetries).
+  double cluster_rotation_deg = 30.0;
+  // Clusters passed on to verification, per model, best summed votes first.
+  int max_hypotheses = 150;
+
+  // --- Verification (free-space aware; Hinterstoisser 2016 §3.5 spirit) ---
+  // Depth tolerance relative to the sampling step for a model point to count
+  // as explained by the scene.
+  double verify_tolerance_rel = 2.0;
+  // Maximum angle (degrees) between the model and scene normal for a point to
+  // count as explained (organized path; ignored where the scene has no normal).
+  double verify_normal_deg = 45.0;
+  // score = visible_fraction - free_space_weight * free_space_violation.
+  double free_space_weight = 1.0;
+  // Hypotheses with a score under this (after refinement) are rejected.
+  double min_score = 0.35;
+  // Before ICP the coarse poses are gated at min_score * coarse_score_ratio
+  // (a pose off by a quantisation step explains less than it will after ICP).
+  double coarse_score_ratio = 0.5;
+  // Expected-visible model points needed for a hypothesis to be scored at all.
+  int min_expected_points = 20;
+  // Model points seen at more than this angle between their normal and the
+  // viewing ray (silhouette rims) are not scored: their pixel may show the
+  // background even at the true pose.
+  double verify_max_incidence_deg = 75.0;
+
+  // --- Refinement (point-to-plane ICP, robust kernel) ---
+  int icp_iterations = 12;
+  // Initial association distance relative to the sampling step; shrinks to
+  // icp_final_distance_rel over the iterations.
+  double icp_max_distance_rel = 3.0;
+  double icp_final_distance_rel = 1.0;
+  // Tukey biweight scale relative to the sampling step.
+  double icp_tukey_rel = 1.5;
+  // Verified hypotheses refined per model, best first.
+  int icp_max_hypotheses = 80;
+  // ICP "worsened" the pose when the verification score drops by more than
+  // this; the pre-ICP pose is kept then (small drops are count noise).
+  double icp_score_tolerance = 0.02;
+
+  // --- Multiple instances (NMS by claimed scene points) ---
+  // An instance is dropped when more than this fraction of the scene points
+  // it explains are already claimed by a better instance (any model).
+  double max_overlap = 0.3;
+  // Instances returned at most (all models together); 0 = no limit.
+  int max_instances = 0;
+
+  int threads = 0;  // 0 = all cores; results do not depend on it
 };
 
 // One verified instance.
@@ -60,5 +164,155 @@ struct DetectResult {
   std::size_t scene_points = 0;     // after ROI and subsampling
   std::vector<std::string> warnings;  // data, not log lines (e.g. "ROI holds only 12 valid points")
 };
+
+// ---------------------------------------------------------------------------
+// Step functions. Each is usable on its own; Detect() chains them.
+
+// Scene after preprocessing: the subsampled points used for voting, and for
+// the organized path the per-pixel data used by verification and ICP.
+struct ScenePoints {
+  std::vector<Vec3f> positions;    // camera frame, mm
+  std::vector<Vec3f> normals;      // unit, towards the camera
+  std::vector<std::uint8_t> edge;  // 1 where the sample lies on a depth discontinuity
+  // Unit direction towards the sensor (camera frame). Organized input: -z at
+  // the optical axis; clouds: the mean normal (scan normals face the sensor).
+  Vec3f towards_sensor = -Vec3f::UnitZ();
+  std::size_t size() const { return positions.size(); }
+};
+struct OrganizedScene {
+  CameraIntrinsics K;
+  DepthImage depth;            // the full input depth (mm, 0 = none); verification sees all of it
+  Image<Vec3f> points;         // back-projected depth, NaN where invalid
+  Image<Vec3f> normals;        // per-pixel normals towards the camera, NaN where unknown
+  Mask roi;                    // 255 inside the ROI with valid depth
+  double median_depth_mm = 0;  // over the ROI
+};
+struct PreparedScene {
+  ScenePoints samples;
+  std::optional<OrganizedScene> organized;  // set for depth-image input
+  std::vector<std::string> warnings;
+};
+
+// ROI mask over a depth image: valid depth inside the depth band and the box.
+Mask SelectRoi(const DepthImage& depth, const CameraIntrinsics& K, const DetectRoi& roi);
+// ROI filter over an unorganized cloud (keeps normals aligned).
+PointCloud SelectRoi(const PointCloud& cloud, const DetectRoi& roi);
+
+// Per-pixel normals from the organized depth (4 cross products of differences
+// at `radius_mm` physical radius, neighbours across depth jumps skipped),
+// oriented towards the camera. `edge` is set to 255 where a neighbour within
+// the radius is missing or across a jump.
+void EstimateOrganizedNormals(const Image<Vec3f>& points, const Mask& roi, const CameraIntrinsics& K,
+                              double radius_mm, double jump_mm, Image<Vec3f>& normals, Mask& edge);
+
+// Normals for an unorganized cloud by PCA over the k nearest neighbours,
+// oriented towards `viewpoint`.
+std::vector<Vec3f> EstimateCloudNormals(const std::vector<Vec3f>& points, int k, const Vec3f& viewpoint,
+                                        int threads);
+
+// Voxel subsampling keeping one sample per (voxel, normal cluster): the mean
+// position and mean normal of the points of the cluster (Vidal 2018). Points
+// with a NaN normal are skipped. `edge` (may be empty) marks input points on
+// discontinuities; a sample is an edge sample when most of its points are.
+// Output order depends only on the input order.
+ScenePoints VoxelSubsample(const std::vector<Vec3f>& points, const std::vector<Vec3f>& normals,
+                           const std::vector<std::uint8_t>& edge, double voxel_mm, double normal_split_deg);
+
+// The whole preprocessing: ROI, normals, subsampling at `step_mm`. Throws
+// InputError for a scene without input, intrinsics that do not match the image
+// size, or no valid depth in the ROI.
+PreparedScene PrepareScene(const DetectScene& scene, const DetectRoi& roi, double step_mm, const DetectConfig& config);
+
+// A pose candidate from one vote peak.
+struct PoseHypothesis {
+  Pose3f T_camera_object = Pose3f::Identity();
+  float votes = 0;
+  std::uint32_t reference = 0;  // scene sample index of the reference point
+};
+
+// Drost voting with Hinterstoisser/Vidal improvements. Pairs only within the
+// model's maximum feature distance (through a uniform grid); every
+// config.reference_stride-th sample is a reference point. The hypothesis list
+// is ordered by reference point, then peak rank: independent of the threads.
+std::vector<PoseHypothesis> VotePairs(const ScenePoints& scene, const PartModel& model, const DetectConfig& config);
+
+struct PoseCluster {
+  Pose3d T_camera_object = Pose3d::Identity();  // vote-weighted mean of the members (symmetry-aligned)
+  double votes = 0;                             // summed member votes
+  int members = 0;
+};
+
+// Greedy clustering (Drost 2010 §3.4): hypotheses in decreasing vote order
+// join the first cluster whose seed is within the translation threshold (of
+// the model centre) and rotation threshold (minimised over the symmetries).
+// Clusters are returned by decreasing summed votes.
+std::vector<PoseCluster> ClusterPoses(const std::vector<PoseHypothesis>& hypotheses, const PartModel& model,
+                                      const DetectConfig& config);
+
+// Hypothesis verification against the scene.
+struct VerifyResult {
+  double score = 0;
+  double visible_fraction = 0;
+  double free_space_violation = 0;
+  int expected = 0;   // model points expected visible (self-occlusion, inside the image, with depth)
+  int explained = 0;  // of those, explained by the scene
+  std::vector<std::uint32_t> claimed;  // organized: pixel indices explained; cloud: scene sample indices
+};
+// Organized path: projects the model points visible from the nearest trained
+// view into the depth image. Explained: |z_scene - z_model| <= tol and normals
+// agree; free-space violation: scene farther than z_model + tol; nearer:
+// occluded (neutral); no depth: ignored.
+VerifyResult VerifyOrganized(const OrganizedScene& scene, const PartModel& model, const Pose3d& T_camera_object,
+                             const DetectConfig& config);
+
+// A nearest-neighbour index over scene samples (for the cloud path). Borrows
+// `points`, which must outlive it; const queries are thread-safe.
+class SceneKdTree {
+ public:
+  explicit SceneKdTree(const std::vector<Vec3f>& points);
+  ~SceneKdTree();
+  SceneKdTree(const SceneKdTree&) = delete;
+  SceneKdTree& operator=(const SceneKdTree&) = delete;
+  // Index of the nearest point and its squared distance; false when empty.
+  bool Nearest(const Vec3f& q, std::uint32_t& index, float& dist2) const;
+
+ private:
+  struct Impl;
+  Impl* impl_;
+};
+// Cloud path: explained when the nearest scene sample is within tol and the
+// normals agree; no free-space test (no sensor model for a bare cloud).
+// Visibility uses scene.towards_sensor as the direction to the camera.
+VerifyResult VerifyCloud(const ScenePoints& scene, const SceneKdTree& tree, const PartModel& model,
+                         const Pose3d& T_camera_object, const DetectConfig& config);
+
+struct IcpResult {
+  Pose3d T_camera_object = Pose3d::Identity();
+  double rms_mm = -1;   // point-to-plane RMS over the final inliers
+  int inliers = 0;
+  int iterations = 0;
+};
+// Point-to-plane ICP with a Tukey kernel. Organized: projective association.
+IcpResult RefineIcpOrganized(const OrganizedScene& scene, const PartModel& model, const Pose3d& T_camera_object,
+                             const DetectConfig& config);
+// Cloud: kd-tree association against the scene samples.
+IcpResult RefineIcpCloud(const ScenePoints& scene, const SceneKdTree& tree, const PartModel& model,
+                         const Pose3d& T_camera_object, const DetectConfig& config);
+
+// A verified instance and the scene points it explains (for NMS).
+struct Candidate {
+  Detection detection;
+  std::vector<std::uint32_t> claimed;
+};
+// Non-maximum suppression by claimed scene points across all models: in
+// decreasing score order, an instance whose claimed points are more than
+// config.max_overlap already claimed is dropped; survivors claim theirs.
+// inlier_count becomes the number of points it claims first.
+std::vector<Detection> SuppressOverlaps(std::vector<Candidate> candidates, const DetectConfig& config);
+
+// The full pipeline. Throws InputError for bad input (see PrepareScene) and
+// for a model whose size does not fit the scene (wrong units).
+DetectResult Detect(const DetectScene& scene, const std::vector<const PartModel*>& models,
+                    const DetectConfig& config, const DetectRoi& roi = {});
 
 }  // namespace binpick

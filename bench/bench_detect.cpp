@@ -1,0 +1,134 @@
+// Detection on simulated bins: latency (Google Benchmark timing) and the
+// accuracy counters recall / precision for one part type.
+//
+//   bench_detect [--benchmark_filter=bracket]   (env BINPICK_BENCH_PARTS=30 sets the parts per bin)
+//
+// Scene: sim::SimulateBin (Bullet-settled pile, seed fixed), Kinect-640x480
+// preset with its sensor noise, camera 1000 mm above the floor, top-down.
+// ROI: the bin's inside, from 3 mm above the floor. Recall: instances with
+// visib_fract >= 0.5 matched by a detection with ADI <= 0.1 * diameter
+// (ADI over the model samples: symmetry-aware). Precision: detections
+// within ADI 0.1 d of any ground-truth instance / all detections.
+#include <benchmark/benchmark.h>
+
+#include <cstdlib>
+#include <map>
+#include <memory>
+#include <random>
+
+#include "detect/detect.hpp"
+#include "model/train.hpp"
+#include "sim/camera_presets.hpp"
+#include "sim/noise.hpp"
+#include "sim/parts.hpp"
+#include "sim/simulate.hpp"
+
+namespace binpick {
+namespace {
+
+struct BenchScene {
+  PartModel model;
+  DetectScene scene;
+  DetectRoi roi;
+  std::vector<Pose3d> gt;
+  std::vector<double> visib;
+};
+
+double Adi(const PartModel& m, const Pose3d& A, const Pose3d& B) {
+  double sum = 0;
+  std::vector<Vec3d> b;
+  for (const Vec3f& p : m.samples.positions) b.push_back(B * p.cast<double>());
+  for (const Vec3f& p : m.samples.positions) {
+    const Vec3d a = A * p.cast<double>();
+    double best = 1e30;
+    for (const Vec3d& q : b) best = std::min(best, (a - q).squaredNorm());
+    sum += std::sqrt(best);
+  }
+  return sum / double(m.samples.size());
+}
+
+const BenchScene& Scene(const std::string& part, int scene_seed) {
+  static std::map<std::pair<std::string, int>, std::unique_ptr<BenchScene>> cache;
+  auto& s = cache[{part, scene_seed}];
+  if (s) return *s;
+  s = std::make_unique<BenchScene>();
+  const char* env = std::getenv("BINPICK_BENCH_PARTS");
+  const int count = env ? std::atoi(env) : 30;
+  TrainConfig tc;
+  tc.threads = 2;
+  s->model = TrainFromMesh(sim::MakeBuiltinPart(part), tc, part);
+  sim::SimConfig sc;
+  sc.parts.push_back({sim::BuiltinSimPart(part), count});
+  sc.seed = std::uint64_t(scene_seed);
+  const sim::SimBin bin = sim::SimulateBin(sc);
+  const sim::CameraPreset cam = sim::FindCameraPreset("kinect-640x480");
+  std::mt19937_64 rng{std::uint64_t(scene_seed)};
+  const Pose3d T_camera_world = sim::TopDownCameraPose(cam.mounting_distance_mm, 0.0, rng);
+  sim::SceneImageConfig ic;
+  ic.threads = 2;
+  const sim::SceneImage img = sim::RenderSceneImage(bin, T_camera_world, cam.K, ic);
+  s->scene.depth = sim::ApplySensorNoise(img.depth, img.normals, cam.K, cam.noise, rng);
+  s->scene.K = cam.K;
+  const Vec3d inner = bin.bin.inner_size_mm;
+  Pose3d T_world_box = Pose3d::Identity();
+  T_world_box.translation() = Vec3d(0, 0, 3.0 + 0.5 * (inner.z() - 3.0));
+  s->roi.T_camera_box = T_camera_world * T_world_box;
+  s->roi.box_size = Vec3d(inner.x() - 2, inner.y() - 2, inner.z() - 3.0);
+  for (std::size_t i = 0; i < bin.instances.size(); ++i) {
+    s->gt.push_back(T_camera_world * bin.instances[i].T_world_object);
+    s->visib.push_back(img.gt[i].visib_fract);
+  }
+  return *s;
+}
+
+void BM_DetectBin(benchmark::State& state, const std::string& part) {
+  const int seeds = 3;
+  double recall_hit = 0, recall_total = 0, prec_hit = 0, prec_total = 0;
+  for (int seed = 1; seed <= seeds; ++seed) Scene(part, seed);  // build outside timing
+  int k = 0;
+  DetectConfig config;
+  config.threads = 2;
+  for (auto _ : state) {
+    const BenchScene& s = Scene(part, 1 + (k++ % seeds));
+    DetectResult r = Detect(s.scene, {&s.model}, config, s.roi);
+    benchmark::DoNotOptimize(r);
+  }
+  for (int seed = 1; seed <= seeds; ++seed) {
+    const BenchScene& s = Scene(part, seed);
+    const DetectResult r = Detect(s.scene, {&s.model}, config, s.roi);
+    const double thr = 0.1 * s.model.diameter;
+    for (std::size_t g = 0; g < s.gt.size(); ++g) {
+      if (s.visib[g] < 0.5) continue;
+      recall_total += 1;
+      for (const Detection& d : r.instances)
+        if (Adi(s.model, d.T_camera_object, s.gt[g]) <= thr) {
+          recall_hit += 1;
+          break;
+        }
+    }
+    for (const Detection& d : r.instances) {
+      prec_total += 1;
+      for (const Pose3d& T : s.gt)
+        if (Adi(s.model, d.T_camera_object, T) <= thr) {
+          prec_hit += 1;
+          break;
+        }
+    }
+  }
+  state.counters["recall_visib50"] = recall_total > 0 ? recall_hit / recall_total : 0;
+  state.counters["precision"] = prec_total > 0 ? prec_hit / prec_total : 0;
+  state.counters["gt_visib50"] = recall_total / seeds;
+  state.counters["detections"] = prec_total / seeds;
+}
+
+BENCHMARK_CAPTURE(BM_DetectBin, bracket, std::string("bracket"))->Unit(benchmark::kMillisecond)->Iterations(6);
+BENCHMARK_CAPTURE(BM_DetectBin, tee, std::string("tee"))->Unit(benchmark::kMillisecond)->Iterations(6);
+BENCHMARK_CAPTURE(BM_DetectBin, ring, std::string("ring"))->Unit(benchmark::kMillisecond)->Iterations(6);
+BENCHMARK_CAPTURE(BM_DetectBin, disc, std::string("disc"))->Unit(benchmark::kMillisecond)->Iterations(6);
+BENCHMARK_CAPTURE(BM_DetectBin, rod, std::string("rod"))->Unit(benchmark::kMillisecond)->Iterations(6);
+BENCHMARK_CAPTURE(BM_DetectBin, card, std::string("card"))->Unit(benchmark::kMillisecond)->Iterations(6);
+
+}  // namespace
+}  // namespace binpick
+
+BENCHMARK_MAIN();

@@ -1,0 +1,361 @@
+// `binpick detect`: every visible part in a depth image or cloud.
+//   binpick detect --model part.bpm [--model other.bpm] --depth d.png --K fx,fy,cx,cy [--depth-scale s]
+//                  [--bin bin.json] [--gray g.png] [--overlay o.png] --out result.json
+//   binpick detect --model part.bpm --cloud scene.ply|pcd --out result.json
+//   binpick detect --bop DIR [--targets test_targets_bop19.json] [--split test] --out results.csv
+// A thin adapter: files in, Detect() (detect/detect.hpp), files out.
+//
+// bin.json (all fields optional, mm):
+//   {"T_camera_box": {"R": [9 numbers, row-major], "t": [x, y, z]}, "size_mm": [x, y, z],
+//    "min_depth_mm": 400, "max_depth_mm": 900}
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <filesystem>
+#include <map>
+#include <memory>
+#include <set>
+#include <sstream>
+
+#include "cli/command.hpp"
+#include "core/error.hpp"
+#include "detect/detect.hpp"
+#include "io/atomic_file.hpp"
+#include "io/bop.hpp"
+#include "io/image_io.hpp"
+#include "io/mesh_io.hpp"
+#include "model/model_file.hpp"
+#include "model/train.hpp"
+
+namespace binpick::cli {
+namespace {
+
+namespace fs = std::filesystem;
+
+struct DetectOptions {
+  std::vector<std::string> models;
+  std::string depth, cloud, gray, K, bin, out, overlay, bop, targets, split = "test";
+  double depth_scale = 1.0;
+  double min_depth_mm = 0, max_depth_mm = 0;
+  DetectConfig config;
+};
+
+CameraIntrinsics ParseK(const std::string& s, int width, int height) {
+  std::vector<double> v;
+  std::stringstream in(s);
+  std::string item;
+  while (std::getline(in, item, ',')) {
+    try {
+      std::size_t used = 0;
+      v.push_back(std::stod(item, &used));
+      if (used != item.size()) throw std::invalid_argument(item);
+    } catch (const std::exception&) {
+      throw UsageError("--K '" + s + "': '" + item + "' is not a number");
+    }
+  }
+  if (v.size() != 4 && v.size() != 6)
+    throw UsageError("--K '" + s + "': expected fx,fy,cx,cy (pixels), optionally followed by width,height");
+  CameraIntrinsics K;
+  K.fx = v[0];
+  K.fy = v[1];
+  K.cx = v[2];
+  K.cy = v[3];
+  K.width = width;
+  K.height = height;
+  if (v.size() == 6) {
+    K.width = int(v[4]);
+    K.height = int(v[5]);
+    if (K.width != width || K.height != height) {
+      std::ostringstream os;
+      os << "the intrinsics are for a " << K.width << "x" << K.height << " image but the depth image is " << width << "x"
+         << height;
+      throw InputError("--K", os.str());
+    }
+  }
+  K.Validate("--K");
+  return K;
+}
+
+DetectRoi ReadBinJson(const std::string& path) {
+  nlohmann::json j;
+  try {
+    j = nlohmann::json::parse(io::ReadFileBytes(path));
+  } catch (const nlohmann::json::exception& e) {
+    throw InputError(path, std::string("not valid JSON: ") + e.what());
+  }
+  DetectRoi roi;
+  auto number = [&](const nlohmann::json& v, const std::string& field) {
+    if (!v.is_number()) throw InputError(path, "field '" + field + "' must be a number (mm)");
+    return v.get<double>();
+  };
+  auto numbers = [&](const std::string& field, const nlohmann::json& v, std::size_t n) {
+    if (!v.is_array() || v.size() != n)
+      throw InputError(path, "field '" + field + "' must be an array of " + std::to_string(n) + " numbers");
+    std::vector<double> out;
+    for (const auto& x : v) out.push_back(number(x, field));
+    return out;
+  };
+  if (!j.is_object()) throw InputError(path, "expected a JSON object");
+  if (j.contains("min_depth_mm")) roi.min_depth_mm = number(j["min_depth_mm"], "min_depth_mm");
+  if (j.contains("max_depth_mm")) roi.max_depth_mm = number(j["max_depth_mm"], "max_depth_mm");
+  if (j.contains("T_camera_box") != j.contains("size_mm"))
+    throw InputError(path, "a bin box needs both 'T_camera_box' and 'size_mm'");
+  if (j.contains("T_camera_box")) {
+    const auto& T = j["T_camera_box"];
+    if (!T.is_object() || !T.contains("R") || !T.contains("t"))
+      throw InputError(path, "'T_camera_box' must be {\"R\": [9 numbers, row-major], \"t\": [3 numbers, mm]}");
+    const auto R = numbers("T_camera_box.R", T["R"], 9), t = numbers("T_camera_box.t", T["t"], 3);
+    Pose3d P = Pose3d::Identity();
+    for (int r = 0; r < 3; ++r)
+      for (int c = 0; c < 3; ++c) P.linear()(r, c) = R[std::size_t(r * 3 + c)];
+    P.translation() = Vec3d(t[0], t[1], t[2]);
+    if (!IsRotation(P.linear(), 1e-3)) throw InputError(path, "'T_camera_box.R' is not a rotation matrix");
+    roi.T_camera_box = OrthonormalizePose(P);
+    const auto s = numbers("size_mm", j["size_mm"], 3);
+    roi.box_size = Vec3d(s[0], s[1], s[2]);
+    if ((roi.box_size.array() <= 0).any()) throw InputError(path, "'size_mm' must be three positive extents in mm");
+  }
+  if (roi.min_depth_mm < 0 || roi.max_depth_mm < 0) throw InputError(path, "depth limits must be >= 0 (0 = none)");
+  return roi;
+}
+
+nlohmann::json PoseJson(const Pose3d& T) {
+  std::vector<double> R, t;
+  for (int r = 0; r < 3; ++r)
+    for (int c = 0; c < 3; ++c) R.push_back(T.linear()(r, c));
+  for (int i = 0; i < 3; ++i) t.push_back(T.translation()[i]);
+  return {{"R", R}, {"t", t}};
+}
+
+nlohmann::json ResultJson(const DetectResult& r) {
+  nlohmann::json inst = nlohmann::json::array();
+  for (const Detection& d : r.instances)
+    inst.push_back({{"part", d.part},
+                    {"model_index", d.model_index},
+                    {"T_camera_object", PoseJson(d.T_camera_object)},
+                    {"score", d.score},
+                    {"visible_fraction", d.visible_fraction},
+                    {"free_space_violation", d.free_space_violation},
+                    {"vote_score", d.vote_score},
+                    {"icp_rms_mm", d.icp_rms_mm},
+                    {"icp_improved", d.icp_improved},
+                    {"inlier_count", d.inlier_count}});
+  const DetectTimings& t = r.timings;
+  return {{"instances", inst},
+          {"scene_points", r.scene_points},
+          {"warnings", r.warnings},
+          {"timings_ms",
+           {{"preprocess", t.preprocess_ms},
+            {"voting", t.voting_ms},
+            {"clustering", t.clustering_ms},
+            {"verification", t.verification_ms},
+            {"icp", t.icp_ms},
+            {"total", t.total_ms}}}};
+}
+
+// Model samples of every instance projected over the gray (or depth) image,
+// coloured from red (score 0) to green (score 1).
+void WriteOverlay(const std::string& path, const DetectScene& scene, const std::vector<const PartModel*>& models,
+                  const DetectResult& r) {
+  if (!scene.depth || !scene.K) throw UsageError("--overlay needs a depth image (not a cloud)");
+  const DepthImage& depth = *scene.depth;
+  io::RgbImage img;
+  img.width = depth.width;
+  img.height = depth.height;
+  img.data.assign(std::size_t(img.width) * img.height * 3, 0);
+  const bool gray = scene.gray && scene.gray->width == depth.width && scene.gray->height == depth.height;
+  float zmin = 1e30f, zmax = 0;
+  for (float z : depth.data)
+    if (z > 0) {
+      zmin = std::min(zmin, z);
+      zmax = std::max(zmax, z);
+    }
+  for (std::size_t i = 0; i < depth.data.size(); ++i) {
+    std::uint8_t v = 0;
+    if (gray) v = scene.gray->data[i];
+    else if (depth.data[i] > 0 && zmax > zmin) v = std::uint8_t(230 - 200 * (depth.data[i] - zmin) / (zmax - zmin));
+    img.data[i * 3] = img.data[i * 3 + 1] = img.data[i * 3 + 2] = v;
+  }
+  const CameraIntrinsics& K = *scene.K;
+  for (const Detection& d : r.instances) {
+    const PartModel& m = *models[std::size_t(d.model_index)];
+    const double s = std::clamp(d.score, 0.0, 1.0);
+    const std::uint8_t red = std::uint8_t(255 * (1 - s)), green = std::uint8_t(255 * s);
+    for (std::size_t i = 0; i < m.samples.size(); ++i) {
+      const Vec3d p = d.T_camera_object * m.samples.positions[i].cast<double>();
+      const Vec3d n = d.T_camera_object.linear() * m.samples.normals[i].cast<double>();
+      if (n.dot(p) >= 0) continue;
+      const auto uv = K.Project(p);
+      if (!uv) continue;
+      const int u = int(std::lround((*uv)[0])), v = int(std::lround((*uv)[1]));
+      for (int dv = 0; dv <= 1; ++dv)
+        for (int du = 0; du <= 1; ++du) {
+          if (u + du < 0 || v + dv < 0 || u + du >= img.width || v + dv >= img.height) continue;
+          const std::size_t k = (std::size_t(v + dv) * img.width + (u + du)) * 3;
+          img.data[k] = red;
+          img.data[k + 1] = green;
+          img.data[k + 2] = 40;
+        }
+    }
+  }
+  io::WriteRgbPng(path, img);
+}
+
+int RunSingle(const DetectOptions& o, const GlobalOptions& g) {
+  if (o.models.empty()) throw UsageError("give at least one --model part.bpm (or use --bop DIR)");
+  if (o.depth.empty() == o.cloud.empty()) throw UsageError("give exactly one of --depth d.png or --cloud scene.ply|pcd");
+  if (o.out.empty()) throw UsageError("--out result.json is required");
+  std::vector<PartModel> models;
+  for (const std::string& p : o.models) models.push_back(ReadModel(p));
+  std::vector<const PartModel*> ptrs;
+  for (const PartModel& m : models) ptrs.push_back(&m);
+  DetectScene scene;
+  if (!o.depth.empty()) {
+    if (o.K.empty()) throw UsageError("--depth needs --K fx,fy,cx,cy");
+    if (!(o.depth_scale > 0) || !std::isfinite(o.depth_scale)) throw UsageError("--depth-scale must be positive");
+    scene.depth = io::ReadDepthImage(o.depth, o.depth_scale);
+    scene.K = ParseK(o.K, scene.depth->width, scene.depth->height);
+    if (!o.gray.empty()) scene.gray = io::ReadGrayImage(o.gray);
+  } else {
+    scene.cloud = io::ReadPointCloud(o.cloud);
+  }
+  DetectRoi roi;
+  if (!o.bin.empty()) roi = ReadBinJson(o.bin);
+  if (o.min_depth_mm > 0) roi.min_depth_mm = o.min_depth_mm;
+  if (o.max_depth_mm > 0) roi.max_depth_mm = o.max_depth_mm;
+  DetectConfig config = o.config;
+  config.threads = g.threads;
+  const DetectResult r = Detect(scene, ptrs, config, roi);
+  const nlohmann::json j = ResultJson(r);
+  io::WriteFileAtomic(o.out, j.dump(2) + "\n");
+  if (!o.overlay.empty()) WriteOverlay(o.overlay, scene, ptrs, r);
+  for (const std::string& w : r.warnings) LogWarn(w);
+  if (g.json) PrintJson(j);
+  else {
+    std::ostringstream os;
+    os << "found " << r.instances.size() << " instance(s) in " << r.timings.total_ms << " ms; wrote " << o.out;
+    LogInfo(os.str());
+  }
+  return kExitOk;
+}
+
+// BOP mode: train or load each object's model (cached in <out>.models/), detect
+// in every target image, write the official results CSV.
+int RunBop(const DetectOptions& o, const GlobalOptions& g) {
+  if (o.out.empty()) throw UsageError("--out results.csv is required");
+  const io::BopDatasetIndex index = io::IndexBopDataset(o.bop, o.split);
+  const io::BopCamera cam = io::ReadBopCamera((fs::path(o.bop) / "camera.json").string());
+  // Targets: the file when given or present, else every object of every image's ground truth.
+  std::map<std::pair<int, int>, std::map<int, int>> wanted;  // (scene, im) -> obj -> inst_count
+  std::string targets = o.targets;
+  if (targets.empty() && fs::exists(fs::path(o.bop) / "test_targets_bop19.json"))
+    targets = (fs::path(o.bop) / "test_targets_bop19.json").string();
+  if (!targets.empty()) {
+    for (const io::BopTarget& t : io::ReadTargets(targets)) wanted[{t.scene_id, t.im_id}][t.obj_id] += t.inst_count;
+  } else {
+    for (const auto& [scene_id, ims] : index.images) {
+      const std::string dir = io::BopSceneDir(o.bop, index.split, scene_id);
+      const auto gt = io::ReadSceneGt((fs::path(dir) / "scene_gt.json").string());
+      for (int im : ims) {
+        auto it = gt.find(im);
+        if (it == gt.end()) continue;
+        for (const auto& inst : it->second) wanted[{scene_id, im}][inst.obj_id] += 1;
+      }
+    }
+  }
+  if (wanted.empty()) throw InputError(o.bop, "no target images (empty targets file or ground truth)");
+  std::set<int> obj_ids;
+  for (const auto& [key, objs] : wanted)
+    for (const auto& [obj, n] : objs) obj_ids.insert(obj);
+
+  const fs::path cache = fs::path(o.out).parent_path() / (fs::path(o.out).stem().string() + ".models");
+  fs::create_directories(cache);
+  std::map<int, PartModel> models;
+  for (int obj : obj_ids) {
+    char name[32];
+    std::snprintf(name, sizeof(name), "obj_%06d", obj);
+    const fs::path bpm = cache / (std::string(name) + ".bpm");
+    if (fs::exists(bpm)) {
+      try {
+        models[obj] = ReadModel(bpm.string());
+        LogInfo("loaded cached model " + bpm.string());
+        continue;
+      } catch (const InputError& e) {
+        LogWarn(std::string("retraining: ") + e.what());
+      }
+    }
+    TrainConfig tc;
+    tc.threads = g.threads;
+    ProgressBar bar(std::string("train ") + name);
+    models[obj] = TrainFromMesh(io::ReadMesh(io::BopModelPath(o.bop, obj)), tc, name, bar.AsCallback());
+    WriteModel(bpm.string(), models[obj]);
+  }
+
+  std::vector<io::BopResult> results;
+  DetectConfig config = o.config;
+  config.threads = g.threads;
+  std::map<int, std::map<int, io::BopSceneCamera>> cameras;
+  for (const auto& [key, objs] : wanted) {
+    const auto [scene_id, im_id] = key;
+    const std::string dir = io::BopSceneDir(o.bop, index.split, scene_id);
+    if (!cameras.count(scene_id))
+      cameras[scene_id] = io::ReadSceneCamera((fs::path(dir) / "scene_camera.json").string(), cam.K.width, cam.K.height);
+    const auto cit = cameras[scene_id].find(im_id);
+    if (cit == cameras[scene_id].end())
+      throw InputError(dir + "/scene_camera.json", "image " + std::to_string(im_id) + " is a target but has no camera");
+    DetectScene scene;
+    const auto t0 = std::chrono::steady_clock::now();
+    scene.depth = io::ReadDepthImage(io::BopImagePath(dir, "depth", im_id), cit->second.depth_scale);
+    scene.K = cit->second.K;
+    std::vector<const PartModel*> ptrs;
+    std::vector<int> ids;
+    for (const auto& [obj, n] : objs) {
+      ptrs.push_back(&models.at(obj));
+      ids.push_back(obj);
+    }
+    const DetectResult r = Detect(scene, ptrs, config);
+    const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    for (const Detection& d : r.instances) {
+      io::BopResult b;
+      b.scene_id = scene_id;
+      b.im_id = im_id;
+      b.obj_id = ids[std::size_t(d.model_index)];
+      b.score = d.score;
+      b.T_camera_object = d.T_camera_object;
+      b.time_s = seconds;
+      results.push_back(b);
+    }
+    LogInfo("scene " + std::to_string(scene_id) + " image " + std::to_string(im_id) + ": " +
+            std::to_string(r.instances.size()) + " instance(s), " + std::to_string(int(seconds * 1000)) + " ms");
+  }
+  io::WriteResultsCsv(o.out, results);
+  LogInfo("wrote " + std::to_string(results.size()) + " estimates to " + o.out);
+  return kExitOk;
+}
+
+const Registrar kDetect{
+    "detect", "Find every visible part in a depth image, a cloud or a BOP dataset",
+    [](CLI::App& app, const GlobalOptions& g) -> Action {
+      auto o = std::make_shared<DetectOptions>();
+      app.add_option("--model", o->models, "Trained model (.bpm from `binpick train`); repeat for several part types");
+      app.add_option("--depth", o->depth, "Depth image (16-bit PNG, or float TIFF/EXR in mm)");
+      app.add_option("--K", o->K, "Intrinsics fx,fy,cx,cy in pixels (optionally ,width,height)");
+      app.add_option("--depth-scale", o->depth_scale, "depth_mm = png value * scale")->capture_default_str();
+      app.add_option("--gray", o->gray, "Gray or colour image for --overlay");
+      app.add_option("--cloud", o->cloud, "Unorganized scene cloud (.ply or .pcd, mm) instead of --depth");
+      app.add_option("--bin", o->bin, "Bin ROI JSON (T_camera_box, size_mm, min_depth_mm, max_depth_mm)");
+      app.add_option("--min-depth-mm", o->min_depth_mm, "Depth band: nearest depth kept (0 = no limit)");
+      app.add_option("--max-depth-mm", o->max_depth_mm, "Depth band: farthest depth kept (0 = no limit)");
+      app.add_option("--min-score", o->config.min_score, "Reject instances scoring below this")->capture_default_str();
+      app.add_option("--max-instances", o->config.max_instances, "Report at most this many (0 = all)")->capture_default_str();
+      app.add_option("--reference-stride", o->config.reference_stride, "Every k-th scene point votes")->capture_default_str();
+      app.add_option("--overlay", o->overlay, "Write a PNG with the found parts drawn over the image");
+      app.add_option("--bop", o->bop, "BOP dataset root: detect in every target image");
+      app.add_option("--targets", o->targets, "BOP targets file (default: DIR/test_targets_bop19.json when present)");
+      app.add_option("--split", o->split, "BOP split")->capture_default_str();
+      app.add_option("--out", o->out, "Result JSON (or results CSV in --bop mode)");
+      return [o, &g]() -> int { return o->bop.empty() ? RunSingle(*o, g) : RunBop(*o, g); };
+    }};
+
+}  // namespace
+}  // namespace binpick::cli

@@ -1,0 +1,28 @@
+#pragma once
+// Helpers shared by the detection stages (not part of the public contract).
+#include <cstdint>
+#include <vector>
+
+#include "detect/detect.hpp"
+
+namespace binpick::detect_internal {
+
+// Mean of the model samples (object frame); the point clustering and the
+// view lookup use as the part's centre.
+Vec3f ModelCentre(const PartModel& model);
+
+// Indices of the model samples expected visible with rotation R_camera_object
+// when the camera lies in direction `to_camera` (unit, camera frame) from the
+// part: those of the trained view nearest to it (all samples when the model
+// has no views). Back-facing points are removed by the callers.
+const std::vector<std::uint32_t>& VisibleSamples(const PartModel& model, const Mat3f& R_camera_object,
+                                                 const Vec3f& to_camera, std::vector<std::uint32_t>& all_storage);
+
+// Side of the square pixel cell in which verification claims scene pixels
+// (about one sampling step at the median scene depth).
+int ClaimCellPixels(const OrganizedScene& scene, double step_mm);
+
+// Score factor in (0, 1] against flat-patch matches (see verify.cpp).
+double PlanarOnlyFactor(const std::vector<Vec3f>& expected_normals, const std::vector<Vec3f>& explained_normals);
+
+}  // namespace binpick::detect_internal

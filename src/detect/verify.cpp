@@ -1,0 +1,172 @@
+// Hypothesis verification: how well does the scene explain the model at this
+// pose? The model points expected visible (nearest trained view, front-facing,
+// inside the image) are compared with the measured depth along their pixel
+// ray: within the tolerance (and with agreeing normals) they are explained;
+// where the scene is farther, the model would block the camera's view of a
+// measured surface (a free-space violation); where it is nearer, the point is
+// occluded and neutral.
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+
+#include "detect/internal.hpp"
+
+namespace binpick {
+namespace detect_internal {
+
+Vec3f ModelCentre(const PartModel& model) {
+  Vec3f c = Vec3f::Zero();
+  if (model.samples.empty()) return c;
+  for (const Vec3f& p : model.samples.positions) c += p;
+  return c / float(model.samples.size());
+}
+
+const std::vector<std::uint32_t>& VisibleSamples(const PartModel& model, const Mat3f& R_camera_object,
+                                                 const Vec3f& to_camera, std::vector<std::uint32_t>& all_storage) {
+  const auto& views = model.views;
+  if (!views.view_dirs.empty() && views.visible.size() == views.view_dirs.size()) {
+    const Vec3f dir_obj = R_camera_object.transpose() * to_camera;
+    std::size_t best = 0;
+    float best_dot = -2;
+    for (std::size_t v = 0; v < views.view_dirs.size(); ++v) {
+      const float d = views.view_dirs[v].dot(dir_obj);
+      if (d > best_dot) {
+        best_dot = d;
+        best = v;
+      }
+    }
+    return views.visible[best];
+  }
+  if (all_storage.size() != model.samples.size()) {
+    all_storage.resize(model.samples.size());
+    std::iota(all_storage.begin(), all_storage.end(), 0u);
+  }
+  return all_storage;
+}
+
+int ClaimCellPixels(const OrganizedScene& scene, double step_mm) {
+  const double px = step_mm * scene.K.fx / std::max(scene.median_depth_mm, 1.0);
+  return std::clamp(int(std::lround(px)), 1, 16);
+}
+
+
+// A pose whose explained points all lie on one plane while the model expects
+// a good share of its visible surface off that plane is a flat-patch match
+// (a part "sunk" into a floor or wall with one face coplanar). Returns the
+// factor (0..1] applied to the score.
+double PlanarOnlyFactor(const std::vector<Vec3f>& expected_normals, const std::vector<Vec3f>& explained_normals) {
+  if (explained_normals.empty() || expected_normals.empty()) return 1.0;
+  Vec3f mean = Vec3f::Zero();
+  for (const Vec3f& n : explained_normals) mean += n;
+  if (!(mean.norm() > 1e-6f)) return 1.0;
+  mean.normalize();
+  const float c = std::cos(float(30.0 * M_PI / 180.0));
+  auto off_fraction = [&](const std::vector<Vec3f>& ns) {
+    std::size_t off = 0;
+    for (const Vec3f& n : ns) off += n.dot(mean) < c;
+    return double(off) / double(ns.size());
+  };
+  const double expected_off = off_fraction(expected_normals);
+  if (expected_off < 0.15) return 1.0;  // the visible part is itself mostly flat
+  const double ratio = off_fraction(explained_normals) / expected_off;
+  return std::clamp(ratio / 0.5, 0.0, 1.0);
+}
+
+}  // namespace detect_internal
+
+using namespace detect_internal;
+
+VerifyResult VerifyOrganized(const OrganizedScene& scene, const PartModel& model, const Pose3d& T_camera_object,
+                             const DetectConfig& config) {
+  VerifyResult r;
+  const Pose3f T = T_camera_object.cast<float>();
+  const Mat3f R = T.linear();
+  std::vector<std::uint32_t> all;
+  const Vec3f centre = ModelCentre(model);
+  const auto& visible = VisibleSamples(model, R, -(T * centre).normalized(), all);
+  const float tol = float(config.verify_tolerance_rel * model.sampling_step);
+  const float cos_normal = float(std::cos(config.verify_normal_deg * M_PI / 180.0));
+  const float cos_incidence = float(std::cos(config.verify_max_incidence_deg * M_PI / 180.0));
+  const float fx = float(scene.K.fx), fy = float(scene.K.fy), cx = float(scene.K.cx), cy = float(scene.K.cy);
+  const int W = scene.depth.width, H = scene.depth.height;
+  const int cell = ClaimCellPixels(scene, model.sampling_step);
+  const int cells_w = (W + cell - 1) / cell;
+  int violations = 0;
+  std::vector<Vec3f> expected_normals, explained_normals;
+  for (std::uint32_t i : visible) {
+    if (i >= model.samples.size()) continue;
+    const Vec3f p = T * model.samples.positions[i];
+    const Vec3f n = R * model.samples.normals[i];
+    if (!(p.z() > 0) || n.dot(p) > -cos_incidence * p.norm()) continue;  // behind, back-facing or grazing
+    const int u = int(std::lround(fx * p.x() / p.z() + cx));
+    const int v = int(std::lround(fy * p.y() / p.z() + cy));
+    if (u < 0 || v < 0 || u >= W || v >= H) continue;
+    const float zs = scene.depth.at(u, v);
+    if (!(zs > 0) || !std::isfinite(zs)) continue;  // no measurement: unknown
+    ++r.expected;
+    expected_normals.push_back(n);
+    const float dz = zs - p.z();
+    if (std::abs(dz) <= tol) {
+      const Vec3f& ns = scene.normals.at(u, v);
+      if (std::isfinite(ns.x()) && ns.dot(n) < cos_normal) continue;  // a different surface
+      ++r.explained;
+      explained_normals.push_back(n);
+      r.claimed.push_back(std::uint32_t((v / cell) * cells_w + u / cell));
+    } else if (dz > tol) {
+      ++violations;
+    }
+  }
+  if (r.expected < std::max(1, config.min_expected_points)) {
+    r.claimed.clear();
+    r.explained = 0;
+    return r;
+  }
+  r.visible_fraction = double(r.explained) / r.expected;
+  r.free_space_violation = double(violations) / r.expected;
+  r.score = std::max(0.0, r.visible_fraction - config.free_space_weight * r.free_space_violation) *
+            PlanarOnlyFactor(expected_normals, explained_normals);
+  std::sort(r.claimed.begin(), r.claimed.end());
+  r.claimed.erase(std::unique(r.claimed.begin(), r.claimed.end()), r.claimed.end());
+  return r;
+}
+
+VerifyResult VerifyCloud(const ScenePoints& scene, const SceneKdTree& tree, const PartModel& model,
+                         const Pose3d& T_camera_object, const DetectConfig& config) {
+  VerifyResult r;
+  const Pose3f T = T_camera_object.cast<float>();
+  const Mat3f R = T.linear();
+  std::vector<std::uint32_t> all;
+  const Vec3f& to_sensor = scene.towards_sensor;
+  const auto& visible = VisibleSamples(model, R, to_sensor, all);
+  const float tol = float(config.verify_tolerance_rel * model.sampling_step);
+  const float cos_normal = float(std::cos(config.verify_normal_deg * M_PI / 180.0));
+  std::vector<Vec3f> expected_normals, explained_normals;
+  for (std::uint32_t i : visible) {
+    if (i >= model.samples.size()) continue;
+    const Vec3f p = T * model.samples.positions[i];
+    const Vec3f n = R * model.samples.normals[i];
+    if (n.dot(to_sensor) <= 0) continue;  // back-facing
+    ++r.expected;
+    expected_normals.push_back(n);
+    std::uint32_t j = 0;
+    float d2 = 0;
+    if (!tree.Nearest(p, j, d2) || d2 > tol * tol) continue;
+    const Vec3f& ns = scene.normals[j];
+    if (std::isfinite(ns.x()) && std::abs(ns.dot(n)) < cos_normal) continue;
+    ++r.explained;
+    explained_normals.push_back(n);
+    r.claimed.push_back(j);
+  }
+  if (r.expected < std::max(1, config.min_expected_points)) {
+    r.claimed.clear();
+    r.explained = 0;
+    return r;
+  }
+  r.visible_fraction = double(r.explained) / r.expected;
+  r.score = r.visible_fraction * PlanarOnlyFactor(expected_normals, explained_normals);
+  std::sort(r.claimed.begin(), r.claimed.end());
+  r.claimed.erase(std::unique(r.claimed.begin(), r.claimed.end()), r.claimed.end());
+  return r;
+}
+
+}  // namespace binpick

@@ -1,0 +1,275 @@
+// PPF voting (Drost et al. 2010 §3.3) with the improvements of Hinterstoisser
+// et al. 2016 ("Going further with point pair features", §3.2-3.3) and Vidal
+// et al. 2018: scene pairs only within the model's largest feature distance
+// (uniform grid), reference-point subsampling, spreading into the nearer
+// neighbouring quantisation bin, duplicate-vote suppression with a per-key
+// bitmask over scene-alpha bins, and several peaks per reference point.
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <cstring>
+#include <limits>
+
+#include "core/parallel.hpp"
+#include "detect/detect.hpp"
+
+namespace binpick {
+namespace {
+
+constexpr float kTwoPi = float(2.0 * M_PI);
+
+// Dense uniform grid over the scene samples, CSR by cell.
+struct UniformGrid {
+  Vec3f origin = Vec3f::Zero();
+  float inv_cell = 1;
+  int nx = 0, ny = 0, nz = 0;
+  std::vector<std::uint32_t> offsets;  // nx*ny*nz + 1
+  std::vector<std::uint32_t> indices;
+
+  int CellCoord(float v, float o, int n) const { return std::clamp(int((v - o) * inv_cell), 0, n - 1); }
+};
+
+UniformGrid BuildGrid(const std::vector<Vec3f>& pts, float cell) {
+  UniformGrid g;
+  Vec3f lo = Vec3f::Constant(std::numeric_limits<float>::max()), hi = -lo;
+  for (const Vec3f& p : pts) {
+    lo = lo.cwiseMin(p);
+    hi = hi.cwiseMax(p);
+  }
+  // Keep the grid small: grow the cell if the scene is huge compared with it.
+  for (;;) {
+    const Vec3f ext = (hi - lo) / cell;
+    const double count = (double(ext.x()) + 1) * (double(ext.y()) + 1) * (double(ext.z()) + 1);
+    if (count <= 4e6) break;
+    cell *= 2;
+  }
+  g.origin = lo;
+  g.inv_cell = 1.0f / cell;
+  g.nx = int((hi.x() - lo.x()) * g.inv_cell) + 1;
+  g.ny = int((hi.y() - lo.y()) * g.inv_cell) + 1;
+  g.nz = int((hi.z() - lo.z()) * g.inv_cell) + 1;
+  const std::size_t cells = std::size_t(g.nx) * g.ny * g.nz;
+  std::vector<std::uint32_t> cell_of(pts.size());
+  g.offsets.assign(cells + 1, 0);
+  for (std::size_t i = 0; i < pts.size(); ++i) {
+    const Vec3f& p = pts[i];
+    const std::size_t c = (std::size_t(g.CellCoord(p.z(), lo.z(), g.nz)) * g.ny + g.CellCoord(p.y(), lo.y(), g.ny)) * g.nx +
+                          g.CellCoord(p.x(), lo.x(), g.nx);
+    cell_of[i] = std::uint32_t(c);
+    g.offsets[c + 1]++;
+  }
+  for (std::size_t c = 0; c < cells; ++c) g.offsets[c + 1] += g.offsets[c];
+  g.indices.resize(pts.size());
+  std::vector<std::uint32_t> fill(g.offsets.begin(), g.offsets.end() - 1);
+  for (std::size_t i = 0; i < pts.size(); ++i) g.indices[fill[cell_of[i]]++] = std::uint32_t(i);
+  return g;
+}
+
+// Quantised bins of one feature dimension: the bin and, when the value is
+// within `spread` of a boundary, the neighbour across it (Vidal 2018).
+inline int Bins(float value, float inv_step, int n, float spread, int out[2]) {
+  const float x = value * inv_step;
+  int b = int(x);
+  if (b >= n) b = n - 1;
+  if (b < 0) b = 0;
+  out[0] = b;
+  const float frac = x - float(b);
+  if (frac < spread && b > 0) {
+    out[1] = b - 1;
+    return 2;
+  }
+  if (frac > 1.0f - spread && b + 1 < n) {
+    out[1] = b + 1;
+    return 2;
+  }
+  return 1;
+}
+
+struct Peak {
+  std::uint32_t cell;
+  std::uint32_t votes;
+};
+
+
+}  // namespace
+
+std::vector<PoseHypothesis> VotePairs(const ScenePoints& scene, const PartModel& model, const DetectConfig& config) {
+  std::vector<PoseHypothesis> out;
+  const PpfTable& table = model.ppf;
+  const PpfQuantizer& q = table.quantizer;
+  const std::size_t n_model = model.samples.size();
+  if (scene.size() < 2 || n_model == 0 || table.offsets.size() != std::size_t(q.KeyCount()) + 1) return out;
+  const int n_alpha = std::clamp(config.alpha_bins, 4, 64);
+  const float max_dist = std::min(float(model.diameter), float(q.distance_bins) * q.distance_step);
+  const float max_dist2 = max_dist * max_dist;
+  const float inv_dstep = 1.0f / q.distance_step, inv_astep = 1.0f / q.angle_step;
+  const float spread = float(std::clamp(config.spread_fraction, 0.0, 0.5));
+  const float alpha_scale = float(n_alpha) / kTwoPi;
+  const std::uint32_t key_cap = std::uint32_t(std::max(1, config.max_key_entries));
+  const float planar_skip = float(config.planar_reference_fraction);
+  const float planar_rad = float(config.planar_angle_deg * M_PI / 180.0);
+  const float cos_planar = std::cos(planar_rad), sin_planar = std::sin(planar_rad);
+
+  const UniformGrid grid = BuildGrid(scene.positions, max_dist);
+
+  std::vector<std::uint32_t> refs;
+  const std::size_t stride = std::size_t(std::max(1, config.reference_stride));
+  for (std::size_t i = 0; i < scene.size(); i += stride) {
+    if (config.skip_edge_references && !scene.edge.empty() && scene.edge[i]) continue;
+    refs.push_back(std::uint32_t(i));
+  }
+  if (refs.empty()) return out;
+
+  // Alignment of every model sample (T_model_align of Drost §3.3).
+  std::vector<Pose3f> T_model_align(n_model);
+  for (std::size_t m = 0; m < n_model; ++m)
+    T_model_align[m] = AlignToXAxis(model.samples.positions[m], model.samples.normals[m]);
+
+  const std::size_t chunk = std::max<std::size_t>(4, (refs.size() + 63) / 64);
+  const std::size_t num_chunks = (refs.size() + chunk - 1) / chunk;
+  std::vector<std::vector<PoseHypothesis>> per_chunk(num_chunks);
+  const int peaks_wanted = std::max(1, config.peaks_per_reference);
+  const float peak_ratio = float(std::clamp(config.peak_ratio, 0.0, 1.0));
+
+  ParallelForChunks(refs.size(), chunk, config.threads, [&](std::size_t c, std::size_t b, std::size_t e) {
+    std::vector<std::uint32_t> acc(n_model * std::size_t(n_alpha), 0);
+    std::vector<std::uint64_t> seen;  // per key: bitmask over scene alpha bins
+    std::vector<std::uint32_t> touched;
+    if (config.suppress_duplicate_votes) seen.assign(q.KeyCount(), 0);
+    std::vector<Peak> peaks;
+    std::vector<PoseHypothesis>& hyps = per_chunk[c];
+    for (std::size_t ri = b; ri < e; ++ri) {
+      const std::uint32_t r = refs[ri];
+      const Vec3f& pr = scene.positions[r];
+      const Vec3f& nr = scene.normals[r];
+      const Pose3f T_scene_align = AlignToXAxis(pr, nr);
+      const Mat3f Rs = T_scene_align.linear();
+      std::fill(acc.begin(), acc.end(), 0u);
+      const int cx = grid.CellCoord(pr.x(), grid.origin.x(), grid.nx);
+      const int cy = grid.CellCoord(pr.y(), grid.origin.y(), grid.ny);
+      const int cz = grid.CellCoord(pr.z(), grid.origin.z(), grid.nz);
+      // A reference point whose whole neighbourhood is one flat patch (a bin
+      // floor, a wall) cannot localise anything: skip it.
+      if (planar_skip < 1.0f) {
+        std::uint32_t total = 0, planar = 0;
+        for (int z = std::max(0, cz - 1); z <= std::min(grid.nz - 1, cz + 1); ++z)
+          for (int y = std::max(0, cy - 1); y <= std::min(grid.ny - 1, cy + 1); ++y) {
+            const std::size_t row = (std::size_t(z) * grid.ny + y) * grid.nx;
+            const std::size_t c0 = row + std::size_t(std::max(0, cx - 1));
+            const std::size_t c1 = row + std::size_t(std::min(grid.nx - 1, cx + 1));
+            for (std::uint32_t k = grid.offsets[c0]; k < grid.offsets[c1 + 1]; ++k) {
+              const std::uint32_t i = grid.indices[k];
+              const Vec3f d = scene.positions[i] - pr;
+              const float dist2 = d.squaredNorm();
+              if (dist2 > max_dist2 || dist2 <= 0) continue;
+              ++total;
+              const float dot_n = nr.dot(scene.normals[i]);
+              const float off_plane = std::abs(nr.dot(d)) / std::sqrt(dist2);
+              if (dot_n > cos_planar && off_plane < sin_planar) ++planar;
+            }
+          }
+        if (total == 0 || float(planar) >= planar_skip * float(total)) continue;
+      }
+      std::uint32_t pair_count = 0;
+      for (int z = std::max(0, cz - 1); z <= std::min(grid.nz - 1, cz + 1); ++z)
+        for (int y = std::max(0, cy - 1); y <= std::min(grid.ny - 1, cy + 1); ++y) {
+          const std::size_t row = (std::size_t(z) * grid.ny + y) * grid.nx;
+          const std::size_t c0 = row + std::size_t(std::max(0, cx - 1));
+          const std::size_t c1 = row + std::size_t(std::min(grid.nx - 1, cx + 1));
+          for (std::uint32_t k = grid.offsets[c0]; k < grid.offsets[c1 + 1]; ++k) {
+            const std::uint32_t i = grid.indices[k];
+            if (i == r) continue;
+            const Vec3f d = scene.positions[i] - pr;
+            const float dist2 = d.squaredNorm();
+            if (dist2 > max_dist2 || dist2 <= 0) continue;
+            ++pair_count;
+            const Vec3f& ni = scene.normals[i];
+            const float dist = std::sqrt(dist2);
+            const Vec3f dn = d / dist;
+            const float f1 = std::atan2(nr.cross(dn).norm(), nr.dot(dn));
+            const float f2 = std::atan2(ni.cross(dn).norm(), ni.dot(dn));
+            const float f3 = std::atan2(nr.cross(ni).norm(), nr.dot(ni));
+            const Vec3f qa = Rs * d;
+            const float alpha_scene = std::atan2(qa.z(), qa.y());
+            int bd[2], b1[2], b2[2], b3[2];
+            const int nd = Bins(dist, inv_dstep, q.distance_bins, spread, bd);
+            const int n1 = Bins(f1, inv_astep, q.angle_bins, spread, b1);
+            const int n2 = Bins(f2, inv_astep, q.angle_bins, spread, b2);
+            const int n3 = Bins(f3, inv_astep, q.angle_bins, spread, b3);
+            int scene_alpha_bin = int((alpha_scene + float(M_PI)) * alpha_scale);
+            scene_alpha_bin = std::clamp(scene_alpha_bin, 0, n_alpha - 1);
+            const std::uint64_t bit = std::uint64_t(1) << scene_alpha_bin;
+            for (int id = 0; id < nd; ++id)
+              for (int i1 = 0; i1 < n1; ++i1)
+                for (int i2 = 0; i2 < n2; ++i2)
+                  for (int i3 = 0; i3 < n3; ++i3) {
+                    const std::uint32_t key = q.Key(bd[id], b1[i1], b2[i2], b3[i3]);
+                    const std::uint32_t e0 = table.offsets[key], e1 = table.offsets[key + 1];
+                    if (e0 == e1) continue;
+                    if (!seen.empty()) {
+                      std::uint64_t& s = seen[key];
+                      if (s & bit) continue;
+                      if (s == 0) touched.push_back(key);
+                      s |= bit;
+                    }
+                    // Keys with very many entries (flat patches) are sampled:
+                    // every s-th entry votes with weight s, the phase moving
+                    // with the pair so that all entries get their turn.
+                    const std::uint32_t n_entries = e1 - e0;
+                    const std::uint32_t s = n_entries > key_cap ? (n_entries + key_cap - 1) / key_cap : 1;
+                    for (std::uint32_t t = e0 + (s > 1 ? pair_count % s : 0); t < e1; t += s) {
+                      const PpfEntry& en = table.entries[t];
+                      // Rotation about x from the model's aligned frame to the scene's.
+                      const float a = (alpha_scene - en.alpha_model) * alpha_scale;
+                      int ab = int(std::floor(a)) + n_alpha / 2;
+                      ab = ((ab % n_alpha) + n_alpha) % n_alpha;
+                      acc[std::size_t(en.model_point) * n_alpha + ab] += s;
+                    }
+                  }
+          }
+        }
+      for (std::uint32_t key : touched) seen[key] = 0;
+      touched.clear();
+
+      // Peaks: local maxima along alpha with at least peak_ratio of the best.
+      std::uint32_t best = 0;
+      for (std::uint32_t v : acc) best = std::max(best, v);
+      if (best < 3) continue;
+      const std::uint32_t thr = std::max<std::uint32_t>(3, std::uint32_t(std::ceil(peak_ratio * float(best))));
+      peaks.clear();
+      for (std::size_t m = 0; m < n_model; ++m) {
+        const std::uint32_t* row = &acc[m * n_alpha];
+        for (int a = 0; a < n_alpha; ++a) {
+          const std::uint32_t v = row[a];
+          if (v < thr) continue;
+          const std::uint32_t left = row[(a + n_alpha - 1) % n_alpha], right = row[(a + 1) % n_alpha];
+          if (v < left || v <= right) continue;
+          peaks.push_back({std::uint32_t(m * n_alpha + a), v});
+        }
+      }
+      const std::size_t keep = std::min<std::size_t>(peaks.size(), std::size_t(peaks_wanted));
+      std::partial_sort(peaks.begin(), peaks.begin() + keep, peaks.end(), [](const Peak& x, const Peak& y) {
+        return x.votes != y.votes ? x.votes > y.votes : x.cell < y.cell;
+      });
+      const Pose3f T_align_scene = T_scene_align.inverse();
+      for (std::size_t k = 0; k < keep; ++k) {
+        const std::uint32_t m = peaks[k].cell / n_alpha;
+        const int a = int(peaks[k].cell % n_alpha);
+        const float alpha = (float(a - n_alpha / 2) + 0.5f) / alpha_scale;
+        PoseHypothesis h;
+        // Drost §3.3: s_i = T_s^-1 Rx(alpha) T_m m_i.
+        h.T_camera_object = T_align_scene * Eigen::AngleAxisf(alpha, Vec3f::UnitX()) * T_model_align[m];
+        h.votes = float(peaks[k].votes);
+        h.reference = r;
+        hyps.push_back(h);
+      }
+    }
+  });
+  std::size_t total = 0;
+  for (const auto& v : per_chunk) total += v.size();
+  out.reserve(total);
+  for (const auto& v : per_chunk) out.insert(out.end(), v.begin(), v.end());
+  return out;
+}
+
+}  // namespace binpick

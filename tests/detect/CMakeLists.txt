@@ -1,0 +1,2 @@
+binpick_add_test(test_detect_preprocess SOURCES test_detect_preprocess.cpp LIBS binpick::detect binpick::sim)
+binpick_add_test(test_detect_stages SOURCES test_detect_stages.cpp LIBS binpick::detect binpick::model binpick::sim)

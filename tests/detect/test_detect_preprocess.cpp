@@ -1,0 +1,216 @@
+// Preprocessing oracles: ROI masks against brute force, organized normals on
+// planes of known orientation, voxel subsampling against a brute-force voxel
+// grouping, and the input checks.
+#include <gtest/gtest.h>
+
+#include <map>
+#include <random>
+#include <tuple>
+
+#include "core/error.hpp"
+#include "detect/detect.hpp"
+#include "detect_test_util.hpp"
+#include "sim/mesh_builders.hpp"
+
+namespace binpick {
+namespace {
+
+using test::MakePose;
+using test::TestCamera;
+
+TEST(DetectPreprocess, OrganizedNormalsOfATiltedPlaneMatchTheAnalyticNormal) {
+  const CameraIntrinsics K = TestCamera();
+  const TriangleMesh slab = sim::MakeBox(Vec3f(600, 600, 10));
+  const Pose3d T = MakePose(0.5, -0.3, 0.2, Vec3d(0, 0, 500));
+  const DepthImage depth = test::RenderTestDepth({{&slab, T}}, K);
+  const PointCloud cloud = BackProject(depth, K);
+  Image<Vec3f> points(K.width, K.height, Vec3f::Zero());
+  points.data = cloud.positions;
+  Mask roi(K.width, K.height, 0);
+  for (std::size_t i = 0; i < depth.data.size(); ++i) roi.data[i] = depth.data[i] > 0 ? 255 : 0;
+  Image<Vec3f> normals;
+  Mask edge;
+  EstimateOrganizedNormals(points, roi, K, 3.0, 3.0, normals, edge);
+  // The visible face is the +z face of the slab (facing the camera).
+  Vec3f expected = (T.linear() * Vec3d::UnitZ()).cast<float>();
+  if (expected.z() > 0) expected = -expected;
+  int checked = 0;
+  for (int v = 10; v < K.height - 10; ++v)
+    for (int u = 10; u < K.width - 10; ++u) {
+      if (!roi.at(u, v)) continue;
+      bool near_border = false;  // the slab's silhouette is a real discontinuity
+      for (int dv = -8; dv <= 8; ++dv)
+        for (int du = -8; du <= 8; ++du) near_border |= !(depth.at(u + du, v + dv) > 0);
+      if (near_border) continue;
+      const Vec3f& n = normals.at(u, v);
+      ASSERT_TRUE(std::isfinite(n.x())) << u << "," << v;
+      EXPECT_GT(n.dot(expected), std::cos(1.0 * M_PI / 180)) << u << "," << v;
+      EXPECT_EQ(edge.at(u, v), 0) << u << "," << v;
+      ++checked;
+    }
+  EXPECT_GT(checked, 10000);
+}
+
+TEST(DetectPreprocess, DepthJumpsAreFlaggedAsEdges) {
+  const CameraIntrinsics K = TestCamera();
+  const TriangleMesh back = sim::MakeBox(Vec3f(800, 800, 10));
+  const TriangleMesh front = sim::MakeBox(Vec3f(60, 60, 60));
+  const Pose3d T_back = MakePose(0, 0, 0, Vec3d(0, 0, 700));
+  const Pose3d T_front = MakePose(0, 0, 0, Vec3d(0, 0, 500));
+  const DepthImage depth = test::RenderTestDepth({{&back, T_back}, {&front, T_front}}, K);
+  const PointCloud cloud = BackProject(depth, K);
+  Image<Vec3f> points(K.width, K.height, Vec3f::Zero());
+  points.data = cloud.positions;
+  Mask roi(K.width, K.height, 255);
+  Image<Vec3f> normals;
+  Mask edge;
+  EstimateOrganizedNormals(points, roi, K, 3.0, 3.0, normals, edge);
+  // A jump to a 4-neighbour 1 px away makes an edge (the normal radius is at
+  // least 1 px); a pixel with no jump within 5 px along the axes is not one.
+  auto jump_within = [&](int u, int v, int reach) {
+    for (int d = 1; d <= reach; ++d)
+      for (auto [du, dv] : {std::pair{d, 0}, std::pair{-d, 0}, std::pair{0, d}, std::pair{0, -d}})
+        if (std::abs(depth.at(u + du, v + dv) - depth.at(u, v)) > 50) return true;
+    return false;
+  };
+  int edges_found = 0;
+  for (int v = 5; v < K.height - 5; ++v)
+    for (int u = 5; u < K.width - 5; ++u) {
+      if (jump_within(u, v, 1)) {
+        EXPECT_EQ(edge.at(u, v), 255) << u << "," << v;
+        ++edges_found;
+      } else if (!jump_within(u, v, 5)) {
+        EXPECT_EQ(edge.at(u, v), 0) << u << "," << v;
+      }
+    }
+  EXPECT_GT(edges_found, 100);
+}
+
+TEST(DetectPreprocess, VoxelSubsampleMatchesBruteForceGrouping) {
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<float> U(-50, 50);
+  std::vector<Vec3f> pts, nrm;
+  for (int i = 0; i < 5000; ++i) {
+    pts.emplace_back(U(rng), U(rng), U(rng) + 300);
+    nrm.push_back(Vec3f(0, 0, -1));
+  }
+  const double voxel = 8.0;  // a power of two: the reciprocal is exact, so boundaries agree
+  const ScenePoints s = VoxelSubsample(pts, nrm, {}, voxel, 30);
+  std::map<std::tuple<int, int, int>, std::pair<Vec3d, int>> groups;
+  for (const Vec3f& p : pts) {
+    const auto key = std::make_tuple(int(std::floor(p.x() / voxel)), int(std::floor(p.y() / voxel)),
+                                     int(std::floor(p.z() / voxel)));
+    auto it = groups.find(key);
+    if (it == groups.end()) it = groups.emplace(key, std::make_pair(Vec3d::Zero().eval(), 0)).first;
+    auto& g = it->second;
+    g.first += p.cast<double>();
+    g.second += 1;
+  }
+  ASSERT_EQ(s.size(), groups.size());
+  for (std::size_t i = 0; i < s.size(); ++i) {
+    const Vec3f& p = s.positions[i];
+    // The mean lies inside its own voxel: find it and compare.
+    bool found = false;
+    for (int dx = -1; dx <= 1 && !found; ++dx)
+      for (int dy = -1; dy <= 1 && !found; ++dy)
+        for (int dz = -1; dz <= 1 && !found; ++dz) {
+          auto it = groups.find({int(std::floor(p.x() / voxel)) + dx, int(std::floor(p.y() / voxel)) + dy,
+                                 int(std::floor(p.z() / voxel)) + dz});
+          if (it == groups.end()) continue;
+          const Vec3d mean = it->second.first / it->second.second;
+          if ((mean - p.cast<double>()).norm() < 1e-3) found = true;
+        }
+    EXPECT_TRUE(found) << i;
+    EXPECT_NEAR(s.normals[i].z(), -1.0f, 1e-6f);
+  }
+}
+
+TEST(DetectPreprocess, VoxelSubsampleKeepsDifferentlyOrientedSurfacesApart) {
+  // Two points in one voxel on the two sides of a thin wall (Vidal 2018).
+  const std::vector<Vec3f> pts{{0.1f, 0.1f, 0.1f}, {0.2f, 0.1f, 0.1f}, {0.3f, 0.2f, 0.1f}};
+  const std::vector<Vec3f> nrm{{1, 0, 0}, {-1, 0, 0}, {0.99f, 0.141f, 0}};
+  const ScenePoints s = VoxelSubsample(pts, nrm, {1, 0, 1}, 5.0, 30.0);
+  ASSERT_EQ(s.size(), 2u);
+  EXPECT_NEAR(s.positions[0].x(), 0.2f, 1e-6f);  // points 0 and 2
+  EXPECT_NEAR(s.positions[1].x(), 0.2f, 1e-6f);  // point 1
+  EXPECT_EQ(s.edge[0], 1);
+  EXPECT_EQ(s.edge[1], 0);
+  EXPECT_GT(s.normals[0].x(), 0.99f);
+  EXPECT_LT(s.normals[1].x(), -0.99f);
+}
+
+TEST(DetectPreprocess, RoiBoxAndDepthBandMatchBruteForce) {
+  const CameraIntrinsics K = TestCamera(64, 48, 60);
+  DepthImage depth(64, 48, 0.0f);
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<float> Z(300, 900);
+  for (float& z : depth.data) z = (rng() % 10 == 0) ? 0.0f : Z(rng);
+  DetectRoi roi;
+  roi.min_depth_mm = 400;
+  roi.max_depth_mm = 800;
+  roi.T_camera_box = MakePose(0.2, 0.1, 0.3, Vec3d(20, -10, 600));
+  roi.box_size = Vec3d(300, 200, 250);
+  const Mask m = SelectRoi(depth, K, roi);
+  int inside = 0;
+  for (int v = 0; v < 48; ++v)
+    for (int u = 0; u < 64; ++u) {
+      const float z = depth.at(u, v);
+      bool in = z > 0 && z >= 400 && z <= 800;
+      if (in) {
+        const Vec3d p = roi.T_camera_box->inverse() * K.Unproject(u, v, z).cast<double>();
+        in = std::abs(p.x()) <= 150 && std::abs(p.y()) <= 100 && std::abs(p.z()) <= 125;
+      }
+      EXPECT_EQ(m.at(u, v) != 0, in) << u << "," << v;
+      inside += in;
+    }
+  EXPECT_GT(inside, 50);
+  EXPECT_LT(inside, 48 * 64 / 2);
+}
+
+TEST(DetectPreprocess, BadInputIsAnInputError) {
+  const CameraIntrinsics K = TestCamera(64, 48, 60);
+  DetectScene scene;
+  scene.depth = DepthImage(64, 48, 500.0f);
+  scene.K = TestCamera(640, 480, 600);  // does not match the image
+  DetectConfig config;
+  EXPECT_THROW(PrepareScene(scene, {}, 2.0, config), InputError);
+  scene.K = K;
+  DetectRoi band;
+  band.min_depth_mm = 600;
+  band.max_depth_mm = 700;  // no depth in the band
+  EXPECT_THROW(PrepareScene(scene, band, 2.0, config), InputError);
+  DetectRoi bad;
+  bad.min_depth_mm = 800;
+  bad.max_depth_mm = 700;
+  EXPECT_THROW(PrepareScene(scene, bad, 2.0, config), InputError);
+  EXPECT_THROW(PrepareScene(DetectScene{}, {}, 2.0, config), InputError);
+  const PreparedScene ok = PrepareScene(scene, {}, 2.0, config);
+  EXPECT_TRUE(ok.organized.has_value());
+  EXPECT_GT(ok.samples.size(), 0u);
+}
+
+TEST(DetectPreprocess, SuppressOverlapsKeepsTheExactNonConflictingSet) {
+  DetectConfig config;
+  config.max_overlap = 0.3;
+  auto cand = [](double score, std::vector<std::uint32_t> claimed) {
+    Candidate c;
+    c.detection.score = score;
+    c.claimed = std::move(claimed);
+    return c;
+  };
+  std::vector<Candidate> c;
+  c.push_back(cand(0.9, {0, 1, 2, 3, 4, 5, 6, 7, 8, 9}));
+  c.push_back(cand(0.8, {5, 6, 7, 8, 9, 10, 11, 12, 13, 14}));  // 50 % overlap: dropped
+  c.push_back(cand(0.7, {9, 20, 21, 22, 23, 24, 25, 26, 27, 28}));  // 10 %: kept, claims 9 new
+  c.push_back(cand(0.95, {40, 41}));
+  c.push_back(cand(0.5, {}));  // explains nothing: dropped
+  const std::vector<Detection> kept = SuppressOverlaps(c, config);
+  ASSERT_EQ(kept.size(), 3u);
+  EXPECT_DOUBLE_EQ(kept[0].score, 0.95);
+  EXPECT_DOUBLE_EQ(kept[1].score, 0.9);
+  EXPECT_DOUBLE_EQ(kept[2].score, 0.7);
+  EXPECT_EQ(kept[2].inlier_count, 9);
+}
+
+}  // namespace
+}  // namespace binpick

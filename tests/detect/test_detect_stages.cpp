@@ -1,0 +1,291 @@
+// Stage oracles with a trained model: voting on the model's own samples,
+// clustering of hand-made hypotheses, verification at true and displaced
+// poses, ICP convergence, and the whole pipeline on rendered scenes with
+// known poses (accuracy, thread-count independence, negatives, bad input).
+#include <gtest/gtest.h>
+
+#include <memory>
+#include <set>
+
+#include "core/error.hpp"
+#include "detect/detect.hpp"
+#include "detect_test_util.hpp"
+#include "model/train.hpp"
+#include "sim/mesh_builders.hpp"
+#include "sim/parts.hpp"
+
+namespace binpick {
+namespace {
+
+using test::MakePose;
+using test::TestCamera;
+
+DetectRoi AboveFloor() {
+  DetectRoi roi;
+  roi.max_depth_mm = 555;
+  return roi;
+}
+
+const PartModel& Model(const std::string& name) {
+  static std::map<std::string, std::unique_ptr<PartModel>> cache;
+  auto& m = cache[name];
+  if (!m) {
+    TrainConfig tc;
+    tc.threads = 2;
+    m = std::make_unique<PartModel>(TrainFromMesh(sim::MakeBuiltinPart(name), tc, name));
+  }
+  return *m;
+}
+
+// The parts in front of a floor at z = 560 mm (like a bin floor): a model
+// hanging over a part's outline then has the floor behind it, a free-space
+// violation.
+const TriangleMesh& Floor() {
+  static const TriangleMesh floor = sim::MakeBox(Vec3f(1200, 1200, 10));
+  return floor;
+}
+DetectScene DepthScene(const std::vector<RenderInstance>& parts, const CameraIntrinsics& K, double sigma) {
+  std::vector<RenderInstance> inst = parts;
+  inst.push_back({&Floor(), MakePose(0, 0, 0, Vec3d(0, 0, 565))});
+  DetectScene s;
+  s.depth = test::RenderTestDepth(inst, K, sigma);
+  s.K = K;
+  return s;
+}
+
+TEST(DetectStages, VotingOnTheModelsOwnSurfaceFindsThePose) {
+  const PartModel& model = Model("bracket");
+  const Pose3d T = MakePose(0.3, -0.5, 1.1, Vec3d(10, -20, 400));
+  ScenePoints scene;
+  for (std::size_t i = 0; i < model.samples.size(); ++i) {
+    scene.positions.push_back(T.cast<float>() * model.samples.positions[i]);
+    scene.normals.push_back(T.linear().cast<float>() * model.samples.normals[i]);
+    scene.edge.push_back(0);
+  }
+  DetectConfig config;
+  config.reference_stride = 2;
+  const auto hyps = VotePairs(scene, model, config);
+  ASSERT_FALSE(hyps.empty());
+  const auto clusters = ClusterPoses(hyps, model, config);
+  ASSERT_FALSE(clusters.empty());
+  const test::PoseError e = test::ComputePoseError(model, clusters[0].T_camera_object, T);
+  EXPECT_LT(e.translation_mm, 0.1 * model.diameter);
+  EXPECT_LT(e.rotation_deg, 15.0);
+}
+
+TEST(DetectStages, ClusteringMergesSymmetricHypothesesAndSumsVotes) {
+  PartModel model;
+  model.diameter = 100;
+  model.samples.positions = {Vec3f(-10, 0, 0), Vec3f(10, 0, 0)};
+  model.samples.normals = {Vec3f(0, 0, 1), Vec3f(0, 0, 1)};
+  Pose3d S = Pose3d::Identity();
+  S.linear() = Eigen::AngleAxisd(M_PI, Vec3d::UnitZ()).toRotationMatrix();
+  model.symmetries.discrete.push_back(S);
+  const Pose3d T1 = MakePose(0.2, 0.1, 0.4, Vec3d(0, 0, 500));
+  auto hyp = [](const Pose3d& T, float votes, std::uint32_t ref) {
+    PoseHypothesis h;
+    h.T_camera_object = T.cast<float>();
+    h.votes = votes;
+    h.reference = ref;
+    return h;
+  };
+  const Pose3d small = MakePose(0.05, 0, 0, Vec3d(2, 0, 0));
+  std::vector<PoseHypothesis> hyps{hyp(T1, 5, 0), hyp(T1 * S * small, 3, 1),
+                                   hyp(MakePose(0.2, 0.1, 0.4, Vec3d(50, 0, 500)), 4, 2),
+                                   hyp(T1 * MakePose(0, 1.0, 0, Vec3d::Zero()), 1, 3)};
+  DetectConfig config;
+  const auto clusters = ClusterPoses(hyps, model, config);
+  ASSERT_EQ(clusters.size(), 3u);
+  EXPECT_DOUBLE_EQ(clusters[0].votes, 8);
+  EXPECT_EQ(clusters[0].members, 2);
+  EXPECT_DOUBLE_EQ(clusters[1].votes, 4);
+  EXPECT_DOUBLE_EQ(clusters[2].votes, 1);
+  // The mean lies between T1 and the symmetry-aligned member, weighted 5:3.
+  const Vec3d t_expected = (5 * T1.translation() + 3 * (T1 * S * small * S.inverse()).translation()) / 8;
+  EXPECT_LT((clusters[0].T_camera_object.translation() - t_expected).norm(), 1e-3);
+  EXPECT_LT(RotationAngle(clusters[0].T_camera_object.linear(), T1.linear()), 0.05);
+}
+
+TEST(DetectStages, VerificationScoresTrueDisplacedAndFloatingPoses) {
+  const PartModel& model = Model("bracket");
+  const CameraIntrinsics K = TestCamera();
+  const TriangleMesh mesh = sim::MakeBuiltinPart("bracket");
+  const Pose3d T = MakePose(2.5, 0.3, 0.7, Vec3d(0, 0, 450));
+  const DetectScene scene = DepthScene({{&mesh, T}}, K, 0);
+  DetectConfig config;
+  const PreparedScene prep = PrepareScene(scene, {}, model.sampling_step, config);
+  const VerifyResult good = VerifyOrganized(*prep.organized, model, T, config);
+  // Not 1 and 0: samples at the rims of the 7 mm holes project into the holes.
+  EXPECT_GT(good.visible_fraction, 0.8);
+  EXPECT_LT(good.free_space_violation, 0.08);
+  EXPECT_GT(good.score, 0.7);
+  // 30 mm towards the camera: the model would hide the measured surface.
+  Pose3d T_front = T;
+  T_front.translation() *= (450.0 - 30) / 450.0;
+  const VerifyResult front = VerifyOrganized(*prep.organized, model, T_front, config);
+  EXPECT_GT(front.free_space_violation, 0.8);
+  EXPECT_LT(front.score, 0.05);
+  // 30 mm behind the surface: occluded, neither explained nor violating.
+  Pose3d T_back = T;
+  T_back.translation() *= (450.0 + 30) / 450.0;
+  const VerifyResult back = VerifyOrganized(*prep.organized, model, T_back, config);
+  EXPECT_LT(back.visible_fraction, 0.1);
+  EXPECT_LT(back.free_space_violation, 0.1);
+  EXPECT_LT(back.score, config.min_score);
+}
+
+TEST(DetectStages, IcpConvergesFromAPerturbedPose) {
+  const PartModel& model = Model("bracket");
+  const CameraIntrinsics K = TestCamera();
+  const TriangleMesh mesh = sim::MakeBuiltinPart("bracket");
+  const Pose3d T = MakePose(2.5, 0.3, 0.7, Vec3d(5, 10, 450));
+  const DetectScene scene = DepthScene({{&mesh, T}}, K, 0.3);
+  DetectConfig config;
+  const PreparedScene prep = PrepareScene(scene, {}, model.sampling_step, config);
+  const Pose3d T0 = T * MakePose(0.06, -0.05, 0.04, Vec3d(2.0, -1.5, 1.5));
+  const IcpResult r = RefineIcpOrganized(*prep.organized, model, T0, config);
+  const test::PoseError e = test::ComputePoseError(model, r.T_camera_object, T);
+  EXPECT_LT(e.translation_mm, 0.6);
+  EXPECT_LT(e.rotation_deg, 1.0);
+  EXPECT_GT(r.inliers, 50);
+  EXPECT_LT(r.rms_mm, 1.0);
+}
+
+std::vector<Pose3d> ThreeBracketPoses() {
+  return {MakePose(2.6, 0.2, 0.3, Vec3d(-70, -30, 480)), MakePose(0.4, 2.9, -1.0, Vec3d(60, -35, 500)),
+          MakePose(-0.7, 0.3, 2.2, Vec3d(0, 55, 470))};
+}
+
+DetectScene ThreeBracketScene(const CameraIntrinsics& K, const TriangleMesh& mesh) {
+  std::vector<RenderInstance> inst;
+  for (const Pose3d& T : ThreeBracketPoses()) inst.push_back({&mesh, T});
+  return DepthScene(inst, K, 0.5);
+}
+
+TEST(DetectPipeline, FindsEveryInstanceWithinAFewMillimetresAndDegrees) {
+  const PartModel& model = Model("bracket");
+  const CameraIntrinsics K = TestCamera();
+  const TriangleMesh mesh = sim::MakeBuiltinPart("bracket");
+  const DetectScene scene = ThreeBracketScene(K, mesh);
+  DetectConfig config;
+  config.threads = 2;
+  const DetectResult r = Detect(scene, {&model}, config, AboveFloor());
+  ASSERT_EQ(r.instances.size(), 3u);
+  for (const Pose3d& T : ThreeBracketPoses()) {
+    double best_t = 1e9, best_r = 1e9;
+    for (const Detection& d : r.instances) {
+      const test::PoseError e = test::ComputePoseError(model, d.T_camera_object, T);
+      if (e.translation_mm < best_t) {
+        best_t = e.translation_mm;
+        best_r = e.rotation_deg;
+      }
+    }
+    EXPECT_LT(best_t, 2.0);
+    EXPECT_LT(best_r, 2.0);
+  }
+  for (const Detection& d : r.instances) {
+    EXPECT_GE(d.score, config.min_score);
+    EXPECT_EQ(d.part, "bracket");
+    EXPECT_GE(d.icp_rms_mm, 0);
+  }
+}
+
+TEST(DetectPipeline, ResultsDoNotDependOnTheThreadCount) {
+  const PartModel& model = Model("bracket");
+  const CameraIntrinsics K = TestCamera();
+  const TriangleMesh mesh = sim::MakeBuiltinPart("bracket");
+  const DetectScene scene = ThreeBracketScene(K, mesh);
+  DetectConfig c1, c2;
+  c1.threads = 1;
+  c2.threads = 2;
+  const DetectResult r1 = Detect(scene, {&model}, c1, AboveFloor());
+  const DetectResult r2 = Detect(scene, {&model}, c2, AboveFloor());
+  ASSERT_EQ(r1.instances.size(), r2.instances.size());
+  ASSERT_FALSE(r1.instances.empty());
+  for (std::size_t i = 0; i < r1.instances.size(); ++i) {
+    EXPECT_TRUE(r1.instances[i].T_camera_object.matrix() == r2.instances[i].T_camera_object.matrix()) << i;
+    EXPECT_EQ(r1.instances[i].score, r2.instances[i].score);
+    EXPECT_EQ(r1.instances[i].vote_score, r2.instances[i].vote_score);
+  }
+}
+
+TEST(DetectPipeline, ASceneWithoutThePartGivesNoDetections) {
+  const PartModel& model = Model("bracket");
+  const CameraIntrinsics K = TestCamera();
+  const TriangleMesh other = sim::MakeBuiltinPart("tee");
+  const DetectScene scene = DepthScene({{&other, MakePose(0.3, 0.2, 0.1, Vec3d(-40, 0, 450))},
+                                        {&other, MakePose(1.5, 0.2, 0.9, Vec3d(50, 10, 470))}},
+                                       K, 0.5);
+  const DetectResult r = Detect(scene, {&model}, DetectConfig{}, AboveFloor());
+  EXPECT_TRUE(r.instances.empty()) << r.instances.size() << " found, best score "
+                                   << (r.instances.empty() ? 0.0 : r.instances[0].score);
+}
+
+TEST(DetectPipeline, TwoModelsInOneCallEachFindTheirOwnPart) {
+  const PartModel& bracket = Model("bracket");
+  const PartModel& tee = Model("tee");
+  const CameraIntrinsics K = TestCamera();
+  const TriangleMesh mb = sim::MakeBuiltinPart("bracket"), mt = sim::MakeBuiltinPart("tee");
+  const Pose3d Tb = MakePose(2.6, 0.2, 0.3, Vec3d(-60, 0, 480)), Tt = MakePose(0.3, 0.2, 0.1, Vec3d(50, 0, 450));
+  const DetectScene scene = DepthScene({{&mb, Tb}, {&mt, Tt}}, K, 0.5);
+  const DetectResult r = Detect(scene, {&bracket, &tee}, DetectConfig{}, AboveFloor());
+  ASSERT_EQ(r.instances.size(), 2u);
+  for (const Detection& d : r.instances) {
+    const PartModel& m = d.model_index == 0 ? bracket : tee;
+    // ADI (BOP's metric for near-symmetric parts such as the tee): well under 0.1 d.
+    const double adi = test::Adi(m, d.T_camera_object, d.model_index == 0 ? Tb : Tt);
+    EXPECT_LT(adi, 0.05 * m.diameter) << d.part;
+  }
+  EXPECT_NE(r.instances[0].model_index, r.instances[1].model_index);
+}
+
+TEST(DetectPipeline, CloudInputFindsThePart) {
+  const PartModel& model = Model("bracket");
+  const CameraIntrinsics K = TestCamera();
+  const TriangleMesh mesh = sim::MakeBuiltinPart("bracket");
+  const Pose3d T = ThreeBracketPoses()[0];
+  DetectScene depth_scene = DepthScene({{&mesh, T}}, K, 0.3);
+  DetectScene scene;
+  scene.cloud = RemoveInvalid(BackProject(*depth_scene.depth, K));  // no normals: estimated
+  const DetectResult r = Detect(scene, {&model}, DetectConfig{}, AboveFloor());
+  ASSERT_GE(r.instances.size(), 1u);
+  // Without a sensor model a bare cloud has no free-space test, so the
+  // bracket's near-symmetric flip can win: check ADI (surface agreement).
+  EXPECT_LT(test::Adi(model, r.instances[0].T_camera_object, T), 0.1 * model.diameter);  // BOP ADI criterion
+}
+
+TEST(DetectPipeline, ModelInTheWrongUnitsIsAnInputError) {
+  PartModel metres = Model("bracket");
+  const double s = 0.001;
+  metres.diameter *= s;
+  metres.sampling_step *= s;
+  for (Vec3f& p : metres.samples.positions) p *= float(s);
+  const CameraIntrinsics K = TestCamera();
+  const TriangleMesh mesh = sim::MakeBuiltinPart("bracket");
+  const DetectScene scene = DepthScene({{&mesh, ThreeBracketPoses()[0]}}, K, 0);
+  try {
+    Detect(scene, {&metres}, DetectConfig{});
+    FAIL() << "expected InputError";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("units"), std::string::npos) << e.what();
+  }
+}
+
+TEST(DetectStages, AFlatFloorCastsNoVotes) {
+  // (Almost) every reference point on a plane sees only coplanar neighbours: skipped
+  // (a flat floor cannot localise a part; the bin ROI removes it in practice).
+  const PartModel& model = Model("bracket");
+  const CameraIntrinsics K = TestCamera();
+  const DetectScene scene = DepthScene({}, K, 0.5);
+  DetectConfig config;
+  const PreparedScene prep = PrepareScene(scene, {}, model.sampling_step, config);
+  ASSERT_GT(prep.samples.size(), 1000u);
+  const auto hyps = VotePairs(prep.samples, model, config);
+  std::set<std::uint32_t> voting;
+  for (const PoseHypothesis& h : hyps) voting.insert(h.reference);
+  // A few at the image border, where the normals come from half neighbourhoods.
+  EXPECT_LT(voting.size(), prep.samples.size() / config.reference_stride / 100);
+}
+
+}  // namespace
+}  // namespace binpick
