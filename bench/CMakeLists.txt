@@ -11,3 +11,12 @@ foreach(component core io sim model detect pick eval)
     endforeach()
   endif()
 endforeach()
+# The end-to-end comparison (its OpenCV peer behind BINPICK_WITH_OPENCV_CONTRIB).
+add_subdirectory(compare)
+# Training against OpenCV's PPF3DDetector::trainModel (the model issue's measured comparison).
+if(BINPICK_WITH_OPENCV_CONTRIB)
+  find_package(OpenCV REQUIRED COMPONENTS core surface_matching)
+  add_executable(bench_train_vs_opencv train_vs_opencv.cpp)
+  target_link_libraries(bench_train_vs_opencv PRIVATE binpick::model binpick::sim binpick::io ${OpenCV_LIBS} binpick::warnings)
+  target_include_directories(bench_train_vs_opencv SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
+endif()

@@ -1,0 +1,235 @@
+#include "pick/bin.hpp"
+
+#include <Eigen/Eigenvalues>
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <limits>
+#include <random>
+
+#include "core/error.hpp"
+
+namespace binpick {
+
+void BinModel::Validate(const std::string& source) const {
+  for (int i = 0; i < 3; ++i)
+    if (!(std::isfinite(inner_size_mm[i]) && inner_size_mm[i] > 0))
+      throw InputError(source, "inner_size_mm must hold three positive numbers of mm (x, y, wall height)");
+  if (!(std::isfinite(wall_thickness_mm) && wall_thickness_mm >= 0))
+    throw InputError(source, "wall_thickness_mm must be a non-negative number of mm");
+  if (!(std::isfinite(floor_thickness_mm) && floor_thickness_mm >= 0))
+    throw InputError(source, "floor_thickness_mm must be a non-negative number of mm");
+  if (!IsRotation(T_camera_bin.linear(), 1e-3) || !T_camera_bin.translation().allFinite())
+    throw InputError(source, "T_camera_bin must be a rigid transform (R a rotation matrix, t finite, mm)");
+}
+
+namespace {
+
+void AppendBox(TriangleMesh& mesh, const Vec3f& lo, const Vec3f& hi) {
+  const int base = int(mesh.vertices.size());
+  for (int i = 0; i < 8; ++i)
+    mesh.vertices.emplace_back((i & 1) ? hi.x() : lo.x(), (i & 2) ? hi.y() : lo.y(), (i & 4) ? hi.z() : lo.z());
+  // Outward, counter-clockwise seen from outside.
+  const int f[12][3] = {{0, 2, 1}, {1, 2, 3}, {4, 5, 6}, {5, 7, 6}, {0, 1, 4}, {1, 5, 4},
+                        {2, 6, 3}, {3, 6, 7}, {0, 4, 2}, {2, 4, 6}, {1, 3, 5}, {3, 7, 5}};
+  for (const auto& t : f) mesh.faces.emplace_back(base + t[0], base + t[1], base + t[2]);
+}
+
+double Quantile(std::vector<double> v, double q) {
+  if (v.empty()) return 0;
+  const std::size_t k = std::min(v.size() - 1, std::size_t(std::max(0.0, q) * double(v.size() - 1) + 0.5));
+  std::nth_element(v.begin(), v.begin() + k, v.end());
+  return v[k];
+}
+
+// Least-squares plane through points: (unit normal with n.z < 0, i.e. towards the camera, centroid, rms).
+void FitPlane(const std::vector<Vec3d>& pts, Vec3d& normal, Vec3d& centroid, double& rms) {
+  centroid = Vec3d::Zero();
+  for (const Vec3d& p : pts) centroid += p;
+  centroid /= double(std::max<std::size_t>(pts.size(), 1));
+  Mat3d C = Mat3d::Zero();
+  for (const Vec3d& p : pts) C += (p - centroid) * (p - centroid).transpose();
+  Eigen::SelfAdjointEigenSolver<Mat3d> es(C);
+  normal = es.eigenvectors().col(0);
+  if (normal.z() > 0) normal = -normal;
+  rms = std::sqrt(std::max(0.0, es.eigenvalues()(0)) / double(std::max<std::size_t>(pts.size(), 1)));
+}
+
+}  // namespace
+
+TriangleMesh MakeBinMesh(const BinModel& bin) {
+  TriangleMesh mesh;
+  const float sx = float(bin.inner_size_mm.x()), sy = float(bin.inner_size_mm.y()), sz = float(bin.inner_size_mm.z());
+  const float t = float(bin.wall_thickness_mm), ft = float(bin.floor_thickness_mm);
+  AppendBox(mesh, Vec3f(-sx / 2 - t, -sy / 2 - t, -ft), Vec3f(sx / 2 + t, sy / 2 + t, 0));
+  AppendBox(mesh, Vec3f(sx / 2, -sy / 2 - t, 0), Vec3f(sx / 2 + t, sy / 2 + t, sz));
+  AppendBox(mesh, Vec3f(-sx / 2 - t, -sy / 2 - t, 0), Vec3f(-sx / 2, sy / 2 + t, sz));
+  AppendBox(mesh, Vec3f(-sx / 2, sy / 2, 0), Vec3f(sx / 2, sy / 2 + t, sz));
+  AppendBox(mesh, Vec3f(-sx / 2, -sy / 2 - t, 0), Vec3f(sx / 2, -sy / 2, sz));
+  return mesh;
+}
+
+BinDetectResult DetectBin(const DepthImage& depth, const CameraIntrinsics& K, const BinDetectConfig& config) {
+  BinDetectResult res;
+  const PointCloud cloud = BackProject(depth, K);
+  std::vector<Vec3d> valid;
+  for (const Vec3f& p : cloud.positions)
+    if (PointCloud::IsValid(p)) valid.push_back(p.cast<double>());
+  if (valid.size() < 100) {
+    res.message = "fewer than 100 valid depth pixels";
+    return res;
+  }
+  // 1. The rim: a RANSAC plane over the nearest points.
+  std::vector<double> zs;
+  zs.reserve(valid.size());
+  for (const Vec3d& p : valid) zs.push_back(p.z());
+  const double z_cut = Quantile(zs, config.nearest_fraction);
+  std::vector<Vec3d> near;
+  for (const Vec3d& p : valid)
+    if (p.z() <= z_cut) near.push_back(p);
+  const std::size_t stride = std::max<std::size_t>(1, near.size() / 20000);
+  std::vector<Vec3d> cand;
+  for (std::size_t i = 0; i < near.size(); i += stride) cand.push_back(near[i]);
+  if (cand.size() < 3) {
+    res.message = "too few points near the camera";
+    return res;
+  }
+  std::mt19937 rng(static_cast<std::mt19937::result_type>(config.seed));
+  std::uniform_int_distribution<std::size_t> pick(0, cand.size() - 1);
+  const double cos_tilt = std::cos(config.max_tilt_deg * M_PI / 180.0);
+  std::size_t best_count = 0;
+  Vec3d best_n = Vec3d::Zero(), best_p = Vec3d::Zero();
+  for (int it = 0; it < config.ransac_iterations; ++it) {
+    const Vec3d &a = cand[pick(rng)], &b = cand[pick(rng)], &c = cand[pick(rng)];
+    Vec3d n = (b - a).cross(c - a);
+    if (n.norm() < 1e-9) continue;
+    n.normalize();
+    if (std::abs(n.z()) < cos_tilt) continue;
+    std::size_t count = 0;
+    for (const Vec3d& p : cand) count += std::abs((p - a).dot(n)) <= config.plane_tolerance_mm;
+    if (count > best_count) best_count = count, best_n = n, best_p = a;
+  }
+  if (best_count == 0) {
+    res.message = "no plane facing the camera among the nearest points";
+    return res;
+  }
+  std::vector<Vec3d> ring;
+  for (const Vec3d& p : near)
+    if (std::abs((p - best_p).dot(best_n)) <= config.plane_tolerance_mm) ring.push_back(p);
+  if (double(ring.size()) < config.min_ring_fraction * double(valid.size())) {
+    res.message = "the nearest plane holds too few points to be a bin rim";
+    return res;
+  }
+  if (double(ring.size()) > 0.6 * double(valid.size())) {
+    res.message = "one plane fills most of the view: no bin rim";
+    return res;
+  }
+  Vec3d n, c0;
+  FitPlane(ring, n, c0, res.rim_rms_mm);
+  res.rim_inliers = ring.size();
+  // 2. The rim's rectangle: minimum-area bounding rectangle of the ring in the plane.
+  const Vec3d e1 = (Vec3d::UnitX() - Vec3d::UnitX().dot(n) * n).normalized();
+  const Vec3d e2 = n.cross(e1);
+  // The orientation search runs on at most 4000 ring points (fixed stride).
+  std::vector<Eigen::Vector2d> q;
+  const std::size_t ring_stride = std::max<std::size_t>(1, ring.size() / 4000);
+  for (std::size_t i = 0; i < ring.size(); i += ring_stride) q.emplace_back((ring[i] - c0).dot(e1), (ring[i] - c0).dot(e2));
+  auto area_at = [&](double th) {
+    const double cs = std::cos(th), sn = std::sin(th);
+    std::vector<double> xs, ys;
+    for (const auto& v : q) xs.push_back(cs * v.x() + sn * v.y()), ys.push_back(-sn * v.x() + cs * v.y());
+    return (Quantile(xs, 0.998) - Quantile(xs, 0.002)) * (Quantile(ys, 0.998) - Quantile(ys, 0.002));
+  };
+  double best_th = 0, best_area = std::numeric_limits<double>::infinity();
+  for (int k = 0; k < 90; ++k) {
+    const double th = k * M_PI / 180.0, a = area_at(th);
+    if (a < best_area) best_area = a, best_th = th;
+  }
+  for (int k = -10; k <= 10; ++k) {
+    const double th = best_th + k * 0.1 * M_PI / 180.0, a = area_at(th);
+    if (a < best_area) best_area = a, best_th = th;
+  }
+  const Vec3d ax = std::cos(best_th) * e1 + std::sin(best_th) * e2;
+  const Vec3d ay = n.cross(ax);
+  std::vector<double> xs, ys;
+  for (const Vec3d& p : ring) xs.push_back((p - c0).dot(ax)), ys.push_back((p - c0).dot(ay));
+  const double x0 = Quantile(xs, 0.002), x1 = Quantile(xs, 0.998), y0 = Quantile(ys, 0.002), y1 = Quantile(ys, 0.998);
+  // Inner edges: the ring's inner boundary on each side, from the side's middle half.
+  auto side_inner = [&](bool along_x, bool low) {
+    std::vector<double> v;
+    const double lo = along_x ? x0 : y0, hi = along_x ? x1 : y1;
+    const double olo = along_x ? y0 : x0, ohi = along_x ? y1 : x1;
+    const double quarter = 0.25 * (hi - lo);
+    for (std::size_t i = 0; i < xs.size(); ++i) {
+      const double a = along_x ? xs[i] : ys[i], o = along_x ? ys[i] : xs[i];
+      if (o < olo + 0.25 * (ohi - olo) || o > ohi - 0.25 * (ohi - olo)) continue;
+      if (low ? a < lo + quarter : a > hi - quarter) v.push_back(a);
+    }
+    if (v.size() < 5) return low ? lo : hi;
+    return low ? Quantile(v, 0.99) : Quantile(v, 0.01);
+  };
+  const double ix0 = side_inner(true, true), ix1 = side_inner(true, false);
+  const double iy0 = side_inner(false, true), iy1 = side_inner(false, false);
+  if (!(ix1 - ix0 > 10 && iy1 - iy0 > 10)) {
+    res.message = "the rim ring has no open inside";
+    return res;
+  }
+  const double wall = 0.25 * ((ix0 - x0) + (x1 - ix1) + (iy0 - y0) + (y1 - iy1));
+  const Vec3d rim_centre = c0 + 0.5 * (ix0 + ix1) * ax + 0.5 * (iy0 + iy1) * ay;
+  // 3. The floor: the farthest well-populated level below the rim inside the inner rectangle.
+  std::vector<Vec3d> inside;
+  std::vector<double> below;
+  for (const Vec3d& p : valid) {
+    const Vec3d d = p - rim_centre;
+    const double a = d.dot(ax), b = d.dot(ay), h = -d.dot(n);
+    if (std::abs(a) > 0.5 * (ix1 - ix0) - 5 || std::abs(b) > 0.5 * (iy1 - iy0) - 5 || h < config.plane_tolerance_mm) continue;
+    inside.push_back(p);
+    below.push_back(h);
+  }
+  if (double(inside.size()) < config.min_floor_points) {
+    res.message = "no floor visible inside the rim";
+    return res;
+  }
+  const double hmax = *std::max_element(below.begin(), below.end());
+  const int bins = int(hmax / config.histogram_bin_mm) + 1;
+  std::vector<int> hist(std::size_t(bins), 0);
+  for (double h : below) ++hist[std::size_t(std::min(bins - 1, int(h / config.histogram_bin_mm)))];
+  int floor_bin = -1;
+  for (int k = bins - 1; k >= 0; --k) {
+    // Two neighbouring bins together, so a level split across a bin edge still counts.
+    const int cnt = hist[std::size_t(k)] + (k > 0 ? hist[std::size_t(k - 1)] : 0);
+    if (cnt >= config.min_floor_points) {
+      floor_bin = k;
+      break;
+    }
+  }
+  if (floor_bin < 0) {
+    res.message = "no floor level with enough points";
+    return res;
+  }
+  const double level = (floor_bin + 0.5) * config.histogram_bin_mm;
+  std::vector<Vec3d> floor_pts;
+  for (std::size_t i = 0; i < inside.size(); ++i)
+    if (std::abs(below[i] - level) <= config.histogram_bin_mm + config.plane_tolerance_mm) floor_pts.push_back(inside[i]);
+  Vec3d fn, fc;
+  FitPlane(floor_pts, fn, fc, res.floor_rms_mm);
+  res.floor_inliers = floor_pts.size();
+  const double height = -(fc - rim_centre).dot(n);
+  BinModel bin;
+  bin.T_camera_bin.setIdentity();
+  bin.T_camera_bin.linear().col(0) = ax;
+  bin.T_camera_bin.linear().col(1) = n.cross(ax);
+  bin.T_camera_bin.linear().col(2) = n;  // up, towards the camera
+  bin.T_camera_bin.translation() = rim_centre - height * n;
+  bin.inner_size_mm = Vec3d(ix1 - ix0, iy1 - iy0, height);
+  bin.wall_thickness_mm = std::max(0.0, wall);
+  res.bin = bin;
+  char buf[160];
+  std::snprintf(buf, sizeof buf, "bin %.0f x %.0f x %.0f mm, rim %zu points (rms %.2f mm), floor %zu points (rms %.2f mm)",
+                bin.inner_size_mm.x(), bin.inner_size_mm.y(), bin.inner_size_mm.z(), res.rim_inliers, res.rim_rms_mm,
+                res.floor_inliers, res.floor_rms_mm);
+  res.message = buf;
+  return res;
+}
+
+}  // namespace binpick

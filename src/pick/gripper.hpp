@@ -1,0 +1,71 @@
+#pragma once
+// Gripper geometry for collision checking: a few convex primitives (cylinders
+// and boxes) in the grasp frame. No I/O (JSON lives in pick/pick_json.hpp).
+//
+// Grasp frame convention (shared by every pick-planning step):
+//   origin  = the contact point (suction: centre of the cup's lip on the
+//             surface; parallel: the point midway between the jaw pads),
+//   +z      = the approach direction, pointing INTO the part (the gripper moves
+//             along +z from the pre-grasp pose to the grasp pose),
+//   +x      = the closing axis of a parallel gripper (jaws move along +/- x);
+//             for a suction cup, the tool's reference axis chosen by the yaw rule.
+// The gripper body therefore lies mostly at z < 0 (above the part).
+#include <string>
+#include <vector>
+
+#include "core/types.hpp"
+
+namespace binpick {
+
+enum class GripperType { kSuction, kParallel };
+enum class PrimitiveShape { kCylinder, kBox };
+// What a primitive is for; fingers get the jaw-clearance check, the cup the
+// suction-support check (the cup itself is still collision-checked).
+enum class PrimitiveRole { kBody, kCup, kFinger };
+
+struct GripperPrimitive {
+  std::string name;
+  PrimitiveShape shape = PrimitiveShape::kCylinder;
+  PrimitiveRole role = PrimitiveRole::kBody;
+  double radius_mm = 0;               // cylinder radius
+  double height_mm = 0;               // cylinder length along its local z, centred on its origin
+  Vec3d size_mm = Vec3d::Zero();      // box full extents along its local axes, centred on its origin
+  Pose3d T_grasp_primitive = Pose3d::Identity();  // pose at zero jaw opening
+  // Jaw side of a parallel gripper: -1 or +1 moves the primitive by
+  // jaw * opening / 2 along grasp x; 0 = fixed to the hand.
+  int jaw = 0;
+};
+
+struct GripperModel {
+  std::string name;
+  GripperType type = GripperType::kSuction;
+  std::vector<GripperPrimitive> primitives;
+  double cup_radius_mm = 10;          // suction: radius of the cup's lip (support disc)
+  double max_opening_mm = 0;          // parallel: largest jaw opening (inner faces), mm
+  double finger_width_mm = 0;         // parallel: finger extent along grasp y (informational)
+  double opening_clearance_mm = 4;    // parallel: jaws open to grasp width + 2 * this before closing
+  double approach_distance_mm = 80;   // pre-grasp pose: this far back along -z from the grasp pose
+
+  // Throws InputError(source, ...) naming the field: no primitives, non-positive
+  // or non-finite sizes, non-rotation poses, jaw not in {-1, 0, 1}, a parallel
+  // gripper without fingers or max opening, a suction gripper without a cup radius.
+  void Validate(const std::string& source = "gripper") const;
+};
+
+// Pose of a primitive in the grasp frame at jaw opening `opening_mm`.
+Pose3d PrimitivePoseAt(const GripperPrimitive& p, double opening_mm);
+
+// Built-in presets: "suction" (cup r = 10 mm on a shaft and a wrist flange) and
+// "two-finger" (80 mm stroke, 8 x 20 x 30 mm fingers, palm, wrist).
+GripperModel SuctionGripperPreset();
+GripperModel TwoFingerGripperPreset();
+std::vector<std::string> GripperPresetNames();
+bool IsGripperPreset(const std::string& name);
+// Throws UsageError naming the unknown preset and listing the known ones.
+GripperModel GripperPreset(const std::string& name);
+
+// Triangle-free description helpers for overlays: the 8 corners of the
+// primitive's bounding box in the grasp frame at `opening_mm`.
+std::vector<Vec3d> PrimitiveCorners(const GripperPrimitive& p, double opening_mm);
+
+}  // namespace binpick

@@ -1,0 +1,167 @@
+// Seed 000, Algorithm 1 ("multilayer adaptive threshold picking strategy"),
+// read top-down as the paper's text describes it (§III-C, Fig. 7): detect only
+// in the depth band [C - H + (n-1) L, C - H + n L] of layer n, widen the band by
+// Delta on both sides while nothing scores above S_min, and step down one layer
+// when the current one gives nothing to pick. C: camera-to-floor distance,
+// H: bin height, L: the part's largest extent (every part in the top layer lies
+// within L of the pile's top).
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+
+#include "pick/pick.hpp"
+#include "pick/sweep.hpp"
+
+namespace binpick {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double Ms(Clock::time_point a, Clock::time_point b) { return std::chrono::duration<double, std::milli>(b - a).count(); }
+
+double LayerHeight(const std::vector<const PartModel*>& models, const LayerSearchConfig& lc) {
+  if (lc.layer_height_mm > 0) return lc.layer_height_mm;
+  double L = 0;
+  for (const PartModel* m : models)
+    if (m) L = std::max(L, m->diameter);
+  return L;
+}
+
+// Depth range [top, bottom] (camera z, mm) the pile can occupy, and the pile's top.
+struct DepthFrame {
+  double rim_z = 0;    // C - H
+  double floor_z = 0;  // C
+  double pile_top_z = 0;
+};
+
+DepthFrame MeasureDepthFrame(const PickScene& scene, const std::optional<BinModel>& bin, const LayerSearchConfig& lc) {
+  DepthFrame f;
+  std::vector<double> zs;
+  std::optional<Pose3d> T_bin_camera;
+  if (bin) T_bin_camera = bin->T_camera_bin.inverse();
+  for (const Vec3f& p : scene.cloud.positions) {
+    if (!PointCloud::IsValid(p)) continue;
+    if (bin && detail::IsBinPoint(p.cast<double>(), *T_bin_camera, *bin, 3.0)) continue;
+    zs.push_back(p.z());
+  }
+  if (zs.empty()) return f;
+  std::sort(zs.begin(), zs.end());
+  const auto at = [&](double q) { return zs[std::min(zs.size() - 1, std::size_t(q * double(zs.size() - 1)))]; };
+  f.pile_top_z = at(lc.pile_top_percentile);
+  if (bin) {
+    // The floor centre's depth and the rim's, along the optical axis.
+    f.floor_z = bin->T_camera_bin.translation().z();
+    f.rim_z = (bin->T_camera_bin * Vec3d(0, 0, bin->inner_size_mm.z())).z();
+  } else {
+    f.floor_z = at(0.999);
+    f.rim_z = zs.front();
+  }
+  return f;
+}
+
+bool SameInstance(const Detection& a, const Detection& b, const std::vector<const PartModel*>& models) {
+  if (a.model_index != b.model_index) return false;
+  const double d = models[a.model_index]->diameter;
+  return (a.T_camera_object.translation() - b.T_camera_object.translation()).norm() < 0.1 * std::max(d, 1.0);
+}
+
+}  // namespace
+
+PickResult LayeredSearch(const DetectScene& scene, const std::vector<const PartModel*>& models, const DetectFn& detect,
+                         const PickConfig& config) {
+  const auto t_start = Clock::now();
+  const PickScene ps = MakePickScene(scene);
+  PickConfig cfg = config;
+  bool bin_detected = false;
+  std::vector<std::string> warnings;
+  auto t0 = Clock::now();
+  cfg.bin = ResolveBin(ps, config, &bin_detected, &warnings);
+  const double bin_ms = Ms(t0, Clock::now());
+  cfg.detect_bin = false;
+  const LayerSearchConfig& lc = config.layers;
+  const double L = LayerHeight(models, lc);
+  const DepthFrame f = MeasureDepthFrame(ps, cfg.bin, lc);
+  const double start = lc.start_at_pile_top ? std::max(f.rim_z, f.pile_top_z) : f.rim_z;
+  const int n_layers = L > 0 ? std::max(1, int(std::ceil((f.floor_z - start) / L))) : 1;
+  const DetectRoi roi_base =
+      cfg.bin ? BinRoi(*cfg.bin, L, lc.floor_margin_mm + 2 * config.depth_noise_mm) : DetectRoi{};
+
+  DetectResult all;
+  std::vector<int> layer_of;
+  PickResult result;
+  std::vector<LayerStats> stats;
+  double detect_ms = 0;
+  for (int k = 1; k <= n_layers; ++k) {
+    LayerStats st;
+    st.layer = k;
+    const double lo = start + (k - 1) * L, hi = start + k * L;
+    DetectResult found;
+    for (int w = 0;; ++w) {
+      DetectRoi roi = roi_base;
+      roi.min_depth_mm = std::max(1.0, lo - w * lc.delta_mm);
+      roi.max_depth_mm = hi + w * lc.delta_mm;
+      st.min_depth_mm = roi.min_depth_mm, st.max_depth_mm = roi.max_depth_mm, st.widenings = w;
+      t0 = Clock::now();
+      found = detect(roi);
+      st.detect_ms += Ms(t0, Clock::now());
+      st.best_score = 0;
+      for (const Detection& d : found.instances) st.best_score = std::max(st.best_score, d.score);
+      const bool covers_all = roi.min_depth_mm <= start && roi.max_depth_mm >= f.floor_z;
+      if (st.best_score > lc.s_min || w >= lc.max_widenings || covers_all) break;
+    }
+    detect_ms += st.detect_ms;
+    st.detections = found.instances.size();
+    for (const Detection& d : found.instances) {
+      bool dup = false;
+      for (const Detection& e : all.instances) dup |= SameInstance(d, e, models);
+      if (dup) continue;
+      all.instances.push_back(d);
+      layer_of.push_back(k);
+    }
+    for (const std::string& w : found.warnings) all.warnings.push_back("layer " + std::to_string(k) + ": " + w);
+    if (st.best_score > lc.s_min) {
+      t0 = Clock::now();
+      result = PlanPicks(scene, models, all, cfg, layer_of);
+      st.plan_ms = Ms(t0, Clock::now());
+      st.feasible_picks = result.picks.size();
+    }
+    stats.push_back(st);
+    if (st.feasible_picks > 0 && lc.stop_at_first_pick) break;
+  }
+  if (!lc.stop_at_first_pick || result.detections.size() != all.instances.size())
+    result = PlanPicks(scene, models, all, cfg, layer_of);
+  result.layers = std::move(stats);
+  result.bin_detected = bin_detected;
+  for (const std::string& w : warnings) result.warnings.insert(result.warnings.begin(), w);
+  for (const std::string& w : all.warnings) result.warnings.push_back(w);
+  result.timings.bin_ms += bin_ms;
+  result.timings.detect_ms = detect_ms;
+  result.timings.total_ms = Ms(t_start, Clock::now());
+  return result;
+}
+
+PickResult FullSearch(const DetectScene& scene, const std::vector<const PartModel*>& models, const DetectFn& detect,
+                      const PickConfig& config) {
+  const auto t_start = Clock::now();
+  const PickScene ps = MakePickScene(scene);
+  PickConfig cfg = config;
+  bool bin_detected = false;
+  std::vector<std::string> warnings;
+  cfg.bin = ResolveBin(ps, config, &bin_detected, &warnings);
+  cfg.detect_bin = false;
+  const DetectRoi roi = cfg.bin ? BinRoi(*cfg.bin, LayerHeight(models, config.layers),
+                                         config.layers.floor_margin_mm + 2 * config.depth_noise_mm)
+                                : DetectRoi{};
+  auto t0 = Clock::now();
+  const DetectResult found = detect(roi);
+  const double detect_ms = Ms(t0, Clock::now());
+  PickResult result = PlanPicks(scene, models, found, cfg);
+  result.bin_detected = bin_detected;
+  for (const std::string& w : warnings) result.warnings.insert(result.warnings.begin(), w);
+  for (const std::string& w : found.warnings) result.warnings.push_back(w);
+  result.timings.detect_ms = detect_ms;
+  result.timings.total_ms = Ms(t_start, Clock::now());
+  return result;
+}
+
+}  // namespace binpick

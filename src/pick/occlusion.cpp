@@ -1,0 +1,84 @@
+// Occlusion from depth (the depth-image counterpart of 003's occlusion-free
+// detector and 004's occlusion CNN): the instance's rendered surface against
+// the observed depth. A pixel of the silhouette is occluded when the scene is
+// nearer than the model surface by more than the tolerance there.
+#include <cmath>
+#include <cstdio>
+#include <limits>
+#include <map>
+
+#include "pick/pick.hpp"
+
+namespace binpick {
+
+OcclusionEstimate EstimateOcclusion(const PickScene& scene, const std::vector<InstanceRender>& renders, int target,
+                                    const PickConfig& config) {
+  OcclusionEstimate occ;
+  if (target < 0 || std::size_t(target) >= renders.size()) return occ;
+  const InstanceRender& rt = renders[target];
+  if (rt.empty()) return occ;
+  const float tol = float(config.occlusion_tolerance_mm + 2 * config.depth_noise_mm);
+  const float own_tol = float(std::max(config.own_point_tolerance_mm, config.occlusion_tolerance_mm) + 2 * config.depth_noise_mm);
+  const int e = std::max(0, config.occlusion_edge_erosion_px);
+  // Other renders whose crops overlap the target's.
+  std::vector<int> others;
+  for (std::size_t j = 0; j < renders.size(); ++j) {
+    const InstanceRender& r = renders[j];
+    if (int(j) == target || r.empty()) continue;
+    if (r.u0 > rt.u0 + rt.depth.width - 1 || rt.u0 > r.u0 + r.depth.width - 1) continue;
+    if (r.v0 > rt.v0 + rt.depth.height - 1 || rt.v0 > r.v0 + r.depth.height - 1) continue;
+    others.push_back(int(j));
+  }
+  std::map<int, int> by_occluder;
+  for (int y = 0; y < rt.depth.height; ++y) {
+    for (int x = 0; x < rt.depth.width; ++x) {
+      const float d = rt.depth.at(x, y);
+      if (!(d > 0)) continue;
+      const int u = x + rt.u0, v = y + rt.v0;
+      if (e > 0 && !(rt.At(u - e, v) > 0 && rt.At(u + e, v) > 0 && rt.At(u, v - e) > 0 && rt.At(u, v + e) > 0)) continue;
+      const float z = scene.depth.at(u, v);
+      if (!(z > 0)) {
+        ++occ.missing_pixels;
+        continue;
+      }
+      ++occ.silhouette_pixels;
+      if (z > d + tol) {
+        ++occ.behind_pixels;
+      } else if (z >= d - tol) {
+        ++occ.visible_pixels;
+      } else {
+        ++occ.occluded_pixels;
+        int who = -1;
+        float best = own_tol;
+        for (int j : others) {
+          const float dj = renders[j].At(u, v);
+          if (dj > 0 && dj < d && std::abs(dj - z) <= best) {
+            best = std::abs(dj - z);
+            who = j;
+          }
+        }
+        if (who >= 0)
+          ++by_occluder[who];
+        else
+          ++occ.unexplained_pixels;
+      }
+    }
+  }
+  if (occ.silhouette_pixels > 0) occ.occluded_fraction = double(occ.occluded_pixels) / occ.silhouette_pixels;
+  for (const auto& [who, n] : by_occluder)
+    if (n > occ.main_occluder_pixels) occ.main_occluder = who, occ.main_occluder_pixels = n;
+  return occ;
+}
+
+std::string DescribeOcclusion(const OcclusionEstimate& occ) {
+  char buf[96];
+  std::snprintf(buf, sizeof buf, "occluded %.0f %%", 100.0 * occ.occluded_fraction);
+  std::string s = buf;
+  if (occ.main_occluder >= 0 && occ.main_occluder_pixels >= occ.unexplained_pixels)
+    s += " by instance " + std::to_string(occ.main_occluder);
+  else if (occ.occluded_pixels > 0)
+    s += " by unexplained scene points";
+  return s;
+}
+
+}  // namespace binpick

@@ -1,0 +1,301 @@
+#pragma once
+// Pick planning: which detected part to take now, and how (seeds 000, 001, 003, 004).
+//
+//   PlanPicks(scene, models, detections, config):
+//     ResolveBin -> for each instance: score gate -> EstimateOcclusion
+//     -> TransformGrasps (tilt limit, yaw 001 §4.1) -> CheckSuctionSupport | CheckJawClearance
+//     -> CheckCollisions (scene cloud minus the target, bin walls and floor) -> RankPicks
+//
+//   LayeredSearch(scene, models, detector, config): seed 000 Algorithm 1, detect
+//   only in the top depth band of the pile, widen by Delta when nothing scores
+//   above S_min, step down layer by layer.
+//
+// Frames: everything is in the camera frame (mm) unless named otherwise; the
+// grasp frame is documented in pick/gripper.hpp; T_base_camera is the
+// hand-eye extrinsic (robot base <- camera).
+#include <cstdint>
+#include <functional>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "core/camera.hpp"
+#include "core/image.hpp"
+#include "core/point_cloud.hpp"
+#include "core/types.hpp"
+#include "detect/detect.hpp"
+#include "model/part_model.hpp"
+#include "pick/bin.hpp"
+#include "pick/gripper.hpp"
+
+namespace binpick {
+
+// Ranking terms; combinable with weights (RankPicks).
+enum class RankStrategy {
+  kHighest,        // highest object centre along the bin's up axis first (001 §4.1)
+  kOcclusionFree,  // least occluded first (003 / 004)
+  kScore,          // detection score first
+  kCentre,         // closest to the bin centre (in the floor plane) first
+};
+struct RankTerm {
+  RankStrategy strategy = RankStrategy::kHighest;
+  double weight = 1.0;
+};
+std::string ToString(RankStrategy s);  // "highest", "occlusion_free", "score", "centre"
+// Parses "highest", "occlusion-free"/"occlusion_free", "score", "centre"/"center"; throws UsageError.
+RankStrategy ParseRankStrategy(const std::string& name);
+// "highest*1+occlusion_free*0.5"
+std::string DescribeStrategy(const std::vector<RankTerm>& terms);
+
+// Seed 000, Algorithm 1. C and H come from the bin when known (C = depth of
+// the floor centre, H = inner height); L = the largest model diameter.
+struct LayerSearchConfig {
+  double s_min = 0.3;            // S_min: a layer counts once a detection scores above this
+  double delta_mm = 10;          // Delta: band widening (each side) when nothing scores above S_min
+  int max_widenings = 3;         // widenings per layer before stepping down
+  double layer_height_mm = 0;    // L; 0 = largest diameter of the models
+  // Start the first band at the top of the pile (robust nearest depth inside the
+  // bin) instead of at the rim (C - H) when that is lower. Same result, fewer empty bands.
+  bool start_at_pile_top = true;
+  double pile_top_percentile = 0.002;  // fraction of in-bin points allowed above the pile top (noise)
+  bool stop_at_first_pick = true;  // stop after the first layer that yields a feasible pick
+  double floor_margin_mm = 5;      // the detection ROI starts this far (+ 2 sigma noise) above the floor (BinRoi)
+};
+
+struct PickConfig {
+  std::vector<RankTerm> strategy = {{RankStrategy::kHighest, 1.0}, {RankStrategy::kOcclusionFree, 1.0}};
+  double min_score = 0.3;                 // instances scoring below are rejected
+  double max_tilt_deg = 40;               // approach vs the bin's vertical (camera axis without a bin)
+  double max_occlusion = 0.05;            // occluded fraction of the instance's silhouette above which it is rejected
+  // Sensor depth noise (1 sigma, mm, at the working distance). Every depth
+  // tolerance below is widened by 2 sigma (flatness and support by 2.5 sigma
+  // plus sigma: a plane seen through the noise). 0 = an ideal sensor.
+  double depth_noise_mm = 0;
+  double occlusion_tolerance_mm = 3;      // observed nearer than the model surface by more = occluded
+  int occlusion_edge_erosion_px = 1;      // silhouette rim ignored (pose error, mixed pixels)
+  double own_point_tolerance_mm = 4;      // scene points within this of the target's surface are the target's own
+  // Suction support (the disc of radius cup_radius under the cup).
+  double min_support_fraction = 0.9;      // of the cup disc covered by flat, valid data
+  double max_flatness_mm = 1.5;           // 95th-percentile deviation from the fitted plane
+  double max_support_normal_deg = 20;     // fitted plane normal vs the approach axis
+  double support_cell_mm = 1.5;           // disc sampling step
+  // Parallel jaws.
+  double jaw_margin_mm = 1;               // grasp width must be <= max_opening - 2 * margin
+  // Collisions.
+  double sweep_margin_mm = 1;             // primitives inflated by this
+  int min_collision_points = 3;           // fewer colliding points are treated as noise
+  // A pose whose model reaches further than this into the bin's floor or walls
+  // is physically impossible (typically a part matched into the floor plane).
+  double max_bin_penetration_mm = 5;
+  double bin_point_margin_mm = 3;         // scene points this close to a wall or the floor belong to the bin (checked analytically)
+  GripperModel gripper = SuctionGripperPreset();
+  std::optional<BinModel> bin;            // none: detected from the depth image when detect_bin is set
+  bool detect_bin = true;
+  BinDetectConfig bin_detect;
+  Pose3d T_base_camera = Pose3d::Identity();
+  // Yaw reference (001 §4.1): the robot base x axis; the yaw is reported about
+  // the approach axis relative to it, folded to the smaller of the two jaw-symmetric choices.
+  Vec3d yaw_reference_base = Vec3d::UnitX();
+  std::size_t max_picks = 0;              // 0 = every feasible instance
+  int max_grasps_per_instance = 64;       // grasps checked per instance (best quality first, within the tilt limit)
+  LayerSearchConfig layers;
+  int threads = 1;
+};
+
+// Why an instance (or one of its grasps) was rejected.
+enum class RejectCode {
+  kLowScore, kOccluded, kNoGrasps, kTilt, kSuctionSupport, kSuctionFlatness, kJawWidth, kJawBlocked,
+  kHitsBinWall, kHitsBinFloor, kHitsInstance, kHitsScene, kOutsideImage, kOutsideBin,
+};
+std::string ToString(RejectCode c);  // "low_score", "occluded", ...
+
+struct OcclusionEstimate {
+  int silhouette_pixels = 0;  // rendered pixels of the instance (after erosion) with valid observed depth
+  int visible_pixels = 0;     // observed within tolerance of the model surface
+  int occluded_pixels = 0;    // observed nearer than the model surface
+  int behind_pixels = 0;      // observed farther (free-space violation)
+  int missing_pixels = 0;     // rendered, no observed depth
+  double occluded_fraction = 0;  // occluded / silhouette (0 when silhouette is empty)
+  int main_occluder = -1;     // detection index covering most occluded pixels; -1 = none or unexplained
+  int main_occluder_pixels = 0;
+  int unexplained_pixels = 0;  // occluded pixels no other detection explains
+};
+
+// A candidate grasp in the scene.
+struct SceneGrasp {
+  int grasp_index = 0;                       // index into the model's suction or parallel list
+  GripperType kind = GripperType::kSuction;
+  Pose3d T_camera_grasp = Pose3d::Identity();
+  double tilt_rad = 0;                       // approach vs the downward vertical
+  double yaw_rad = 0;                        // about the approach axis, vs the yaw reference
+  double width_mm = 0;                       // parallel: opening needed
+  double quality = 0;                        // the model's grasp quality
+};
+
+struct CheckOutcome {
+  bool ok = true;
+  RejectCode code = RejectCode::kHitsScene;
+  std::string reason;   // words, e.g. "gripper hits bin wall"
+  double value = 0;     // the measured quantity (support fraction, flatness, point count...)
+};
+
+struct Pick {
+  int instance = -1;                  // index into the DetectResult's instances
+  int model_index = 0;
+  std::string part;
+  double score = 0;
+  double occluded_fraction = 0;
+  int layer = 0;                      // 1 = top layer of a layered search; 0 = whole-bin search
+  SceneGrasp grasp;
+  Pose3d T_camera_object = Pose3d::Identity();
+  Pose3d T_camera_grasp = Pose3d::Identity();
+  Pose3d T_camera_pregrasp = Pose3d::Identity();  // approach_distance back along -z
+  Pose3d T_base_grasp = Pose3d::Identity();
+  double height_mm = 0;               // object centre above the bin floor (camera: towards the camera)
+  double centre_distance_mm = 0;      // object centre to the bin axis, in the floor plane
+  double support_fraction = -1;       // suction only
+  double flatness_mm = -1;            // suction only
+  double rank_value = 0;              // the combined ranking value, higher first
+};
+
+struct Rejection {
+  int instance = -1;
+  int model_index = 0;
+  std::string part;
+  double score = 0;
+  double occluded_fraction = 0;
+  int layer = 0;
+  RejectCode code = RejectCode::kLowScore;
+  std::string reason;                 // "occluded 35 % by instance 7", "approach tilt 52° > 40°"
+  Pose3d T_camera_object = Pose3d::Identity();
+  int grasps_tried = 0;
+};
+
+struct LayerStats {
+  int layer = 1;
+  double min_depth_mm = 0, max_depth_mm = 0;  // the band finally searched
+  int widenings = 0;
+  std::size_t detections = 0;
+  double best_score = 0;
+  std::size_t feasible_picks = 0;
+  double detect_ms = 0, plan_ms = 0;
+};
+
+struct PickTimings {
+  double bin_ms = 0, occlusion_ms = 0, grasps_ms = 0, collision_ms = 0, rank_ms = 0, detect_ms = 0, total_ms = 0;
+};
+
+struct PickResult {
+  std::vector<Pick> picks;            // ranked, best first; empty = nothing pickable
+  std::vector<Rejection> rejected;    // one per rejected instance, in instance order
+  std::string strategy;               // DescribeStrategy of the terms applied
+  std::optional<BinModel> bin;        // the bin used (given or detected)
+  bool bin_detected = false;
+  std::vector<Detection> detections;  // the instances the picks and rejections index into
+  std::vector<int> detection_layer;   // per detection: its layer (0 = whole-bin search)
+  std::vector<LayerStats> layers;     // layered search only
+  PickTimings timings;
+  std::vector<std::string> warnings;
+};
+
+// ---- The scene as pick planning sees it ----------------------------------
+// An organized depth image with intrinsics; every step works on it.
+struct PickScene {
+  DepthImage depth;
+  CameraIntrinsics K;
+  PointCloud cloud;  // BackProject(depth, K), organized
+};
+// Throws InputError when the scene has no depth image + intrinsics or their sizes differ.
+PickScene MakePickScene(const DetectScene& scene);
+
+// The instance rendered alone: depth crop [u0, u0 + w) x [v0, v0 + h).
+struct InstanceRender {
+  int u0 = 0, v0 = 0;
+  DepthImage depth;  // mm, 0 where the instance is not
+  bool empty() const { return depth.width == 0 || depth.height == 0; }
+  float At(int u, int v) const {
+    const int x = u - u0, y = v - v0;
+    return (x >= 0 && y >= 0 && x < depth.width && y < depth.height) ? depth.at(x, y) : 0.0f;
+  }
+};
+InstanceRender RenderDetection(const PartModel& model, const Pose3d& T_camera_object, const CameraIntrinsics& K);
+
+// ---- Steps ---------------------------------------------------------------
+// Occlusion of `target` from depth: its rendered surface vs the observed depth;
+// occluded pixels are attributed to the other detection whose rendered surface
+// is nearest the observed depth there.
+OcclusionEstimate EstimateOcclusion(const PickScene& scene, const std::vector<InstanceRender>& renders, int target,
+                                    const PickConfig& config);
+// "occluded 35 % by instance 7" / "... by unexplained scene points".
+std::string DescribeOcclusion(const OcclusionEstimate& occ);
+
+// The model's grasps of the gripper's type in the camera frame, with tilt and
+// yaw (001 §4.1) filled in. `down_camera` = the unit direction the gripper
+// should move along (minus the bin's up axis).
+std::vector<SceneGrasp> TransformGrasps(const PartModel& model, const Pose3d& T_camera_object, GripperType type,
+                                        const Vec3d& down_camera, const Vec3d& yaw_reference_camera);
+
+// Suction: the cup disc in the scene must be covered by valid, flat data.
+CheckOutcome CheckSuctionSupport(const PickScene& scene, const Pose3d& T_camera_grasp, const PickConfig& config,
+                                 double* support_fraction = nullptr, double* flatness_mm = nullptr);
+// Parallel: width within the stroke, and the finger paths free of scene points
+// (the target's own included: a finger must not land on the part).
+// `owner` from AssignPixels (names the blocker); `bin` points are left to CheckCollisions.
+CheckOutcome CheckJawClearance(const PickScene& scene, const SceneGrasp& grasp, const Image<std::int32_t>& owner,
+                               int target, const std::optional<BinModel>& bin, const PickConfig& config);
+// The opening the jaws approach with: width + 2 * clearance, capped at the stroke.
+double JawOpening(const GripperModel& gripper, double width_mm);
+
+// Which scene pixels are whose: -1 = nobody's, else the detection index whose
+// rendered surface is within own_point_tolerance of the observed point (nearest wins).
+Image<std::int32_t> AssignPixels(const PickScene& scene, const std::vector<InstanceRender>& renders,
+                                 const PickConfig& config);
+
+// The gripper swept from the pre-grasp pose to the grasp pose against the
+// scene cloud (the target's own pixels excluded) and the bin's walls and floor.
+CheckOutcome CheckCollisions(const PickScene& scene, const Image<std::int32_t>& owner, int target,
+                             const Pose3d& T_camera_grasp, double opening_mm, const std::optional<BinModel>& bin,
+                             const PickConfig& config);
+
+// How far the model at T_camera_object reaches into the bin's floor (below z = 0)
+// and walls (outside the inner footprint, below the rim), mm; 0 when inside.
+struct BinPenetration {
+  double floor_mm = 0, wall_mm = 0;
+};
+BinPenetration MeasureBinPenetration(const PartModel& model, const Pose3d& T_camera_object, const BinModel& bin);
+
+// Orders picks by the weighted, normalised terms (higher rank_value first;
+// ties by instance index) and fills rank_value.
+void RankPicks(std::vector<Pick>& picks, const std::vector<RankTerm>& terms);
+
+// ---- Orchestrators -------------------------------------------------------
+// `detections.instances[i].model_index` indexes `models`. `layers` (optional,
+// one per instance) is copied into the picks and rejections.
+PickResult PlanPicks(const DetectScene& scene, const std::vector<const PartModel*>& models, const DetectResult& detections,
+                     const PickConfig& config, const std::vector<int>& layers = {});
+
+// Detection in a region; LayeredSearch calls it once per band.
+using DetectFn = std::function<DetectResult(const DetectRoi& roi)>;
+// Seed 000 Algorithm 1 (top-down). Returns the picks of the first layer that
+// yields one (or of all layers, stop_at_first_pick = false), with per-layer stats.
+PickResult LayeredSearch(const DetectScene& scene, const std::vector<const PartModel*>& models, const DetectFn& detect,
+                         const PickConfig& config);
+// Whole-bin search for comparison: one detection over the bin, then PlanPicks.
+PickResult FullSearch(const DetectScene& scene, const std::vector<const PartModel*>& models, const DetectFn& detect,
+                      const PickConfig& config);
+
+// The same with the detector of detect/detect.hpp (Detect with a DetectRoi per band).
+PickResult LayeredSearch(const DetectScene& scene, const std::vector<const PartModel*>& models,
+                         const DetectConfig& detect_config, const PickConfig& pick_config);
+PickResult FullSearch(const DetectScene& scene, const std::vector<const PartModel*>& models,
+                      const DetectConfig& detect_config, const PickConfig& pick_config);
+
+// The bin to use: config.bin, else DetectBin when config.detect_bin, else none.
+std::optional<BinModel> ResolveBin(const PickScene& scene, const PickConfig& config, bool* detected = nullptr,
+                                   std::vector<std::string>* warnings = nullptr);
+// The ROI box of the bin's inner volume (for Detect), from `above_floor_mm` over
+// the floor (the floor plane itself only feeds false matches of flat faces) to
+// `above_rim_mm` over the rim.
+DetectRoi BinRoi(const BinModel& bin, double above_rim_mm = 0, double above_floor_mm = 5);
+
+}  // namespace binpick

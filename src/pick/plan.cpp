@@ -1,0 +1,273 @@
+// PlanPicks: the orchestrator. Reads like the checklist a robot cell runs
+// before it moves: is the pose trustworthy, is the part free, can the gripper
+// reach it without touching anything, and which part first.
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+
+#include "core/error.hpp"
+#include "core/parallel.hpp"
+#include "pick/pick.hpp"
+
+namespace binpick {
+
+std::string ToString(RejectCode c) {
+  switch (c) {
+    case RejectCode::kLowScore: return "low_score";
+    case RejectCode::kOccluded: return "occluded";
+    case RejectCode::kNoGrasps: return "no_grasps";
+    case RejectCode::kTilt: return "tilt";
+    case RejectCode::kSuctionSupport: return "suction_support";
+    case RejectCode::kSuctionFlatness: return "suction_flatness";
+    case RejectCode::kJawWidth: return "jaw_width";
+    case RejectCode::kJawBlocked: return "jaw_blocked";
+    case RejectCode::kHitsBinWall: return "hits_bin_wall";
+    case RejectCode::kHitsBinFloor: return "hits_bin_floor";
+    case RejectCode::kHitsInstance: return "hits_instance";
+    case RejectCode::kHitsScene: return "hits_scene";
+    case RejectCode::kOutsideImage: return "outside_image";
+    case RejectCode::kOutsideBin: return "outside_bin";
+  }
+  return "?";
+}
+
+std::optional<BinModel> ResolveBin(const PickScene& scene, const PickConfig& config, bool* detected,
+                                   std::vector<std::string>* warnings) {
+  if (detected) *detected = false;
+  if (config.bin) return config.bin;
+  if (!config.detect_bin) return std::nullopt;
+  BinDetectResult r = DetectBin(scene.depth, scene.K, config.bin_detect);
+  if (!r.bin) {
+    if (warnings) warnings->push_back("no bin given and none detected (" + r.message + "); bin walls are not checked");
+    return std::nullopt;
+  }
+  if (detected) *detected = true;
+  return r.bin;
+}
+
+DetectRoi BinRoi(const BinModel& bin, double above_rim_mm, double above_floor_mm) {
+  DetectRoi roi;
+  const double h = bin.inner_size_mm.z() + above_rim_mm - above_floor_mm;
+  roi.T_camera_box = bin.T_camera_bin * Pose3d(Eigen::Translation3d(0, 0, above_floor_mm + 0.5 * h));
+  roi.box_size = Vec3d(bin.inner_size_mm.x(), bin.inner_size_mm.y(), h);
+  return roi;
+}
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double Ms(Clock::time_point a, Clock::time_point b) { return std::chrono::duration<double, std::milli>(b - a).count(); }
+
+std::string Degrees(double rad) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.0f°", rad * 180.0 / M_PI);
+  return buf;
+}
+
+struct Outcome {
+  std::optional<Pick> pick;
+  Rejection rejection;
+  double occlusion_ms = 0, grasps_ms = 0, collision_ms = 0;
+};
+
+// Everything the per-instance checks share.
+struct Context {
+  const PickScene& scene;
+  const std::vector<const PartModel*>& models;
+  const std::vector<Detection>& detections;
+  const std::vector<InstanceRender>& renders;
+  const Image<std::int32_t>& owner;
+  const std::optional<BinModel>& bin;
+  const PickConfig& config;
+  Vec3d down, up, yaw_ref;
+};
+
+Outcome EvaluateInstance(const Context& cx, int i, int layer) {
+  Outcome out;
+  const Detection& det = cx.detections[i];
+  const PartModel& model = *cx.models[det.model_index];
+  const PickConfig& cfg = cx.config;
+  Rejection& rej = out.rejection;
+  rej.instance = i, rej.model_index = det.model_index, rej.part = det.part.empty() ? model.name : det.part;
+  rej.score = det.score, rej.layer = layer, rej.T_camera_object = det.T_camera_object;
+  char buf[160];
+  // 1. Is the pose trustworthy?
+  if (det.score < cfg.min_score) {
+    std::snprintf(buf, sizeof buf, "score %.2f < %.2f", det.score, cfg.min_score);
+    rej.code = RejectCode::kLowScore, rej.reason = buf;
+    return out;
+  }
+  // 1b. Is the pose physically possible (not inside the bin's floor or walls)?
+  if (cx.bin) {
+    const BinPenetration pen = MeasureBinPenetration(model, det.T_camera_object, *cx.bin);
+    const double tol = cfg.max_bin_penetration_mm + 2 * cfg.depth_noise_mm;
+    if (pen.floor_mm > tol || pen.wall_mm > tol) {
+      const bool floor = pen.floor_mm >= pen.wall_mm;
+      std::snprintf(buf, sizeof buf, "pose reaches %.0f mm into the bin %s", floor ? pen.floor_mm : pen.wall_mm,
+                    floor ? "floor" : "wall");
+      rej.code = RejectCode::kOutsideBin, rej.reason = buf;
+      return out;
+    }
+  }
+  // 2. Is the part free (nothing between it and the camera)?
+  auto t0 = Clock::now();
+  const OcclusionEstimate occ = EstimateOcclusion(cx.scene, cx.renders, i, cfg);
+  out.occlusion_ms = Ms(t0, Clock::now());
+  rej.occluded_fraction = occ.occluded_fraction;
+  if (occ.silhouette_pixels == 0) {
+    rej.code = RejectCode::kOutsideImage, rej.reason = "no observed depth on the instance's silhouette";
+    return out;
+  }
+  if (occ.occluded_fraction > cfg.max_occlusion) {
+    rej.code = RejectCode::kOccluded, rej.reason = DescribeOcclusion(occ);
+    return out;
+  }
+  // 3. Grasps in the scene, within the tilt limit, best quality first.
+  t0 = Clock::now();
+  std::vector<SceneGrasp> grasps = TransformGrasps(model, det.T_camera_object, cfg.gripper.type, cx.down, cx.yaw_ref);
+  if (grasps.empty()) {
+    rej.code = RejectCode::kNoGrasps;
+    rej.reason = std::string("the model has no ") + (cfg.gripper.type == GripperType::kSuction ? "suction" : "parallel-jaw") +
+                 " grasps";
+    return out;
+  }
+  const double max_tilt = cfg.max_tilt_deg * M_PI / 180.0;
+  double min_tilt = M_PI;
+  std::vector<SceneGrasp> reachable;
+  for (const SceneGrasp& g : grasps) {
+    min_tilt = std::min(min_tilt, g.tilt_rad);
+    if (g.tilt_rad <= max_tilt) reachable.push_back(g);
+  }
+  if (reachable.empty()) {
+    rej.code = RejectCode::kTilt;
+    rej.reason = "approach tilt " + Degrees(min_tilt) + " > " + Degrees(max_tilt);
+    rej.grasps_tried = int(grasps.size());
+    out.grasps_ms = Ms(t0, Clock::now());
+    return out;
+  }
+  std::stable_sort(reachable.begin(), reachable.end(), [](const SceneGrasp& a, const SceneGrasp& b) {
+    if (a.quality != b.quality) return a.quality > b.quality;
+    return a.tilt_rad < b.tilt_rad;
+  });
+  if (cfg.max_grasps_per_instance > 0 && int(reachable.size()) > cfg.max_grasps_per_instance)
+    reachable.resize(std::size_t(cfg.max_grasps_per_instance));
+  // 4. Contact and sweep checks; the first grasp passing both is taken.
+  int best_stage = -1;
+  CheckOutcome best_fail;
+  for (const SceneGrasp& g : reachable) {
+    ++rej.grasps_tried;
+    double support = -1, flat = -1, opening = 0;
+    auto tc = Clock::now();
+    CheckOutcome contact;
+    if (g.kind == GripperType::kSuction) {
+      contact = CheckSuctionSupport(cx.scene, g.T_camera_grasp, cfg, &support, &flat);
+    } else {
+      contact = CheckJawClearance(cx.scene, g, cx.owner, i, cx.bin, cfg);
+      opening = JawOpening(cfg.gripper, g.width_mm);
+    }
+    out.grasps_ms += Ms(tc, Clock::now());
+    if (!contact.ok) {
+      if (best_stage < 0) best_stage = 0, best_fail = contact;
+      continue;
+    }
+    tc = Clock::now();
+    const CheckOutcome coll = CheckCollisions(cx.scene, cx.owner, i, g.T_camera_grasp, opening, cx.bin, cfg);
+    out.collision_ms += Ms(tc, Clock::now());
+    if (!coll.ok) {
+      if (best_stage < 1) best_stage = 1, best_fail = coll;
+      continue;
+    }
+    Pick p;
+    p.instance = i, p.model_index = det.model_index, p.part = rej.part, p.score = det.score;
+    p.occluded_fraction = occ.occluded_fraction, p.layer = layer, p.grasp = g;
+    p.T_camera_object = det.T_camera_object;
+    p.T_camera_grasp = g.T_camera_grasp;
+    p.T_camera_pregrasp = g.T_camera_grasp * Pose3d(Eigen::Translation3d(0, 0, -cfg.gripper.approach_distance_mm));
+    p.T_base_grasp = cfg.T_base_camera * g.T_camera_grasp;
+    p.support_fraction = support, p.flatness_mm = flat;
+    const Vec3d centre = det.T_camera_object * (model.bbox_min + 0.5 * model.bbox_size).cast<double>();
+    if (cx.bin) {
+      const Vec3d c_bin = cx.bin->T_camera_bin.inverse() * centre;
+      p.height_mm = c_bin.z();
+      p.centre_distance_mm = c_bin.head<2>().norm();
+    } else {
+      p.height_mm = -centre.z();
+      p.centre_distance_mm = centre.head<2>().norm();
+    }
+    out.pick = p;
+    return out;
+  }
+  rej.code = best_fail.code;
+  rej.reason = best_fail.reason;
+  return out;
+}
+
+}  // namespace
+
+BinPenetration MeasureBinPenetration(const PartModel& model, const Pose3d& T_camera_object, const BinModel& bin) {
+  BinPenetration p;
+  const Pose3d T_bin_object = bin.T_camera_bin.inverse() * T_camera_object;
+  const auto& pts = model.mesh.vertices.empty() ? model.samples.positions : model.mesh.vertices;
+  const double hx = 0.5 * bin.inner_size_mm.x(), hy = 0.5 * bin.inner_size_mm.y(), rim = bin.inner_size_mm.z();
+  for (const Vec3f& v : pts) {
+    const Vec3d b = T_bin_object * v.cast<double>();
+    p.floor_mm = std::max(p.floor_mm, -b.z());
+    if (b.z() <= rim) p.wall_mm = std::max({p.wall_mm, std::abs(b.x()) - hx, std::abs(b.y()) - hy});
+  }
+  return p;
+}
+
+PickResult PlanPicks(const DetectScene& detect_scene, const std::vector<const PartModel*>& models,
+                     const DetectResult& detections, const PickConfig& config, const std::vector<int>& layers) {
+  const auto t_start = Clock::now();
+  config.gripper.Validate("PickConfig.gripper");
+  if (config.bin) config.bin->Validate("PickConfig.bin");
+  for (std::size_t i = 0; i < detections.instances.size(); ++i) {
+    const int m = detections.instances[i].model_index;
+    if (m < 0 || std::size_t(m) >= models.size() || !models[m])
+      throw InputError("detections", "instance " + std::to_string(i) + " refers to model " + std::to_string(m) + " but " +
+                                         std::to_string(models.size()) + " models were given");
+  }
+  PickResult result;
+  result.strategy = DescribeStrategy(config.strategy);
+  result.detections = detections.instances;
+  result.detection_layer = layers.size() == detections.instances.size() ? layers
+                                                                         : std::vector<int>(detections.instances.size(), 0);
+  const PickScene scene = MakePickScene(detect_scene);
+  auto t0 = Clock::now();
+  result.bin = ResolveBin(scene, config, &result.bin_detected, &result.warnings);
+  result.timings.bin_ms = Ms(t0, Clock::now());
+  const std::size_t n = detections.instances.size();
+  // The scene as instances: renders and pixel ownership.
+  t0 = Clock::now();
+  std::vector<InstanceRender> renders(n);
+  ParallelFor(n, config.threads, [&](std::size_t i) {
+    const Detection& d = detections.instances[i];
+    renders[i] = RenderDetection(*models[d.model_index], d.T_camera_object, scene.K);
+  }, 1);
+  const Image<std::int32_t> owner = AssignPixels(scene, renders, config);
+  result.timings.occlusion_ms = Ms(t0, Clock::now());
+  Context cx{scene, models, detections.instances, renders, owner, result.bin, config, Vec3d::UnitZ(), -Vec3d::UnitZ(), Vec3d::UnitX()};
+  if (result.bin) cx.up = result.bin->UpInCamera(), cx.down = -cx.up;
+  cx.yaw_ref = config.T_base_camera.linear().transpose() * config.yaw_reference_base;
+  std::vector<Outcome> outcomes(n);
+  ParallelFor(n, config.threads, [&](std::size_t i) { outcomes[i] = EvaluateInstance(cx, int(i), result.detection_layer[i]); }, 1);
+  for (Outcome& o : outcomes) {
+    result.timings.occlusion_ms += o.occlusion_ms;
+    result.timings.grasps_ms += o.grasps_ms;
+    result.timings.collision_ms += o.collision_ms;
+    if (o.pick)
+      result.picks.push_back(*o.pick);
+    else
+      result.rejected.push_back(o.rejection);
+  }
+  t0 = Clock::now();
+  RankPicks(result.picks, config.strategy);
+  if (config.max_picks > 0 && result.picks.size() > config.max_picks) result.picks.resize(config.max_picks);
+  result.timings.rank_ms = Ms(t0, Clock::now());
+  result.timings.total_ms = Ms(t_start, Clock::now());
+  return result;
+}
+
+}  // namespace binpick

@@ -1,0 +1,68 @@
+// Ranking strategies: highest first (001 §4.1), occlusion-free first
+// (003 / 004), detection score, closest to the bin centre. Each term is
+// normalised to [0, 1] over the candidates (1 = best), so weights combine them.
+#include <algorithm>
+#include <cstdio>
+#include <limits>
+
+#include "core/error.hpp"
+#include "pick/pick.hpp"
+
+namespace binpick {
+
+std::string ToString(RankStrategy s) {
+  switch (s) {
+    case RankStrategy::kHighest: return "highest";
+    case RankStrategy::kOcclusionFree: return "occlusion_free";
+    case RankStrategy::kScore: return "score";
+    case RankStrategy::kCentre: return "centre";
+  }
+  return "?";
+}
+
+RankStrategy ParseRankStrategy(const std::string& name) {
+  if (name == "highest") return RankStrategy::kHighest;
+  if (name == "occlusion_free" || name == "occlusion-free") return RankStrategy::kOcclusionFree;
+  if (name == "score") return RankStrategy::kScore;
+  if (name == "centre" || name == "center") return RankStrategy::kCentre;
+  throw UsageError("unknown ranking strategy \"" + name + "\"; known: highest, occlusion-free, score, centre");
+}
+
+std::string DescribeStrategy(const std::vector<RankTerm>& terms) {
+  std::string s;
+  for (const RankTerm& t : terms) {
+    char buf[32];
+    std::snprintf(buf, sizeof buf, "*%g", t.weight);
+    if (!s.empty()) s += "+";
+    s += ToString(t.strategy) + buf;
+  }
+  return s.empty() ? "none" : s;
+}
+
+namespace {
+double Key(const Pick& p, RankStrategy s) {
+  switch (s) {
+    case RankStrategy::kHighest: return p.height_mm;
+    case RankStrategy::kOcclusionFree: return -p.occluded_fraction;
+    case RankStrategy::kScore: return p.score;
+    case RankStrategy::kCentre: return -p.centre_distance_mm;
+  }
+  return 0;
+}
+}  // namespace
+
+void RankPicks(std::vector<Pick>& picks, const std::vector<RankTerm>& terms) {
+  for (Pick& p : picks) p.rank_value = 0;
+  for (const RankTerm& t : terms) {
+    double lo = std::numeric_limits<double>::infinity(), hi = -lo;
+    for (const Pick& p : picks) lo = std::min(lo, Key(p, t.strategy)), hi = std::max(hi, Key(p, t.strategy));
+    const double range = hi - lo;
+    for (Pick& p : picks) p.rank_value += t.weight * (range > 1e-12 ? (Key(p, t.strategy) - lo) / range : 1.0);
+  }
+  std::stable_sort(picks.begin(), picks.end(), [](const Pick& a, const Pick& b) {
+    if (a.rank_value != b.rank_value) return a.rank_value > b.rank_value;
+    return a.instance < b.instance;
+  });
+}
+
+}  // namespace binpick

@@ -1,0 +1,142 @@
+// The scene as pick planning sees it: the organized cloud, per-instance
+// renders (cropped to their silhouettes) and which pixels belong to whom.
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include "core/error.hpp"
+#include "core/render.hpp"
+#include "pick/pick.hpp"
+
+namespace binpick {
+
+PickScene MakePickScene(const DetectScene& scene) {
+  if (!scene.depth || !scene.K)
+    throw InputError("scene", "pick planning needs a depth image with camera intrinsics (an unorganized cloud is not enough)");
+  PickScene out;
+  scene.K->Validate("scene intrinsics");
+  out.depth = *scene.depth;
+  out.K = *scene.K;
+  out.cloud = BackProject(out.depth, out.K);  // throws on a size mismatch
+  return out;
+}
+
+namespace {
+
+// Point splatting for models without a mesh: each sample covers a disc of
+// radius sampling_step / 2 facing the camera.
+InstanceRender SplatSamples(const PartModel& model, const Pose3d& T_camera_object, const CameraIntrinsics& K) {
+  InstanceRender r;
+  const double radius = std::max(0.5 * model.sampling_step, 0.5);
+  int umin = K.width, vmin = K.height, umax = -1, vmax = -1;
+  std::vector<Vec3d> pts;
+  pts.reserve(model.samples.size());
+  for (const Vec3f& p : model.samples.positions) {
+    const Vec3d c = T_camera_object * p.cast<double>();
+    if (c.z() < 1.0) continue;
+    pts.push_back(c);
+    const double rp = K.fx * radius / c.z();
+    const double u = K.fx * c.x() / c.z() + K.cx, v = K.fy * c.y() / c.z() + K.cy;
+    umin = std::min(umin, int(std::floor(u - rp)));
+    umax = std::max(umax, int(std::ceil(u + rp)));
+    vmin = std::min(vmin, int(std::floor(v - rp)));
+    vmax = std::max(vmax, int(std::ceil(v + rp)));
+  }
+  umin = std::max(umin, 0), vmin = std::max(vmin, 0), umax = std::min(umax, K.width - 1), vmax = std::min(vmax, K.height - 1);
+  if (umax < umin || vmax < vmin) return r;
+  r.u0 = umin, r.v0 = vmin;
+  r.depth = DepthImage(umax - umin + 1, vmax - vmin + 1, 0.0f);
+  for (const Vec3d& c : pts) {
+    const double rp = K.fx * radius / c.z();
+    const double u = K.fx * c.x() / c.z() + K.cx, v = K.fy * c.y() / c.z() + K.cy;
+    for (int y = int(std::ceil(v - rp)); y <= int(std::floor(v + rp)); ++y)
+      for (int x = int(std::ceil(u - rp)); x <= int(std::floor(u + rp)); ++x) {
+        const int cx = x - r.u0, cy = y - r.v0;
+        if (cx < 0 || cy < 0 || cx >= r.depth.width || cy >= r.depth.height) continue;
+        float& d = r.depth.at(cx, cy);
+        if (d == 0 || c.z() < d) d = float(c.z());
+      }
+  }
+  return r;
+}
+
+}  // namespace
+
+InstanceRender RenderDetection(const PartModel& model, const Pose3d& T_camera_object, const CameraIntrinsics& K) {
+  if (model.mesh.vertices.empty() || model.mesh.faces.empty()) return SplatSamples(model, T_camera_object, K);
+  InstanceRender r;
+  double umin = std::numeric_limits<double>::infinity(), vmin = umin, umax = -umin, vmax = -umin;
+  bool behind = false;
+  for (const Vec3f& p : model.mesh.vertices) {
+    const Vec3d c = T_camera_object * p.cast<double>();
+    if (c.z() < 1.0) {
+      behind = true;
+      break;
+    }
+    const double u = K.fx * c.x() / c.z() + K.cx, v = K.fy * c.y() / c.z() + K.cy;
+    umin = std::min(umin, u), umax = std::max(umax, u), vmin = std::min(vmin, v), vmax = std::max(vmax, v);
+  }
+  int u0 = 0, v0 = 0, u1 = K.width - 1, v1 = K.height - 1;
+  if (!behind) {
+    u0 = std::max(0, int(std::floor(umin))), v0 = std::max(0, int(std::floor(vmin)));
+    u1 = std::min(K.width - 1, int(std::ceil(umax))), v1 = std::min(K.height - 1, int(std::ceil(vmax)));
+  }
+  if (u1 < u0 || v1 < v0) return r;
+  // CameraIntrinsics::Validate wants the principal point within [-size, 2 size]
+  // of the crop: grow the crop towards it where needed (at most about 2x).
+  const auto grow = [](int& lo, int& hi, double c, int limit) {
+    if (c - lo > 2.0 * (hi - lo + 1)) hi = std::min(limit - 1, std::max(hi, int(std::ceil(lo + (c - lo) / 2.0))));
+    if (lo - c > double(hi - lo + 1)) lo = std::max(0, std::min(lo, int(std::floor((hi + 1 + c) / 2.0))));
+  };
+  grow(u0, u1, K.cx, K.width);
+  grow(v0, v1, K.cy, K.height);
+  // The crop is a camera with the principal point shifted (pixel centres stay integer).
+  CameraIntrinsics crop = K;
+  crop.cx = K.cx - u0;
+  crop.cy = K.cy - v0;
+  crop.width = u1 - u0 + 1;
+  crop.height = v1 - v0 + 1;
+  RenderOutput out = RenderDepth({RenderInstance{&model.mesh, T_camera_object}}, crop);
+  r.u0 = u0, r.v0 = v0;
+  r.depth = std::move(out.depth);
+  return r;
+}
+
+Image<std::int32_t> AssignPixels(const PickScene& scene, const std::vector<InstanceRender>& renders,
+                                 const PickConfig& config) {
+  const int W = scene.depth.width, H = scene.depth.height;
+  Image<std::int32_t> owner(W, H, -1);
+  Image<float> best(W, H, std::numeric_limits<float>::infinity());
+  const float tol = float(config.own_point_tolerance_mm + 2 * config.depth_noise_mm);
+  constexpr int kWindow = 2;  // pose error at the silhouette: compare with rendered depth up to 2 px away
+  for (std::size_t j = 0; j < renders.size(); ++j) {
+    const InstanceRender& r = renders[j];
+    if (r.empty()) continue;
+    const int ua = std::max(0, r.u0 - kWindow), ub = std::min(W - 1, r.u0 + r.depth.width - 1 + kWindow);
+    const int va = std::max(0, r.v0 - kWindow), vb = std::min(H - 1, r.v0 + r.depth.height - 1 + kWindow);
+    for (int v = va; v <= vb; ++v) {
+      for (int u = ua; u <= ub; ++u) {
+        const float z = scene.depth.at(u, v);
+        if (!(z > 0)) continue;
+        float diff = std::numeric_limits<float>::infinity();
+        const float centre = r.At(u, v);
+        if (centre > 0) {
+          diff = std::abs(z - centre);
+        } else {
+          for (int dy = -kWindow; dy <= kWindow; ++dy)
+            for (int dx = -kWindow; dx <= kWindow; ++dx) {
+              const float d = r.At(u + dx, v + dy);
+              if (d > 0) diff = std::min(diff, std::abs(z - d));
+            }
+        }
+        if (diff <= tol && diff < best.at(u, v)) {
+          best.at(u, v) = diff;
+          owner.at(u, v) = std::int32_t(j);
+        }
+      }
+    }
+  }
+  return owner;
+}
+
+}  // namespace binpick

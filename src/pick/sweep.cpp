@@ -1,0 +1,204 @@
+#include "pick/sweep.hpp"
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <limits>
+
+namespace binpick::detail {
+namespace {
+
+// Intersects [lo, hi] with {s : a0 + s * d in [-h, h]}.
+bool ClipSlab(double a0, double d, double h, double& lo, double& hi) {
+  if (std::abs(d) < 1e-12) return a0 >= -h && a0 <= h;
+  double t0 = (-h - a0) / d, t1 = (h - a0) / d;
+  if (t0 > t1) std::swap(t0, t1);
+  lo = std::max(lo, t0);
+  hi = std::min(hi, t1);
+  return lo <= hi;
+}
+
+using Vec2 = Eigen::Vector2d;
+
+double Cross(const Vec2& o, const Vec2& a, const Vec2& b) {
+  return (a.x() - o.x()) * (b.y() - o.y()) - (a.y() - o.y()) * (b.x() - o.x());
+}
+
+// Andrew's monotone chain, counter-clockwise.
+std::vector<Vec2> ConvexHull(std::vector<Vec2> pts) {
+  std::sort(pts.begin(), pts.end(), [](const Vec2& a, const Vec2& b) { return a.x() < b.x() || (a.x() == b.x() && a.y() < b.y()); });
+  if (pts.size() < 3) return pts;
+  std::vector<Vec2> hull(2 * pts.size());
+  std::size_t k = 0;
+  for (std::size_t i = 0; i < pts.size(); ++i) {
+    while (k >= 2 && Cross(hull[k - 2], hull[k - 1], pts[i]) <= 0) --k;
+    hull[k++] = pts[i];
+  }
+  for (std::size_t i = pts.size() - 1, t = k + 1; i > 0; --i) {
+    while (k >= t && Cross(hull[k - 2], hull[k - 1], pts[i - 1]) <= 0) --k;
+    hull[k++] = pts[i - 1];
+  }
+  hull.resize(k - 1);
+  return hull;
+}
+
+// Sutherland-Hodgman against the half-plane n . p >= c.
+std::vector<Vec2> ClipHalfPlane(const std::vector<Vec2>& poly, const Vec2& n, double c) {
+  std::vector<Vec2> out;
+  const std::size_t m = poly.size();
+  for (std::size_t i = 0; i < m; ++i) {
+    const Vec2& p = poly[i];
+    const Vec2& q = poly[(i + 1) % m];
+    const double dp = n.dot(p) - c, dq = n.dot(q) - c;
+    if (dp >= 0) out.push_back(p);
+    if ((dp >= 0) != (dq >= 0)) out.push_back(p + (dp / (dp - dq)) * (q - p));
+  }
+  return out;
+}
+
+// Vertices of the swept hull in the grasp frame.
+std::vector<Vec3d> SweptHullGrasp(const SweptPrimitive& sp) {
+  std::vector<Vec3d> local;
+  const GripperPrimitive& p = *sp.primitive;
+  if (p.shape == PrimitiveShape::kBox) {
+    for (int i = 0; i < 8; ++i)
+      local.emplace_back((i & 1) ? sp.half.x() : -sp.half.x(), (i & 2) ? sp.half.y() : -sp.half.y(),
+                         (i & 4) ? sp.half.z() : -sp.half.z());
+  } else {
+    constexpr int kSides = 16;
+    const double r = sp.half.x() / std::cos(M_PI / kSides);  // circumscribed polygon
+    for (int i = 0; i < kSides; ++i) {
+      const double a = 2 * M_PI * i / kSides;
+      local.emplace_back(r * std::cos(a), r * std::sin(a), -sp.half.z());
+      local.emplace_back(r * std::cos(a), r * std::sin(a), sp.half.z());
+    }
+  }
+  const Pose3d T_grasp_primitive = sp.T_primitive_grasp.inverse();
+  std::vector<Vec3d> out;
+  out.reserve(2 * local.size());
+  for (const Vec3d& l : local) {
+    const Vec3d g = T_grasp_primitive * l;
+    out.push_back(g);
+    out.push_back(g - Vec3d(0, 0, sp.sweep_mm));
+  }
+  return out;
+}
+
+}  // namespace
+
+SweptPrimitive PrepareSwept(const GripperPrimitive& p, double opening_mm, double margin_mm, double sweep_mm) {
+  SweptPrimitive sp;
+  sp.primitive = &p;
+  sp.T_primitive_grasp = PrimitivePoseAt(p, opening_mm).inverse();
+  sp.dir_primitive = sp.T_primitive_grasp.linear() * Vec3d::UnitZ();
+  if (p.shape == PrimitiveShape::kBox)
+    sp.half = 0.5 * p.size_mm + Vec3d::Constant(margin_mm);
+  else
+    sp.half = Vec3d(p.radius_mm + margin_mm, p.radius_mm + margin_mm, 0.5 * p.height_mm + margin_mm);
+  sp.sweep_mm = sweep_mm;
+  return sp;
+}
+
+bool SweptHits(const SweptPrimitive& sp, const Vec3d& q_grasp) {
+  // The gripper at offset s sits at T_grasp * Trans(0, 0, -s): the point is seen at q + s e_z.
+  const Vec3d a = sp.T_primitive_grasp * q_grasp;
+  const Vec3d& d = sp.dir_primitive;
+  double lo = 0, hi = sp.sweep_mm;
+  if (sp.primitive->shape == PrimitiveShape::kBox) {
+    return ClipSlab(a.x(), d.x(), sp.half.x(), lo, hi) && ClipSlab(a.y(), d.y(), sp.half.y(), lo, hi) &&
+           ClipSlab(a.z(), d.z(), sp.half.z(), lo, hi);
+  }
+  if (!ClipSlab(a.z(), d.z(), sp.half.z(), lo, hi)) return false;
+  // Radial: (ax + s dx)^2 + (ay + s dy)^2 <= r^2.
+  const double r2 = sp.half.x() * sp.half.x();
+  const double qa = d.x() * d.x() + d.y() * d.y();
+  const double qb = 2 * (a.x() * d.x() + a.y() * d.y());
+  const double qc = a.x() * a.x() + a.y() * a.y() - r2;
+  if (qa < 1e-12) return qc <= 0;
+  const double disc = qb * qb - 4 * qa * qc;
+  if (disc < 0) return false;
+  const double sq = std::sqrt(disc);
+  const double s0 = (-qb - sq) / (2 * qa), s1 = (-qb + sq) / (2 * qa);
+  return std::max(lo, s0) <= std::min(hi, s1);
+}
+
+PixelRect SweptPixelRect(const std::vector<SweptPrimitive>& prims, const Pose3d& T_camera_grasp, const CameraIntrinsics& K) {
+  PixelRect r;
+  double umin = std::numeric_limits<double>::infinity(), vmin = umin, umax = -umin, vmax = -umin;
+  for (const SweptPrimitive& sp : prims) {
+    for (const Vec3d& g : SweptHullGrasp(sp)) {
+      const Vec3d c = T_camera_grasp * g;
+      if (c.z() < 1.0) return PixelRect{0, 0, K.width - 1, K.height - 1};
+      const double u = K.fx * c.x() / c.z() + K.cx, v = K.fy * c.y() / c.z() + K.cy;
+      umin = std::min(umin, u), umax = std::max(umax, u), vmin = std::min(vmin, v), vmax = std::max(vmax, v);
+    }
+  }
+  // The hull vertices bound the projection of the convex swept volume (projection
+  // preserves convex hulls for points in front of the camera).
+  r.u0 = std::max(0, int(std::floor(umin)));
+  r.v0 = std::max(0, int(std::floor(vmin)));
+  r.u1 = std::min(K.width - 1, int(std::ceil(umax)));
+  r.v1 = std::min(K.height - 1, int(std::ceil(vmax)));
+  return r;
+}
+
+std::vector<std::size_t> SweptSceneHits(const PointCloud& cloud, const CameraIntrinsics& K, const Pose3d& T_camera_grasp,
+                                        const std::vector<SweptPrimitive>& prims,
+                                        const std::function<bool(std::size_t)>& skip) {
+  std::vector<std::size_t> hits;
+  if (prims.empty()) return hits;
+  const PixelRect rect = SweptPixelRect(prims, T_camera_grasp, K);
+  if (rect.empty()) return hits;
+  const Pose3d T_grasp_camera = T_camera_grasp.inverse();
+  for (int v = rect.v0; v <= rect.v1; ++v) {
+    for (int u = rect.u0; u <= rect.u1; ++u) {
+      const std::size_t idx = std::size_t(v) * cloud.width + u;
+      const Vec3f& p = cloud.positions[idx];
+      if (!PointCloud::IsValid(p) || (skip && skip(idx))) continue;
+      const Vec3d q = T_grasp_camera * p.cast<double>();
+      for (const SweptPrimitive& sp : prims) {
+        if (SweptHits(sp, q)) {
+          hits.push_back(idx);
+          break;
+        }
+      }
+    }
+  }
+  return hits;
+}
+
+BinContact SweptBinContact(const SweptPrimitive& sp, const Pose3d& T_camera_grasp, const BinModel& bin) {
+  const Pose3d T_bin_grasp = bin.T_camera_bin.inverse() * T_camera_grasp;
+  std::vector<Vec3d> hull;
+  for (const Vec3d& g : SweptHullGrasp(sp)) hull.push_back(T_bin_grasp * g);
+  // Floor: the lowest point of a convex set is one of its vertices.
+  double zmin = std::numeric_limits<double>::infinity();
+  for (const Vec3d& p : hull) zmin = std::min(zmin, p.z());
+  const double rim = bin.inner_size_mm.z();
+  // Walls: the region {sign * x_axis >= size / 2, z <= rim} constrains two
+  // coordinates, so the convex hull meets it iff its projection onto them does.
+  for (int axis = 0; axis < 2; ++axis) {
+    for (int sign = -1; sign <= 1; sign += 2) {
+      std::vector<Vec2> pts;
+      pts.reserve(hull.size());
+      for (const Vec3d& p : hull) pts.emplace_back(sign * p[axis], p.z());
+      std::vector<Vec2> poly = ConvexHull(pts);
+      if (poly.size() < 3) continue;
+      poly = ClipHalfPlane(poly, Vec2(1, 0), 0.5 * bin.inner_size_mm[axis]);
+      if (poly.size() < 3) continue;
+      poly = ClipHalfPlane(poly, Vec2(0, -1), -rim);
+      if (poly.size() >= 3) return BinContact::kWall;
+    }
+  }
+  if (zmin < 0) return BinContact::kFloor;
+  return BinContact::kNone;
+}
+
+bool IsBinPoint(const Vec3d& p_camera, const Pose3d& T_bin_camera, const BinModel& bin, double margin_mm) {
+  const Vec3d p = T_bin_camera * p_camera;
+  if (p.z() > bin.inner_size_mm.z() + margin_mm) return false;
+  return p.z() < margin_mm || std::abs(p.x()) > 0.5 * bin.inner_size_mm.x() - margin_mm ||
+         std::abs(p.y()) > 0.5 * bin.inner_size_mm.y() - margin_mm;
+}
+
+}  // namespace binpick::detail

@@ -1,0 +1,57 @@
+#pragma once
+// Internal to binpick::pick: exact swept-volume tests of gripper primitives.
+// A primitive swept along the grasp frame's -z (from the pre-grasp pose at
+// offset D back to the grasp pose) hits a point q iff q_grasp + s * e_z lies
+// inside the primitive for some s in [0, D]; for a box (slab test) and a
+// capped cylinder (a quadratic in s) that is a segment-vs-convex test.
+#include <cstdint>
+#include <functional>
+#include <optional>
+#include <vector>
+
+#include "core/camera.hpp"
+#include "core/point_cloud.hpp"
+#include "core/types.hpp"
+#include "pick/bin.hpp"
+#include "pick/gripper.hpp"
+
+namespace binpick::detail {
+
+// One primitive prepared for point tests: its pose at the opening, inflated by a margin.
+struct SweptPrimitive {
+  const GripperPrimitive* primitive = nullptr;
+  Pose3d T_primitive_grasp = Pose3d::Identity();
+  Vec3d dir_primitive = Vec3d::UnitZ();  // grasp +z in the primitive frame
+  Vec3d half = Vec3d::Zero();            // box half extents (inflated); cylinder: (r, r, h/2) inflated
+  double sweep_mm = 0;
+};
+SweptPrimitive PrepareSwept(const GripperPrimitive& p, double opening_mm, double margin_mm, double sweep_mm);
+
+// q_grasp: the point in the grasp frame (gripper at the grasp pose).
+bool SweptHits(const SweptPrimitive& sp, const Vec3d& q_grasp);
+
+// Pixel rectangle [u0, u1] x [v0, v1] (inclusive) that holds every scene point the
+// swept primitives can hit; the whole image when part of the sweep is behind the camera.
+struct PixelRect {
+  int u0 = 0, v0 = 0, u1 = -1, v1 = -1;
+  bool empty() const { return u1 < u0 || v1 < v0; }
+};
+PixelRect SweptPixelRect(const std::vector<SweptPrimitive>& prims, const Pose3d& T_camera_grasp, const CameraIntrinsics& K);
+
+// Scene points (organized cloud) hit by any of the swept primitives; `skip(index)`
+// excludes points. Returns the hit pixel indices in raster order.
+std::vector<std::size_t> SweptSceneHits(const PointCloud& cloud, const CameraIntrinsics& K, const Pose3d& T_camera_grasp,
+                                        const std::vector<SweptPrimitive>& prims,
+                                        const std::function<bool(std::size_t)>& skip);
+
+// Whether the swept primitive enters the bin's walls (below the rim, outside the
+// inner footprint) or goes below the floor. Exact for the convex swept hull
+// (cylinders: a circumscribed 16-gon).
+enum class BinContact { kNone, kWall, kFloor };
+BinContact SweptBinContact(const SweptPrimitive& sp, const Pose3d& T_camera_grasp, const BinModel& bin);
+
+// True when a camera-frame point belongs to the bin's structure (outside the inner
+// volume shrunk by `margin`, below the rim), so the analytic bin test covers it.
+bool IsBinPoint(const Vec3d& p_camera, const Pose3d& T_bin_camera, const BinModel& bin, double margin_mm);
+
+}  // namespace binpick::detail

@@ -1,0 +1,68 @@
+// Bin detection from a rendered depth image against the bin it was rendered from.
+#include <gtest/gtest.h>
+
+#include "core/error.hpp"
+#include "core/render.hpp"
+#include "pick/bin.hpp"
+#include "pick_test_util.hpp"
+
+namespace binpick::test {
+namespace {
+
+void ExpectBinNear(const BinModel& got, const BinModel& truth) {
+  // The detected x axis may be any side of the rectangle: compare sizes in the detected frame.
+  const Mat3d R = truth.T_camera_bin.linear().transpose() * got.T_camera_bin.linear();  // truth <- got
+  EXPECT_GT(R(2, 2), std::cos(1.0 * M_PI / 180)) << "up axes differ";
+  const Vec3d gx = R.col(0);
+  const bool along_x = std::abs(gx.x()) > std::abs(gx.y());
+  const double angle = std::acos(std::min(1.0, along_x ? std::abs(gx.x()) : std::abs(gx.y())));
+  EXPECT_LT(angle, 1.0 * M_PI / 180);
+  const Vec3d expect_size(along_x ? truth.inner_size_mm.x() : truth.inner_size_mm.y(),
+                          along_x ? truth.inner_size_mm.y() : truth.inner_size_mm.x(), truth.inner_size_mm.z());
+  EXPECT_LT((got.inner_size_mm - expect_size).cwiseAbs().maxCoeff(), 4.0)
+      << got.inner_size_mm.transpose() << " vs " << expect_size.transpose();
+  EXPECT_LT((got.T_camera_bin.translation() - truth.T_camera_bin.translation()).norm(), 4.0);
+  EXPECT_NEAR(got.wall_thickness_mm, truth.wall_thickness_mm, 3.0);
+}
+
+TEST(DetectBin, FindsTheRimAndFloorOfARenderedBin) {
+  PartModel box = BoxPart(Vec3f(60, 40, 20));
+  TestScene ts;
+  ts.models = {&box};
+  // A camera yawed 12 deg and tilted 6 deg.
+  ts.bin.T_camera_bin = Pose3d(Eigen::Translation3d(15, -10, 1000)) * Pose3d(Eigen::AngleAxisd(6 * M_PI / 180, Vec3d::UnitY())) *
+                        Pose3d(Eigen::AngleAxisd(M_PI, Vec3d::UnitX())) * Pose3d(Eigen::AngleAxisd(12 * M_PI / 180, Vec3d::UnitZ()));
+  ts.Add(0, Vec3d(0, 0, 10));
+  ts.Add(0, Vec3d(-100, 60, 10), RotZ(40));
+  ts.Add(0, Vec3d(90, -50, 30), RotX(20));
+  const DetectScene s = ts.Scene();
+  const BinDetectResult r = DetectBin(*s.depth, *s.K);
+  ASSERT_TRUE(r.bin.has_value()) << r.message;
+  ExpectBinNear(*r.bin, ts.bin);
+  EXPECT_LT(r.rim_rms_mm, 1.5);  // the rim plane plus the top mm of the inner walls
+  EXPECT_LT(r.floor_rms_mm, 1.5);
+}
+
+TEST(DetectBin, NothingLikeABinGivesAnEmptyResult) {
+  CameraIntrinsics K;
+  K.fx = K.fy = 600, K.cx = 319.5, K.cy = 239.5, K.width = 640, K.height = 480;
+  DepthImage flat(640, 480, 1000.0f);
+  const BinDetectResult r = DetectBin(flat, K);
+  EXPECT_FALSE(r.bin.has_value());
+  EXPECT_FALSE(r.message.empty());
+  DepthImage empty(640, 480, 0.0f);
+  EXPECT_FALSE(DetectBin(empty, K).bin.has_value());
+  EXPECT_THROW(DetectBin(DepthImage(10, 10, 1.0f), K), InputError);
+}
+
+TEST(BinModel, MeshIsClosedBoxesAroundTheInnerVolume) {
+  BinModel b;
+  b.inner_size_mm = Vec3d(400, 300, 200);
+  const TriangleMesh m = MakeBinMesh(b);
+  EXPECT_EQ(m.faces.size(), 60u);
+  b.inner_size_mm.y() = 0;
+  EXPECT_THROW(b.Validate("bin.json"), InputError);
+}
+
+}  // namespace
+}  // namespace binpick::test

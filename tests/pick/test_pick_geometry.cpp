@@ -1,0 +1,152 @@
+// The swept-volume tests against brute force (dense sampling of the sweep),
+// and the gripper presets.
+#include <gtest/gtest.h>
+
+#include <random>
+
+#include "core/error.hpp"
+#include "pick/gripper.hpp"
+#include "pick/sweep.hpp"
+
+namespace binpick::test {
+namespace {
+
+bool InsideStatic(const GripperPrimitive& p, const Pose3d& T_grasp_primitive, const Vec3d& q, double grow) {
+  const Vec3d a = T_grasp_primitive.inverse() * q;
+  if (p.shape == PrimitiveShape::kBox)
+    return (a.cwiseAbs() - (0.5 * p.size_mm + Vec3d::Constant(grow))).maxCoeff() <= 0;
+  return a.head<2>().norm() <= p.radius_mm + grow && std::abs(a.z()) <= 0.5 * p.height_mm + grow;
+}
+
+// Brute force: is q inside the primitive at any sweep offset (0.05 mm steps)?
+bool BruteSwept(const GripperPrimitive& p, const Pose3d& T, const Vec3d& q, double sweep, double grow) {
+  for (double s = 0; s <= sweep + 1e-9; s += 0.05)
+    if (InsideStatic(p, T, q + Vec3d(0, 0, s), grow)) return true;
+  return false;
+}
+
+Pose3d RandomPose(std::mt19937& rng, double trans) {
+  std::uniform_real_distribution<double> u(-1, 1);
+  Pose3d T = Pose3d::Identity();
+  T.linear() = Eigen::Quaterniond(u(rng), u(rng), u(rng), u(rng)).normalized().toRotationMatrix();
+  T.translation() = trans * Vec3d(u(rng), u(rng), u(rng));
+  return T;
+}
+
+TEST(SweptPrimitive, PointTestsMatchBruteForce) {
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> u(-1, 1), pos(5, 30);
+  int checked = 0, hits = 0;
+  for (int trial = 0; trial < 60; ++trial) {
+    GripperPrimitive p;
+    p.shape = trial % 2 ? PrimitiveShape::kBox : PrimitiveShape::kCylinder;
+    p.radius_mm = pos(rng);
+    p.height_mm = pos(rng);
+    p.size_mm = Vec3d(pos(rng), pos(rng), pos(rng));
+    p.T_grasp_primitive = RandomPose(rng, 20);
+    const double sweep = 40;
+    const detail::SweptPrimitive sp = detail::PrepareSwept(p, 0, 0, sweep);
+    for (int k = 0; k < 200; ++k) {
+      const Vec3d q(40 * u(rng), 40 * u(rng), 50 * u(rng));
+      const bool lo = BruteSwept(p, p.T_grasp_primitive, q, sweep, -0.05);
+      const bool hi = BruteSwept(p, p.T_grasp_primitive, q, sweep, 0.05);
+      if (lo != hi) continue;  // within the sampling tolerance of the boundary
+      ++checked;
+      hits += lo;
+      EXPECT_EQ(detail::SweptHits(sp, q), lo) << "trial " << trial << " point " << q.transpose();
+    }
+  }
+  EXPECT_GT(checked, 10000);
+  EXPECT_GT(hits, 300);  // the test exercises both outcomes
+}
+
+TEST(SweptPrimitive, JawOffsetMovesFingersAlongX) {
+  const GripperModel g = TwoFingerGripperPreset();
+  for (const GripperPrimitive& p : g.primitives) {
+    if (p.jaw == 0) continue;
+    const Pose3d T0 = PrimitivePoseAt(p, 0), T50 = PrimitivePoseAt(p, 50);
+    EXPECT_NEAR((T50.translation() - T0.translation()).x(), p.jaw * 25.0, 1e-12);
+  }
+}
+
+// Oracle for the bin test: points on the box primitive's surface (1 mm grid)
+// at every 0.5 mm of the sweep, tested against the wall and floor regions.
+detail::BinContact BruteBin(const GripperPrimitive& p, const Pose3d& T_bin_grasp, double sweep, const BinModel& bin,
+                            double grow) {
+  const Vec3d h = 0.5 * p.size_mm + Vec3d::Constant(grow);
+  std::vector<Vec3d> surf;
+  const int n[3] = {int(std::ceil(2 * h.x())) + 1, int(std::ceil(2 * h.y())) + 1, int(std::ceil(2 * h.z())) + 1};
+  for (int i = 0; i < n[0]; ++i)
+    for (int j = 0; j < n[1]; ++j)
+      for (int k = 0; k < n[2]; ++k) {
+        if (i != 0 && i != n[0] - 1 && j != 0 && j != n[1] - 1 && k != 0 && k != n[2] - 1) continue;
+        surf.emplace_back(-h.x() + 2 * h.x() * i / (n[0] - 1), -h.y() + 2 * h.y() * j / (n[1] - 1), -h.z() + 2 * h.z() * k / (n[2] - 1));
+      }
+  bool floor = false;
+  for (double s = 0; s <= sweep + 1e-9; s += 0.5) {
+    const Pose3d T = T_bin_grasp * Pose3d(Eigen::Translation3d(0, 0, -s)) * p.T_grasp_primitive;
+    for (const Vec3d& l : surf) {
+      const Vec3d b = T * l;
+      if (b.z() <= bin.inner_size_mm.z() &&
+          (std::abs(b.x()) >= 0.5 * bin.inner_size_mm.x() || std::abs(b.y()) >= 0.5 * bin.inner_size_mm.y()))
+        return detail::BinContact::kWall;
+      floor |= b.z() < 0;
+    }
+  }
+  return floor ? detail::BinContact::kFloor : detail::BinContact::kNone;
+}
+
+TEST(SweptPrimitive, BinContactMatchesBruteForceForBoxes) {
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<double> u(-1, 1), size(4, 25);
+  BinModel bin;
+  bin.inner_size_mm = Vec3d(120, 100, 60);
+  bin.T_camera_bin = Pose3d(Eigen::Translation3d(0, 0, 800)) * Pose3d(Eigen::AngleAxisd(M_PI, Vec3d::UnitX()));
+  int checked = 0, walls = 0, floors = 0, free = 0;
+  for (int trial = 0; trial < 300; ++trial) {
+    GripperPrimitive p;
+    p.shape = PrimitiveShape::kBox;
+    p.size_mm = Vec3d(size(rng), size(rng), size(rng));
+    p.T_grasp_primitive = RandomPose(rng, 10);
+    // A grasp somewhere in the bin, approach roughly downwards.
+    Pose3d T_bin_grasp = Pose3d::Identity();
+    const Vec3d z = (Vec3d(0.5 * u(rng), 0.5 * u(rng), -1)).normalized();
+    const Vec3d x = z.unitOrthogonal();
+    T_bin_grasp.linear() << x, z.cross(x), z;
+    T_bin_grasp.translation() = Vec3d(60 * u(rng), 50 * u(rng), 30 + 30 * u(rng));
+    const double sweep = 20;
+    const detail::BinContact lo = BruteBin(p, T_bin_grasp, sweep, bin, -0.6);
+    const detail::BinContact hi = BruteBin(p, T_bin_grasp, sweep, bin, 0.6);
+    if (lo != hi) continue;
+    ++checked;
+    const detail::SweptPrimitive sp = detail::PrepareSwept(p, 0, 0, sweep);
+    const detail::BinContact got = detail::SweptBinContact(sp, bin.T_camera_bin * T_bin_grasp, bin);
+    EXPECT_EQ(int(got), int(lo)) << "trial " << trial;
+    walls += lo == detail::BinContact::kWall, floors += lo == detail::BinContact::kFloor, free += lo == detail::BinContact::kNone;
+  }
+  EXPECT_GT(checked, 200);
+  EXPECT_GT(walls, 10);
+  EXPECT_GT(floors, 3);
+  EXPECT_GT(free, 10);
+}
+
+TEST(Gripper, PresetsValidateAndBadDescriptionsThrow) {
+  EXPECT_NO_THROW(SuctionGripperPreset().Validate());
+  EXPECT_NO_THROW(TwoFingerGripperPreset().Validate());
+  EXPECT_EQ(GripperPreset("two-finger").type, GripperType::kParallel);
+  EXPECT_THROW(GripperPreset("vacuum"), UsageError);
+  GripperModel g = SuctionGripperPreset();
+  g.primitives[1].radius_mm = -1;
+  try {
+    g.Validate("cup.json");
+    FAIL();
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("cup.json: primitives[1] (shaft).radius_mm"), std::string::npos) << e.what();
+  }
+  g = TwoFingerGripperPreset();
+  g.max_opening_mm = 0;
+  EXPECT_THROW(g.Validate(), InputError);
+}
+
+}  // namespace
+}  // namespace binpick::test

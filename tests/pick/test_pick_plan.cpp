@@ -1,0 +1,272 @@
+// PlanPicks on hand-built bins rendered exactly: every expectation is
+// geometric truth worked out from the placement (see the comments per case).
+#include <gtest/gtest.h>
+
+#include "core/error.hpp"
+#include "core/render.hpp"
+#include "pick/pick.hpp"
+#include "pick_test_util.hpp"
+
+namespace binpick::test {
+namespace {
+
+constexpr double kDeg = M_PI / 180.0;
+
+struct Fixture {
+  PartModel box = BoxPart(Vec3f(60, 40, 20));
+  TestScene ts;
+  Fixture() { ts.models = {&box}; }
+};
+
+TEST(PlanPicks, SingleFlatPartIsPickedFromTheTopWithTheRightFrames) {
+  Fixture f;
+  f.ts.Add(0, Vec3d(0, 0, 10));
+  PickConfig cfg = f.ts.Config();
+  cfg.T_base_camera = Pose3d(Eigen::Translation3d(500, -200, 1200)) * Pose3d(Eigen::AngleAxisd(M_PI, Vec3d::UnitX())) *
+                      Pose3d(Eigen::AngleAxisd(30 * kDeg, Vec3d::UnitZ()));
+  const PickResult r = PlanPicks(f.ts.Scene(), f.ts.models, f.ts.Detections(), cfg);
+  ASSERT_EQ(r.picks.size(), 1u) << (r.rejected.empty() ? "" : r.rejected[0].reason);
+  const Pick& p = r.picks[0];
+  EXPECT_EQ(p.grasp.grasp_index, 0);  // the top face
+  // Top face centre: bin (0, 0, 20) = camera (0, 0, 980); approach = camera +z.
+  EXPECT_LT((p.T_camera_grasp.translation() - Vec3d(0, 0, 980)).norm(), 1e-6);
+  EXPECT_GT(p.T_camera_grasp.linear().col(2).dot(Vec3d::UnitZ()), 1 - 1e-9);
+  EXPECT_LT(p.grasp.tilt_rad, 1e-6);
+  EXPECT_TRUE(IsRotation(p.T_camera_grasp.linear(), 1e-9));
+  // Yaw (001 §4.1): the tool x follows the part's long axis (object x = camera x).
+  EXPECT_GT(std::abs(p.T_camera_grasp.linear().col(0).dot(Vec3d::UnitX())), 1 - 1e-9);
+  EXPECT_LE(std::abs(p.grasp.yaw_rad), M_PI / 2 + 1e-9);
+  // Hand-eye: T_base_grasp = T_base_camera * T_camera_grasp; pre-grasp 80 mm back along -z.
+  EXPECT_TRUE(p.T_base_grasp.isApprox(cfg.T_base_camera * p.T_camera_grasp, 1e-9));
+  EXPECT_LT((p.T_camera_pregrasp.translation() - Vec3d(0, 0, 900)).norm(), 1e-6);
+  EXPECT_EQ(p.occluded_fraction, 0.0);
+  EXPECT_GE(p.support_fraction, 0.99);
+  EXPECT_LT(p.flatness_mm, 0.1);
+  EXPECT_NEAR(p.height_mm, 10.0, 1e-6);
+  EXPECT_EQ(r.strategy, "highest*1+occlusion_free*1");
+}
+
+// B (rotated 90 deg, 40 along x) lies on A's top, covering A's x in [0, 30] of [-30, 30]: half of it.
+TEST(PlanPicks, OccludedPartIsRejectedAndTheOccluderNamed) {
+  Fixture f;
+  const int a = f.ts.Add(0, Vec3d(0, 0, 10));
+  const int b = f.ts.Add(0, Vec3d(20, 0, 30), RotZ(90));
+  const DetectScene scene = f.ts.Scene();
+  PickConfig cfg = f.ts.Config();
+  const PickResult r = PlanPicks(scene, f.ts.models, f.ts.Detections(), cfg);
+  ASSERT_NE(FindPick(r, b), nullptr);
+  const Rejection* rej = FindRejection(r, a);
+  ASSERT_NE(rej, nullptr);
+  EXPECT_EQ(rej->code, RejectCode::kOccluded);
+  EXPECT_NE(rej->reason.find("by instance 1"), std::string::npos) << rej->reason;
+  // Oracle: A's silhouette pixels where B's rendered surface lies in front.
+  const RenderOutput ra = RenderDepth({{&f.box.mesh, f.ts.T_camera_object(a)}}, f.ts.K);
+  const RenderOutput rb = RenderDepth({{&f.box.mesh, f.ts.T_camera_object(b)}}, f.ts.K);
+  int sil = 0, cov = 0;
+  for (std::size_t i = 0; i < ra.depth.data.size(); ++i) {
+    if (!(ra.depth.data[i] > 0)) continue;
+    ++sil;
+    cov += rb.depth.data[i] > 0 && rb.depth.data[i] < ra.depth.data[i] - 3;
+  }
+  const double truth = double(cov) / sil;
+  EXPECT_NEAR(truth, 0.5, 0.05);
+  EXPECT_NEAR(rej->occluded_fraction, truth, 0.03);
+  EXPECT_EQ(rej->reason.rfind("occluded ", 0), 0u);
+}
+
+TEST(PlanPicks, UndetectedOccluderIsReportedAsUnexplained) {
+  Fixture f;
+  const int a = f.ts.Add(0, Vec3d(0, 0, 10));
+  f.ts.Add(0, Vec3d(20, 0, 30), RotZ(90), /*detected=*/false);
+  const PickResult r = PlanPicks(f.ts.Scene(), f.ts.models, f.ts.Detections(), f.ts.Config());
+  ASSERT_EQ(r.picks.size(), 0u);
+  const Rejection* rej = FindRejection(r, a);
+  ASSERT_NE(rej, nullptr);
+  EXPECT_EQ(rej->code, RejectCode::kOccluded);
+  EXPECT_NE(rej->reason.find("by unexplained scene points"), std::string::npos) << rej->reason;
+}
+
+// A (rotated: x in [-20, 20]) beside a 160 mm column at x in [24, 54]: the
+// suction wrist flange (r = 30 mm, 100-140 mm above the cup) passes through the column.
+TEST(PlanPicks, GripperHittingATallNeighbourIsRejected) {
+  Fixture f;
+  PartModel column = BoxPart(Vec3f(30, 30, 160), "column");
+  f.ts.models.push_back(&column);
+  const int a = f.ts.Add(0, Vec3d(0, 0, 10), RotZ(90));
+  const int c = f.ts.Add(1, Vec3d(39, 0, 80));
+  const PickResult r = PlanPicks(f.ts.Scene(), f.ts.models, f.ts.Detections(), f.ts.Config());
+  const Rejection* rej = FindRejection(r, a);
+  ASSERT_NE(rej, nullptr);
+  EXPECT_EQ(rej->code, RejectCode::kHitsInstance) << rej->reason;
+  EXPECT_NE(rej->reason.find("instance 1"), std::string::npos) << rej->reason;
+  EXPECT_EQ(rej->occluded_fraction, 0.0);
+  ASSERT_EQ(r.picks.size(), 1u);
+  EXPECT_EQ(r.picks[0].instance, c);
+  // Control: moved 20 mm further away (x in [44, 74] > 31 mm reach), the flange clears it.
+  f.ts.parts[c].T_bin_object.translation().x() = 59;
+  const PickResult r2 = PlanPicks(f.ts.Scene(), f.ts.models, f.ts.Detections(), f.ts.Config());
+  EXPECT_EQ(r2.picks.size(), 2u);
+}
+
+// 004's unreachable case: a part near the +x wall inclined towards it (top
+// normal (sin 30, 0, cos 30)): the tool axis along the normal runs into the wall.
+TEST(PlanPicks, PartInclinedTowardsTheWallIsRejectedWithTheWallAsReason) {
+  Fixture f;
+  const int a = f.ts.Add(0, Vec3d(150, 0, 40), RotY(30));
+  const PickResult r = PlanPicks(f.ts.Scene(), f.ts.models, f.ts.Detections(), f.ts.Config());
+  ASSERT_EQ(r.picks.size(), 0u);
+  const Rejection* rej = FindRejection(r, a);
+  ASSERT_NE(rej, nullptr);
+  EXPECT_EQ(rej->code, RejectCode::kHitsBinWall) << rej->reason;
+  EXPECT_EQ(rej->reason.rfind("gripper hits bin wall", 0), 0u) << rej->reason;
+  // Inclined away from the wall, the same part is pickable at a 30 deg tilt.
+  f.ts.parts[a].T_bin_object.linear() = RotY(-30);
+  const PickResult r2 = PlanPicks(f.ts.Scene(), f.ts.models, f.ts.Detections(), f.ts.Config());
+  ASSERT_EQ(r2.picks.size(), 1u) << (r2.rejected.empty() ? "" : r2.rejected[0].reason);
+  EXPECT_NEAR(r2.picks[0].grasp.tilt_rad, 30 * kDeg, 1e-6);
+}
+
+TEST(PlanPicks, SteepPartIsRejectedForTilt) {
+  Fixture f;
+  f.ts.Add(0, Vec3d(0, 0, 60), RotY(52));
+  const PickResult r = PlanPicks(f.ts.Scene(), f.ts.models, f.ts.Detections(), f.ts.Config());
+  ASSERT_EQ(r.rejected.size(), 1u);
+  EXPECT_EQ(r.rejected[0].code, RejectCode::kTilt);
+  EXPECT_EQ(r.rejected[0].reason, "approach tilt 52° > 40°");
+}
+
+TEST(PlanPicks, SuctionAtAnEdgeLacksSupport) {
+  Fixture f;
+  f.box.grasps.suction = {f.box.grasps.suction[0]};
+  f.box.grasps.suction[0].position = Vec3f(28, 18, 10);  // 2 mm from two edges: about 40 % of the cup on the part
+  f.ts.Add(0, Vec3d(0, 0, 10));
+  const PickResult r = PlanPicks(f.ts.Scene(), f.ts.models, f.ts.Detections(), f.ts.Config());
+  ASSERT_EQ(r.rejected.size(), 1u);
+  EXPECT_EQ(r.rejected[0].code, RejectCode::kSuctionSupport) << r.rejected[0].reason;
+  EXPECT_EQ(r.rejected[0].reason.rfind("suction cup support", 0), 0u);
+}
+
+TEST(PlanPicks, SuctionOnARidgeIsNotFlat) {
+  Fixture f;
+  PartModel ridged = f.box;
+  AppendMesh(ridged.mesh, BoxMesh(Vec3f(4, 40, 3), Vec3f(4, 0, 11.5)));  // 3 mm ridge across the cup
+  f.ts.models = {&ridged};
+  f.ts.Add(0, Vec3d(0, 0, 10));
+  const PickResult r = PlanPicks(f.ts.Scene(), f.ts.models, f.ts.Detections(), f.ts.Config());
+  ASSERT_EQ(r.rejected.size(), 1u);
+  EXPECT_EQ(r.rejected[0].code, RejectCode::kSuctionFlatness) << r.rejected[0].reason;
+}
+
+TEST(PlanPicks, ParallelGripperClearanceWidthAndNeighbours) {
+  Fixture f;
+  const int a = f.ts.Add(0, Vec3d(0, 0, 10));
+  PickConfig cfg = f.ts.Config();
+  cfg.gripper = TwoFingerGripperPreset();
+  {
+    const PickResult r = PlanPicks(f.ts.Scene(), f.ts.models, f.ts.Detections(), cfg);
+    ASSERT_EQ(r.picks.size(), 1u) << (r.rejected.empty() ? "" : r.rejected[0].reason);
+    // Closing axis = object y = camera -y (folded by the yaw rule).
+    EXPECT_GT(std::abs(r.picks[0].T_camera_grasp.linear().col(0).dot(Vec3d::UnitY())), 1 - 1e-9);
+    EXPECT_LT((r.picks[0].T_camera_grasp.translation() - Vec3d(0, 0, 990)).norm(), 1e-6);
+  }
+  // A neighbour 7 mm beside A's +y face: the open finger (jaw 4 mm out, 8 mm thick) lands on it.
+  f.ts.Add(0, Vec3d(0, 47, 10));
+  {
+    const PickResult r = PlanPicks(f.ts.Scene(), f.ts.models, f.ts.Detections(), cfg);
+    const Rejection* rej = FindRejection(r, a);
+    ASSERT_NE(rej, nullptr);
+    EXPECT_EQ(rej->code, RejectCode::kJawBlocked) << rej->reason;
+    EXPECT_NE(rej->reason.find("instance 1"), std::string::npos) << rej->reason;
+  }
+  f.ts.parts.pop_back();
+  f.box.grasps.parallel[0].width_mm = 90;
+  const PickResult r = PlanPicks(f.ts.Scene(), f.ts.models, f.ts.Detections(), cfg);
+  ASSERT_EQ(r.rejected.size(), 1u);
+  EXPECT_EQ(r.rejected[0].code, RejectCode::kJawWidth);
+  EXPECT_EQ(r.rejected[0].reason, "grasp width 90 mm > usable jaw opening 78 mm");
+}
+
+TEST(PlanPicks, RankingStrategiesOrderAsDefined) {
+  Fixture f;
+  f.ts.Add(0, Vec3d(-120, 0, 10), Mat3d::Identity(), true, 0.5);
+  f.ts.Add(0, Vec3d(0, 0, 50), Mat3d::Identity(), true, 0.9);
+  f.ts.Add(0, Vec3d(110, 60, 90), Mat3d::Identity(), true, 0.7);
+  const DetectScene scene = f.ts.Scene();
+  const DetectResult det = f.ts.Detections();
+  auto order = [&](std::vector<RankTerm> terms) {
+    PickConfig cfg = f.ts.Config();
+    cfg.strategy = terms;
+    const PickResult r = PlanPicks(scene, f.ts.models, det, cfg);
+    std::vector<int> o;
+    for (const Pick& p : r.picks) o.push_back(p.instance);
+    return o;
+  };
+  EXPECT_EQ(order({{RankStrategy::kHighest, 1}}), (std::vector<int>{2, 1, 0}));
+  EXPECT_EQ(order({{RankStrategy::kCentre, 1}}), (std::vector<int>{1, 0, 2}));
+  EXPECT_EQ(order({{RankStrategy::kScore, 1}}), (std::vector<int>{1, 2, 0}));
+  // Highest (weight 1) + score (weight 3): 2 -> 1 + 0.5, 1 -> 0.5 + 3, 0 -> 0 + 0.
+  EXPECT_EQ(order({{RankStrategy::kHighest, 1}, {RankStrategy::kScore, 3}}), (std::vector<int>{1, 2, 0}));
+  EXPECT_EQ(DescribeStrategy({{RankStrategy::kHighest, 1}, {RankStrategy::kScore, 3}}), "highest*1+score*3");
+  EXPECT_EQ(ParseRankStrategy("occlusion-free"), RankStrategy::kOcclusionFree);
+  EXPECT_THROW(ParseRankStrategy("lowest"), UsageError);
+}
+
+TEST(PlanPicks, LowScoreAndEmptyInputs) {
+  Fixture f;
+  f.ts.Add(0, Vec3d(0, 0, 10), Mat3d::Identity(), true, 0.1);
+  PickResult r = PlanPicks(f.ts.Scene(), f.ts.models, f.ts.Detections(), f.ts.Config());
+  ASSERT_EQ(r.rejected.size(), 1u);
+  EXPECT_EQ(r.rejected[0].code, RejectCode::kLowScore);
+  EXPECT_EQ(r.rejected[0].reason, "score 0.10 < 0.30");
+  r = PlanPicks(f.ts.Scene(), f.ts.models, DetectResult{}, f.ts.Config());
+  EXPECT_TRUE(r.picks.empty());
+  EXPECT_TRUE(r.rejected.empty());
+  DetectResult bad = f.ts.Detections();
+  bad.instances[0].model_index = 3;
+  EXPECT_THROW(PlanPicks(f.ts.Scene(), f.ts.models, bad, f.ts.Config()), InputError);
+  DetectScene no_depth;
+  EXPECT_THROW(PlanPicks(no_depth, f.ts.models, f.ts.Detections(), f.ts.Config()), InputError);
+  // A model without suction grasps.
+  f.box.grasps.suction.clear();
+  f.ts.parts[0].score = 0.9;
+  r = PlanPicks(f.ts.Scene(), f.ts.models, f.ts.Detections(), f.ts.Config());
+  ASSERT_EQ(r.rejected.size(), 1u);
+  EXPECT_EQ(r.rejected[0].code, RejectCode::kNoGrasps);
+}
+
+TEST(PlanPicks, ResultDoesNotDependOnTheThreadCount) {
+  Fixture f;
+  f.ts.Add(0, Vec3d(0, 0, 10));
+  f.ts.Add(0, Vec3d(20, 0, 30), RotZ(90));
+  f.ts.Add(0, Vec3d(-120, 50, 10), RotZ(25));
+  f.ts.Add(0, Vec3d(150, 0, 40), RotY(30));
+  const DetectScene scene = f.ts.Scene();
+  PickConfig c1 = f.ts.Config(), c4 = c1;
+  c1.threads = 1, c4.threads = 4;
+  const PickResult r1 = PlanPicks(scene, f.ts.models, f.ts.Detections(), c1);
+  const PickResult r4 = PlanPicks(scene, f.ts.models, f.ts.Detections(), c4);
+  ASSERT_EQ(r1.picks.size(), r4.picks.size());
+  for (std::size_t i = 0; i < r1.picks.size(); ++i) {
+    EXPECT_EQ(r1.picks[i].instance, r4.picks[i].instance);
+    EXPECT_TRUE(r1.picks[i].T_camera_grasp.isApprox(r4.picks[i].T_camera_grasp, 0));
+  }
+  ASSERT_EQ(r1.rejected.size(), r4.rejected.size());
+  for (std::size_t i = 0; i < r1.rejected.size(); ++i) EXPECT_EQ(r1.rejected[i].reason, r4.rejected[i].reason);
+}
+
+TEST(PlanPicks, DetectsTheBinWhenNoneIsGiven) {
+  Fixture f;
+  const int a = f.ts.Add(0, Vec3d(150, 0, 40), RotY(30));
+  PickConfig cfg = f.ts.Config();
+  cfg.bin.reset();
+  cfg.detect_bin = true;
+  const PickResult r = PlanPicks(f.ts.Scene(), f.ts.models, f.ts.Detections(), cfg);
+  EXPECT_TRUE(r.bin_detected);
+  ASSERT_TRUE(r.bin.has_value());
+  const Rejection* rej = FindRejection(r, a);
+  ASSERT_NE(rej, nullptr);
+  EXPECT_EQ(rej->code, RejectCode::kHitsBinWall) << rej->reason;
+}
+
+}  // namespace
+}  // namespace binpick::test

@@ -1,0 +1,84 @@
+// End to end on simulated bins (physics-settled, Kinect-like noise) against
+// the simulator's ground truth: the top-ranked pick is a correct pose, truly
+// unoccluded, and collision-free against the ground-truth geometry; the layer
+// search agrees with the whole-bin search where the top pick is well defined.
+#include <gtest/gtest.h>
+
+#include <cstdio>
+
+#include "pick_sim_util.hpp"
+
+namespace binpick::test {
+namespace {
+
+struct Outcome {
+  bool ok = false;
+  std::string why;
+};
+
+void ExpectTopPickIsSound(const SimCase& c, const PartModel& model, const PickResult& r, const PickConfig& cfg,
+                          const std::string& label) {
+  ASSERT_FALSE(r.picks.empty()) << label << ": no pick among " << r.detections.size() << " detections"
+                                << (r.rejected.empty() ? "" : "; first rejection: " + r.rejected[0].reason);
+  const Pick& top = r.picks[0];
+  double adi = 0;
+  const int gt = MatchGt(c, model, top.T_camera_object, &adi);
+  ASSERT_GE(gt, 0) << label;
+  EXPECT_LE(adi, 0.1 * model.diameter) << label << ": top pick pose is wrong (ADI " << adi << " mm)";
+  EXPECT_GE(c.image.gt[gt].visib_fract, 0.95) << label << ": top pick GT instance " << gt << " is occluded";
+  const double opening = top.grasp.kind == GripperType::kParallel ? JawOpening(cfg.gripper, top.grasp.width_mm) : 0;
+  const GtGraspCheck g = CheckGraspAgainstGt(c, gt, top.T_camera_grasp, cfg, opening);
+  EXPECT_EQ(g.points_above_cup, 0) << label << ": a GT part lies above the grasp";
+  EXPECT_EQ(g.points_in_sweep, 0) << label << ": the gripper sweep hits GT parts";
+  EXPECT_EQ(int(g.bin), int(detail::BinContact::kNone)) << label << ": the gripper hits the bin";
+}
+
+PickConfig SimPickConfig(const SimCase& c) {
+  PickConfig cfg;
+  cfg.bin = c.bin_model;
+  cfg.depth_noise_mm = c.noise_sigma_mm;
+  cfg.threads = 2;
+  return cfg;
+}
+
+DetectConfig SimDetectConfig() {
+  DetectConfig d;
+  d.threads = 2;
+  return d;
+}
+
+TEST(PickSim, TopPickIsCorrectUnoccludedAndCollisionFree) {
+  for (const auto& [part, seed] : std::vector<std::pair<std::string, int>>{{"bracket", 3}, {"disc", 5}}) {
+    const PartModel& model = TrainedModel(part);
+    const SimCase c = MakeSimCase(part, 12, std::uint64_t(seed));
+    const PickConfig cfg = SimPickConfig(c);
+    const PickResult r = LayeredSearch(c.Scene(), {&model}, SimDetectConfig(), cfg);
+    ExpectTopPickIsSound(c, model, r, cfg, part + " seed " + std::to_string(seed));
+  }
+}
+
+TEST(PickSim, LayerSearchAgreesWithTheFullSearchWhenTheTopIsClear) {
+  const PartModel& model = TrainedModel("bracket");
+  const SimCase c = MakeSimCase("bracket", 16, 11);
+  const PickConfig cfg = SimPickConfig(c);
+  const PickResult full = FullSearch(c.Scene(), {&model}, SimDetectConfig(), cfg);
+  const PickResult layered = LayeredSearch(c.Scene(), {&model}, SimDetectConfig(), cfg);
+  ExpectTopPickIsSound(c, model, full, cfg, "full");
+  ExpectTopPickIsSound(c, model, layered, cfg, "layered");
+  ASSERT_FALSE(full.picks.empty());
+  // Well defined: the full search's top pick is clearly the highest (10 mm) and unoccluded.
+  bool clear = true;
+  for (std::size_t i = 1; i < full.picks.size(); ++i) clear &= full.picks[i].height_mm < full.picks[0].height_mm - 10;
+  if (clear) {
+    ASSERT_FALSE(layered.picks.empty());
+    EXPECT_LT((layered.picks[0].T_camera_object.translation() - full.picks[0].T_camera_object.translation()).norm(),
+              0.1 * model.diameter);
+    EXPECT_GE(layered.picks[0].layer, 1);
+  }
+  std::printf("[ info ] full: %zu detections, %.0f ms detect; layered: %zu detections in %zu layers, %.0f ms detect\n",
+              full.detections.size(), full.timings.detect_ms, layered.detections.size(), layered.layers.size(),
+              layered.timings.detect_ms);
+}
+
+}  // namespace
+}  // namespace binpick::test
