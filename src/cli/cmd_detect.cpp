@@ -40,41 +40,6 @@ struct DetectOptions {
   DetectConfig config;
 };
 
-CameraIntrinsics ParseK(const std::string& s, int width, int height) {
-  std::vector<double> v;
-  std::stringstream in(s);
-  std::string item;
-  while (std::getline(in, item, ',')) {
-    try {
-      std::size_t used = 0;
-      v.push_back(std::stod(item, &used));
-      if (used != item.size()) throw std::invalid_argument(item);
-    } catch (const std::exception&) {
-      throw UsageError("--K '" + s + "': '" + item + "' is not a number");
-    }
-  }
-  if (v.size() != 4 && v.size() != 6)
-    throw UsageError("--K '" + s + "': expected fx,fy,cx,cy (pixels), optionally followed by width,height");
-  CameraIntrinsics K;
-  K.fx = v[0];
-  K.fy = v[1];
-  K.cx = v[2];
-  K.cy = v[3];
-  K.width = width;
-  K.height = height;
-  if (v.size() == 6) {
-    K.width = int(v[4]);
-    K.height = int(v[5]);
-    if (K.width != width || K.height != height) {
-      std::ostringstream os;
-      os << "the intrinsics are for a " << K.width << "x" << K.height << " image but the depth image is " << width << "x"
-         << height;
-      throw InputError("--K", os.str());
-    }
-  }
-  K.Validate("--K");
-  return K;
-}
 
 DetectRoi ReadBinJson(const std::string& path) {
   nlohmann::json j;

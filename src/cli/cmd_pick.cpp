@@ -21,6 +21,7 @@
 #include <sstream>
 
 #include "cli/command.hpp"
+#include "cli/pick_output.hpp"
 #include "core/error.hpp"
 #include "detect/detect.hpp"
 #include "io/atomic_file.hpp"
@@ -47,28 +48,6 @@ struct PickOptions {
   DetectConfig detect;
 };
 
-CameraIntrinsics ParseK(const std::string& s, int width, int height) {
-  std::vector<double> v;
-  std::stringstream ss(s);
-  std::string item;
-  while (std::getline(ss, item, ',')) {
-    try {
-      std::size_t used = 0;
-      v.push_back(std::stod(item, &used));
-      if (used != item.size()) throw std::invalid_argument(item);
-    } catch (const std::exception&) {
-      throw UsageError("--K '" + s + "': '" + item + "' is not a number");
-    }
-  }
-  if (v.size() != 4 && v.size() != 6) throw UsageError("--K '" + s + "': expected fx,fy,cx,cy (pixels), optionally ,width,height");
-  CameraIntrinsics K;
-  K.fx = v[0], K.fy = v[1], K.cx = v[2], K.cy = v[3], K.width = width, K.height = height;
-  if (v.size() == 6 && (int(v[4]) != width || int(v[5]) != height))
-    throw InputError("--K", "the intrinsics are for a " + std::to_string(int(v[4])) + "x" + std::to_string(int(v[5])) +
-                                " image but the depth image is " + std::to_string(width) + "x" + std::to_string(height));
-  K.Validate("--K");
-  return K;
-}
 
 // "highest,occlusion-free:0.5" -> terms.
 std::vector<RankTerm> ParseStrategy(const std::string& s) {
@@ -105,85 +84,6 @@ Pose3d ReadHandEye(const std::string& path) {
   return PoseFromJson(j["T_base_camera"], path, "T_base_camera");
 }
 
-// ---- Overlay: the depth image in gray, the chosen grasp in green, other picks
-// in yellow, rejected instances crossed in red.
-struct Canvas {
-  io::RgbImage img;
-  void Put(int u, int v, const std::array<unsigned char, 3>& c) {
-    if (u < 0 || v < 0 || u >= img.width || v >= img.height) return;
-    std::copy(c.begin(), c.end(), img.data.begin() + (std::size_t(v) * img.width + u) * 3);
-  }
-  void Line(double u0, double v0, double u1, double v1, const std::array<unsigned char, 3>& c) {
-    const int n = int(std::ceil(std::max(std::abs(u1 - u0), std::abs(v1 - v0)))) + 1;
-    for (int i = 0; i <= n; ++i) {
-      const double t = double(i) / n;
-      Put(int(std::lround(u0 + t * (u1 - u0))), int(std::lround(v0 + t * (v1 - v0))), c);
-    }
-  }
-};
-
-void WriteOverlay(const std::string& path, const DetectScene& scene, const PickResult& r, const PickConfig& cfg) {
-  const DepthImage& d = *scene.depth;
-  const CameraIntrinsics& K = *scene.K;
-  Canvas cv;
-  cv.img.width = d.width, cv.img.height = d.height;
-  cv.img.data.assign(std::size_t(d.width) * d.height * 3, 0);
-  float lo = 1e30f, hi = 0;
-  for (float z : d.data)
-    if (z > 0) lo = std::min(lo, z), hi = std::max(hi, z);
-  for (int v = 0; v < d.height; ++v)
-    for (int u = 0; u < d.width; ++u) {
-      const float z = d.at(u, v);
-      const unsigned char g = z > 0 && hi > lo ? (unsigned char)(230 - 200 * (z - lo) / (hi - lo)) : 0;
-      cv.Put(u, v, {g, g, g});
-    }
-  auto project = [&](const Vec3d& p, double& u, double& v) {
-    const auto uv = K.Project(p);
-    if (!uv) return false;
-    u = uv->x(), v = uv->y();
-    return true;
-  };
-  const double radius = cfg.gripper.type == GripperType::kSuction ? cfg.gripper.cup_radius_mm : 0.5 * cfg.gripper.max_opening_mm;
-  for (std::size_t k = r.picks.size(); k-- > 0;) {
-    const Pick& p = r.picks[k];
-    const std::array<unsigned char, 3> col = k == 0 ? std::array<unsigned char, 3>{40, 230, 40} : std::array<unsigned char, 3>{230, 210, 40};
-    const Pose3d& T = p.T_camera_grasp;
-    double u0, v0, u1, v1;
-    for (int i = 0; i < 48; ++i) {
-      const double a0 = 2 * M_PI * i / 48, a1 = 2 * M_PI * (i + 1) / 48;
-      if (project(T * Vec3d(radius * std::cos(a0), radius * std::sin(a0), 0), u0, v0) &&
-          project(T * Vec3d(radius * std::cos(a1), radius * std::sin(a1), 0), u1, v1))
-        cv.Line(u0, v0, u1, v1, col);
-    }
-    if (project(T * Vec3d(-radius, 0, 0), u0, v0) && project(T * Vec3d(radius, 0, 0), u1, v1)) cv.Line(u0, v0, u1, v1, col);
-    if (project(T * Vec3d::Zero(), u0, v0) && project(T * Vec3d(0, 0, -cfg.gripper.approach_distance_mm), u1, v1))
-      cv.Line(u0, v0, u1, v1, col);
-  }
-  for (const Rejection& x : r.rejected) {
-    double u, v;
-    if (!project(x.T_camera_object.translation(), u, v)) continue;
-    cv.Line(u - 6, v - 6, u + 6, v + 6, {230, 40, 40});
-    cv.Line(u - 6, v + 6, u + 6, v - 6, {230, 40, 40});
-  }
-  io::WriteRgbPng(path, cv.img);
-}
-
-void PrintTable(const PickResult& r) {
-  std::printf("strategy %s; %zu pick(s), %zu rejected; %.0f ms (detect %.0f ms)\n", r.strategy.c_str(), r.picks.size(),
-              r.rejected.size(), r.timings.total_ms, r.timings.detect_ms);
-  std::printf("%4s %8s %-14s %6s %6s %5s %7s %6s  %s\n", "rank", "instance", "part", "score", "occl%", "layer", "tilt", "yaw",
-              "T_camera_grasp t (mm)");
-  for (std::size_t k = 0; k < r.picks.size(); ++k) {
-    const Pick& p = r.picks[k];
-    const Vec3d t = p.T_camera_grasp.translation();
-    std::printf("%4zu %8d %-14s %6.3f %6.1f %5d %6.1f° %5.0f°  (%.1f, %.1f, %.1f)\n", k + 1, p.instance, p.part.c_str(), p.score,
-                100 * p.occluded_fraction, p.layer, p.grasp.tilt_rad * 180 / M_PI, p.grasp.yaw_rad * 180 / M_PI, t.x(), t.y(), t.z());
-  }
-  for (const Rejection& x : r.rejected)
-    std::printf("   - %8d %-14s %6.3f %6.1f %5d  rejected: %s\n", x.instance, x.part.c_str(), x.score, 100 * x.occluded_fraction,
-                x.layer, x.reason.c_str());
-}
-
 PickConfig Finish(const PickOptions& o, const GlobalOptions& g) {
   PickConfig cfg = o.config;
   cfg.gripper = LoadGripper(o.gripper);
@@ -218,12 +118,12 @@ int RunImage(const PickOptions& o, const GlobalOptions& g) {
   const PickResult r = Search(scene, ptrs, o, cfg, g);
   const nlohmann::json j = PickResultToJson(r);
   io::WriteFileAtomic(o.out, j.dump(2) + "\n");
-  if (!o.overlay.empty()) WriteOverlay(o.overlay, scene, r, cfg);
+  if (!o.overlay.empty()) WritePickOverlay(o.overlay, scene, r, cfg);
   for (const std::string& w : r.warnings) LogWarn(w);
   if (g.json)
     PrintJson(j);
   else
-    PrintTable(r);
+    PrintPickTable(r);
   return kExitOk;
 }
 

@@ -4,6 +4,8 @@
 
 #include <cstdio>
 #include <iostream>
+#include <sstream>
+#include <vector>
 
 #include "cli/command.hpp"
 #include "core/error.hpp"
@@ -65,6 +67,29 @@ void ProgressBar::Update(double fraction, std::string_view stage) {
 
 ProgressFn ProgressBar::AsCallback() {
   return [this](double f, std::string_view stage) { Update(f, stage); };
+}
+
+CameraIntrinsics ParseK(const std::string& s, int width, int height) {
+  std::vector<double> v;
+  std::stringstream ss(s);
+  std::string item;
+  while (std::getline(ss, item, ',')) {
+    try {
+      std::size_t used = 0;
+      v.push_back(std::stod(item, &used));
+      if (used != item.size()) throw std::invalid_argument(item);
+    } catch (const std::exception&) {
+      throw UsageError("--K '" + s + "': '" + item + "' is not a number");
+    }
+  }
+  if (v.size() != 4 && v.size() != 6) throw UsageError("--K '" + s + "': expected fx,fy,cx,cy (pixels), optionally ,width,height");
+  CameraIntrinsics K;
+  K.fx = v[0], K.fy = v[1], K.cx = v[2], K.cy = v[3], K.width = width, K.height = height;
+  if (v.size() == 6 && (int(v[4]) != width || int(v[5]) != height))
+    throw InputError("--K", "the intrinsics are for a " + std::to_string(int(v[4])) + "x" + std::to_string(int(v[5])) +
+                                " image but the depth image is " + std::to_string(width) + "x" + std::to_string(height));
+  K.Validate("--K");
+  return K;
 }
 
 void PrintJson(const nlohmann::json& j) { std::cout << j.dump(2) << std::endl; }

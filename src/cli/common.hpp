@@ -6,6 +6,7 @@
 #include <string>
 #include <string_view>
 
+#include "core/camera.hpp"
 #include "core/progress.hpp"
 
 namespace binpick::cli {
@@ -50,6 +51,11 @@ class ProgressBar {
   bool enabled_ = false;
   int last_permille_ = -1;
 };
+
+// Parses --K "fx,fy,cx,cy[,width,height]" (pixels) for an image of the given
+// size. Throws UsageError for a malformed value, InputError when the optional
+// size disagrees with the image or the intrinsics are invalid.
+CameraIntrinsics ParseK(const std::string& s, int width, int height);
 
 // Prints JSON to stdout (pretty, with a trailing newline).
 void PrintJson(const nlohmann::json& j);

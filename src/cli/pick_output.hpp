@@ -1,0 +1,17 @@
+#pragma once
+// Pick-planning output shared by `binpick pick` and `binpick demo`.
+#include <string>
+
+#include "detect/detect.hpp"
+#include "pick/pick.hpp"
+
+namespace binpick::cli {
+
+// The depth image in gray, the chosen grasp in green, other picks in yellow,
+// rejected instances crossed in red. Needs scene.depth and scene.K.
+void WritePickOverlay(const std::string& path, const DetectScene& scene, const PickResult& r, const PickConfig& cfg);
+
+// The ranked table, then every rejected instance with its reason, on stdout.
+void PrintPickTable(const PickResult& r);
+
+}  // namespace binpick::cli
