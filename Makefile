@@ -27,7 +27,7 @@ demo: build
 	@$(BUILD_DIR)/bin/binpick demo
 
 bench: deps
-	@cmake -S . -B build-bench -DCMAKE_BUILD_TYPE=Release -DBINPICK_BUILD_BENCH=ON -DBINPICK_BUILD_TESTS=OFF >/dev/null
+	@cmake -S . -B build-bench -DCMAKE_BUILD_TYPE=Release -DBINPICK_BUILD_BENCH=ON -DBINPICK_WITH_OPENCV_CONTRIB=ON -DBINPICK_BUILD_TESTS=OFF >/dev/null
 	@cmake --build build-bench -j $(JOBS)
 	@bench/run-all build-bench
 

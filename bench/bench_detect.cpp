@@ -1,7 +1,13 @@
 // Detection on simulated bins: latency (Google Benchmark timing) and the
 // accuracy counters recall / precision for one part type.
 //
-//   bench_detect [--benchmark_filter=bracket]   (env BINPICK_BENCH_PARTS=30 sets the parts per bin)
+//   bench_detect [--benchmark_filter=bracket]   (env BINPICK_BENCH_PARTS=30 sets the parts per bin,
+//                                                BINPICK_BENCH_ITERS=6 the timed calls per part;
+//                                                BINPICK_BENCH_PAIR_REL, _STRIDE, _KEY_CAP override
+//                                                DetectConfig::pair_sampling_rel / reference_stride /
+//                                                max_key_entries)
+// CPU time is the whole process's (all detection threads); voting_ms is the
+// mean voting stage wall time per timed call.
 //
 // Scene: sim::SimulateBin (Bullet-settled pile, seed fixed), Kinect-640x480
 // preset with its sensor noise, camera 1000 mm above the floor, top-down.
@@ -11,6 +17,7 @@
 // within ADI 0.1 d of any ground-truth instance / all detections.
 #include <benchmark/benchmark.h>
 
+#include <algorithm>
 #include <cstdlib>
 #include <map>
 #include <memory>
@@ -81,16 +88,27 @@ const BenchScene& Scene(const std::string& part, int scene_seed) {
   return *s;
 }
 
+int TimedIterations() {
+  const char* env = std::getenv("BINPICK_BENCH_ITERS");
+  return env ? std::max(1, std::atoi(env)) : 6;
+}
+
 void BM_DetectBin(benchmark::State& state, const std::string& part) {
   const int seeds = 3;
   double recall_hit = 0, recall_total = 0, prec_hit = 0, prec_total = 0;
   for (int seed = 1; seed <= seeds; ++seed) Scene(part, seed);  // build outside timing
   int k = 0;
+  double voting_ms = 0;
   DetectConfig config;
   config.threads = 2;
+  // Experiment overrides (defaults: DetectConfig's).
+  if (const char* e = std::getenv("BINPICK_BENCH_PAIR_REL")) config.pair_sampling_rel = std::atof(e);
+  if (const char* e = std::getenv("BINPICK_BENCH_STRIDE")) config.reference_stride = std::atoi(e);
+  if (const char* e = std::getenv("BINPICK_BENCH_KEY_CAP")) config.max_key_entries = std::atoi(e);
   for (auto _ : state) {
     const BenchScene& s = Scene(part, 1 + (k++ % seeds));
     DetectResult r = Detect(s.scene, {&s.model}, config, s.roi);
+    voting_ms += r.timings.voting_ms;
     benchmark::DoNotOptimize(r);
   }
   for (int seed = 1; seed <= seeds; ++seed) {
@@ -119,14 +137,15 @@ void BM_DetectBin(benchmark::State& state, const std::string& part) {
   state.counters["precision"] = prec_total > 0 ? prec_hit / prec_total : 0;
   state.counters["gt_visib50"] = recall_total / seeds;
   state.counters["detections"] = prec_total / seeds;
+  state.counters["voting_ms"] = state.iterations() > 0 ? voting_ms / double(state.iterations()) : 0;
 }
 
-BENCHMARK_CAPTURE(BM_DetectBin, bracket, std::string("bracket"))->Unit(benchmark::kMillisecond)->Iterations(6);
-BENCHMARK_CAPTURE(BM_DetectBin, tee, std::string("tee"))->Unit(benchmark::kMillisecond)->Iterations(6);
-BENCHMARK_CAPTURE(BM_DetectBin, ring, std::string("ring"))->Unit(benchmark::kMillisecond)->Iterations(6);
-BENCHMARK_CAPTURE(BM_DetectBin, disc, std::string("disc"))->Unit(benchmark::kMillisecond)->Iterations(6);
-BENCHMARK_CAPTURE(BM_DetectBin, rod, std::string("rod"))->Unit(benchmark::kMillisecond)->Iterations(6);
-BENCHMARK_CAPTURE(BM_DetectBin, card, std::string("card"))->Unit(benchmark::kMillisecond)->Iterations(6);
+BENCHMARK_CAPTURE(BM_DetectBin, bracket, std::string("bracket"))->Unit(benchmark::kMillisecond)->MeasureProcessCPUTime()->UseRealTime()->Iterations(TimedIterations());
+BENCHMARK_CAPTURE(BM_DetectBin, tee, std::string("tee"))->Unit(benchmark::kMillisecond)->MeasureProcessCPUTime()->UseRealTime()->Iterations(TimedIterations());
+BENCHMARK_CAPTURE(BM_DetectBin, ring, std::string("ring"))->Unit(benchmark::kMillisecond)->MeasureProcessCPUTime()->UseRealTime()->Iterations(TimedIterations());
+BENCHMARK_CAPTURE(BM_DetectBin, disc, std::string("disc"))->Unit(benchmark::kMillisecond)->MeasureProcessCPUTime()->UseRealTime()->Iterations(TimedIterations());
+BENCHMARK_CAPTURE(BM_DetectBin, rod, std::string("rod"))->Unit(benchmark::kMillisecond)->MeasureProcessCPUTime()->UseRealTime()->Iterations(TimedIterations());
+BENCHMARK_CAPTURE(BM_DetectBin, card, std::string("card"))->Unit(benchmark::kMillisecond)->MeasureProcessCPUTime()->UseRealTime()->Iterations(TimedIterations());
 
 }  // namespace
 }  // namespace binpick

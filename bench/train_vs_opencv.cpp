@@ -3,7 +3,9 @@
 // Each measurement runs in a forked child, so its peak RSS (ru_maxrss from
 // wait4) is that method's alone. Prints a Markdown table.
 //
-//   bench_train_vs_opencv [--threads N] [LM-O models dir]
+//   bench_train_vs_opencv [--threads N] [--limit-s S] [LM-O models dir]
+// Both train at the same relative sampling step (0.04 x diameter); a method
+// still running after S seconds (default 60) is reported as "> S".
 #include <sys/resource.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -32,13 +34,15 @@ struct Measurement {
 };
 
 // Runs `work` (returns seconds) in a child process; returns its time and peak RSS.
+// The child is killed after `limit_s` seconds of wall time; seconds is then -1.
 template <typename Work>
-Measurement InChild(Work&& work) {
+Measurement InChild(Work&& work, unsigned limit_s) {
   int fds[2];
   if (::pipe(fds) != 0) return {};
   const pid_t pid = ::fork();
   if (pid == 0) {
     ::close(fds[0]);
+    ::alarm(limit_s);
     const double s = work();
     if (::write(fds[1], &s, sizeof s) != sizeof s) _exit(2);
     _exit(0);
@@ -79,9 +83,11 @@ cv::Mat ToOpenCvCloud(const TriangleMesh& mesh) {
 
 int main(int argc, char** argv) {
   int threads = 0;
+  unsigned limit_s = 60;
   std::string lmo_dir;
   for (int i = 1; i < argc; ++i) {
     if (std::strcmp(argv[i], "--threads") == 0 && i + 1 < argc) threads = std::atoi(argv[++i]);
+    else if (std::strcmp(argv[i], "--limit-s") == 0 && i + 1 < argc) limit_s = unsigned(std::atoi(argv[++i]));
     else lmo_dir = argv[i];
   }
   std::vector<std::pair<std::string, TriangleMesh>> models;
@@ -93,8 +99,10 @@ int main(int argc, char** argv) {
     std::sort(files.begin(), files.end());
     for (const auto& f : files) models.emplace_back("lmo/" + f.stem().string(), io::ReadPly(f.string()));
   }
-  std::printf("| model | vertices | binpick train s | binpick peak MB | OpenCV (0.025, sample) s | OpenCV peak MB | OpenCV (0.04, same step) s | OpenCV peak MB | speedup vs sample setting |\n");
-  std::printf("|---|---|---|---|---|---|---|---|---|\n");
+  // OpenCV at binpick's relative sampling step (0.04 x diameter), distance step 0.05, 30 angles.
+  std::printf("| model | vertices | binpick train s | binpick peak MB | OpenCV trainModel s | OpenCV peak MB | OpenCV / binpick |\n");
+  std::printf("|---|---|---|---|---|---|---|\n");
+  std::fflush(stdout);
   for (const auto& [name, mesh] : models) {
     const Measurement ours = InChild([&] {
       TrainConfig config;
@@ -102,7 +110,7 @@ int main(int argc, char** argv) {
       const double t0 = Now();
       const PartModel m = TrainFromMesh(mesh, config, name);
       return Now() - t0 + 0.0 * double(m.samples.size());
-    });
+    }, limit_s);
     auto opencv = [&](double rel_step) {
       return InChild([&] {
         const cv::Mat pc = ToOpenCvCloud(mesh);
@@ -110,13 +118,19 @@ int main(int argc, char** argv) {
         cv::ppf_match_3d::PPF3DDetector detector(rel_step, 0.05);
         detector.trainModel(pc);
         return Now() - t0;
-      });
+      }, limit_s);
     };
-    const Measurement cv_sample = opencv(0.025);
     const Measurement cv_same = opencv(0.04);
-    std::printf("| %s | %zu | %.2f | %.0f | %.2f | %.0f | %.2f | %.0f | %.1fx |\n", name.c_str(), mesh.vertices.size(),
-                ours.seconds, ours.peak_rss_kb / 1024.0, cv_sample.seconds, cv_sample.peak_rss_kb / 1024.0,
-                cv_same.seconds, cv_same.peak_rss_kb / 1024.0, cv_sample.seconds / ours.seconds);
+    auto secs = [&](const Measurement& m) {
+      char b[32];
+      if (m.seconds < 0) std::snprintf(b, sizeof b, "> %u", limit_s);
+      else std::snprintf(b, sizeof b, "%.2f", m.seconds);
+      return std::string(b);
+    };
+    const std::string ratio = cv_same.seconds < 0 ? "> " + std::to_string(int(limit_s / ours.seconds)) + "x"
+                                                  : std::to_string(cv_same.seconds / ours.seconds).substr(0, 5) + "x";
+    std::printf("| %s | %zu | %s | %.0f | %s | %.0f | %s |\n", name.c_str(), mesh.vertices.size(), secs(ours).c_str(),
+                ours.peak_rss_kb / 1024.0, secs(cv_same).c_str(), cv_same.peak_rss_kb / 1024.0, ratio.c_str());
     std::fflush(stdout);
   }
   return 0;

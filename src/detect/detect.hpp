@@ -62,6 +62,13 @@ struct DetectConfig {
   // --- Voting (Drost 2010 §3.3; Hinterstoisser 2016; Vidal 2018) ---
   // Every k-th scene sample is a reference point (Drost 2010 uses 5).
   int reference_stride = 5;
+  // Paired (second) points of the scene pairs come from a coarser voxel
+  // subsample of the scene samples, of this size relative to the model's
+  // sampling step, normals split as for the scene (reference points keep the
+  // fine sampling). 1 pairs with all samples. On the simulated 30-part bins 2
+  // gives ~1.7x fewer pairs and 1.5-2.5x less voting time, but a recall loss
+  // on some parts (ring 0.83 -> 0.70), hence off by default.
+  double pair_sampling_rel = 1.0;
   // Alpha (rotation about the normal) bins over 2 pi (Drost: 30).
   int alpha_bins = 30;
   // Also vote with the neighbouring quantisation bin of each feature

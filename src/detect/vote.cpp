@@ -4,6 +4,14 @@
 // (uniform grid), reference-point subsampling, spreading into the nearer
 // neighbouring quantisation bin, duplicate-vote suppression with a per-key
 // bitmask over scene-alpha bins, and several peaks per reference point.
+//
+// Cost is dominated by the votes (pair x key x entry; ~10^8 per 30-part
+// bin), so the inner loop is kept lean: the table is re-expressed once per
+// call in accumulator units (row start, alpha in bins), the alpha bin wraps
+// with two compares instead of a modulo, the accumulator lives in per-thread
+// scratch and only its touched cells are reset and searched for peaks, and
+// features use acos of clamped dot products. Optionally the paired points
+// come from a coarser voxel subsample (DetectConfig::pair_sampling_rel).
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
@@ -90,6 +98,23 @@ struct Peak {
   std::uint32_t votes;
 };
 
+struct ScaledEntry {
+  std::uint32_t cell_base;  // model_point * alpha_bins
+  float alpha_scaled;       // alpha_model * alpha_bins / (2 pi)
+};
+
+inline float AcosClamped(float c) { return std::acos(std::clamp(c, -1.0f, 1.0f)); }
+
+// Per-thread voting state (see the invariant in VotePairs).
+struct VoteScratch {
+  std::vector<std::uint32_t> acc;        // model_points x alpha_bins vote counts
+  std::vector<std::uint64_t> seen;       // per key: bitmask over scene alpha bins
+  std::vector<std::uint32_t> touched_keys;
+  std::vector<std::uint32_t> touched_cells;
+  std::vector<Peak> peaks;
+  bool clean = false;
+};
+
 
 }  // namespace
 
@@ -98,7 +123,9 @@ std::vector<PoseHypothesis> VotePairs(const ScenePoints& scene, const PartModel&
   const PpfTable& table = model.ppf;
   const PpfQuantizer& q = table.quantizer;
   const std::size_t n_model = model.samples.size();
-  if (scene.size() < 2 || n_model == 0 || table.offsets.size() != std::size_t(q.KeyCount()) + 1) return out;
+  if (scene.size() < 2 || n_model == 0 || table.offsets.size() != std::size_t(q.KeyCount()) + 1 ||
+      table.offsets.back() != table.entries.size())
+    return out;
   const int n_alpha = std::clamp(config.alpha_bins, 4, 64);
   const float max_dist = std::min(float(model.diameter), float(q.distance_bins) * q.distance_step);
   const float max_dist2 = max_dist * max_dist;
@@ -110,7 +137,18 @@ std::vector<PoseHypothesis> VotePairs(const ScenePoints& scene, const PartModel&
   const float planar_rad = float(config.planar_angle_deg * M_PI / 180.0);
   const float cos_planar = std::cos(planar_rad), sin_planar = std::sin(planar_rad);
 
-  const UniformGrid grid = BuildGrid(scene.positions, max_dist);
+  // Second points of the pairs (Drost's s_i): the scene samples, or a coarser
+  // voxel subsample of them. Reference points are always scene samples.
+  ScenePoints coarse;
+  const ScenePoints* paired = &scene;
+  if (config.pair_sampling_rel > 1.0 && std::isfinite(config.pair_sampling_rel)) {
+    coarse = VoxelSubsample(scene.positions, scene.normals, {}, config.pair_sampling_rel * model.sampling_step,
+                            config.voxel_normal_split_deg);
+    if (coarse.size() >= 2) paired = &coarse;
+  }
+  const std::vector<Vec3f>& pair_pos = paired->positions;
+  const std::vector<Vec3f>& pair_nrm = paired->normals;
+  const UniformGrid grid = BuildGrid(pair_pos, max_dist);
 
   std::vector<std::uint32_t> refs;
   const std::size_t stride = std::size_t(std::max(1, config.reference_stride));
@@ -131,12 +169,48 @@ std::vector<PoseHypothesis> VotePairs(const ScenePoints& scene, const PartModel&
   const int peaks_wanted = std::max(1, config.peaks_per_reference);
   const float peak_ratio = float(std::clamp(config.peak_ratio, 0.0, 1.0));
 
+  const std::size_t n_cells = n_model * std::size_t(n_alpha);
+  const std::size_t n_keys = q.KeyCount();
+  // Alpha bin of a vote: floor((alpha_scene - alpha_model) * alpha_scale) + n_alpha / 2
+  // taken modulo n_alpha. Both angles lie in [-pi, pi], so the argument is in
+  // [-n_alpha, n_alpha]; adding alpha_offset = 1.5 n_alpha keeps it in
+  // [0.5 n_alpha, 2.5 n_alpha] (int() truncation is then the floor), and two
+  // conditional subtractions wrap it into [0, n_alpha).
+  const float alpha_offset = float(n_alpha + n_alpha / 2);
+  // The table in voting units: accumulator row start and alpha_model in bins
+  // (one pass over the entries, saves a multiply-add per vote).
+  std::vector<ScaledEntry> scaled(table.entries.size());
+  for (std::size_t t = 0; t < scaled.size(); ++t) {
+    const PpfEntry& en = table.entries[t];
+    if (en.model_point >= n_model) return out;  // corrupt table: never index out of bounds
+    scaled[t] = {en.model_point * std::uint32_t(n_alpha), en.alpha_model * alpha_scale};
+  }
+
   ParallelForChunks(refs.size(), chunk, config.threads, [&](std::size_t c, std::size_t b, std::size_t e) {
-    std::vector<std::uint32_t> acc(n_model * std::size_t(n_alpha), 0);
-    std::vector<std::uint64_t> seen;  // per key: bitmask over scene alpha bins
-    std::vector<std::uint32_t> touched;
-    if (config.suppress_duplicate_votes) seen.assign(q.KeyCount(), 0);
-    std::vector<Peak> peaks;
+    // Scratch reused across chunks and calls on this thread. Invariant between
+    // reference points: acc and seen are all zero (only touched cells/keys are
+    // reset). `clean` guards against a previous call that ended mid-reference.
+    thread_local VoteScratch sc;
+    if (!sc.clean) {
+      sc.acc.clear();
+      sc.seen.clear();
+    }
+    if (sc.acc.size() != n_cells) sc.acc.assign(n_cells, 0u);
+    if (config.suppress_duplicate_votes && sc.seen.size() != n_keys) sc.seen.assign(n_keys, 0u);
+    sc.touched_keys.clear();
+    sc.clean = false;
+    std::uint32_t* const acc = sc.acc.data();
+    std::uint64_t* const seen = config.suppress_duplicate_votes ? sc.seen.data() : nullptr;
+    std::vector<std::uint32_t>& touched = sc.touched_keys;
+    // Touched cells are written through a raw pointer and a local count: no
+    // thread-local or vector bookkeeping in the innermost loop.
+    // One spare slot: the branch-free append writes before it counts.
+    if (sc.touched_cells.size() != n_cells + 1) sc.touched_cells.assign(n_cells + 1, 0u);
+    std::uint32_t* const touched_cells = sc.touched_cells.data();
+    std::size_t n_touched = 0;
+    std::vector<Peak>& peaks = sc.peaks;
+    const ScaledEntry* const entries = scaled.data();
+    const std::uint32_t* const offsets = table.offsets.data();
     std::vector<PoseHypothesis>& hyps = per_chunk[c];
     for (std::size_t ri = b; ri < e; ++ri) {
       const std::uint32_t r = refs[ri];
@@ -144,7 +218,6 @@ std::vector<PoseHypothesis> VotePairs(const ScenePoints& scene, const PartModel&
       const Vec3f& nr = scene.normals[r];
       const Pose3f T_scene_align = AlignToXAxis(pr, nr);
       const Mat3f Rs = T_scene_align.linear();
-      std::fill(acc.begin(), acc.end(), 0u);
       const int cx = grid.CellCoord(pr.x(), grid.origin.x(), grid.nx);
       const int cy = grid.CellCoord(pr.y(), grid.origin.y(), grid.ny);
       const int cz = grid.CellCoord(pr.z(), grid.origin.z(), grid.nz);
@@ -159,11 +232,11 @@ std::vector<PoseHypothesis> VotePairs(const ScenePoints& scene, const PartModel&
             const std::size_t c1 = row + std::size_t(std::min(grid.nx - 1, cx + 1));
             for (std::uint32_t k = grid.offsets[c0]; k < grid.offsets[c1 + 1]; ++k) {
               const std::uint32_t i = grid.indices[k];
-              const Vec3f d = scene.positions[i] - pr;
+              const Vec3f d = pair_pos[i] - pr;
               const float dist2 = d.squaredNorm();
               if (dist2 > max_dist2 || dist2 <= 0) continue;
               ++total;
-              const float dot_n = nr.dot(scene.normals[i]);
+              const float dot_n = nr.dot(pair_nrm[i]);
               const float off_plane = std::abs(nr.dot(d)) / std::sqrt(dist2);
               if (dot_n > cos_planar && off_plane < sin_planar) ++planar;
             }
@@ -178,17 +251,18 @@ std::vector<PoseHypothesis> VotePairs(const ScenePoints& scene, const PartModel&
           const std::size_t c1 = row + std::size_t(std::min(grid.nx - 1, cx + 1));
           for (std::uint32_t k = grid.offsets[c0]; k < grid.offsets[c1 + 1]; ++k) {
             const std::uint32_t i = grid.indices[k];
-            if (i == r) continue;
-            const Vec3f d = scene.positions[i] - pr;
+            const Vec3f d = pair_pos[i] - pr;
             const float dist2 = d.squaredNorm();
-            if (dist2 > max_dist2 || dist2 <= 0) continue;
+            if (dist2 > max_dist2 || dist2 <= 0) continue;  // also skips the reference itself
             ++pair_count;
-            const Vec3f& ni = scene.normals[i];
-            const float dist = std::sqrt(dist2);
-            const Vec3f dn = d / dist;
-            const float f1 = std::atan2(nr.cross(dn).norm(), nr.dot(dn));
-            const float f2 = std::atan2(ni.cross(dn).norm(), ni.dot(dn));
-            const float f3 = std::atan2(nr.cross(ni).norm(), nr.dot(ni));
+            const Vec3f& ni = pair_nrm[i];
+            const float inv_dist = 1.0f / std::sqrt(dist2);
+            const float dist = dist2 * inv_dist;
+            // Angles between unit vectors as acos of the clamped dot product
+            // (same bins as AngleBetween up to float rounding).
+            const float f1 = AcosClamped(nr.dot(d) * inv_dist);
+            const float f2 = AcosClamped(ni.dot(d) * inv_dist);
+            const float f3 = AcosClamped(nr.dot(ni));
             const Vec3f qa = Rs * d;
             const float alpha_scene = std::atan2(qa.z(), qa.y());
             int bd[2], b1[2], b2[2], b3[2];
@@ -199,14 +273,15 @@ std::vector<PoseHypothesis> VotePairs(const ScenePoints& scene, const PartModel&
             int scene_alpha_bin = int((alpha_scene + float(M_PI)) * alpha_scale);
             scene_alpha_bin = std::clamp(scene_alpha_bin, 0, n_alpha - 1);
             const std::uint64_t bit = std::uint64_t(1) << scene_alpha_bin;
+            const float a_scene = alpha_scene * alpha_scale + alpha_offset;
             for (int id = 0; id < nd; ++id)
               for (int i1 = 0; i1 < n1; ++i1)
                 for (int i2 = 0; i2 < n2; ++i2)
                   for (int i3 = 0; i3 < n3; ++i3) {
                     const std::uint32_t key = q.Key(bd[id], b1[i1], b2[i2], b3[i3]);
-                    const std::uint32_t e0 = table.offsets[key], e1 = table.offsets[key + 1];
+                    const std::uint32_t e0 = offsets[key], e1 = offsets[key + 1];
                     if (e0 == e1) continue;
-                    if (!seen.empty()) {
+                    if (seen) {
                       std::uint64_t& s = seen[key];
                       if (s & bit) continue;
                       if (s == 0) touched.push_back(key);
@@ -218,35 +293,49 @@ std::vector<PoseHypothesis> VotePairs(const ScenePoints& scene, const PartModel&
                     const std::uint32_t n_entries = e1 - e0;
                     const std::uint32_t s = n_entries > key_cap ? (n_entries + key_cap - 1) / key_cap : 1;
                     for (std::uint32_t t = e0 + (s > 1 ? pair_count % s : 0); t < e1; t += s) {
-                      const PpfEntry& en = table.entries[t];
+                      const ScaledEntry& en = entries[t];
                       // Rotation about x from the model's aligned frame to the scene's.
-                      const float a = (alpha_scene - en.alpha_model) * alpha_scale;
-                      int ab = int(std::floor(a)) + n_alpha / 2;
-                      ab = ((ab % n_alpha) + n_alpha) % n_alpha;
-                      acc[std::size_t(en.model_point) * n_alpha + ab] += s;
+                      int ab = int(a_scene - en.alpha_scaled);
+                      if (ab >= n_alpha) ab -= n_alpha;
+                      if (ab >= n_alpha) ab -= n_alpha;
+                      const std::size_t cell = std::size_t(en.cell_base) + std::size_t(ab);
+                      const std::uint32_t before = acc[cell];
+                      // Branch-free: most cells get touched, at random.
+                      touched_cells[n_touched] = std::uint32_t(cell);
+                      n_touched += before == 0 ? 1 : 0;
+                      acc[cell] = before + s;
                     }
                   }
           }
         }
-      for (std::uint32_t key : touched) seen[key] = 0;
+      if (seen)
+        for (std::uint32_t key : touched) seen[key] = 0;
       touched.clear();
 
       // Peaks: local maxima along alpha with at least peak_ratio of the best.
+      // Only touched cells can hold votes; the final order (votes, then cell)
+      // is a total order, so the visiting order does not matter.
       std::uint32_t best = 0;
-      for (std::uint32_t v : acc) best = std::max(best, v);
-      if (best < 3) continue;
-      const std::uint32_t thr = std::max<std::uint32_t>(3, std::uint32_t(std::ceil(peak_ratio * float(best))));
+      const std::uint32_t* const touched_end = touched_cells + n_touched;
+      for (const std::uint32_t* it = touched_cells; it != touched_end; ++it) best = std::max(best, acc[*it]);
       peaks.clear();
-      for (std::size_t m = 0; m < n_model; ++m) {
-        const std::uint32_t* row = &acc[m * n_alpha];
-        for (int a = 0; a < n_alpha; ++a) {
-          const std::uint32_t v = row[a];
+      if (best >= 3) {
+        const std::uint32_t thr = std::max<std::uint32_t>(3, std::uint32_t(std::ceil(peak_ratio * float(best))));
+        for (const std::uint32_t* it = touched_cells; it != touched_end; ++it) {
+          const std::uint32_t cell = *it;
+          const std::uint32_t v = acc[cell];
           if (v < thr) continue;
+          const std::uint32_t m = cell / std::uint32_t(n_alpha);
+          const int a = int(cell - m * std::uint32_t(n_alpha));
+          const std::uint32_t* row = acc + std::size_t(m) * n_alpha;
           const std::uint32_t left = row[(a + n_alpha - 1) % n_alpha], right = row[(a + 1) % n_alpha];
           if (v < left || v <= right) continue;
-          peaks.push_back({std::uint32_t(m * n_alpha + a), v});
+          peaks.push_back({cell, v});
         }
       }
+      for (const std::uint32_t* it = touched_cells; it != touched_end; ++it) acc[*it] = 0;
+      n_touched = 0;
+      if (peaks.empty()) continue;
       const std::size_t keep = std::min<std::size_t>(peaks.size(), std::size_t(peaks_wanted));
       std::partial_sort(peaks.begin(), peaks.begin() + keep, peaks.end(), [](const Peak& x, const Peak& y) {
         return x.votes != y.votes ? x.votes > y.votes : x.cell < y.cell;
@@ -264,6 +353,7 @@ std::vector<PoseHypothesis> VotePairs(const ScenePoints& scene, const PartModel&
         hyps.push_back(h);
       }
     }
+    sc.clean = true;
   });
   std::size_t total = 0;
   for (const auto& v : per_chunk) total += v.size();

@@ -62,15 +62,21 @@ TEST(DetectStages, VotingOnTheModelsOwnSurfaceFindsThePose) {
     scene.normals.push_back(T.linear().cast<float>() * model.samples.normals[i]);
     scene.edge.push_back(0);
   }
-  DetectConfig config;
-  config.reference_stride = 2;
-  const auto hyps = VotePairs(scene, model, config);
-  ASSERT_FALSE(hyps.empty());
-  const auto clusters = ClusterPoses(hyps, model, config);
-  ASSERT_FALSE(clusters.empty());
-  const test::PoseError e = test::ComputePoseError(model, clusters[0].T_camera_object, T);
-  EXPECT_LT(e.translation_mm, 0.1 * model.diameter);
-  EXPECT_LT(e.rotation_deg, 15.0);
+  // All samples as paired points, then a 2x coarser paired set (fewer pairs,
+  // same reference points): both must put the best cluster at the true pose.
+  for (const double pair_rel : {1.0, 2.0}) {
+    SCOPED_TRACE(pair_rel);
+    DetectConfig config;
+    config.reference_stride = 2;
+    config.pair_sampling_rel = pair_rel;
+    const auto hyps = VotePairs(scene, model, config);
+    ASSERT_FALSE(hyps.empty());
+    const auto clusters = ClusterPoses(hyps, model, config);
+    ASSERT_FALSE(clusters.empty());
+    const test::PoseError e = test::ComputePoseError(model, clusters[0].T_camera_object, T);
+    EXPECT_LT(e.translation_mm, 0.1 * model.diameter);
+    EXPECT_LT(e.rotation_deg, 15.0);
+  }
 }
 
 TEST(DetectStages, ClusteringMergesSymmetricHypothesesAndSumsVotes) {

@@ -1,0 +1,90 @@
+#include <chrono>
+#include <nlohmann/json.hpp>
+
+#include "methods.hpp"
+#include "model/train.hpp"
+#include "pick/pick.hpp"
+
+namespace binpick::bench {
+namespace {
+
+double MsSince(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+}
+
+class BinpickMethod final : public Method {
+ public:
+  explicit BinpickMethod(int threads) : threads_(threads) {}
+
+  double Train(const std::vector<MethodObject>& objects) override {
+    const auto t0 = std::chrono::steady_clock::now();
+    TrainConfig tc;
+    tc.threads = threads_;
+    for (const MethodObject& o : objects) {
+      models_.push_back(o.mesh.faces.empty() ? TrainFromCloud(o.cloud, tc, o.name) : TrainFromMesh(o.mesh, tc, o.name));
+      obj_ids_.push_back(o.obj_id);
+    }
+    return MsSince(t0);
+  }
+
+  SceneOutput Run(const MethodScene& scene) override {
+    std::vector<const PartModel*> models;
+    for (const PartModel& m : models_) models.push_back(&m);
+    DetectConfig dc;
+    dc.threads = threads_;
+    SceneOutput out;
+    out.normals_ms = -1;
+    auto t0 = std::chrono::steady_clock::now();
+    const DetectResult found = Detect(scene.input, models, dc, scene.roi);
+    out.detect_ms = MsSince(t0);
+    out.scene_points = long(found.scene_points);
+    out.warnings = found.warnings;
+    const DetectTimings& t = found.timings;
+    out.stage_ms = {{"preprocess", t.preprocess_ms}, {"voting", t.voting_ms},     {"clustering", t.clustering_ms},
+                    {"verification", t.verification_ms}, {"icp", t.icp_ms}, {"total", t.total_ms}};
+    if (scene.input.depth) {
+      PickConfig pc;
+      pc.bin = scene.bin;
+      pc.detect_bin = false;
+      pc.threads = threads_;
+      t0 = std::chrono::steady_clock::now();
+      const PickResult picks = PlanPicks(scene.input, models, found, pc);
+      out.pick_ms = MsSince(t0);
+      out.picks = int(picks.picks.size());
+    }
+    for (const Detection& d : found.instances)
+      out.estimates.push_back({obj_ids_[std::size_t(d.model_index)], d.score, d.T_camera_object});
+    return out;
+  }
+
+  std::vector<std::pair<int, std::string>> SymmetriesJson() const override {
+    std::vector<std::pair<int, std::string>> out;
+    for (std::size_t i = 0; i < models_.size(); ++i) {
+      nlohmann::json j;
+      j["discrete"] = nlohmann::json::array();
+      for (const Pose3d& T : models_[i].symmetries.discrete) {
+        std::vector<double> m;
+        for (int r = 0; r < 4; ++r)
+          for (int c = 0; c < 4; ++c) m.push_back(T.matrix()(r, c));
+        j["discrete"].push_back(m);
+      }
+      j["continuous"] = nlohmann::json::array();
+      for (const ContinuousSymmetry& s : models_[i].symmetries.continuous)
+        j["continuous"].push_back({{"axis", {s.axis.x(), s.axis.y(), s.axis.z()}},
+                                   {"offset", {s.offset.x(), s.offset.y(), s.offset.z()}}});
+      out.emplace_back(obj_ids_[i], j.dump());
+    }
+    return out;
+  }
+
+ private:
+  int threads_;
+  std::vector<PartModel> models_;
+  std::vector<int> obj_ids_;
+};
+
+}  // namespace
+
+std::unique_ptr<Method> MakeBinpickMethod(int threads) { return std::make_unique<BinpickMethod>(threads); }
+
+}  // namespace binpick::bench
