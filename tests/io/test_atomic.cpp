@@ -6,6 +6,7 @@
 #include <stdexcept>
 #include <string>
 
+#include "io/io_test_util.hpp"
 #include "core/error.hpp"
 #include "io/atomic_file.hpp"
 #include "io/mesh_io.hpp"
@@ -13,20 +14,7 @@
 namespace binpick::io {
 namespace {
 namespace fs = std::filesystem;
-
-struct TempDir {
-  fs::path path;
-  TempDir() {
-    path = fs::temp_directory_path() / (std::string("binpick_io_atomic_") + ::testing::UnitTest::GetInstance()->current_test_info()->name());
-    fs::remove_all(path);
-    fs::create_directories(path);
-  }
-  ~TempDir() {
-    std::error_code ec;
-    fs::remove_all(path, ec);
-  }
-  std::size_t Entries() const { return static_cast<std::size_t>(std::distance(fs::directory_iterator(path), fs::directory_iterator())); }
-};
+using testutil::TempDir;
 
 TEST(AtomicFile, ThrowingWriterLeavesNoFileAndNoTemporary) {
   TempDir dir;

@@ -10,6 +10,7 @@
 #include <random>
 #include <string>
 
+#include "io/io_test_util.hpp"
 #include "core/error.hpp"
 #include "io/atomic_file.hpp"
 #include "io/bop.hpp"
@@ -17,34 +18,10 @@
 namespace binpick::io {
 namespace {
 namespace fs = std::filesystem;
+using testutil::InputErrorOf;
+using testutil::TempDir;
 
 const std::string kBop = std::string(BINPICK_TEST_DATA_DIR) + "/bop/";
-
-class TempDir {
- public:
-  TempDir() {
-    path_ = fs::temp_directory_path() / (std::string("binpick_test_bop_") +
-                                         ::testing::UnitTest::GetInstance()->current_test_info()->name());
-    fs::remove_all(path_);
-    fs::create_directories(path_);
-  }
-  ~TempDir() { fs::remove_all(path_); }
-  std::string operator/(const std::string& name) const { return (path_ / name).string(); }
-  std::string str() const { return path_.string(); }
-
- private:
-  fs::path path_;
-};
-
-template <typename F>
-std::string InputErrorOf(F&& f) {
-  try {
-    f();
-  } catch (const InputError& e) {
-    return e.what();
-  }
-  return "";
-}
 
 void WriteText(const std::string& path, const std::string& text) {
   fs::create_directories(fs::path(path).parent_path());

@@ -9,6 +9,7 @@
 #include <random>
 #include <string>
 
+#include "io/io_test_util.hpp"
 #include "core/error.hpp"
 #include "io/bop.hpp"
 #include "io/image_io.hpp"
@@ -16,34 +17,10 @@
 namespace binpick::io {
 namespace {
 namespace fs = std::filesystem;
+using testutil::InputErrorOf;
+using testutil::TempDir;
 
 const std::string kImages = std::string(BINPICK_TEST_DATA_DIR) + "/images/";
-
-class TempDir {
- public:
-  TempDir() {
-    path_ = fs::temp_directory_path() / ("binpick_test_image_io_" + std::to_string(::testing::UnitTest::GetInstance()->random_seed()) +
-                                         "_" + ::testing::UnitTest::GetInstance()->current_test_info()->name());
-    fs::remove_all(path_);
-    fs::create_directories(path_);
-  }
-  ~TempDir() { fs::remove_all(path_); }
-  std::string operator/(const std::string& name) const { return (path_ / name).string(); }
-
- private:
-  fs::path path_;
-};
-
-// The message of the InputError thrown by f, or "" when none is thrown.
-template <typename F>
-std::string InputErrorOf(F&& f) {
-  try {
-    f();
-  } catch (const InputError& e) {
-    return e.what();
-  }
-  return "";
-}
 
 DepthImage RandomDepth(int w, int h, float max_mm, unsigned seed) {
   std::mt19937 rng(seed);

@@ -10,6 +10,7 @@
 #include <random>
 #include <string>
 
+#include "io/io_test_util.hpp"
 #include "core/error.hpp"
 #include "io/atomic_file.hpp"
 #include "io/detail/lzf.hpp"
@@ -18,30 +19,9 @@
 namespace binpick::io {
 namespace {
 namespace fs = std::filesystem;
-
-std::string ErrorOf(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const InputError& e) {
-    return e.what();
-  }
-  return "(no error)";
-}
-std::string Malformed(const std::string& name) { return std::string(BINPICK_TEST_DATA_DIR) + "/malformed/" + name; }
-
-struct TempDir {
-  fs::path path;
-  TempDir() {
-    path = fs::temp_directory_path() / (std::string("binpick_io_pcd_") + ::testing::UnitTest::GetInstance()->current_test_info()->name());
-    fs::remove_all(path);
-    fs::create_directories(path);
-  }
-  ~TempDir() {
-    std::error_code ec;
-    fs::remove_all(path, ec);
-  }
-  std::string operator/(const std::string& name) const { return (path / name).string(); }
-};
+using testutil::InputErrorOf;
+using testutil::Malformed;
+using testutil::TempDir;
 
 PointCloud RandomCloud(std::uint32_t seed, int width, int height, bool normals, bool colors, double nan_fraction) {
   std::mt19937 rng(seed);
@@ -179,15 +159,15 @@ TEST(Lzf, DecodesHandBuiltStreamAndRejectsBadOnes) {
   // Long back reference (length byte): c >> 5 == 7, + 10 -> 19 bytes from distance 1.
   const std::string run = std::string("\x00" "z", 2) + std::string("\xe0\x0a\x00", 3);
   EXPECT_EQ(detail::LzfDecompress(run, 20, "s"), std::string(20, 'z'));
-  EXPECT_EQ(ErrorOf([&] { detail::LzfDecompress(stream, 8, "s"); }),
+  EXPECT_EQ(InputErrorOf([&] { detail::LzfDecompress(stream, 8, "s"); }),
             "s: corrupt compressed data at compressed byte 6: output longer than the promised 8 bytes");
-  EXPECT_EQ(ErrorOf([&] { detail::LzfDecompress(stream, 10, "s"); }),
+  EXPECT_EQ(InputErrorOf([&] { detail::LzfDecompress(stream, 10, "s"); }),
             "s: truncated compressed data: it expands to 9 bytes, expected 10");
-  EXPECT_EQ(ErrorOf([&] { detail::LzfDecompress(std::string("\x05" "ab", 3), 6, "s"); }),
+  EXPECT_EQ(InputErrorOf([&] { detail::LzfDecompress(std::string("\x05" "ab", 3), 6, "s"); }),
             "s: corrupt compressed data at compressed byte 1: literal run past the end of the input");
-  EXPECT_EQ(ErrorOf([&] { detail::LzfDecompress(std::string("\x00" "a" "\x20\x05", 4), 4, "s"); }),
+  EXPECT_EQ(InputErrorOf([&] { detail::LzfDecompress(std::string("\x00" "a" "\x20\x05", 4), 4, "s"); }),
             "s: corrupt compressed data at compressed byte 4: back reference before the start of the output");
-  EXPECT_EQ(ErrorOf([&] { detail::LzfDecompress(std::string("\x00" "a" "\xe0", 3), 4, "s"); }),
+  EXPECT_EQ(InputErrorOf([&] { detail::LzfDecompress(std::string("\x00" "a" "\xe0", 3), 4, "s"); }),
             "s: corrupt compressed data at compressed byte 3: back reference cut off");
 }
 
@@ -219,7 +199,7 @@ TEST(Pcd, MalformedCorpusGivesExactMessages) {
   };
   for (const auto& [name, message] : cases) {
     const std::string path = Malformed(name);
-    EXPECT_EQ(ErrorOf([&] { ReadPcd(path); }), path + ": " + message);
+    EXPECT_EQ(InputErrorOf([&] { ReadPcd(path); }), path + ": " + message);
   }
 }
 

@@ -9,6 +9,7 @@
 #include <random>
 #include <string>
 
+#include "io/io_test_util.hpp"
 #include "core/error.hpp"
 #include "io/atomic_file.hpp"
 #include "io/mesh_io.hpp"
@@ -16,6 +17,9 @@
 namespace binpick::io {
 namespace {
 namespace fs = std::filesystem;
+using testutil::InputErrorOf;
+using testutil::Malformed;
+using testutil::TempDir;
 
 TriangleMesh RandomMesh(std::uint32_t seed, std::size_t nv, std::size_t nf, bool normals, bool colors) {
   std::mt19937 rng(seed);
@@ -44,32 +48,6 @@ void ExpectSameMesh(const TriangleMesh& a, const TriangleMesh& b) {
   }
   for (std::size_t f = 0; f < a.faces.size(); ++f) EXPECT_EQ(a.faces[f], b.faces[f]) << "face " << f;
 }
-
-std::string ErrorOf(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const InputError& e) {
-    return e.what();
-  }
-  return "(no error)";
-}
-
-std::string Malformed(const std::string& name) { return std::string(BINPICK_TEST_DATA_DIR) + "/malformed/" + name; }
-
-struct TempDir {
-  fs::path path;
-  TempDir() {
-    path = fs::temp_directory_path() / ("binpick_io_mesh_" + std::to_string(::testing::UnitTest::GetInstance()->random_seed()) + "_" +
-                                        ::testing::UnitTest::GetInstance()->current_test_info()->name());
-    fs::remove_all(path);
-    fs::create_directories(path);
-  }
-  ~TempDir() {
-    std::error_code ec;
-    fs::remove_all(path, ec);
-  }
-  std::string operator/(const std::string& name) const { return (path / name).string(); }
-};
 
 TEST(Ply, RoundTripsEveryEncodingWithAndWithoutAttributes) {
   TempDir dir;
@@ -202,7 +180,7 @@ TEST(Ply, MalformedCorpusGivesExactMessages) {
   };
   for (const auto& [name, message] : cases) {
     const std::string path = Malformed(name);
-    EXPECT_EQ(ErrorOf([&] { ReadPly(path); }), path + ": " + message);
+    EXPECT_EQ(InputErrorOf([&] { ReadPly(path); }), path + ": " + message);
   }
 }
 
@@ -227,12 +205,12 @@ TEST(Ply, EveryTruncationOfABinaryFileIsAnErrorNotACrash) {
 TEST(Ply, HeaderCountsBeyondTheFileSizeAreRejectedBeforeAllocating) {
   const std::string ply =
       "ply\nformat ascii 1.0\nelement vertex 999999999999\nproperty float x\nproperty float y\nproperty float z\nend_header\n1 2 3\n";
-  EXPECT_EQ(ErrorOf([&] { ParsePly(ply, "big.ply"); }),
+  EXPECT_EQ(InputErrorOf([&] { ParsePly(ply, "big.ply"); }),
             "big.ply: truncated at byte " + std::to_string(ply.size()) + " (header promised 999999999999 vertices of at least 6 bytes each)");
   const std::string list =
       "ply\nformat binary_little_endian 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\n"
       "element face 1\nproperty list uint int vertex_indices\nend_header\n" + std::string(36, '\0') + std::string("\xff\xff\xff\x7f", 4);
-  EXPECT_EQ(ErrorOf([&] { ParsePly(list, "list.ply"); }), "list.ply: face 0: list length 2147483647 exceeds the remaining file size");
+  EXPECT_EQ(InputErrorOf([&] { ParsePly(list, "list.ply"); }), "list.ply: face 0: list length 2147483647 exceeds the remaining file size");
 }
 
 TEST(Ply, TenMegabyteBinaryReadsWellUnderASecond) {
@@ -280,16 +258,16 @@ TEST(Ply, WriterRejectsFaceIndicesOutOfRange) {
   m.vertices = {Vec3f(0, 0, 0), Vec3f(1, 0, 0), Vec3f(0, 1, 0)};
   m.faces = {Vec3i(0, 1, 2), Vec3i(2, 1, 3)};
   const std::string path = dir / "bad.ply";
-  EXPECT_EQ(ErrorOf([&] { WritePly(path, m); }), path + ": cannot write face 1: it refers to vertex 3 but there are 3 vertices");
+  EXPECT_EQ(InputErrorOf([&] { WritePly(path, m); }), path + ": cannot write face 1: it refers to vertex 3 but there are 3 vertices");
   EXPECT_FALSE(fs::exists(path));
-  EXPECT_EQ(ErrorOf([&] { SerializePly(m, PlyFormat::kAscii); }), "mesh: cannot write face 1: it refers to vertex 3 but there are 3 vertices");
+  EXPECT_EQ(InputErrorOf([&] { SerializePly(m, PlyFormat::kAscii); }), "mesh: cannot write face 1: it refers to vertex 3 but there are 3 vertices");
 }
 
 TEST(MeshIo, UnknownExtensionsAreClearErrors) {
-  EXPECT_EQ(ErrorOf([] { ReadMesh("part.xyz"); }), "part.xyz: unknown mesh file extension 'xyz' (expected .ply, .stl or .obj)");
-  EXPECT_EQ(ErrorOf([] { WriteMesh("part", TriangleMesh{}); }), "part: unknown mesh file extension '' (expected .ply, .stl or .obj)");
-  EXPECT_EQ(ErrorOf([] { ReadPointCloud("scan.stl"); }), "scan.stl: unknown point cloud file extension 'stl' (expected .ply or .pcd)");
-  EXPECT_EQ(ErrorOf([] { WritePointCloud("scan.obj", PointCloud{}); }),
+  EXPECT_EQ(InputErrorOf([] { ReadMesh("part.xyz"); }), "part.xyz: unknown mesh file extension 'xyz' (expected .ply, .stl or .obj)");
+  EXPECT_EQ(InputErrorOf([] { WriteMesh("part", TriangleMesh{}); }), "part: unknown mesh file extension '' (expected .ply, .stl or .obj)");
+  EXPECT_EQ(InputErrorOf([] { ReadPointCloud("scan.stl"); }), "scan.stl: unknown point cloud file extension 'stl' (expected .ply or .pcd)");
+  EXPECT_EQ(InputErrorOf([] { WritePointCloud("scan.obj", PointCloud{}); }),
             "scan.obj: unknown point cloud file extension 'obj' (expected .ply or .pcd)");
 }
 

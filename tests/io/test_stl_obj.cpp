@@ -9,6 +9,7 @@
 #include <random>
 #include <string>
 
+#include "io/io_test_util.hpp"
 #include "core/error.hpp"
 #include "io/atomic_file.hpp"
 #include "io/mesh_io.hpp"
@@ -16,30 +17,9 @@
 namespace binpick::io {
 namespace {
 namespace fs = std::filesystem;
-
-std::string ErrorOf(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const InputError& e) {
-    return e.what();
-  }
-  return "(no error)";
-}
-std::string Malformed(const std::string& name) { return std::string(BINPICK_TEST_DATA_DIR) + "/malformed/" + name; }
-
-struct TempDir {
-  fs::path path;
-  TempDir() {
-    path = fs::temp_directory_path() / (std::string("binpick_io_stlobj_") + ::testing::UnitTest::GetInstance()->current_test_info()->name());
-    fs::remove_all(path);
-    fs::create_directories(path);
-  }
-  ~TempDir() {
-    std::error_code ec;
-    fs::remove_all(path, ec);
-  }
-  std::string operator/(const std::string& name) const { return (path / name).string(); }
-};
+using testutil::InputErrorOf;
+using testutil::Malformed;
+using testutil::TempDir;
 
 // A closed grid-sphere-like mesh with shared vertices: a subdivided cube surface.
 TriangleMesh CubeMesh(int n, float size) {
@@ -132,7 +112,7 @@ TEST(Stl, MalformedCorpusGivesExactMessages) {
   };
   for (const auto& [name, message] : cases) {
     const std::string path = Malformed(name);
-    EXPECT_EQ(ErrorOf([&] { ReadStl(path); }), path + ": " + message);
+    EXPECT_EQ(InputErrorOf([&] { ReadStl(path); }), path + ": " + message);
   }
 }
 
@@ -204,7 +184,7 @@ TEST(Obj, MalformedCorpusGivesExactMessages) {
   };
   for (const auto& [name, message] : cases) {
     const std::string path = Malformed(name);
-    EXPECT_EQ(ErrorOf([&] { ReadObj(path); }), path + ": " + message);
+    EXPECT_EQ(InputErrorOf([&] { ReadObj(path); }), path + ": " + message);
   }
 }
 
