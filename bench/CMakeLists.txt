@@ -20,3 +20,6 @@ if(BINPICK_WITH_OPENCV_CONTRIB)
   target_link_libraries(bench_train_vs_opencv PRIVATE binpick::model binpick::sim binpick::io ${OpenCV_LIBS} binpick::warnings)
   target_include_directories(bench_train_vs_opencv SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
 endif()
+# Stage-by-stage recall of detection on simulated bins (a development tool).
+add_executable(detect_stages detect_stages.cpp)
+target_link_libraries(detect_stages PRIVATE binpick::detect binpick::model binpick::sim binpick::eval binpick::warnings)

@@ -45,12 +45,17 @@ class BinpickMethod final : public Method {
     if (scene.input.depth) {
       PickConfig pc;
       pc.bin = scene.bin;
-      pc.detect_bin = false;
+      pc.detect_bin = scene.detect_bin;
+      if (scene.depth_noise_mm > 0) pc.depth_noise_mm = scene.depth_noise_mm;
       pc.threads = threads_;
       t0 = std::chrono::steady_clock::now();
       const PickResult picks = PlanPicks(scene.input, models, found, pc);
       out.pick_ms = MsSince(t0);
       out.picks = int(picks.picks.size());
+      for (const Pick& p : picks.picks) out.pick_list.push_back({p.T_camera_object, p.T_camera_grasp});
+      for (const Rejection& x : picks.rejected)
+        out.warnings.push_back("pick: instance " + std::to_string(x.instance) + " rejected: " + x.reason);
+      out.warnings.insert(out.warnings.end(), picks.warnings.begin(), picks.warnings.end());
     }
     for (const Detection& d : found.instances)
       out.estimates.push_back({obj_ids_[std::size_t(d.model_index)], d.score, d.T_camera_object});

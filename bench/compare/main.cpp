@@ -10,12 +10,14 @@
 // binary) so that its peak memory is its own: VmHWM of the fresh process, which
 // includes the scene images, the model and everything the method allocates.
 #include <signal.h>
+#include <sys/prctl.h>
 #include <sys/resource.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
 #include <CLI/CLI.hpp>
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -31,8 +33,11 @@
 #include "eval/bop_eval.hpp"
 #include "io/atomic_file.hpp"
 #include "io/bop.hpp"
+#include "io/image_io.hpp"
 #include "io/mesh_io.hpp"
 #include "methods.hpp"
+#include "model/sampling.hpp"
+#include "pick/gripper.hpp"
 #include "plot.hpp"
 #include "sim/dataset.hpp"
 #include "sim/parts.hpp"
@@ -48,10 +53,15 @@ using nlohmann::json;
 // ---------------------------------------------------------------------------
 // Worker: one method, one suite, results as JSON.
 
+// The worker's start (static initialisation, right after exec): its checkpoints
+// say how old it was, so that the parent can tell how long an unfinished phase ran.
+const auto kProcessStart = std::chrono::steady_clock::now();
+
 struct WorkerOptions {
   std::string method = "binpick";  // binpick | ppf-sample | ppf-tuned
   std::string kind = "bop";        // bop | uwa
-  std::string root, uwa_model, uwa_scene;
+  std::string root, uwa_model, uwa_scene, icbin_dir;
+  int peer_count = 10;
   std::vector<double> bin{0, 0, 0};
   bool oracle_from_targets = false;
   int threads = 0, max_scenes = 0;
@@ -77,16 +87,28 @@ long VmHwmKb() {
 }
 
 int RunWorker(const WorkerOptions& o) {
-  const BopSuite suite = o.kind == "uwa" ? LoadUwaSuite(o.uwa_model, o.uwa_scene)
-                                         : LoadBopSuite(o.root, Vec3d(o.bin[0], o.bin[1], o.bin[2]),
+  const BopSuite suite = o.kind == "uwa"     ? LoadUwaSuite(o.uwa_model, o.uwa_scene)
+                         : o.kind == "icbin" ? LoadIcbinSuite(o.icbin_dir, o.peer_count)
+                                             : LoadBopSuite(o.root, Vec3d(o.bin[0], o.bin[1], o.bin[2]),
                                                         o.oracle_from_targets, o.max_scenes);
   const long rss_loaded_kb = VmHwmKb();
   std::unique_ptr<Method> method = MakeMethod(o.method, o.threads);
+  // The output is rewritten (atomically) after training and after every
+  // scene, so that a child stopped at its time limit leaves what it finished;
+  // "complete" is set by the last write, "elapsed_s" is the child's age at each.
   json j;
   j["method"] = o.method;
   j["threads"] = o.threads;
+  j["complete"] = false;
+  j["scenes_planned"] = suite.scenes.size();
+  auto checkpoint = [&] {
+    j["elapsed_s"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - kProcessStart).count();
+    io::WriteFileAtomic(o.out, j.dump(1));
+  };
   j["train_ms"] = method->Train(suite.objects);
+  j["train_info"] = method->TrainInfo();
   j["scenes"] = json::array();
+  checkpoint();
   for (const MethodScene& s : suite.scenes) {
     const SceneOutput r = method->Run(s);
     json js{{"scene_id", s.scene_id}, {"im_id", s.im_id}, {"detect_ms", r.detect_ms}, {"pick_ms", r.pick_ms},
@@ -103,13 +125,24 @@ int RunWorker(const WorkerOptions& o) {
         for (int b = 0; b < 4; ++b) m.push_back(e.T_camera_object.matrix()(a, b));
       js["estimates"].push_back({{"obj_id", e.obj_id}, {"score", e.score}, {"T", m}});
     }
+    js["pick_list"] = json::array();
+    for (const PlannedPick& p : r.pick_list) {
+      std::vector<double> m;
+      std::vector<double> o;
+      for (int a = 0; a < 4; ++a)
+        for (int b = 0; b < 4; ++b) m.push_back(p.T_camera_grasp.matrix()(a, b)), o.push_back(p.T_camera_object.matrix()(a, b));
+      js["pick_list"].push_back({{"T_camera_object", o}, {"T_camera_grasp", m}});
+    }
     j["scenes"].push_back(js);
+    j["vm_hwm_kb"] = VmHwmKb();
+    checkpoint();
   }
   j["symmetries"] = json::object();
   for (const auto& [obj, text] : method->SymmetriesJson()) j["symmetries"][std::to_string(obj)] = json::parse(text);
   j["rss_after_loading_kb"] = rss_loaded_kb;
   j["vm_hwm_kb"] = VmHwmKb();
-  io::WriteFileAtomic(o.out, j.dump(1));
+  j["complete"] = true;
+  checkpoint();
   return 0;
 }
 
@@ -120,12 +153,13 @@ struct MethodSpec {
   std::string method;
   int threads = 2;
   int max_scenes = 0;  // 0 = every scene of the suite
+  double timeout_s = 0;  // this child's limit; 0 = the Options' default for its kind
   std::string Label() const { return method + (method == "binpick" ? " (" + std::to_string(threads) + "T)" : ""); }
 };
 
 struct SuiteSpec {
   std::string name;    // folder name and table label
-  std::string group;   // "main", "parts", "resolution", "lmo", "uwa"
+  std::string group;   // "main", "parts", "resolution", "lmo", "uwa", "icbin"
   std::string kind = "bop";
   std::string part;    // sim: built-in part
   int parts = 25;      // sim: parts dropped
@@ -142,8 +176,9 @@ struct Options {
   std::string work;  // default OUT/data
   std::string data = "/work/shared/data";
   std::uint64_t seed = 7;
-  double timeout_s = 0;  // per (suite, method) child of a peer; 0 = 100 s (full) / 90 s (--quick)
+  double timeout_s = 0;  // per (suite, method) child of a peer; 0 = 240 s (full) / 150 s (--quick)
   double binpick_timeout_s = 600;  // per (suite, method) child of binpick
+  std::string only;  // run only the suites whose name contains this (debugging); empty = all
 };
 
 // The run sizes. Full: about 15-20 minutes on a 2-core machine (OpenCV's PPF
@@ -162,11 +197,14 @@ std::vector<SuiteSpec> PlanSuites(const Options& o) {
     s.part = part;
     s.scenes = main_scenes;
     s.methods = {{"binpick", 2}, {"binpick", 1}};
-    // OpenCV's PPF takes minutes per 640x480 bin here: one scene per part, the
-    // sample setting on the first three parts, the tuned one on the first.
+    // OpenCV's trainModel cannot train these CAD parts at the sample's 0.025
+    // in bounded time (README.md, "Peers"): the sample setting runs on the first
+    // part only, to show it (one scene, stopped at the limit); the tuned one on
+    // every scene of the first three parts (quick: the first).
     const std::size_t k = std::size_t(&part - parts.data());
-    if (ocv && k < (o.quick ? 1u : 3u)) s.methods.push_back({"ppf-sample", 2, 1});
-    if (ocv && !o.quick && k == 0) s.methods.push_back({"ppf-tuned", 2, 1});
+    // 120 s is enough to show it: its training needs ~1.3e12 chain visits (hours).
+    if (ocv && k == 0) s.methods.push_back({"ppf-sample", 2, 1, 120});
+    if (ocv && k < (o.quick ? 1u : 3u)) s.methods.push_back({"ppf-tuned", 2});
     suites.push_back(s);
   }
   const std::string scaling_part = parts.front();
@@ -196,9 +234,10 @@ std::vector<SuiteSpec> PlanSuites(const Options& o) {
     s.name = "lmo";
     s.group = "lmo";
     s.root = (fs::path(o.data) / "lmo").string();
+    // ppf-sample is not run: its 0.025 sampling does not train LM-O's models in
+    // bounded time either (README.md, "Peers").
     s.methods = {{"binpick", 2}};
-    if (ocv) s.methods.push_back({"ppf-sample", 2});
-    if (ocv && !o.quick) s.methods.push_back({"ppf-tuned", 2});
+    if (ocv) s.methods.push_back({"ppf-tuned", 2});
     suites.push_back(s);
   }
   if (fs::exists(fs::path(o.data) / "uwa" / "rs1_normals.ply")) {
@@ -207,8 +246,18 @@ std::vector<SuiteSpec> PlanSuites(const Options& o) {
     s.group = "uwa";
     s.kind = "uwa";
     s.methods = {{"binpick", 2}};
+    // The sample's own model and scene: both settings.
     if (ocv) s.methods.push_back({"ppf-sample", 2});
-    if (ocv && !o.quick) s.methods.push_back({"ppf-tuned", 2});
+    if (ocv) s.methods.push_back({"ppf-tuned", 2});
+    suites.push_back(s);
+  }
+  if (fs::exists(fs::path(o.data) / "icbin-cups" / "depth" / "0000.png")) {
+    SuiteSpec s;
+    s.name = "icbin-cups";
+    s.group = "icbin";
+    s.kind = "icbin";
+    s.methods = {{"binpick", 2}};
+    if (ocv) s.methods.push_back({"ppf-tuned", 2});
     suites.push_back(s);
   }
   return suites;
@@ -218,6 +267,8 @@ std::vector<SuiteSpec> PlanSuites(const Options& o) {
 // Simulated scenes (cached: regenerated only when the settings change).
 
 const Vec3d kBinInner{400, 300, 200};
+// IC-BIN has no ground truth: peers that return a ranked list get their top 10.
+constexpr int kIcbinPeerCount = 10;
 
 void EnsureSimDataset(const SuiteSpec& s, const Options& o) {
   const json settings{{"part", s.part}, {"parts", s.parts}, {"camera", s.camera}, {"scenes", s.scenes},
@@ -273,7 +324,10 @@ MethodRun RunChild(const SuiteSpec& s, const MethodSpec& m, const Options& o) {
   const std::string out = (fs::path(o.work) / (s.name + "." + m.method + "." + std::to_string(m.threads) + ".json")).string();
   std::vector<std::string> args{"binpick_compare", "worker", "--method", m.method, "--threads", std::to_string(m.threads),
                                 "--out", out, "--kind", s.kind, "--max-scenes", std::to_string(m.max_scenes)};
-  if (s.kind == "uwa") {
+  if (s.kind == "icbin") {
+    args.insert(args.end(), {"--icbin-dir", (fs::path(o.data) / "icbin-cups").string(), "--peer-count",
+                             std::to_string(kIcbinPeerCount)});
+  } else if (s.kind == "uwa") {
     args.insert(args.end(), {"--uwa-model", (fs::path(o.data) / "uwa" / "parasaurolophus_6700.ply").string(),
                              "--uwa-scene", (fs::path(o.data) / "uwa" / "rs1_normals.ply").string()});
   } else {
@@ -282,10 +336,12 @@ MethodRun RunChild(const SuiteSpec& s, const MethodSpec& m, const Options& o) {
     else args.insert(args.end(), {"--bin", std::to_string(kBinInner.x()), std::to_string(kBinInner.y()), std::to_string(kBinInner.z())});
   }
   std::cerr << "compare: " << s.name << ": " << m.Label() << "\n";
+  fs::remove(out);  // a stale file must not pass for this run's (partial) output
   const auto t0 = std::chrono::steady_clock::now();
   const pid_t pid = fork();
   if (pid < 0) throw std::runtime_error("fork failed");
   if (pid == 0) {
+    prctl(PR_SET_PDEATHSIG, SIGKILL);  // a stopped or killed parent takes its worker with it
     std::vector<char*> argv;
     for (std::string& a : args) argv.push_back(a.data());
     argv.push_back(nullptr);
@@ -295,8 +351,9 @@ MethodRun RunChild(const SuiteSpec& s, const MethodSpec& m, const Options& o) {
   int status = 0;
   rusage ru{};
   MethodRun r;
-  const double limit_s = m.method == "binpick" ? o.binpick_timeout_s
-                                              : (o.timeout_s > 0 ? o.timeout_s : (o.quick ? 90.0 : 100.0));
+  const double limit_s = m.timeout_s > 0 && o.timeout_s <= 0 ? m.timeout_s
+                       : m.method == "binpick"        ? o.binpick_timeout_s
+                                              : (o.timeout_s > 0 ? o.timeout_s : (o.quick ? 150.0 : 240.0));
   for (;;) {
     const pid_t done = wait4(pid, &status, WNOHANG, &ru);
     if (done < 0) throw std::runtime_error("wait4 failed");
@@ -314,6 +371,15 @@ MethodRun RunChild(const SuiteSpec& s, const MethodSpec& m, const Options& o) {
     std::cerr << "compare: " << s.name << ": " << m.Label()
               << (r.timed_out ? " timed out after " + Fmt(limit_s, 0) + " s" : " failed (status " + std::to_string(status) + ")")
               << "\n";
+    // A stopped child leaves its last checkpoint (training done, scenes so far).
+    if (r.timed_out && fs::exists(out)) {
+      try {
+        std::ifstream f(out);
+        f >> r.output;
+      } catch (const json::exception&) {
+        r.output = nullptr;
+      }
+    }
     return r;
   }
   std::ifstream f(out);
@@ -328,7 +394,14 @@ struct RunMetrics {
   std::string label;
   bool ok = false;
   bool timed_out = false;
-  double timeout_s = 0;
+  double timeout_s = 0;     // the child's wall time when it was stopped
+  // Stopped children: what they finished. scenes_planned = 0 when training did
+  // not finish; unfinished_ms = how long the phase it was stopped in had run
+  // (a lower bound of that scene's latency when training had finished).
+  int scenes_planned = 0;
+  bool trained = false;
+  double unfinished_ms = NAN;
+  std::string train_info;
   int scenes = 0, targets = 0, estimates = 0;
   double recall = NAN, precision = NAN, ar = NAN;
   double median_ms = NAN, max_ms = NAN, median_detect_ms = NAN, median_pick_ms = NAN, median_normals_ms = NAN;
@@ -337,6 +410,10 @@ struct RunMetrics {
   // UWA: top estimate's surface agreement.
   double uwa_inlier_fraction = NAN;
   bool uwa_found = false;
+  // IC-BIN: distinct plausible cups (see FillIcbin), feasible picks, the overlay (file name under OUT).
+  int icbin_cups = -1, icbin_picks = -1;
+  std::string overlay;
+  std::string rejections;  // pick planning's rejection reasons, counted ("3x approach tilt, ...")
 };
 
 double Median(std::vector<double> v) {
@@ -360,7 +437,7 @@ void FillLatency(const MethodRun& run, RunMetrics& m) {
     const double d = s.at("detect_ms").get<double>(), p = s.at("pick_ms").get<double>();
     total.push_back(d + p);
     detect.push_back(d);
-    pick.push_back(p);
+    if (s.at("picks").get<int>() >= 0) pick.push_back(p);  // peers plan no picks: "–", not 0
     if (s.at("normals_ms").get<double>() >= 0) normals.push_back(s.at("normals_ms").get<double>());
     visible += s.at("oracle_count").get<double>();
   }
@@ -477,6 +554,119 @@ void FillUwa(const Options& o, const MethodRun& run, RunMetrics& m) {
   m.uwa_found = m.uwa_inlier_fraction >= 0.25;
 }
 
+// IC-BIN has no ground truth. A returned pose counts as a plausible cup when
+// at least half of the model's camera-facing sample points that land on valid
+// depth agree with it (|z_scene - z_model| <= 2 % of the diameter), and as a
+// distinct one when its centre is more than half a diameter from every cup
+// counted before it (in the method's order). The same test for every method.
+struct CupCheck {
+  std::vector<bool> plausible;
+  int distinct = 0;
+};
+CupCheck CheckCups(const DepthImage& depth, const CameraIntrinsics& K, const std::vector<Vec3f>& model_points,
+                   const std::vector<Vec3f>& model_normals, double diameter, const std::vector<Pose3d>& poses) {
+  CupCheck c;
+  std::vector<Vec3d> centres;
+  const double tol = 0.02 * diameter;
+  for (const Pose3d& T : poses) {
+    int on = 0, seen = 0;
+    for (std::size_t i = 0; i < model_points.size(); ++i) {
+      const Vec3d p = T * model_points[i].cast<double>();
+      if ((T.linear() * model_normals[i].cast<double>()).dot(-p) <= 0) continue;  // faces away from the camera
+      const auto uv = K.Project(p);
+      if (!uv) continue;
+      const int u = int(std::lround(uv->x())), v = int(std::lround(uv->y()));
+      if (u < 0 || v < 0 || u >= depth.width || v >= depth.height || !(depth.at(u, v) > 0)) continue;
+      ++seen;
+      on += std::abs(depth.at(u, v) - p.z()) <= tol;
+    }
+    const bool ok = seen > 0 && 2 * on >= seen;
+    c.plausible.push_back(ok);
+    if (!ok) continue;
+    const Vec3d centre = T.translation();
+    bool fresh = true;
+    for (const Vec3d& q : centres) fresh = fresh && (q - centre).norm() > 0.5 * diameter;
+    if (fresh) centres.push_back(centre), ++c.distinct;
+  }
+  return c;
+}
+
+// The photo, dimmed; every returned cup's camera-facing points (green: the
+// first pick, yellow: other picks, cyan: plausible, not picked, red: not
+// plausible) and a white circle of the suction cup's lip at each pick.
+void WriteIcbinOverlay(const std::string& path, const io::RgbImage& photo, const CameraIntrinsics& K,
+                       const std::vector<Vec3f>& model_points, const std::vector<Vec3f>& model_normals,
+                       const std::vector<Pose3d>& poses, const CupCheck& check, const json& picks) {
+  io::RgbImage img = photo;
+  for (unsigned char& c : img.data) c = static_cast<unsigned char>(c * 6 / 10);
+  auto put = [&](const Vec3d& p, std::array<unsigned char, 3> col) {
+    const auto uv = K.Project(p);
+    if (!uv) return;
+    const int u = int(std::lround(uv->x())), v = int(std::lround(uv->y()));
+    if (u < 0 || v < 0 || u >= img.width || v >= img.height) return;
+    for (int k = 0; k < 3; ++k) img.data[(std::size_t(v) * img.width + u) * 3 + k] = col[k];
+  };
+  auto draw = [&](const Pose3d& T, std::array<unsigned char, 3> col) {
+    for (std::size_t i = 0; i < model_points.size(); ++i) {
+      const Vec3d p = T * model_points[i].cast<double>();
+      if ((T.linear() * model_normals[i].cast<double>()).dot(-p) > 0) put(p, col);
+    }
+  };
+  for (std::size_t k = poses.size(); k-- > 0;)
+    draw(poses[k], check.plausible[k] ? std::array<unsigned char, 3>{60, 200, 230} : std::array<unsigned char, 3>{230, 50, 50});
+  for (std::size_t r = picks.size(); r-- > 0;)
+    draw(PoseFromJson(picks[r].at("T_camera_object")),
+         r == 0 ? std::array<unsigned char, 3>{40, 230, 40} : std::array<unsigned char, 3>{240, 220, 40});
+  const double radius = SuctionGripperPreset().cup_radius_mm;
+  for (const json& p : picks) {
+    const Pose3d T = PoseFromJson(p.at("T_camera_grasp"));
+    for (int i = 0; i < 96; ++i) {
+      const double a = 2 * M_PI * i / 96;
+      put(T * Vec3d(radius * std::cos(a), radius * std::sin(a), 0), {255, 255, 255});
+    }
+  }
+  io::WriteRgbPng(path, img);
+}
+
+void FillIcbin(const Options& o, const MethodRun& run, RunMetrics& m) {
+  const fs::path dir = fs::path(o.data) / "icbin-cups";
+  static const TriangleMesh mesh = io::ReadPly((dir / "coffee_cup.ply").string());
+  static const DepthImage depth = io::ReadDepthImage((dir / "depth" / "0000.png").string(), 1.0);
+  CameraIntrinsics K;
+  K.width = 640, K.height = 480, K.fx = 550, K.fy = 540, K.cx = 316, K.cy = 244;
+  Vec3f lo = mesh.vertices[0], hi = lo;
+  for (const Vec3f& v : mesh.vertices) lo = lo.cwiseMin(v), hi = hi.cwiseMax(v);
+  const double diameter = (hi - lo).norm();
+  static const DenseSurface surface = SampleSurfaceDense(mesh, diameter / 100, 1, 50'000);
+  const json& scene = run.output.at("scenes").at(0);
+  std::vector<Pose3d> poses;
+  for (const json& e : scene.at("estimates")) poses.push_back(PoseFromJson(e.at("T")));
+  m.estimates = int(poses.size());
+  const CupCheck check = CheckCups(depth, K, surface.positions, surface.normals, diameter, poses);
+  m.icbin_cups = check.distinct;
+  const json picks = scene.value("pick_list", json::array());
+  m.icbin_picks = scene.at("picks").get<int>();
+  std::map<std::string, int> reasons;  // "pick: instance 3 rejected: occluded 8 % by ..." -> "occluded"
+  for (const json& w : scene.at("warnings")) {
+    const std::string t = w.get<std::string>();
+    const std::size_t at = t.find("rejected: ");
+    if (t.rfind("pick: instance", 0) != 0 || at == std::string::npos) continue;
+    std::string reason = t.substr(at + 10);
+    reason = reason.substr(0, reason.find_first_of("0123456789"));
+    while (!reason.empty() && reason.back() == ' ') reason.pop_back();
+    ++reasons[reason];
+  }
+  for (const auto& [reason, n] : reasons) m.rejections += (m.rejections.empty() ? "" : ", ") + std::to_string(n) + "× " + reason;
+  const fs::path rgb = dir / "rgb" / "0000.png";
+  if (!fs::exists(rgb)) return;
+  // Lower case and '_' only: bench/run-all rewrites "](name.png)" links with that pattern.
+  std::string method = run.spec.method;
+  std::replace(method.begin(), method.end(), '-', '_');
+  m.overlay = "icbin_picks_" + method + ".png";
+  WriteIcbinOverlay((fs::path(o.out) / m.overlay).string(), io::ReadRgbImage(rgb.string()), K, surface.positions,
+                    surface.normals, poses, check, picks);
+}
+
 struct SuiteResult {
   SuiteSpec spec;
   std::vector<RunMetrics> runs;
@@ -511,9 +701,19 @@ SuiteResult RunSuite(SuiteSpec s, const Options& o) {
       result.runs.push_back(m);
       continue;
     }
+    m.trained = true;
+    m.train_ms = run.output.value("train_ms", NAN);
+    m.train_info = run.output.value("train_info", std::string());
+    m.scenes_planned = run.output.value("scenes_planned", 0);
+    if (run.timed_out) m.unfinished_ms = 1000 * (run.wall_s - run.output.value("elapsed_s", 0.0));
+    if (run.output.at("scenes").empty()) {
+      result.runs.push_back(m);
+      continue;
+    }
     m.ok = true;
     FillLatency(run, m);
     if (s.kind == "uwa") FillUwa(o, run, m);
+    else if (s.kind == "icbin") FillIcbin(o, run, m);
     else FillAccuracy(*dataset, targets, run, m);
     result.runs.push_back(m);
   }
@@ -543,7 +743,10 @@ json ToJson(const RunMetrics& m) {
           {"median_ms", num(m.median_ms)}, {"max_ms", num(m.max_ms)}, {"median_detect_ms", num(m.median_detect_ms)},
           {"median_pick_ms", num(m.median_pick_ms)}, {"median_normals_ms", num(m.median_normals_ms)},
           {"train_ms", num(m.train_ms)}, {"peak_rss_mb", num(m.peak_rss_mb)}, {"mean_visible", num(m.mean_visible)},
-          {"uwa_inlier_fraction", num(m.uwa_inlier_fraction)}, {"uwa_found", m.uwa_found}, {"wall_s", m.wall_s}};
+          {"uwa_inlier_fraction", num(m.uwa_inlier_fraction)}, {"uwa_found", m.uwa_found}, {"wall_s", m.wall_s},
+          {"timed_out", m.timed_out}, {"stopped_after_s", m.timed_out ? json(m.timeout_s) : json(nullptr)},
+          {"trained", m.trained}, {"scenes_planned", m.scenes_planned}, {"unfinished_ms", num(m.unfinished_ms)},
+          {"train_info", m.train_info}};
 }
 
 // Least-squares slope of log(y) against log(x): 1 = linear growth.
@@ -559,28 +762,91 @@ double LogLogSlope(const std::vector<double>& x, const std::vector<double>& y) {
   return (n * sxy - sx * sy) / (n * sxx - sx * sx);
 }
 
+// What a row without results says: why, and for how long it ran.
+std::string StoppedText(const RunMetrics& m) {
+  if (!m.timed_out) return "failed";
+  if (!m.trained) return "stopped at its limit after " + Fmt(m.timeout_s, 0) + " s: training not finished";
+  return "stopped at its limit after " + Fmt(m.timeout_s, 0) + " s: trained in " + Fmt(m.train_ms / 1000, 0) +
+         " s, scene 1 of " + std::to_string(m.scenes_planned) + " unfinished after " + Fmt(m.unfinished_ms / 1000, 0) + " s";
+}
+
+// Latency ratio to binpick: measured, or a lower bound ("> x") for a scene
+// stopped at the time limit (its latency is at least how long it had run).
+std::string LatencyRatio(const RunMetrics& m, const RunMetrics* ref) {
+  if (!ref || !(ref->median_ms > 0)) return "–";
+  if (m.ok) return Fmt(m.median_ms / ref->median_ms, 1);
+  if (m.trained && m.unfinished_ms > 0) return "> " + Fmt(m.unfinished_ms / ref->median_ms, 0);
+  return "–";
+}
+
 void WriteAccuracyTable(std::ostream& md, const std::vector<SuiteResult>& results, const std::string& group) {
   md << "| scenes | method | scenes | GT (visib ≥ 0.5) | returned | recall | precision | BOP AR | median ms | max ms | "
         "detect ms | pick ms | train ms | peak RSS MB | latency ×binpick | memory ×binpick |\n"
         "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n";
+  std::vector<std::string> notes;
   for (const SuiteResult& s : results) {
     if (s.spec.group != group) continue;
     const RunMetrics* ref = Find(s, "binpick (2T)");
     for (const RunMetrics& m : s.runs) {
       md << "| " << s.spec.name << " | " << m.label << " | ";
+      if (!m.train_info.empty()) notes.push_back(s.spec.name + ", " + m.label + ": " + m.train_info);
       if (!m.ok) {
-        md << (m.timed_out ? "timed out: no result within " + Fmt(m.timeout_s, 0) + " s for " + std::to_string(s.spec.scenes) +
-                                 " scene(s) (training included)"
-                           : std::string("failed")) << " | | | | | | | | | | | | | |\n";
+        md << StoppedText(m) << " | | | | | | | | | | " << (m.trained ? Fmt(m.train_ms, 0) : "–") << " | | "
+           << LatencyRatio(m, ref) << " | – |\n";
         continue;
       }
-      md << m.scenes << " | " << m.targets << " | " << m.estimates << " | " << Fmt(m.recall, 3) << " | "
+      md << m.scenes;
+      if (m.timed_out)
+        md << " of " << m.scenes_planned << " (stopped at its limit after " << Fmt(m.timeout_s, 0) << " s; scene "
+           << m.scenes + 1 << " unfinished after " << Fmt(m.unfinished_ms / 1000, 0) << " s)";
+      md << " | " << m.targets << " | " << m.estimates << " | " << Fmt(m.recall, 3) << " | "
          << Fmt(m.precision, 3) << " | " << Fmt(m.ar, 3) << " | " << Fmt(m.median_ms) << " | " << Fmt(m.max_ms) << " | "
          << Fmt(m.median_detect_ms) << " | " << Fmt(m.median_pick_ms) << " | " << Fmt(m.train_ms, 0) << " | "
-         << Fmt(m.peak_rss_mb, 0) << " | " << (ref ? Fmt(m.median_ms / ref->median_ms, 1) : "–") << " | "
+         << Fmt(m.peak_rss_mb, 0) << " | " << LatencyRatio(m, ref) << " | "
          << (ref ? Fmt(m.peak_rss_mb / ref->peak_rss_mb, 2) : "–") << " |\n";
     }
   }
+  if (!notes.empty()) {
+    md << "\nOpenCV training (relativeSamplingStep chosen, points paired, predicted hash-insert cost; see bench/compare/README.md):\n\n";
+    for (const std::string& n : notes) md << "- " << n << "\n";
+  }
+}
+
+void WriteIcbinSection(std::ostream& md, const std::vector<SuiteResult>& results) {
+  bool any = false;
+  for (const SuiteResult& s : results) any = any || s.spec.group == "icbin";
+  if (!any) return;
+  md << "\n### IC-BIN cups (one real 640x480 frame of a box of coffee cups, no ground truth)\n\n"
+        "A returned pose is a plausible cup when at least half of the model's camera-facing points agree with the depth "
+        "(within 2 % of the diameter); distinct cups are more than half a diameter apart. binpick plans suction picks "
+        "without a bin model (the cups are piled above the low box's rim); ppf_match_3d gets its top "
+     << kIcbinPeerCount << " poses (there is no ground-truth count).\n\n"
+        "| method | returned | plausible distinct cups | feasible picks | median ms | detect ms | pick ms | train ms | peak RSS MB | latency ×binpick |\n"
+        "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n";
+  std::vector<std::string> images, notes;
+  for (const SuiteResult& s : results) {
+    if (s.spec.group != "icbin") continue;
+    const RunMetrics* ref = Find(s, "binpick (2T)");
+    for (const RunMetrics& m : s.runs) {
+      if (!m.train_info.empty()) notes.push_back(m.label + " training: " + m.train_info);
+      if (!m.ok) {
+        md << "| " << m.label << " | " << StoppedText(m) << " | | | | | | " << (m.trained ? Fmt(m.train_ms, 0) : "–")
+           << " | | " << LatencyRatio(m, ref) << " |\n";
+        continue;
+      }
+      md << "| " << m.label << " | " << m.estimates << " | " << m.icbin_cups << " | "
+         << (m.icbin_picks >= 0 ? std::to_string(m.icbin_picks) : std::string("–")) << " | " << Fmt(m.median_ms) << " | "
+         << Fmt(m.median_detect_ms) << " | " << Fmt(m.median_pick_ms) << " | " << Fmt(m.train_ms, 0) << " | "
+         << Fmt(m.peak_rss_mb, 0) << " | " << LatencyRatio(m, ref) << " |\n";
+      if (!m.overlay.empty()) images.push_back("![IC-BIN " + m.label + "](" + m.overlay + ")");
+      if (!m.rejections.empty()) notes.push_back(m.label + " pick planning rejected: " + m.rejections);
+    }
+  }
+  md << "\n";
+  for (const std::string& n : notes) md << "- " << n << "\n";
+  md << "\nOverlays: green = first pick, yellow = other picks, cyan = plausible cup not picked, red = not plausible; white "
+        "circles = the suction cup's lip at each pick.\n\n";
+  for (const std::string& i : images) md << i << "\n";
 }
 
 struct Totals {
@@ -710,34 +976,64 @@ void WriteReport(const Options& o, const std::vector<SuiteResult>& results, doub
   md << "\n### LM-O (one real Kinect frame, 8 targets; BOP19 protocol: inst_count known)\n\n";
   WriteAccuracyTable(md, results, "lmo");
   md << "\n### UWA rs1 (real laser scan, one parasaurolophus, no ground truth)\n\n"
-        "| method | found | model points on the scan surface | returned | median ms | train ms | peak RSS MB |\n|---|---|---:|---:|---:|---:|---:|\n";
+        "| method | found | model points on the scan surface | returned | median ms | train ms | peak RSS MB | latency ×binpick |\n"
+        "|---|---|---:|---:|---:|---:|---:|---:|\n";
+  std::vector<std::string> uwa_notes;
   for (const SuiteResult& s : results)
     if (s.spec.group == "uwa")
-      for (const RunMetrics& m : s.runs)
-        md << "| " << m.label << " | " << (m.ok ? (m.uwa_found ? "yes" : "no") : "failed") << " | "
-           << (m.timed_out ? "timed out after " + Fmt(m.timeout_s, 0) + " s" : Fmt(100 * m.uwa_inlier_fraction) + " %") << " | " << m.estimates << " | " << Fmt(m.median_ms) << " | "
-           << Fmt(m.train_ms, 0) << " | " << Fmt(m.peak_rss_mb, 0) << " |\n";
+      for (const RunMetrics& m : s.runs) {
+        if (!m.train_info.empty()) uwa_notes.push_back(m.label + ": " + m.train_info);
+        md << "| " << m.label << " | " << (m.ok ? (m.uwa_found ? "yes" : "no") : StoppedText(m)) << " | "
+           << (m.ok ? Fmt(100 * m.uwa_inlier_fraction) + " %" : "–") << " | " << m.estimates << " | " << Fmt(m.median_ms)
+           << " | " << Fmt(m.train_ms, 0) << " | " << Fmt(m.peak_rss_mb, 0) << " | " << LatencyRatio(m, Find(s, "binpick (2T)"))
+           << " |\n";
+      }
+  if (!uwa_notes.empty()) {
+    md << "\nOpenCV training:\n\n";
+    for (const std::string& n : uwa_notes) md << "- " << n << "\n";
+  }
+  WriteIcbinSection(md, results);
 
   // Target verdicts.
   md << "\n### Targets\n\n";
   const Totals* bp = totals.count("binpick (2T)") ? &totals.at("binpick (2T)") : nullptr;
   const double bp_lat = Median(bp_median);
   md << "- Median end-to-end latency (detect + pick), 640x480, 25 parts, 2 threads: median over parts "
-     << Fmt(bp_lat) << " ms (target ≤ 50 ms): **" << (bp_lat <= 50 ? "met" : "missed") << "**.\n";
+     << Fmt(bp_lat) << " ms (target ≤ 50 ms): **" << (std::isfinite(bp_lat) ? (bp_lat <= 50 ? "met" : "missed") : "not measured")
+     << "**.\n";
   for (const SuiteResult& s : results)
     for (const RunMetrics& m : s.runs)
       if (m.timed_out)
-        md << "- " << s.spec.name << ": " << m.label << " gave no result within " << Fmt(m.timeout_s, 0)
-           << " s (loading, training and " << (m.label == "binpick (2T)" || m.label == "binpick (1T)" ? "its" : "one")
-           << " scene(s)); it was stopped, so its recall, latency and speed ratio are not measured.\n";
-  if (bp && totals.count("ppf-sample")) {
-    const Totals& pk = totals.at("ppf-sample");
-    const double speed = Median(pk.latency_ratio);
-    const double r_bp = bp->tp / bp->targets, r_pk = pk.tp / pk.targets;
-    md << "- Against ppf_match_3d (OpenCV sample settings): " << Fmt(speed, 1) << "× faster (target ≥ 20×): **"
-       << (speed >= 20 ? "met" : "missed") << "**; recall " << Fmt(r_bp, 3) << " vs " << Fmt(r_pk, 3) << ": **"
-       << (r_bp > r_pk ? "higher" : "not higher") << "**. Against binpick on one thread (OpenCV's match() runs on one "
-          "thread here): " << Fmt(Median(pk.latency_ratio_1t), 1) << "×.\n";
+        md << "- " << s.spec.name << ", " << m.label << ": "
+           << (m.ok ? "stopped at its limit after " + Fmt(m.timeout_s, 0) + " s with " + std::to_string(m.scenes) + " of " +
+                          std::to_string(m.scenes_planned) + " scenes done (the table shows those)"
+                    : StoppedText(m))
+           << ".\n";
+  for (const char* peer : {"ppf-sample", "ppf-tuned"}) {
+    if (!bp) break;
+    // Speed over the simulated parts where both ran; a stopped scene counts with its lower bound.
+    std::vector<double> ratio;
+    bool lower_bound = false;
+    for (const SuiteResult& s : results) {
+      if (s.spec.group != "main") continue;
+      const RunMetrics* ref = Find(s, "binpick (2T)");
+      for (const RunMetrics& m : s.runs) {
+        if (m.label != peer || !ref) continue;
+        if (m.ok) ratio.push_back(m.median_ms / ref->median_ms);
+        else if (m.trained && m.unfinished_ms > 0) ratio.push_back(m.unfinished_ms / ref->median_ms), lower_bound = true;
+      }
+    }
+    if (ratio.empty()) {
+      md << "- Against ppf_match_3d (" << peer << "): no simulated bin gave a result or a latency bound (see the rows above).\n";
+      continue;
+    }
+    const double speed = Median(ratio);
+    const double r_bp = bp->tp / bp->targets;
+    const double r_pk = totals.count(peer) && totals.at(peer).targets ? totals.at(peer).tp / totals.at(peer).targets : 0;
+    md << "- Against ppf_match_3d (" << peer << "), simulated bins: binpick " << (lower_bound ? "> " : "") << Fmt(speed, 1)
+       << "× faster (target ≥ 20×): **" << (speed >= 20 ? "met" : (lower_bound ? "not shown" : "missed"))
+       << "**; recall " << Fmt(r_bp, 3) << " vs " << Fmt(r_pk, 3) << " (over the scenes each ran): **"
+       << (r_bp > r_pk ? "higher" : "not higher") << "**.\n";
   }
   const double slope = LogLogSlope(vis, ys);
   md << "- Latency growth with the visible parts: log-log slope " << Fmt(slope, 2) << " (target ≤ 1): **"
@@ -751,7 +1047,9 @@ int RunAll(Options o) {
   fs::create_directories(o.work);
   const auto t0 = std::chrono::steady_clock::now();
   std::vector<SuiteResult> results;
-  for (const SuiteSpec& s : PlanSuites(o)) results.push_back(RunSuite(s, o));
+  for (const SuiteSpec& s : PlanSuites(o))
+    if (o.only.empty() || s.name.find(o.only) != std::string::npos) results.push_back(RunSuite(s, o));
+  if (results.empty()) throw UsageError("no suite matches --only '" + o.only + "'");
   WriteReport(o, results, std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
   std::cerr << "compare: wrote " << (fs::path(o.out) / "compare.md").string() << "\n";
   return 0;
@@ -770,8 +1068,9 @@ int main(int argc, char** argv) {
   app.add_option("--work", o.work, "Folder for simulated scenes and raw results (default OUT/data)");
   app.add_option("--data", o.data, "Shared real data (lmo/, uwa/)");
   app.add_option("--seed", o.seed, "Base seed of the simulated scenes");
-  app.add_option("--timeout", o.timeout_s, "Seconds one peer (scenes, method) child may run before it is killed and reported as timed out (default 100, --quick 90)");
+  app.add_option("--timeout", o.timeout_s, "Seconds one peer (scenes, method) child may run, training included, before it is stopped; what it finished is reported (default 240, --quick 150)");
   app.add_option("--binpick-timeout", o.binpick_timeout_s, "The same limit for binpick's children (default 600)");
+  app.add_option("--only", o.only, "Run only the suites whose name contains this text (debugging; the report then holds only them)");
   WorkerOptions w;
   CLI::App* worker = app.add_subcommand("worker", "Run one method on one suite (used by the comparison itself)");
   worker->add_option("--method", w.method)->required();
@@ -779,6 +1078,8 @@ int main(int argc, char** argv) {
   worker->add_option("--root", w.root);
   worker->add_option("--uwa-model", w.uwa_model);
   worker->add_option("--uwa-scene", w.uwa_scene);
+  worker->add_option("--icbin-dir", w.icbin_dir);
+  worker->add_option("--peer-count", w.peer_count);
   worker->add_option("--bin", w.bin)->expected(3);
   worker->add_flag("--oracle-from-targets", w.oracle_from_targets);
   worker->add_option("--threads", w.threads);

@@ -33,6 +33,8 @@ struct MethodScene {
   DetectScene input;                 // depth + K, or a cloud with normals
   DetectRoi roi;                     // the bin box (sim) or none
   std::optional<BinModel> bin;       // known bin (sim) for pick planning
+  bool detect_bin = false;           // no known bin: pick planning finds it in the depth
+  double depth_noise_mm = 0;         // PickConfig::depth_noise_mm for this sensor (0 = PickConfig's default)
   // Instances to return per obj_id for peers that return a ranked list of
   // poses (the "oracle count": GT instances with visib_fract >= 0.5).
   std::vector<std::pair<int, int>> oracle_count;
@@ -44,12 +46,18 @@ struct Estimate {
   Pose3d T_camera_object = Pose3d::Identity();
 };
 
+struct PlannedPick {
+  Pose3d T_camera_object = Pose3d::Identity();  // the instance picked
+  Pose3d T_camera_grasp = Pose3d::Identity();
+};
+
 struct SceneOutput {
   std::vector<Estimate> estimates;  // best first
   double detect_ms = 0;             // detection (normals + voting + ... + refinement)
   double pick_ms = 0;               // pick planning (binpick only; 0 for peers)
   double normals_ms = 0;            // part of detect_ms spent on scene normals (peers), -1 unknown
   int picks = -1;                   // feasible picks (binpick); -1 = not planned
+  std::vector<PlannedPick> pick_list;  // the feasible picks, best first
   long scene_points = -1;           // points the method searched (after its ROI and sampling); -1 unknown
   std::vector<std::string> warnings;  // the method's own warnings, for the raw output
   std::vector<std::pair<std::string, double>> stage_ms;  // the method's own stage timings, when it reports them
@@ -64,6 +72,8 @@ class Method {
   // Symmetries found in training, as BOP models_info entries (binpick only),
   // so that the evaluation of simulated parts can use them. JSON text per obj_id.
   virtual std::vector<std::pair<int, std::string>> SymmetriesJson() const { return {}; }
+  // What training chose, for the report (e.g. OpenCV's sampling per object); empty when nothing to say.
+  virtual std::string TrainInfo() const { return {}; }
 };
 
 // binpick: TrainFromMesh/TrainFromCloud, Detect, then PlanPicks (when a bin is known).

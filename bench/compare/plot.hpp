@@ -1,6 +1,7 @@
 #pragma once
-// Line plots written as PNG with OpenCV's drawing functions (no plotting
-// library is packaged for this machine's Python). Adapter ring: writes a file.
+// Line plots written as PNG: a thin adapter over eval::RenderPlot (the one
+// plot renderer of the project) that keeps the benchmark's original API.
+// Adapter ring: writes a file.
 #include <string>
 #include <vector>
 
@@ -20,7 +21,8 @@ struct PlotSpec {
   int width = 900, height = 560;
 };
 
-// Writes the plot to `path` (PNG). Throws InputError when it cannot be written.
+// Writes the plot to `path` (PNG, atomically). Throws InputError when it
+// cannot be written or a series has x and y of different lengths.
 void WriteLinePlot(const PlotSpec& spec, const std::string& path);
 
 }  // namespace binpick::bench

@@ -91,4 +91,32 @@ BopSuite LoadUwaSuite(const std::string& model_path, const std::string& scene_pa
   return suite;
 }
 
+BopSuite LoadIcbinSuite(const std::string& dir, int peer_count) {
+  BopSuite suite;
+  MethodObject o;
+  o.obj_id = 1;
+  o.name = "coffee_cup";
+  o.mesh = io::ReadPly((fs::path(dir) / "coffee_cup.ply").string());
+  if (o.mesh.faces.empty()) throw InputError(dir + "/coffee_cup.ply", "the cup model must be a mesh (faces)");
+  suite.objects.push_back(std::move(o));
+  MethodScene s;
+  CameraIntrinsics K;
+  K.width = 640, K.height = 480;
+  K.fx = 550, K.fy = 540, K.cx = 316, K.cy = 244;
+  const std::string depth_path = (fs::path(dir) / "depth" / "0000.png").string();
+  s.input.depth = io::ReadDepthImage(depth_path, 1.0);
+  if (s.input.depth->width != K.width || s.input.depth->height != K.height)
+    throw InputError(depth_path, "expected a 640x480 depth image (the IC-BIN intrinsics are for that size)");
+  s.input.K = K;
+  // The cups are piled above the low cardboard box's rim: pick planning runs
+  // without a bin (with detect_bin, binpick's bin detection gave walls that
+  // every cup "reached into": 9 of 9 rejected).
+  s.detect_bin = false;
+  // A Kinect-class structured-light sensor at the box's ~0.7 m: about 2 mm (1 sigma).
+  s.depth_noise_mm = 2.0;
+  s.oracle_count.emplace_back(1, peer_count);
+  suite.scenes.push_back(std::move(s));
+  return suite;
+}
+
 }  // namespace binpick::bench

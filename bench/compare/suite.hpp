@@ -26,6 +26,13 @@ BopSuite LoadBopSuite(const std::string& root, const Vec3d& bin_inner_mm, bool o
 // UWA: the model cloud (with normals) and the rs1 scene cloud (with normals), one instance.
 BopSuite LoadUwaSuite(const std::string& model_path, const std::string& scene_path);
 
+// IC-BIN cups (Doumanoglou et al.): DIR/coffee_cup.ply (mm), DIR/depth/0000.png
+// (16-bit, mm), 640x480 with the intrinsics of the data's README (fx 550,
+// fy 540, cx 316, cy 244). No ground truth; pick planning runs without a bin
+// (the cups are piled above the box's rim); peers that need a count get
+// `peer_count` (oracle_count).
+BopSuite LoadIcbinSuite(const std::string& dir, int peer_count);
+
 // Millimetres the ROI box reaches above the bin rim (parts piled over it).
 inline constexpr double kRoiAboveRimMm = 30.0;
 

@@ -1,16 +1,21 @@
 // `binpick eval --dataset DIR --results results.csv`: BOP19 pose evaluation
 // (eval/bop_eval.hpp). Later evaluation modes become subcommands of `eval`
 // (e.g. `binpick eval clear ...`); the options here are the default action.
+// `--report DIR` adds the visual report of eval/bop_report.hpp.
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
 #include <memory>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include "cli/command.hpp"
 #include "core/error.hpp"
 #include "eval/bop_eval.hpp"
+#include "eval/bop_report.hpp"
+#include "eval/report.hpp"
 #include "io/bop.hpp"
 
 namespace binpick::cli {
@@ -21,6 +26,7 @@ struct EvalOptions {
   std::string results;
   std::string split = "test";
   std::string targets;  // default: DATASET/test_targets_bop19.json
+  std::string report;   // --report DIR; empty = no report
   bool per_estimate = false;
   eval::EvalConfig config;
 };
@@ -96,6 +102,24 @@ void PrintTable(const eval::EvalResult& r) {
   row("all", r.targets, r.estimates.size(), r.ar, r.metrics, r.average_time_per_image_s);
 }
 
+// --report DIR: the BOP report over the photos (rgb/ or gray/) of the target images.
+void WriteReport(const EvalOptions& o, const eval::EvalDataset& dataset, const std::vector<io::BopResult>& results,
+                 const std::vector<io::BopTarget>& targets, const eval::EvalResult& r, int threads) {
+  std::vector<std::pair<int, int>> images;
+  for (const auto& [key, image] : dataset.images) images.push_back(key);
+  const eval::PhotoMap photos = eval::LoadBopPhotos(o.dataset, o.split, images);
+  eval::BopReportConfig config;
+  std::string name = std::filesystem::path(o.dataset).lexically_normal().filename().string();
+  if (name.empty()) name = std::filesystem::path(o.dataset).lexically_normal().parent_path().filename().string();
+  config.title = "binpick eval: " + name;
+  config.dataset_label = name + " (split " + o.split + "), results " +
+                         std::filesystem::path(o.results).filename().string();
+  config.eval = o.config;
+  config.threads = threads;
+  eval::BuildBopReport(r, dataset, results, targets, photos, config).Write(o.report);
+  LogInfo("eval: report written to " + (std::filesystem::path(o.report) / "index.html").string());
+}
+
 const Registrar kEval{
     "eval", "Evaluate pose estimates against a BOP dataset (BOP19 AR: VSD, MSSD, MSPD; also ADD, ADI)",
     [](CLI::App& app, const GlobalOptions& g) -> Action {
@@ -112,6 +136,12 @@ const Registrar kEval{
           ->capture_default_str();
       app.add_option("--add-k", opts->config.add_k, "ADD/ADI correct below k * diameter")->capture_default_str();
       app.add_flag("--per-estimate", opts->per_estimate, "With --json: also list the raw errors of every estimate");
+      app.add_option("--report", opts->report,
+                     "Also write a visual report into DIR: index.html and report.md (tables per object, error "
+                     "distributions, recall against threshold, time, overlays of correct/wrong/missed detections) "
+                     "with their PNGs; opens offline. DIR must be new, empty or a previous binpick report, whose "
+                     "files are then replaced; a folder holding anything else is refused (exit 3)")
+          ->type_name("DIR");
       return [opts, &g]() -> int {
         if (opts->dataset.empty() || opts->results.empty())
           throw UsageError("eval needs --dataset DIR and --results FILE");
@@ -122,12 +152,18 @@ const Registrar kEval{
         const auto results = io::ReadResultsCsv(opts->results);
         LogInfo("eval: " + std::to_string(results.size()) + " estimates, " + std::to_string(targets.size()) +
                 " targets");
-        ProgressBar bar("eval");
-        const eval::EvalResult r =
-            eval::EvaluateBop(opts->dataset, opts->split, results, targets, opts->config, bar.AsCallback());
+        if (!opts->report.empty()) eval::CheckReportDir(opts->report);  // refuse before the long part
+        const eval::EvalDataset dataset = eval::LoadEvalDataset(opts->dataset, opts->split, targets, opts->config);
+        eval::EvalResult r;
+        {
+          ProgressBar bar("eval");
+          r = eval::EvaluateBop(dataset, results, targets, opts->config, bar.AsCallback());
+        }
+        if (!opts->report.empty()) WriteReport(*opts, dataset, results, targets, r, g.threads);
         if (g.json) {
           nlohmann::json j = ResultJson(r);
           if (opts->per_estimate) j["per_estimate"] = EstimatesJson(r);
+          if (!opts->report.empty()) j["report"] = (std::filesystem::path(opts->report) / "index.html").string();
           PrintJson(j);
         } else {
           PrintTable(r);

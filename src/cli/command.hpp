@@ -9,7 +9,9 @@
 //
 // The setup function adds options to `app` and returns the action, which main
 // runs after a successful parse. Actions throw InputError (exit 3), UsageError
-// (exit 2) or anything else (exit 1); main reports the message.
+// (exit 2) or anything else (exit 1); main reports the message. A name with a
+// space ("eval clear") is a subcommand of the command named before the space;
+// the deepest parsed subcommand's action runs.
 #include <CLI/CLI.hpp>
 #include <functional>
 #include <string>

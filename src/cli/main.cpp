@@ -28,8 +28,27 @@ int main(int argc, char** argv) {
   std::vector<std::pair<CLI::App*, const CommandSpec*>> subs;
   std::vector<const CommandSpec*> specs;
   for (const auto& spec : CommandRegistry()) specs.push_back(&spec);
+  // "eval clear" is the subcommand "clear" of "eval": parents sort before
+  // their children, so the parent exists when the child is added.
   std::sort(specs.begin(), specs.end(), [](auto* a, auto* b) { return a->name < b->name; });
-  for (const auto* spec : specs) subs.emplace_back(app.add_subcommand(spec->name, spec->help), spec);
+  std::map<std::string, CLI::App*> by_name;
+  for (const auto* spec : specs) {
+    const auto space = spec->name.rfind(' ');
+    CLI::App* parent = &app;
+    std::string leaf = spec->name;
+    if (space != std::string::npos) {
+      const auto it = by_name.find(spec->name.substr(0, space));
+      if (it == by_name.end()) {
+        std::cerr << "binpick: internal error: subcommand '" << spec->name << "' has no parent\n";
+        return kExitFailure;
+      }
+      parent = it->second;
+      leaf = spec->name.substr(space + 1);
+    }
+    CLI::App* sub = parent->add_subcommand(leaf, spec->help);
+    by_name[spec->name] = sub;
+    subs.emplace_back(sub, spec);
+  }
   try {
     for (auto& [sub, spec] : subs) actions[sub] = spec->setup(*sub, g);
     app.parse(argc, argv);
@@ -42,8 +61,14 @@ int main(int argc, char** argv) {
   }
   try {
     SetLogLevel(g.log_level);
-    for (auto& [sub, action] : actions)
-      if (sub->parsed()) return action();
+    // The deepest parsed subcommand runs ("eval clear", not "eval").
+    for (auto& [sub, action] : actions) {
+      if (!sub->parsed()) continue;
+      bool child_parsed = false;
+      for (CLI::App* child : sub->get_subcommands())
+        child_parsed = child_parsed || (child->parsed() && actions.count(child) > 0);
+      if (!child_parsed) return action();
+    }
     return kExitUsage;
   } catch (const InputError& e) {
     std::cerr << "binpick: error: " << e.what() << '\n';

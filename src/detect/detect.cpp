@@ -4,6 +4,7 @@
 #include <chrono>
 #include <cmath>
 #include <numeric>
+#include <optional>
 #include <sstream>
 
 #include "core/error.hpp"
@@ -62,34 +63,82 @@ void CheckUnits(const PartModel& m, std::size_t index, const PreparedScene& prep
   }
 }
 
+// The ROI box's floor: the face farthest from the camera (unit normal `up`
+// pointing into the box, towards the camera, and the plane offset).
+struct Floor {
+  Vec3d up = Vec3d::Zero();
+  double offset = 0;  // up . x = offset on the floor
+};
+std::optional<Floor> RoiFloor(const DetectRoi& roi) {
+  if (!roi.T_camera_box) return std::nullopt;
+  const Mat3d R = roi.T_camera_box->linear();
+  int axis = 0;
+  for (int k = 1; k < 3; ++k)
+    if (std::abs(R.col(k).z()) > std::abs(R.col(axis).z())) axis = k;
+  Floor f;
+  f.up = R.col(axis).z() < 0 ? Vec3d(R.col(axis)) : Vec3d(-R.col(axis));  // towards the camera (-z)
+  const Vec3d floor_point = roi.T_camera_box->translation() - f.up * (0.5 * roi.box_size[axis]);
+  f.offset = f.up.dot(floor_point);
+  return f;
+}
+
+// How far (mm) the model's surface reaches below the floor at this pose.
+double FloorPenetration(const PartModel& model, const Pose3d& T_camera_object, const Floor& floor) {
+  double deepest = 0;
+  for (const Vec3f& p : model.samples.positions)
+    deepest = std::max(deepest, floor.offset - floor.up.dot(T_camera_object * p.cast<double>()));
+  return deepest;
+}
+
 }  // namespace
 
 std::vector<Detection> SuppressOverlaps(std::vector<Candidate> candidates, const DetectConfig& config) {
+  // Conflicts go to the better-scoring hypothesis; equal scores to the one
+  // explaining more scene points.
+  auto evidence = [&](std::uint32_t i) {
+    const Candidate& c = candidates[i];
+    return (c.rank >= 0 ? c.rank : c.detection.score) + 1e-6 * double(c.claimed.size());
+  };
   std::vector<std::uint32_t> order(candidates.size());
   std::iota(order.begin(), order.end(), 0u);
-  std::stable_sort(order.begin(), order.end(), [&](std::uint32_t a, std::uint32_t b) {
-    return candidates[a].detection.score > candidates[b].detection.score;
-  });
+  std::stable_sort(order.begin(), order.end(), [&](std::uint32_t a, std::uint32_t b) { return evidence(a) > evidence(b); });
   std::uint32_t max_index = 0;
   for (const Candidate& c : candidates)
     for (std::uint32_t i : c.claimed) max_index = std::max(max_index, i);
-  std::vector<std::uint8_t> taken(std::size_t(max_index) + 1, 0);
+  // owner[i]: 1 + index into `out` of the instance that claimed scene point i.
+  std::vector<std::uint32_t> owner(std::size_t(max_index) + 1, 0);
+  std::vector<std::uint32_t> per_owner;
   std::vector<Detection> out;
   for (std::uint32_t ci : order) {
     Candidate& c = candidates[ci];
     if (c.claimed.empty()) continue;
+    // Dropped when one accepted instance already explains more than
+    // max_overlap of its points (the same part again, or a competing pose of
+    // it), or when the points no accepted instance explains are under half of
+    // its points or would not carry it past min_score on their own (a pose
+    // straddling its neighbours).
+    per_owner.assign(out.size() + 1, 0);
     std::size_t overlap = 0;
-    for (std::uint32_t i : c.claimed) overlap += taken[i];
-    if (double(overlap) > config.max_overlap * double(c.claimed.size())) continue;
-    int fresh = 0;
     for (std::uint32_t i : c.claimed) {
-      if (!taken[i]) ++fresh;
-      taken[i] = 1;
+      per_owner[owner[i]]++;
+      overlap += owner[i] != 0;
     }
+    const double n = double(c.claimed.size());
+    const double fresh_fraction = 1.0 - double(overlap) / n;
+    bool conflict = fresh_fraction < 0.5 || c.detection.score * fresh_fraction < config.min_score;
+    for (std::size_t k = 1; k < per_owner.size() && !conflict; ++k) conflict = double(per_owner[k]) > config.max_overlap * n;
+    if (conflict) continue;
+    int fresh = 0;
+    for (std::uint32_t i : c.claimed)
+      if (!owner[i]) {
+        ++fresh;
+        owner[i] = std::uint32_t(out.size() + 1);
+      }
     c.detection.inlier_count = fresh;
     out.push_back(std::move(c.detection));
     if (config.max_instances > 0 && int(out.size()) >= config.max_instances) break;
   }
+  std::stable_sort(out.begin(), out.end(), [](const Detection& a, const Detection& b) { return a.score > b.score; });
   return out;
 }
 
@@ -118,9 +167,17 @@ DetectResult Detect(const DetectScene& scene, const std::vector<const PartModel*
   std::vector<Candidate> candidates;
   for (std::size_t mi = 0; mi < models.size(); ++mi) {
     const PartModel& model = *models[mi];
-    // 3. Voting.
+    // 3. Voting, on the scene resampled at this model's own step when it is
+    // coarser than the common one (a large part among small ones: the pairs
+    // grow with the fourth power of the sampling density).
     t0 = Clock::now();
-    const std::vector<PoseHypothesis> hyps = VotePairs(prepared.samples, model, config);
+    ScenePoints coarser;
+    const double model_step = config.scene_sampling_rel * model.sampling_step;
+    if (model_step > 1.25 * config.scene_sampling_rel * step)
+      coarser = VoxelSubsample(prepared.samples.positions, prepared.samples.normals, prepared.samples.edge, model_step,
+                               config.voxel_normal_split_deg);
+    const ScenePoints& voting_scene = coarser.size() >= 2 ? coarser : prepared.samples;
+    const std::vector<PoseHypothesis> hyps = VotePairs(voting_scene, model, config);
     result.timings.voting_ms += MsSince(t0);
     // 4. Clustering.
     t0 = Clock::now();
@@ -132,23 +189,13 @@ DetectResult Detect(const DetectScene& scene, const std::vector<const PartModel*
       return prepared.organized ? VerifyOrganized(*prepared.organized, model, T, config)
                                 : VerifyCloud(prepared.samples, *tree, model, T, config);
     };
-    // 5. Verification of the clustered poses (coarse: gated at a fraction of min_score).
+    // 5-6. Refinement of every clustered pose, then verification; an ICP
+    // result that lowers the score is discarded for the clustered pose.
     t0 = Clock::now();
-    std::vector<VerifyResult> coarse(clusters.size());
-    ParallelFor(clusters.size(), config.threads, [&](std::size_t i) { coarse[i] = verify(clusters[i].T_camera_object); }, 4);
-    std::vector<std::uint32_t> survivors;
-    for (std::uint32_t i = 0; i < clusters.size(); ++i)
-      if (coarse[i].score >= config.min_score * config.coarse_score_ratio) survivors.push_back(i);
-    std::stable_sort(survivors.begin(), survivors.end(),
-                     [&](std::uint32_t a, std::uint32_t b) { return coarse[a].score > coarse[b].score; });
-    if (int(survivors.size()) > config.icp_max_hypotheses) survivors.resize(std::size_t(std::max(0, config.icp_max_hypotheses)));
-    result.timings.verification_ms += MsSince(t0);
-
-    // 6. Refinement, re-verification; ICP results that lower the score are discarded.
-    t0 = Clock::now();
-    std::vector<Candidate> refined(survivors.size());
-    ParallelFor(survivors.size(), config.threads, [&](std::size_t k) {
-      const std::uint32_t i = survivors[k];
+    std::vector<Candidate> refined(clusters.size());
+    const std::optional<Floor> floor = config.max_floor_penetration_rel > 0 ? RoiFloor(roi) : std::nullopt;
+    const double max_penetration = config.max_floor_penetration_rel * model.diameter;
+    ParallelFor(clusters.size(), config.threads, [&](std::size_t i) {
       const Pose3d& T_coarse = clusters[i].T_camera_object;
       const IcpResult icp = prepared.organized ? RefineIcpOrganized(*prepared.organized, model, T_coarse, config)
                                                : RefineIcpCloud(prepared.samples, *tree, model, T_coarse, config);
@@ -157,31 +204,45 @@ DetectResult Detect(const DetectScene& scene, const std::vector<const PartModel*
       d.model_index = int(mi);
       d.part = model.name;
       d.vote_score = clusters[i].votes;
-      if (icp.rms_mm >= 0 && v.score + config.icp_score_tolerance >= coarse[i].score) {
-        d.T_camera_object = icp.T_camera_object;
-        d.icp_rms_mm = icp.rms_mm;
-        d.icp_improved = true;
-      } else {
-        v = verify(T_coarse);
-        d.T_camera_object = T_coarse;
-        d.icp_improved = false;
-        DetectConfig no_iter = config;
-        no_iter.icp_iterations = 0;
-        const IcpResult at_coarse = prepared.organized
-                                        ? RefineIcpOrganized(*prepared.organized, model, T_coarse, no_iter)
-                                        : RefineIcpCloud(prepared.samples, *tree, model, T_coarse, no_iter);
-        d.icp_rms_mm = at_coarse.rms_mm;
+      d.T_camera_object = icp.T_camera_object;
+      d.icp_rms_mm = icp.rms_mm;
+      d.icp_improved = icp.rms_mm >= 0;
+      {
+        VerifyResult at_coarse = verify(T_coarse);
+        if (icp.rms_mm < 0 || at_coarse.score > v.score + config.icp_score_tolerance) {
+          v = std::move(at_coarse);
+          d.T_camera_object = T_coarse;
+          d.icp_improved = false;
+          DetectConfig no_iter = config;
+          no_iter.icp_iterations = 0;
+          const IcpResult fit = prepared.organized ? RefineIcpOrganized(*prepared.organized, model, T_coarse, no_iter)
+                                                   : RefineIcpCloud(prepared.samples, *tree, model, T_coarse, no_iter);
+          d.icp_rms_mm = fit.rms_mm;
+        }
       }
+      if (floor && FloorPenetration(model, d.T_camera_object, *floor) > max_penetration) v.score = 0;
       d.score = v.score;
       d.visible_fraction = v.visible_fraction;
       d.free_space_violation = v.free_space_violation;
+      d.occluded_fraction = v.occluded_fraction;
       d.inlier_count = v.explained;
-      refined[k].detection = std::move(d);
-      refined[k].claimed = std::move(v.claimed);
+      refined[i].detection = std::move(d);
+      refined[i].claimed = std::move(v.claimed);
     }, 1);
+    result.timings.icp_ms += MsSince(t0);
+    // Conflict order: the score at half the tolerance and without the pixel
+    // neighbourhood.
+    DetectConfig fine = config;
+    fine.verify_tolerance_rel *= 0.5;
+    fine.verify_pixel_radius = 0;
+    ParallelFor(refined.size(), config.threads, [&](std::size_t i) {
+      Candidate& c = refined[i];
+      if (c.detection.score < config.min_score) return;
+      c.rank = prepared.organized ? VerifyOrganized(*prepared.organized, model, c.detection.T_camera_object, fine).score
+                                  : VerifyCloud(prepared.samples, *tree, model, c.detection.T_camera_object, fine).score;
+    }, 4);
     for (Candidate& c : refined)
       if (c.detection.score >= config.min_score) candidates.push_back(std::move(c));
-    result.timings.icp_ms += MsSince(t0);
   }
 
   // 7. Multiple instances and part types: NMS by claimed scene points.

@@ -60,8 +60,10 @@ struct DetectConfig {
   double voxel_normal_split_deg = 30.0;
 
   // --- Voting (Drost 2010 §3.3; Hinterstoisser 2016; Vidal 2018) ---
-  // Every k-th scene sample is a reference point (Drost 2010 uses 5).
-  int reference_stride = 5;
+  // Every k-th scene sample is a reference point (Drost 2010 uses 5). On the
+  // simulated 30-part bins 10 loses no recall against 5 at half the voting
+  // time: a visible part still holds dozens of reference points.
+  int reference_stride = 10;
   // Paired (second) points of the scene pairs come from a coarser voxel
   // subsample of the scene samples, of this size relative to the model's
   // sampling step, normals split as for the scene (reference points keep the
@@ -99,25 +101,48 @@ struct DetectConfig {
   double cluster_translation_rel = 0.1;
   // Rotation threshold, degrees (minimised over the model's symmetries).
   double cluster_rotation_deg = 30.0;
-  // Clusters passed on to verification, per model, best summed votes first.
-  int max_hypotheses = 150;
+  // Clusters refined and verified, per model, best summed votes first. Every
+  // one is refined before it is judged: a pose one quantisation step off
+  // explains much less of a thin part than it will after ICP.
+  int max_hypotheses = 300;
 
   // --- Verification (free-space aware; Hinterstoisser 2016 §3.5 spirit) ---
   // Depth tolerance relative to the sampling step for a model point to count
   // as explained by the scene.
-  double verify_tolerance_rel = 2.0;
+  double verify_tolerance_rel = 1.5;
   // Maximum angle (degrees) between the model and scene normal for a point to
   // count as explained (organized path; ignored where the scene has no normal).
   double verify_normal_deg = 45.0;
-  // score = visible_fraction - free_space_weight * free_space_violation.
-  double free_space_weight = 1.0;
+  // score = (explained - free_space_weight * violations) /
+  //         (expected - occlusion_credit * occluded)
+  // over the model points expected visible: explained (the scene shows the
+  // surface there), violations (the scene is seen behind it: free space) and
+  // occluded (the scene is nearer: something lies on top). An occluded point
+  // counts only (1 - occlusion_credit) against the score: in a bin most parts
+  // are partly covered, yet a pose hidden almost entirely behind other
+  // surfaces explains too little to pass. 0 = occluded points count fully.
+  double free_space_weight = 2.0;
+  double occlusion_credit = 0.5;
   // Hypotheses with a score under this (after refinement) are rejected.
-  double min_score = 0.35;
-  // Before ICP the coarse poses are gated at min_score * coarse_score_ratio
-  // (a pose off by a quantisation step explains less than it will after ICP).
-  double coarse_score_ratio = 0.5;
+  double min_score = 0.5;
+  // A model point is compared with the measured depth of its pixel and of the
+  // pixels within this radius (explained when any agrees; free space only when
+  // all are farther): tolerance for a projection off by a pixel.
+  int verify_pixel_radius = 1;
+  // Weight of a model point explained only by scene pixels outside the ROI box
+  // (typically the bin floor under the box's floor margin): a flat floor
+  // explains any part-shaped hypothesis lying on it, yet a thin part lying on
+  // the floor is seen only there. 0 = such pixels explain nothing.
+  double outside_box_weight = 0.1;
   // Expected-visible model points needed for a hypothesis to be scored at all.
   int min_expected_points = 20;
+  // ... and at least this fraction of the median count of model points
+  // visible from the trained views (a pose showing the camera only a sliver
+  // of the part, e.g. a plate edge-on, is too little evidence).
+  double min_expected_view_fraction = 0.25;
+  // ... and at least this fraction of the model points facing the camera at
+  // that pose must fall on measured pixels (organized path).
+  double min_measured_fraction = 0.5;
   // Model points seen at more than this angle between their normal and the
   // viewing ray (silhouette rims) are not scored: their pixel may show the
   // background even at the true pose.
@@ -131,15 +156,20 @@ struct DetectConfig {
   double icp_final_distance_rel = 1.0;
   // Tukey biweight scale relative to the sampling step.
   double icp_tukey_rel = 1.5;
-  // Verified hypotheses refined per model, best first.
-  int icp_max_hypotheses = 80;
   // ICP "worsened" the pose when the verification score drops by more than
   // this; the pre-ICP pose is kept then (small drops are count noise).
   double icp_score_tolerance = 0.02;
 
+  // With an ROI box, the box face farthest from the camera is a floor that no
+  // part can reach through: a refined pose whose model surface lies more than
+  // this fraction of the diameter below it is rejected (a plate-like part
+  // flipped over, its hidden side pushed into the bin floor). 0 disables.
+  double max_floor_penetration_rel = 0.15;
+
   // --- Multiple instances (NMS by claimed scene points) ---
   // An instance is dropped when more than this fraction of the scene points
-  // it explains are already claimed by a better instance (any model).
+  // it explains are already claimed by one better instance (any model); see
+  // SuppressOverlaps for the other rules.
   double max_overlap = 0.3;
   // Instances returned at most (all models together); 0 = no limit.
   int max_instances = 0;
@@ -154,6 +184,7 @@ struct Detection {
   Pose3d T_camera_object = Pose3d::Identity();
   double score = 0;           // final score in [0, 1] used for ranking and thresholds
   double visible_fraction = 0;  // of the model surface expected visible at this pose, the fraction the scene shows
+  double occluded_fraction = 0;  // of that surface, the fraction hidden behind nearer scene points
   double free_space_violation = 0;  // fraction of expected-visible points where the scene is seen behind the surface
   double vote_score = 0;      // clustered vote count (before verification)
   double icp_rms_mm = -1;     // point-to-plane RMS after refinement; -1 when not refined
@@ -192,6 +223,12 @@ struct OrganizedScene {
   Image<Vec3f> points;         // back-projected depth, NaN where invalid
   Image<Vec3f> normals;        // per-pixel normals towards the camera, NaN where unknown
   Mask roi;                    // 255 inside the ROI with valid depth
+  // 255 inside the ROI box (depth band ignored) with valid depth. Scene
+  // pixels outside it (the floor under the box, the walls) explain a model
+  // point in verification with DetectConfig::outside_box_weight only (ICP
+  // still aligns with them: a part lying on the floor touches it); normals are
+  // estimated inside it.
+  Mask in_box;
   double median_depth_mm = 0;  // over the ROI
 };
 struct PreparedScene {
@@ -241,7 +278,15 @@ struct PoseHypothesis {
 // model's maximum feature distance (through a uniform grid); every
 // config.reference_stride-th sample is a reference point. The hypothesis list
 // is ordered by reference point, then peak rank: independent of the threads.
-std::vector<PoseHypothesis> VotePairs(const ScenePoints& scene, const PartModel& model, const DetectConfig& config);
+// Work counters of one VotePairs call (for benchmarks and tuning).
+struct VoteStats {
+  std::uint64_t references = 0;  // reference points that voted (after edge / planar skips)
+  std::uint64_t pairs = 0;       // scene pairs within the model's feature distance
+  std::uint64_t lookups = 0;     // non-empty, non-duplicate table keys visited
+  std::uint64_t votes = 0;       // accumulator increments
+};
+std::vector<PoseHypothesis> VotePairs(const ScenePoints& scene, const PartModel& model, const DetectConfig& config,
+                                      VoteStats* stats = nullptr);
 
 struct PoseCluster {
   Pose3d T_camera_object = Pose3d::Identity();  // vote-weighted mean of the members (symmetry-aligned)
@@ -261,6 +306,7 @@ struct VerifyResult {
   double score = 0;
   double visible_fraction = 0;
   double free_space_violation = 0;
+  double occluded_fraction = 0;  // expected points with the scene nearer than the surface (organized path)
   int expected = 0;   // model points expected visible (self-occlusion, inside the image, with depth)
   int explained = 0;  // of those, explained by the scene
   std::vector<std::uint32_t> claimed;  // organized: pixel indices explained; cloud: scene sample indices
@@ -310,11 +356,17 @@ IcpResult RefineIcpCloud(const ScenePoints& scene, const SceneKdTree& tree, cons
 struct Candidate {
   Detection detection;
   std::vector<std::uint32_t> claimed;
+  // Order of conflict resolution, higher first; negative = detection.score.
+  // Detect() uses the score at a finer tolerance, which separates a pose from
+  // a near-miss (e.g. a plate-like part flipped over) that the coarse score ties.
+  double rank = -1;
 };
 // Non-maximum suppression by claimed scene points across all models: in
-// decreasing score order, an instance whose claimed points are more than
-// config.max_overlap already claimed is dropped; survivors claim theirs.
-// inlier_count becomes the number of points it claims first.
+// decreasing rank order (Candidate::rank, else score), an instance is dropped
+// when one accepted instance already claims more than config.max_overlap of
+// its points, or when its unclaimed points are under half of them or would
+// score under config.min_score alone; survivors claim theirs. inlier_count
+// becomes the number of points it claims first. Sorted by score, best first.
 std::vector<Detection> SuppressOverlaps(std::vector<Candidate> candidates, const DetectConfig& config);
 
 // The full pipeline. Throws InputError for bad input (see PrepareScene) and

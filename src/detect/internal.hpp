@@ -18,6 +18,11 @@ Vec3f ModelCentre(const PartModel& model);
 const std::vector<std::uint32_t>& VisibleSamples(const PartModel& model, const Mat3f& R_camera_object,
                                                  const Vec3f& to_camera, std::vector<std::uint32_t>& all_storage);
 
+// Expected-visible points a hypothesis needs to be scored at all:
+// config.min_expected_points, and config.min_expected_view_fraction of the
+// median count of samples visible from the trained views.
+int MinExpected(const PartModel& model, const DetectConfig& config);
+
 // Side of the square pixel cell in which verification claims scene pixels
 // (about one sampling step at the median scene depth).
 int ClaimCellPixels(const OrganizedScene& scene, double step_mm);

@@ -315,6 +315,9 @@ PreparedScene PrepareScene(const DetectScene& scene, const DetectRoi& roi, doubl
     org.K = K;
     org.depth = depth;
     org.roi = SelectRoi(depth, K, roi);
+    DetectRoi box_only = roi;
+    box_only.min_depth_mm = box_only.max_depth_mm = 0;
+    org.in_box = roi.min_depth_mm > 0 || roi.max_depth_mm > 0 ? SelectRoi(depth, K, box_only) : org.roi;
     org.points = Image<Vec3f>(depth.width, depth.height, Vec3f::Constant(kNaN));
     std::vector<float> roi_depths;
     for (int v = 0; v < depth.height; ++v)
@@ -328,7 +331,7 @@ PreparedScene PrepareScene(const DetectScene& scene, const DetectRoi& roi, doubl
     std::nth_element(roi_depths.begin(), roi_depths.begin() + roi_depths.size() / 2, roi_depths.end());
     org.median_depth_mm = roi_depths[roi_depths.size() / 2];
     Mask edge;
-    EstimateOrganizedNormals(org.points, org.roi, K, normal_radius, config.depth_jump_rel, org.normals, edge);
+    EstimateOrganizedNormals(org.points, org.in_box, K, normal_radius, config.depth_jump_rel, org.normals, edge);
     // Gather ROI pixels in row-major order for subsampling.
     std::vector<Vec3f> pts, nrm;
     std::vector<std::uint8_t> edg;

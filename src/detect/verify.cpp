@@ -44,6 +44,19 @@ const std::vector<std::uint32_t>& VisibleSamples(const PartModel& model, const M
   return all_storage;
 }
 
+int MinExpected(const PartModel& model, const DetectConfig& config) {
+  int need = std::max(1, config.min_expected_points);
+  const auto& vis = model.views.visible;
+  if (!vis.empty()) {
+    std::vector<std::size_t> sizes;
+    sizes.reserve(vis.size());
+    for (const auto& v : vis) sizes.push_back(v.size());
+    std::nth_element(sizes.begin(), sizes.begin() + sizes.size() / 2, sizes.end());
+    need = std::max(need, int(config.min_expected_view_fraction * double(sizes[sizes.size() / 2])));
+  }
+  return need;
+}
+
 int ClaimCellPixels(const OrganizedScene& scene, double step_mm) {
   const double px = step_mm * scene.K.fx / std::max(scene.median_depth_mm, 1.0);
   return std::clamp(int(std::lround(px)), 1, 16);
@@ -91,39 +104,79 @@ VerifyResult VerifyOrganized(const OrganizedScene& scene, const PartModel& model
   const int W = scene.depth.width, H = scene.depth.height;
   const int cell = ClaimCellPixels(scene, model.sampling_step);
   const int cells_w = (W + cell - 1) / cell;
-  int violations = 0;
+  const int radius = std::clamp(config.verify_pixel_radius, 0, 3);
+  int violations = 0, occluded = 0, facing = 0;
+  double weighted_explained = 0;
+  const double outside_weight = std::clamp(config.outside_box_weight, 0.0, 1.0);
   std::vector<Vec3f> expected_normals, explained_normals;
   for (std::uint32_t i : visible) {
     if (i >= model.samples.size()) continue;
     const Vec3f p = T * model.samples.positions[i];
     const Vec3f n = R * model.samples.normals[i];
     if (!(p.z() > 0) || n.dot(p) > -cos_incidence * p.norm()) continue;  // behind, back-facing or grazing
+    ++facing;
     const int u = int(std::lround(fx * p.x() / p.z() + cx));
     const int v = int(std::lround(fy * p.y() / p.z() + cy));
     if (u < 0 || v < 0 || u >= W || v >= H) continue;
-    const float zs = scene.depth.at(u, v);
-    if (!(zs > 0) || !std::isfinite(zs)) continue;  // no measurement: unknown
+    // The pixel and its neighbours within `radius`: a projection off by a
+    // pixel (pose quantisation, mixed pixels at the part's rim) must not turn
+    // a true surface into free space.
+    // Something in front at the pixel itself is an occlusion whatever the
+    // neighbours show (a thin feature standing on the surface).
+    const float z0 = scene.depth.at(u, v);
+    const bool centre_nearer = z0 > 0 && std::isfinite(z0) && z0 - p.z() < -tol;
+    bool any_valid = false, explained = false, explained_outside = false, nearer = centre_nearer,
+         farther_only = !centre_nearer;
+    for (int dv = -radius; dv <= radius && !explained && !centre_nearer; ++dv)
+      for (int du = -radius; du <= radius; ++du) {
+        const int uu = u + du, vv = v + dv;
+        if (uu < 0 || vv < 0 || uu >= W || vv >= H) continue;
+        const float zs = scene.depth.at(uu, vv);
+        if (!(zs > 0) || !std::isfinite(zs)) continue;  // no measurement: unknown
+        any_valid = true;
+        const float dz = zs - p.z();
+        if (std::abs(dz) <= tol) {
+          farther_only = false;
+          const Vec3f& ns = scene.normals.at(uu, vv);
+          if (std::isfinite(ns.x()) && ns.dot(n) < cos_normal) continue;  // a different surface
+          if (!scene.in_box.empty() && !scene.in_box.at(uu, vv)) {
+            explained_outside = true;  // keep looking for a pixel inside the box
+            continue;
+          }
+          explained = true;
+          break;
+        }
+        if (dz < -tol) nearer = true, farther_only = false;
+      }
+    if (!any_valid) continue;
     ++r.expected;
     expected_normals.push_back(n);
-    const float dz = zs - p.z();
-    if (std::abs(dz) <= tol) {
-      const Vec3f& ns = scene.normals.at(u, v);
-      if (std::isfinite(ns.x()) && ns.dot(n) < cos_normal) continue;  // a different surface
+    if (explained) {
       ++r.explained;
+      weighted_explained += 1.0;
       explained_normals.push_back(n);
       r.claimed.push_back(std::uint32_t((v / cell) * cells_w + u / cell));
-    } else if (dz > tol) {
+    } else if (explained_outside) {
+      weighted_explained += outside_weight;  // supports the score, claims nothing
+    } else if (nearer) {
+      ++occluded;
+    } else if (farther_only) {
       ++violations;
     }
   }
-  if (r.expected < std::max(1, config.min_expected_points)) {
+  // Too little of the facing surface measured (outside the image, no depth):
+  // not enough evidence either way.
+  if (r.expected < MinExpected(model, config) || double(r.expected) < config.min_measured_fraction * double(facing)) {
     r.claimed.clear();
     r.explained = 0;
     return r;
   }
   r.visible_fraction = double(r.explained) / r.expected;
   r.free_space_violation = double(violations) / r.expected;
-  r.score = std::max(0.0, r.visible_fraction - config.free_space_weight * r.free_space_violation) *
+  r.occluded_fraction = double(occluded) / r.expected;
+  const double credit = std::clamp(config.occlusion_credit, 0.0, 1.0);
+  const double denominator = std::max(1.0, double(r.expected) - credit * double(occluded));
+  r.score = std::clamp((weighted_explained - config.free_space_weight * double(violations)) / denominator, 0.0, 1.0) *
             PlanarOnlyFactor(expected_normals, explained_normals);
   std::sort(r.claimed.begin(), r.claimed.end());
   r.claimed.erase(std::unique(r.claimed.begin(), r.claimed.end()), r.claimed.end());
@@ -157,7 +210,7 @@ VerifyResult VerifyCloud(const ScenePoints& scene, const SceneKdTree& tree, cons
     explained_normals.push_back(n);
     r.claimed.push_back(j);
   }
-  if (r.expected < std::max(1, config.min_expected_points)) {
+  if (r.expected < MinExpected(model, config)) {
     r.claimed.clear();
     r.explained = 0;
     return r;

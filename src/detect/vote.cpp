@@ -5,12 +5,15 @@
 // neighbouring quantisation bin, duplicate-vote suppression with a per-key
 // bitmask over scene-alpha bins, and several peaks per reference point.
 //
-// Cost is dominated by the votes (pair x key x entry; ~10^8 per 30-part
-// bin), so the inner loop is kept lean: the table is re-expressed once per
-// call in accumulator units (row start, alpha in bins), the alpha bin wraps
-// with two compares instead of a modulo, the accumulator lives in per-thread
-// scratch and only its touched cells are reset and searched for peaks, and
-// features use acos of clamped dot products. Optionally the paired points
+// Cost is the pairs (~10^6 per 30-part bin: features, keys) plus the votes
+// (pair x key x entry; ~10^7-10^8), so the loops are kept lean: one grid pass
+// per reference gathers its pairs and the planar-neighbourhood count, an
+// occupancy bitmap (L1-sized) rejects empty keys before the offsets array is
+// touched, angles use polynomial acos/atan2 (errors < 1e-4 rad against 12 deg
+// bins), the table is re-expressed once per call in accumulator units (row
+// start, alpha in bins), the alpha bin wraps with two compares instead of a
+// modulo, and the accumulator lives in per-thread scratch with only its
+// touched cells reset and searched for peaks. Optionally the paired points
 // come from a coarser voxel subsample (DetectConfig::pair_sampling_rel).
 #include <algorithm>
 #include <cmath>
@@ -103,7 +106,34 @@ struct ScaledEntry {
   float alpha_scaled;       // alpha_model * alpha_bins / (2 pi)
 };
 
-inline float AcosClamped(float c) { return std::acos(std::clamp(c, -1.0f, 1.0f)); }
+// acos on [-1, 1] (clamped), Abramowitz & Stegun 4.4.45: |error| <= 6.7e-5
+// rad, far below the 12 deg angle bins; about 4x cheaper than std::acos.
+inline float AcosFast(float c) {
+  c = std::clamp(c, -1.0f, 1.0f);
+  const float x = std::abs(c);
+  const float r = std::sqrt(1.0f - x) * (1.5707288f + x * (-0.2121144f + x * (0.0742610f + x * -0.0187293f)));
+  return c >= 0 ? r : float(M_PI) - r;
+}
+
+// atan2(y, x) with |error| <= 1e-5 rad (minimax polynomial for atan on
+// [0, 1] plus octant folding); atan2(0, 0) = 0.
+inline float Atan2Fast(float y, float x) {
+  const float ax = std::abs(x), ay = std::abs(y);
+  const float mx = std::max(ax, ay), mn = std::min(ax, ay);
+  if (!(mx > 0)) return 0.0f;
+  const float a = mn / mx, s = a * a;
+  float r = ((-0.0464964749f * s + 0.15931422f) * s - 0.327622764f) * s * a + a;
+  if (ay > ax) r = float(M_PI_2) - r;
+  if (x < 0) r = float(M_PI) - r;
+  return y < 0 ? -r : r;
+}
+
+// A scene pair of the current reference point: second point and offset.
+struct Neighbour {
+  Vec3f d;       // s_i - s_r, camera frame
+  float dist2;
+  std::uint32_t index;
+};
 
 // Per-thread voting state (see the invariant in VotePairs).
 struct VoteScratch {
@@ -112,13 +142,15 @@ struct VoteScratch {
   std::vector<std::uint32_t> touched_keys;
   std::vector<std::uint32_t> touched_cells;
   std::vector<Peak> peaks;
+  std::vector<Neighbour> neighbours;
   bool clean = false;
 };
 
 
 }  // namespace
 
-std::vector<PoseHypothesis> VotePairs(const ScenePoints& scene, const PartModel& model, const DetectConfig& config) {
+std::vector<PoseHypothesis> VotePairs(const ScenePoints& scene, const PartModel& model, const DetectConfig& config,
+                                      VoteStats* stats) {
   std::vector<PoseHypothesis> out;
   const PpfTable& table = model.ppf;
   const PpfQuantizer& q = table.quantizer;
@@ -135,7 +167,7 @@ std::vector<PoseHypothesis> VotePairs(const ScenePoints& scene, const PartModel&
   const std::uint32_t key_cap = std::uint32_t(std::max(1, config.max_key_entries));
   const float planar_skip = float(config.planar_reference_fraction);
   const float planar_rad = float(config.planar_angle_deg * M_PI / 180.0);
-  const float cos_planar = std::cos(planar_rad), sin_planar = std::sin(planar_rad);
+  const float cos_planar = std::cos(planar_rad), sin_planar2 = std::sin(planar_rad) * std::sin(planar_rad);
 
   // Second points of the pairs (Drost's s_i): the scene samples, or a coarser
   // voxel subsample of them. Reference points are always scene samples.
@@ -166,6 +198,7 @@ std::vector<PoseHypothesis> VotePairs(const ScenePoints& scene, const PartModel&
   const std::size_t chunk = std::max<std::size_t>(4, (refs.size() + 63) / 64);
   const std::size_t num_chunks = (refs.size() + chunk - 1) / chunk;
   std::vector<std::vector<PoseHypothesis>> per_chunk(num_chunks);
+  std::vector<VoteStats> chunk_stats(num_chunks);
   const int peaks_wanted = std::max(1, config.peaks_per_reference);
   const float peak_ratio = float(std::clamp(config.peak_ratio, 0.0, 1.0));
 
@@ -185,6 +218,13 @@ std::vector<PoseHypothesis> VotePairs(const ScenePoints& scene, const PartModel&
     if (en.model_point >= n_model) return out;  // corrupt table: never index out of bounds
     scaled[t] = {en.model_point * std::uint32_t(n_alpha), en.alpha_model * alpha_scale};
   }
+
+  // One bit per key: non-empty. The offsets array is too large for the L1/L2
+  // caches and most probed keys are empty; the bitmap (KeyCount / 8 bytes) is not.
+  std::vector<std::uint64_t> occupied((n_keys + 63) / 64, 0);
+  for (std::size_t k = 0; k < n_keys; ++k)
+    if (table.offsets[k + 1] != table.offsets[k]) occupied[k >> 6] |= std::uint64_t(1) << (k & 63);
+  const std::uint64_t* const occ = occupied.data();
 
   ParallelForChunks(refs.size(), chunk, config.threads, [&](std::size_t c, std::size_t b, std::size_t e) {
     // Scratch reused across chunks and calls on this thread. Invariant between
@@ -212,6 +252,7 @@ std::vector<PoseHypothesis> VotePairs(const ScenePoints& scene, const PartModel&
     const ScaledEntry* const entries = scaled.data();
     const std::uint32_t* const offsets = table.offsets.data();
     std::vector<PoseHypothesis>& hyps = per_chunk[c];
+    VoteStats& st = chunk_stats[c];
     for (std::size_t ri = b; ri < e; ++ri) {
       const std::uint32_t r = refs[ri];
       const Vec3f& pr = scene.positions[r];
@@ -221,29 +262,13 @@ std::vector<PoseHypothesis> VotePairs(const ScenePoints& scene, const PartModel&
       const int cx = grid.CellCoord(pr.x(), grid.origin.x(), grid.nx);
       const int cy = grid.CellCoord(pr.y(), grid.origin.y(), grid.ny);
       const int cz = grid.CellCoord(pr.z(), grid.origin.z(), grid.nz);
-      // A reference point whose whole neighbourhood is one flat patch (a bin
-      // floor, a wall) cannot localise anything: skip it.
-      if (planar_skip < 1.0f) {
-        std::uint32_t total = 0, planar = 0;
-        for (int z = std::max(0, cz - 1); z <= std::min(grid.nz - 1, cz + 1); ++z)
-          for (int y = std::max(0, cy - 1); y <= std::min(grid.ny - 1, cy + 1); ++y) {
-            const std::size_t row = (std::size_t(z) * grid.ny + y) * grid.nx;
-            const std::size_t c0 = row + std::size_t(std::max(0, cx - 1));
-            const std::size_t c1 = row + std::size_t(std::min(grid.nx - 1, cx + 1));
-            for (std::uint32_t k = grid.offsets[c0]; k < grid.offsets[c1 + 1]; ++k) {
-              const std::uint32_t i = grid.indices[k];
-              const Vec3f d = pair_pos[i] - pr;
-              const float dist2 = d.squaredNorm();
-              if (dist2 > max_dist2 || dist2 <= 0) continue;
-              ++total;
-              const float dot_n = nr.dot(pair_nrm[i]);
-              const float off_plane = std::abs(nr.dot(d)) / std::sqrt(dist2);
-              if (dot_n > cos_planar && off_plane < sin_planar) ++planar;
-            }
-          }
-        if (total == 0 || float(planar) >= planar_skip * float(total)) continue;
-      }
-      std::uint32_t pair_count = 0;
+      // Gather the pairs (within the model's feature distance, through the
+      // grid) and count those lying in the reference's tangent plane with a
+      // parallel normal: a reference point whose whole neighbourhood is one
+      // flat patch (a bin floor, a wall) cannot localise anything.
+      std::vector<Neighbour>& nb = sc.neighbours;
+      nb.clear();
+      std::uint32_t planar = 0;
       for (int z = std::max(0, cz - 1); z <= std::min(grid.nz - 1, cz + 1); ++z)
         for (int y = std::max(0, cy - 1); y <= std::min(grid.ny - 1, cy + 1); ++y) {
           const std::size_t row = (std::size_t(z) * grid.ny + y) * grid.nx;
@@ -254,17 +279,27 @@ std::vector<PoseHypothesis> VotePairs(const ScenePoints& scene, const PartModel&
             const Vec3f d = pair_pos[i] - pr;
             const float dist2 = d.squaredNorm();
             if (dist2 > max_dist2 || dist2 <= 0) continue;  // also skips the reference itself
+            nb.push_back({d, dist2, i});
+            const float off_plane = nr.dot(d);
+            planar += nr.dot(pair_nrm[i]) > cos_planar && off_plane * off_plane < sin_planar2 * dist2;
+          }
+        }
+      if (nb.empty() || (planar_skip < 1.0f && float(planar) >= planar_skip * float(nb.size()))) continue;
+      std::uint32_t pair_count = 0;
+      ++st.references;
+      const Vec3f rs_y = Rs.row(1).transpose(), rs_z = Rs.row(2).transpose();
+      for (const Neighbour& pair : nb) {
+            const Vec3f& d = pair.d;
+            const std::uint32_t i = pair.index;
             ++pair_count;
             const Vec3f& ni = pair_nrm[i];
-            const float inv_dist = 1.0f / std::sqrt(dist2);
-            const float dist = dist2 * inv_dist;
-            // Angles between unit vectors as acos of the clamped dot product
-            // (same bins as AngleBetween up to float rounding).
-            const float f1 = AcosClamped(nr.dot(d) * inv_dist);
-            const float f2 = AcosClamped(ni.dot(d) * inv_dist);
-            const float f3 = AcosClamped(nr.dot(ni));
-            const Vec3f qa = Rs * d;
-            const float alpha_scene = std::atan2(qa.z(), qa.y());
+            const float inv_dist = 1.0f / std::sqrt(pair.dist2);
+            const float dist = pair.dist2 * inv_dist;
+            const float f1 = AcosFast(nr.dot(d) * inv_dist);
+            const float f2 = AcosFast(ni.dot(d) * inv_dist);
+            const float f3 = AcosFast(nr.dot(ni));
+            // Rotation angle of the aligned second point about x (PlaneAngle).
+            const float alpha_scene = Atan2Fast(rs_z.dot(d), rs_y.dot(d));
             int bd[2], b1[2], b2[2], b3[2];
             const int nd = Bins(dist, inv_dstep, q.distance_bins, spread, bd);
             const int n1 = Bins(f1, inv_astep, q.angle_bins, spread, b1);
@@ -279,8 +314,8 @@ std::vector<PoseHypothesis> VotePairs(const ScenePoints& scene, const PartModel&
                 for (int i2 = 0; i2 < n2; ++i2)
                   for (int i3 = 0; i3 < n3; ++i3) {
                     const std::uint32_t key = q.Key(bd[id], b1[i1], b2[i2], b3[i3]);
+                    if (!((occ[key >> 6] >> (key & 63)) & 1)) continue;
                     const std::uint32_t e0 = offsets[key], e1 = offsets[key + 1];
-                    if (e0 == e1) continue;
                     if (seen) {
                       std::uint64_t& s = seen[key];
                       if (s & bit) continue;
@@ -292,6 +327,8 @@ std::vector<PoseHypothesis> VotePairs(const ScenePoints& scene, const PartModel&
                     // with the pair so that all entries get their turn.
                     const std::uint32_t n_entries = e1 - e0;
                     const std::uint32_t s = n_entries > key_cap ? (n_entries + key_cap - 1) / key_cap : 1;
+                    ++st.lookups;
+                    st.votes += (n_entries + s - 1) / s;
                     for (std::uint32_t t = e0 + (s > 1 ? pair_count % s : 0); t < e1; t += s) {
                       const ScaledEntry& en = entries[t];
                       // Rotation about x from the model's aligned frame to the scene's.
@@ -306,8 +343,8 @@ std::vector<PoseHypothesis> VotePairs(const ScenePoints& scene, const PartModel&
                       acc[cell] = before + s;
                     }
                   }
-          }
-        }
+      }
+      st.pairs += pair_count;
       if (seen)
         for (std::uint32_t key : touched) seen[key] = 0;
       touched.clear();
@@ -355,6 +392,15 @@ std::vector<PoseHypothesis> VotePairs(const ScenePoints& scene, const PartModel&
     }
     sc.clean = true;
   });
+  if (stats) {
+    *stats = {};
+    for (const VoteStats& st : chunk_stats) {
+      stats->references += st.references;
+      stats->pairs += st.pairs;
+      stats->lookups += st.lookups;
+      stats->votes += st.votes;
+    }
+  }
   std::size_t total = 0;
   for (const auto& v : per_chunk) total += v.size();
   out.reserve(total);

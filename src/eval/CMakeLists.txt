@@ -4,8 +4,18 @@
 add_library(binpick_eval
   pose_error.cpp
   bop_eval.cpp
-  bop_dataset.cpp)
+  bop_dataset.cpp
+  bin_clearing.cpp
+  pick_metrics.cpp)
 add_library(binpick::eval ALIAS binpick_eval)
 target_link_libraries(binpick_eval
   PUBLIC binpick::core binpick::io
   PRIVATE nanoflann::nanoflann binpick::warnings)
+# Bin clearing (bin_clearing.cpp) runs the simulator, training, detection and
+# pick planning; pick metrics read the picks JSON of binpick::pick.
+target_link_libraries(binpick_eval PUBLIC binpick::sim binpick::pick binpick::model binpick::detect)
+# The visual report (report.cpp, plot.cpp: pure rendering, Write does the I/O;
+# bop_report.cpp: the BOP report and its photo loader). Drawn with OpenCV.
+target_sources(binpick_eval PRIVATE report.cpp plot.cpp bop_report.cpp)
+target_link_libraries(binpick_eval PRIVATE opencv_core opencv_imgproc)
+target_include_directories(binpick_eval SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})

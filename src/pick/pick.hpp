@@ -63,7 +63,7 @@ struct LayerSearchConfig {
 };
 
 struct PickConfig {
-  std::vector<RankTerm> strategy = {{RankStrategy::kHighest, 1.0}, {RankStrategy::kOcclusionFree, 1.0}};
+  std::vector<RankTerm> strategy = {{RankStrategy::kHighest, 1.0}, {RankStrategy::kOcclusionFree, 1.0}, {RankStrategy::kScore, 1.0}};
   double min_score = 0.3;                 // instances scoring below are rejected
   double max_tilt_deg = 40;               // approach vs the bin's vertical (camera axis without a bin)
   double max_occlusion = 0.05;            // occluded fraction of the instance's silhouette above which it is rejected

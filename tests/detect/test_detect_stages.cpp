@@ -224,7 +224,12 @@ TEST(DetectPipeline, ASceneWithoutThePartGivesNoDetections) {
                                        K, 0.5);
   const DetectResult r = Detect(scene, {&model}, DetectConfig{}, AboveFloor());
   EXPECT_TRUE(r.instances.empty()) << r.instances.size() << " found, best score "
-                                   << (r.instances.empty() ? 0.0 : r.instances[0].score);
+                                   << (r.instances.empty() ? 0.0 : r.instances[0].score) << " vis "
+                                   << (r.instances.empty() ? 0.0 : r.instances[0].visible_fraction) << " occ "
+                                   << (r.instances.empty() ? 0.0 : r.instances[0].occluded_fraction) << " fs "
+                                   << (r.instances.empty() ? 0.0 : r.instances[0].free_space_violation) << " inl "
+                                   << (r.instances.empty() ? 0 : r.instances[0].inlier_count) << " median view "
+                                   << model.views.visible[0].size() << " samples " << model.samples.size();
 }
 
 TEST(DetectPipeline, TwoModelsInOneCallEachFindTheirOwnPart) {

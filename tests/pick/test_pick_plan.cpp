@@ -43,7 +43,7 @@ TEST(PlanPicks, SingleFlatPartIsPickedFromTheTopWithTheRightFrames) {
   EXPECT_GE(p.support_fraction, 0.99);
   EXPECT_LT(p.flatness_mm, 0.1);
   EXPECT_NEAR(p.height_mm, 10.0, 1e-6);
-  EXPECT_EQ(r.strategy, "highest*1+occlusion_free*1");
+  EXPECT_EQ(r.strategy, "highest*1+occlusion_free*1+score*1");
 }
 
 // B (rotated 90 deg, 40 along x) lies on A's top, covering A's x in [0, 30] of [-30, 30]: half of it.

@@ -1,0 +1,239 @@
+// Where detection recall is lost, stage by stage, on simulated bins: for every
+// ground-truth instance with visib_fract >= 0.5, the first stage at which no
+// candidate within ADI <= 0.1 d survives (voting, clustering rank, coarse
+// verification, ICP + final score, overlap suppression), plus stage timings.
+//
+//   detect_stages [part ...]   env: BINPICK_BENCH_PARTS (30), BINPICK_BENCH_SEEDS (2)
+//
+// Overrides of DetectConfig / TrainConfig defaults for experiments:
+// BINPICK_BENCH_STRIDE, _PAIR_REL, _SPREAD, _SCENE_REL, _TOL, _HYPS, _TRAIN_REL.
+// Diagnostics: BINPICK_BENCH_DEBUG (per-instance scores before/after ICP),
+// _NMS (instances lost in overlap suppression and who took their points),
+// _FP (false detections against the nearest ground truth), _ALL (every detection).
+// Columns: gt = instances with visib_fract >= 0.5; vote = a hypothesis within
+// ADI 0.1 d exists; clus = a cluster within the refined top max_hypotheses;
+// coars = its unrefined pose passes min_score; final = after ICP; nms = in the
+// result; det / false = detections / those matching no instance.
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <ctime>
+#include <random>
+
+#include "detect/detect.hpp"
+#include "eval/pose_error.hpp"
+#include "model/train.hpp"
+#include "sim/camera_presets.hpp"
+#include "sim/noise.hpp"
+#include "sim/parts.hpp"
+#include "sim/simulate.hpp"
+
+using namespace binpick;
+
+namespace {
+
+double Adi(const std::vector<Vec3f>& pts, const Pose3d& A, const Pose3d& B) { return eval::Adi(A, B, pts); }
+
+double Ms(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  std::vector<std::string> parts;
+  for (int i = 1; i < argc; ++i) parts.push_back(argv[i]);
+  if (parts.empty()) parts = {"bracket", "tee", "ring", "disc", "rod", "card"};
+  const int count = std::getenv("BINPICK_BENCH_PARTS") ? std::atoi(std::getenv("BINPICK_BENCH_PARTS")) : 30;
+  const int seeds = std::getenv("BINPICK_BENCH_SEEDS") ? std::atoi(std::getenv("BINPICK_BENCH_SEEDS")) : 2;
+  DetectConfig config;
+  config.threads = 2;
+  if (const char* e = std::getenv("BINPICK_BENCH_STRIDE")) config.reference_stride = std::atoi(e);
+  if (const char* e = std::getenv("BINPICK_BENCH_PAIR_REL")) config.pair_sampling_rel = std::atof(e);
+  if (const char* e = std::getenv("BINPICK_BENCH_SPREAD")) config.spread_fraction = std::atof(e);
+  if (const char* e = std::getenv("BINPICK_BENCH_SCENE_REL")) config.scene_sampling_rel = std::atof(e);
+  if (const char* e = std::getenv("BINPICK_BENCH_TOL")) config.verify_tolerance_rel = std::atof(e);
+  if (const char* e = std::getenv("BINPICK_BENCH_HYPS")) config.max_hypotheses = std::atoi(e);
+  std::printf("%-8s %4s | %5s %5s %5s %5s %5s %5s | %5s %5s | %6s %6s %6s %6s %6s %7s | refs pairs(k) votes(M)\n", "part",
+              "seed", "gt", "vote", "clus", "coars", "final", "nms", "det", "false", "prep", "vote", "clust", "verif",
+              "icp", "total");
+  for (const std::string& part : parts) {
+    TrainConfig tc;
+    tc.threads = 2;
+    if (const char* e = std::getenv("BINPICK_BENCH_TRAIN_REL")) tc.sampling_rel = std::atof(e);
+    const PartModel model = TrainFromMesh(sim::MakeBuiltinPart(part), tc, part);
+    std::vector<Vec3f> pts;
+    for (std::size_t i = 0; i < model.samples.size(); i += std::max<std::size_t>(1, model.samples.size() / 150))
+      pts.push_back(model.samples.positions[i]);
+    const double thr = 0.1 * model.diameter;
+    for (int seed = 1; seed <= seeds; ++seed) {
+      sim::SimConfig sc;
+      sc.parts.push_back({sim::BuiltinSimPart(part), count});
+      sc.seed = std::uint64_t(seed);
+      const sim::SimBin bin = sim::SimulateBin(sc);
+      const sim::CameraPreset cam = sim::FindCameraPreset("kinect-640x480");
+      std::mt19937_64 rng{std::uint64_t(seed)};
+      const Pose3d T_camera_world = sim::TopDownCameraPose(cam.mounting_distance_mm, 0.0, rng);
+      sim::SceneImageConfig ic;
+      ic.threads = 2;
+      const sim::SceneImage img = sim::RenderSceneImage(bin, T_camera_world, cam.K, ic);
+      DetectScene scene;
+      scene.depth = sim::ApplySensorNoise(img.depth, img.normals, cam.K, cam.noise, rng);
+      scene.K = cam.K;
+      DetectRoi roi;
+      const Vec3d inner = bin.bin.inner_size_mm;
+      Pose3d T_world_box = Pose3d::Identity();
+      T_world_box.translation() = Vec3d(0, 0, 3.0 + 0.5 * (inner.z() - 3.0));
+      roi.T_camera_box = T_camera_world * T_world_box;
+      roi.box_size = Vec3d(inner.x() - 2, inner.y() - 2, inner.z() - 3.0);
+      std::vector<Pose3d> gt;
+      std::vector<int> wanted;
+      for (std::size_t i = 0; i < bin.instances.size(); ++i) {
+        gt.push_back(T_camera_world * bin.instances[i].T_world_object);
+        if (img.gt[i].visib_fract >= 0.5) wanted.push_back(int(i));
+      }
+      // The ground-truth instance nearest to a pose (ADI) and that ADI.
+      auto nearest_gt = [&](const Pose3d& T, double& best) {
+        int match = -1;
+        best = 1e9;
+        for (std::size_t j = 0; j < gt.size(); ++j) {
+          const double a = (T.translation() - gt[j].translation()).norm() < model.diameter ? Adi(pts, T, gt[j]) : 1e9;
+          if (a < best) best = a, match = int(j);
+        }
+        return match;
+      };
+      // Stages, as Detect() chains them.
+      auto t0 = std::chrono::steady_clock::now();
+      const PreparedScene prep = PrepareScene(scene, roi, model.sampling_step, config);
+      const double t_prep = Ms(t0);
+      t0 = std::chrono::steady_clock::now();
+      VoteStats vs;
+      const std::clock_t c0 = std::clock();
+      const auto hyps = VotePairs(prep.samples, model, config, &vs);
+      const double t_vote = Ms(t0), cpu_vote = 1000.0 * double(std::clock() - c0) / CLOCKS_PER_SEC;
+      t0 = std::chrono::steady_clock::now();
+      auto clusters = ClusterPoses(hyps, model, config);
+      const double t_clust = Ms(t0);
+      const std::size_t n_all_clusters = clusters.size();
+      (void)n_all_clusters;
+      t0 = std::chrono::steady_clock::now();
+      const DetectResult full = Detect(scene, {&model}, config, roi);
+      const double t_total = Ms(t0);
+      int n_vote = 0, n_clus = 0, n_coarse = 0, n_final = 0, n_nms = 0;
+      for (int g : wanted) {
+        const Pose3d& T = gt[std::size_t(g)];
+        bool v = false;
+        for (const auto& h : hyps)
+          if ((h.T_camera_object.translation().cast<double>() - T.translation()).norm() < model.diameter &&
+              Adi(pts, h.T_camera_object.cast<double>(), T) <= thr) {
+            v = true;
+            break;
+          }
+        n_vote += v;
+        int rank = -1;
+        for (std::size_t c = 0; c < clusters.size(); ++c)
+          if ((clusters[c].T_camera_object.translation() - T.translation()).norm() < model.diameter &&
+              Adi(pts, clusters[c].T_camera_object, T) <= thr) {
+            rank = int(c);
+            break;
+          }
+        const bool in_top = rank >= 0 && rank < config.max_hypotheses;
+        n_clus += in_top;
+        if (in_top) {
+          const VerifyResult vr = VerifyOrganized(*prep.organized, model, clusters[std::size_t(rank)].T_camera_object, config);
+          n_coarse += vr.score >= config.min_score;
+          const IcpResult icp = RefineIcpOrganized(*prep.organized, model, clusters[std::size_t(rank)].T_camera_object, config);
+          const VerifyResult vf = VerifyOrganized(*prep.organized, model, icp.T_camera_object, config);
+          n_final += std::max(vf.score, vr.score) >= config.min_score;
+          if (std::getenv("BINPICK_BENCH_DEBUG"))
+            std::printf("  gt %d visib %.2f rank %d votes %.0f | coarse %.2f (vis %.2f occ %.2f fs %.2f exp %d) adi %.1f | icp %.2f (vis %.2f occ %.2f fs %.2f) adi %.1f rms %.2f it %d\n",
+                        g, img.gt[std::size_t(g)].visib_fract, rank, clusters[std::size_t(rank)].votes, vr.score,
+                        vr.visible_fraction, vr.occluded_fraction, vr.free_space_violation, vr.expected,
+                        Adi(pts, clusters[std::size_t(rank)].T_camera_object, T), vf.score, vf.visible_fraction,
+                        vf.occluded_fraction, vf.free_space_violation, Adi(pts, icp.T_camera_object, T), icp.rms_mm,
+                        icp.iterations);
+        }
+        bool found = false;
+        for (const Detection& d : full.instances)
+          if (Adi(pts, d.T_camera_object, T) <= thr) found = true;
+        n_nms += found;
+        if (!found && in_top && std::getenv("BINPICK_BENCH_NMS")) {
+          const IcpResult icp = RefineIcpOrganized(*prep.organized, model, clusters[std::size_t(rank)].T_camera_object, config);
+          const VerifyResult vf = VerifyOrganized(*prep.organized, model, icp.T_camera_object, config);
+          DetectConfig fine = config;
+          fine.verify_tolerance_rel *= 0.5;
+          fine.verify_pixel_radius = 0;
+          const VerifyResult vfine = VerifyOrganized(*prep.organized, model, icp.T_camera_object, fine);
+          const VerifyResult vgfine = VerifyOrganized(*prep.organized, model, T, fine);
+          std::printf("  fine: candidate %.2f gt pose %.2f; candidate adi %.1f\n", vfine.score, vgfine.score, Adi(pts, icp.T_camera_object, T));
+          std::printf("  lost gt %d visib %.2f: candidate score %.2f (vis %.2f occ %.2f fs %.2f) claimed %zu\n", g,
+                      img.gt[std::size_t(g)].visib_fract, vf.score, vf.visible_fraction, vf.occluded_fraction,
+                      vf.free_space_violation, vf.claimed.size());
+          for (std::size_t k = 0; k < full.instances.size(); ++k) {
+            const Detection& d = full.instances[k];
+            const VerifyResult vd = VerifyOrganized(*prep.organized, model, d.T_camera_object, config);
+            std::size_t common = 0;
+            for (std::uint32_t c : vf.claimed) common += std::binary_search(vd.claimed.begin(), vd.claimed.end(), c);
+            if (common == 0) continue;
+            double best = 1e9;
+            const int match = nearest_gt(d.T_camera_object, best);
+            if (match >= 0) {
+              const Pose3d D = gt[std::size_t(match)].inverse() * d.T_camera_object;
+              std::printf("     (det in gt frame: rot %.1f deg about (%.2f %.2f %.2f), t (%.1f %.1f %.1f))\n",
+                          Eigen::AngleAxisd(D.linear()).angle() * 180 / M_PI, Eigen::AngleAxisd(D.linear()).axis().x(),
+                          Eigen::AngleAxisd(D.linear()).axis().y(), Eigen::AngleAxisd(D.linear()).axis().z(),
+                          D.translation().x(), D.translation().y(), D.translation().z());
+            }
+            std::printf("     det fine %.2f\n", VerifyOrganized(*prep.organized, model, d.T_camera_object, fine).score);
+            std::printf("     overlaps det %zu score %.2f (vis %.2f occ %.2f fs %.2f) by %zu/%zu; det matches gt %d adi %.1f%s\n", k,
+                        d.score, d.visible_fraction, d.occluded_fraction, d.free_space_violation, common,
+                        vf.claimed.size(), match, best, best <= thr ? "" : " WRONG");
+          }
+        }
+      }
+      int false_pos = 0;
+      for (const Detection& d : full.instances) {
+        bool ok = false;
+        for (const Pose3d& T : gt)
+          if ((d.T_camera_object.translation() - T.translation()).norm() < model.diameter && Adi(pts, d.T_camera_object, T) <= thr)
+            ok = true;
+        false_pos += !ok;
+        if (std::getenv("BINPICK_BENCH_ALL"))
+          std::printf("  det %s score %.2f vis %.2f occ %.2f fs %.2f inl %d votes %.0f\n", ok ? "ok " : "BAD", d.score,
+                      d.visible_fraction, d.occluded_fraction, d.free_space_violation, d.inlier_count, d.vote_score);
+        if (!ok && std::getenv("BINPICK_BENCH_FP")) {
+          double best = 1e9;
+          const int match = nearest_gt(d.T_camera_object, best);
+          std::printf("  FP score %.2f vis %.2f occ %.2f fs %.2f inl %d icp %.2f votes %.0f | nearest gt %d (visib %.2f) adi %.1f", d.score,
+                      d.visible_fraction, d.occluded_fraction, d.free_space_violation, d.inlier_count, d.icp_rms_mm,
+                      d.vote_score, match, match >= 0 ? img.gt[std::size_t(match)].visib_fract : -1.0, best);
+          if (match >= 0) {
+            const Pose3d D = gt[std::size_t(match)].inverse() * d.T_camera_object;
+            const Eigen::AngleAxisd aa(D.linear());
+            std::printf(" rot %.0f about (%.2f %.2f %.2f) t (%.1f %.1f %.1f)", aa.angle() * 180 / M_PI, aa.axis().x(),
+                        aa.axis().y(), aa.axis().z(), D.translation().x(), D.translation().y(), D.translation().z());
+          }
+          if (match >= 0) {
+            const VerifyResult vg = VerifyOrganized(*prep.organized, model, gt[std::size_t(match)], config);
+            const VerifyResult vd = VerifyOrganized(*prep.organized, model, d.T_camera_object, config);
+            std::printf("\n     gt pose: score %.2f exp %d expl %d occ %.2f fs %.2f claimed %zu | det: exp %d expl %d claimed %zu",
+                        vg.score, vg.expected, vg.explained, vg.occluded_fraction, vg.free_space_violation,
+                        vg.claimed.size(), vd.expected, vd.explained, vd.claimed.size());
+          }
+          std::printf("\n");
+        }
+      }
+      const DetectTimings& tm = full.timings;
+      std::printf("%-8s %4d | %5zu %5d %5d %5d %5d %5d | %5zu %5d | %6.0f %6.0f %6.0f %6.0f %6.0f %7.0f | %zu hyps %zu clus %zu smp | ref %llu pairs %.2fM look %.1fM votes %.1fM cpu %.0f ms | d %.0f step %.1f ms %zu tab %.2fM\n",
+                  part.c_str(), seed, wanted.size(), n_vote, n_clus, n_coarse, n_final, n_nms, full.instances.size(),
+                  false_pos, tm.preprocess_ms, tm.voting_ms, tm.clustering_ms, tm.verification_ms, tm.icp_ms, t_total,
+                  hyps.size(), clusters.size(), prep.samples.size(), (unsigned long long)vs.references, vs.pairs * 1e-6,
+                  vs.lookups * 1e-6, vs.votes * 1e-6, cpu_vote, model.diameter, model.sampling_step, model.samples.size(),
+                  model.ppf.entries.size() * 1e-6);
+      (void)t_prep, (void)t_vote, (void)t_clust;
+      std::fflush(stdout);
+    }
+  }
+  return 0;
+}

@@ -1,0 +1,167 @@
+// `binpick eval clear`: pick until the bin is empty, in simulation (eval/bin_clearing.hpp).
+//   binpick eval clear --part bracket --bins 20 --count 30 --camera kinect-640x480 --seed 1
+//                      [--max-failures 3] [--gripper suction|parallel|file.json] [--report DIR]
+// A thin adapter: options in, RunBinClearing(), a table (or --json) out.
+#include <cstdio>
+#include <filesystem>
+#include <memory>
+#include <string>
+
+#include "cli/command.hpp"
+#include "core/error.hpp"
+#include "eval/bin_clearing.hpp"
+#include "io/mesh_io.hpp"
+#include "pick/pick_json.hpp"
+#include "sim/parts.hpp"
+
+namespace binpick::cli {
+namespace {
+
+struct ClearOptions {
+  std::string part = "bracket";
+  std::string gripper = "suction";
+  std::string report;
+  double tilt_deg = 0;
+  bool no_noise = false;
+  bool per_cycle = false;
+  eval::BinClearingConfig config;
+};
+
+std::string Counts(const std::map<std::string, int>& m) {
+  std::string s;
+  for (const auto& [name, n] : m) s += (s.empty() ? "" : ", ") + std::to_string(n) + " " + name;
+  return s.empty() ? "none" : s;
+}
+
+nlohmann::json TimeJson(const eval::TimeSummary& t) {
+  return {{"median_ms", t.median_ms}, {"mean_ms", t.mean_ms}, {"max_ms", t.max_ms}, {"samples", t.samples}};
+}
+
+nlohmann::json ResultJson(const eval::BinClearingResult& r, bool per_cycle) {
+  nlohmann::json bins = nlohmann::json::array();
+  for (const eval::ClearingBin& b : r.bins)
+    bins.push_back({{"bin", b.bin}, {"seed", b.seed}, {"requested", b.requested}, {"parts", b.parts},
+                    {"cycles", b.cycles}, {"attempts", b.attempts}, {"successes", b.successes},
+                    {"failed_picks", b.failed_picks}, {"empty_cycles", b.empty_cycles}, {"retries", b.retries},
+                    {"cleared", b.cleared}, {"left", b.left}, {"emptied", b.emptied},
+                    {"success_rate", b.success_rate}, {"stop_reason", b.stop_reason}, {"left_behind", b.left_behind}});
+  nlohmann::json j{{"part", r.part},
+                   {"camera", r.camera},
+                   {"image_size", {r.image_width, r.image_height}},
+                   {"gripper", r.gripper},
+                   {"strategy", r.strategy},
+                   {"diameter_mm", r.diameter_mm},
+                   {"train_ms", r.train_ms},
+                   {"bins", bins},
+                   {"parts", r.parts},
+                   {"cleared", r.cleared},
+                   {"left", r.left},
+                   {"bins_emptied", r.bins_emptied},
+                   {"cycles", r.cycles_total},
+                   {"attempts", r.attempts},
+                   {"successes", r.successes},
+                   {"failed_picks", r.failed_picks},
+                   {"empty_cycles", r.empty_cycles},
+                   {"retries", r.retries},
+                   {"success_rate", r.success_rate},
+                   {"clear_rate", r.clear_rate},
+                   {"mean_cleared_per_bin", r.mean_cleared_per_bin},
+                   {"failures", r.failures},
+                   {"left_behind", r.left_behind},
+                   {"perception_time", TimeJson(r.perception)},
+                   {"detect_time", TimeJson(r.detect)},
+                   {"plan_time", TimeJson(r.plan)},
+                   {"attempts_per_layer", r.attempts_per_layer},
+                   {"successes_per_layer", r.successes_per_layer}};
+  if (per_cycle) {
+    nlohmann::json cycles = nlohmann::json::array();
+    for (const eval::ClearingCycle& c : r.cycles)
+      cycles.push_back({{"bin", c.bin}, {"cycle", c.cycle}, {"parts_in_bin", c.parts_in_bin}, {"retry", c.retry},
+                        {"outcome", eval::ToString(c.outcome)}, {"reason", c.reason}, {"gt_instance", c.gt_instance},
+                        {"adi_mm", c.adi_mm}, {"visib_fract", c.visib_fract}, {"layer", c.layer}, {"score", c.score},
+                        {"detections", c.detections}, {"feasible_picks", c.feasible_picks},
+                        {"perception_ms", c.perception_ms}, {"detect_ms", c.detect_ms}, {"plan_ms", c.plan_ms}});
+    j["per_cycle"] = cycles;
+  }
+  return j;
+}
+
+void PrintTable(const eval::BinClearingResult& r) {
+  std::printf("bin clearing: %zu bin(s) of %s, %s %dx%d, gripper %s, strategy %s\n", r.bins.size(), r.part.c_str(),
+              r.camera.c_str(), r.image_width, r.image_height, r.gripper.c_str(), r.strategy.c_str());
+  std::printf("%4s %6s %6s %8s %6s %7s %6s %8s %8s %5s %8s  %s\n", "bin", "parts", "cycles", "attempts", "picked", "failed",
+              "empty", "retries", "cleared", "left", "success", "stop");
+  for (const eval::ClearingBin& b : r.bins) {
+    std::printf("%4d %6d %6d %8d %6d %7d %6d %8d %8d %5d %7.1f%%  %s", b.bin, b.parts, b.cycles, b.attempts, b.successes,
+                b.failed_picks, b.empty_cycles, b.retries, b.cleared, b.left, 100 * b.success_rate, b.stop_reason.c_str());
+    if (!b.left_behind.empty()) std::printf("; left behind: %s", Counts(b.left_behind).c_str());
+    std::printf("\n");
+  }
+  std::printf("%4s %6d %6d %8d %6d %7d %6d %8d %8d %5d %7.1f%%  %d of %zu bins emptied\n", "all", r.parts, r.cycles_total,
+              r.attempts, r.successes, r.failed_picks, r.empty_cycles, r.retries, r.cleared, r.left, 100 * r.success_rate,
+              r.bins_emptied, r.bins.size());
+  std::printf("pick success rate %.1f %% (%d of %d picks), parts cleared %.1f %% (%.1f per bin)\n", 100 * r.success_rate,
+              r.successes, r.attempts, 100 * r.clear_rate, r.mean_cleared_per_bin);
+  std::printf("perception per cycle (detect + plan): median %.0f ms, mean %.0f ms (detect median %.0f ms, plan median %.0f ms); training %.0f ms\n",
+              r.perception.median_ms, r.perception.mean_ms, r.detect.median_ms, r.plan.median_ms, r.train_ms);
+  std::printf("failed cycles: %s\n", Counts(r.failures).c_str());
+  std::printf("left behind: %s\n", Counts(r.left_behind).c_str());
+}
+
+int RunClear(ClearOptions& o, const GlobalOptions& g) {
+  eval::BinClearingConfig cfg = o.config;
+  if (sim::IsBuiltinPart(o.part)) {
+    cfg.part = o.part;
+  } else if (std::filesystem::is_regular_file(o.part)) {
+    std::string warning;
+    cfg.sim_part = sim::MeshSimPart(io::ReadMesh(o.part), o.part, &warning);
+    if (!warning.empty()) LogWarn(warning);
+  } else {
+    sim::MakeBuiltinPart(o.part);  // throws UsageError listing the built-in parts
+  }
+  cfg.pick.gripper = LoadGripper(o.gripper == "parallel" ? "two-finger" : o.gripper);
+  cfg.camera_tilt_deg = o.tilt_deg;
+  cfg.sensor_noise = !o.no_noise;
+  cfg.seed = g.seed;
+  cfg.threads = g.threads;
+  eval::BinClearingResult r;
+  {
+    ProgressBar bar("eval clear");
+    r = eval::RunBinClearing(cfg, bar.AsCallback());
+  }
+  if (!o.report.empty()) {
+    eval::BinClearingReport(cfg, r).Write(o.report);
+    LogInfo("wrote the report to " + o.report + "/index.html");
+  }
+  if (g.json)
+    PrintJson(ResultJson(r, o.per_cycle));
+  else
+    PrintTable(r);
+  return kExitOk;
+}
+
+const Registrar kEvalClear{
+    "eval clear", "Pick until the bin is empty, in simulation: pick success rate, retries, what is left and why",
+    [](CLI::App& app, const GlobalOptions& g) -> Action {
+      auto o = std::make_shared<ClearOptions>();
+      app.add_option("--part", o->part, "Built-in part (see `binpick parts list`) or a mesh file (mm)")->capture_default_str();
+      app.add_option("--count", o->config.count, "Parts dropped into each bin")->check(CLI::Range(1, 500))->capture_default_str();
+      app.add_option("--bins", o->config.bins, "Bins to clear (each with its own seed)")->check(CLI::Range(1, 10000))
+          ->capture_default_str();
+      app.add_option("--camera", o->config.camera, "Camera preset")->capture_default_str();
+      app.add_option("--max-failures", o->config.max_consecutive_failures, "Stop a bin after this many failed cycles in a row")
+          ->check(CLI::Range(1, 1000))->capture_default_str();
+      app.add_option("--gripper", o->gripper, "suction, parallel (two-finger) or a gripper JSON file")->capture_default_str();
+      app.add_option("--adi-k", o->config.adi_k, "A pick's pose is correct when ADI <= k * diameter")->capture_default_str();
+      app.add_option("--tilt-deg", o->tilt_deg, "Random camera tilt per bin, up to this angle")->capture_default_str();
+      app.add_option("--scale", o->config.resolution_scale, "Image resolution relative to the preset (0.5 = half)")
+          ->capture_default_str();
+      app.add_flag("--no-noise", o->no_noise, "Clean depth instead of the preset's sensor noise");
+      app.add_flag("--full-search", o->config.full_search, "Detect in the whole bin at once instead of layer by layer");
+      app.add_flag("--per-cycle", o->per_cycle, "With --json: list every cycle");
+      app.add_option("--report", o->report, "Write an HTML + Markdown report with plots to this folder");
+      return [o, &g]() -> int { return RunClear(*o, g); };
+    }};
+
+}  // namespace
+}  // namespace binpick::cli

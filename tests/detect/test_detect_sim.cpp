@@ -1,0 +1,119 @@
+// Detection on simulated bins of every built-in part (10 parts, Bullet-settled,
+// Kinect-like preset and sensor noise, two seeds): the well-visible instances
+// (GT visib_fract >= 0.9) are found within a few mm (centre within 5 mm, ADI
+// within 3 mm: symmetry-aware, also for the near-symmetries of the rod and
+// tee that training does not list), and what is reported is real (detections
+// within ADI 0.1 d of a ground-truth instance).
+#include <gtest/gtest.h>
+
+#include <cstdio>
+#include <cstdlib>
+#include <random>
+
+#include "detect/detect.hpp"
+#include "detect_test_util.hpp"
+#include "eval/pose_error.hpp"
+#include "model/train.hpp"
+#include "sim/camera_presets.hpp"
+#include "sim/noise.hpp"
+#include "sim/parts.hpp"
+#include "sim/simulate.hpp"
+
+namespace binpick {
+namespace {
+
+using test::ComputePoseError;
+using test::PoseError;
+
+// ADI over the model samples (symmetry-aware by construction).
+double Adi(const PartModel& m, const Pose3d& A, const Pose3d& B) { return eval::Adi(A, B, m.samples.positions); }
+
+struct BinCase {
+  sim::SimBin bin;
+  sim::SceneImage image;
+  Pose3d T_camera_world;
+  DetectScene scene;
+  DetectRoi roi;
+};
+
+BinCase MakeBin(const std::string& part, int count, std::uint64_t seed) {
+  BinCase c;
+  sim::SimConfig sc;
+  sc.parts.push_back({sim::BuiltinSimPart(part), count});
+  sc.seed = seed;
+  c.bin = sim::SimulateBin(sc);
+  const sim::CameraPreset cam = sim::FindCameraPreset("kinect-640x480");
+  std::mt19937_64 rng(seed);
+  c.T_camera_world = sim::TopDownCameraPose(cam.mounting_distance_mm, 0.0, rng);
+  sim::SceneImageConfig ic;
+  ic.want_gray = false;
+  ic.threads = 2;
+  c.image = sim::RenderSceneImage(c.bin, c.T_camera_world, cam.K, ic);
+  c.scene.depth = sim::ApplySensorNoise(c.image.depth, c.image.normals, cam.K, cam.noise, rng);
+  c.scene.K = cam.K;
+  const Vec3d inner = c.bin.bin.inner_size_mm;
+  Pose3d T_world_box = Pose3d::Identity();
+  T_world_box.translation() = Vec3d(0, 0, 3.0 + 0.5 * (inner.z() - 3.0));
+  c.roi.T_camera_box = c.T_camera_world * T_world_box;
+  c.roi.box_size = Vec3d(inner.x() - 2, inner.y() - 2, inner.z() - 3.0);
+  return c;
+}
+
+class DetectSimBins : public ::testing::TestWithParam<std::string> {};
+
+TEST_P(DetectSimBins, WellVisibleInstancesAreFoundWithinAFewMillimetresAndDegrees) {
+  const std::string part = GetParam();
+  TrainConfig tc;
+  tc.threads = 2;
+  const PartModel model = TrainFromMesh(sim::MakeBuiltinPart(part), tc, part);
+  DetectConfig config;
+  config.threads = 2;
+  int well_visible = 0, recovered = 0, detections = 0, real = 0;
+  double worst_t = 0, worst_adi = 0;
+  for (std::uint64_t seed : {1u, 2u}) {
+    const BinCase c = MakeBin(part, 10, seed);
+    const DetectResult r = Detect(c.scene, {&model}, config, c.roi);
+    for (std::size_t g = 0; g < c.bin.instances.size(); ++g) {
+      if (c.image.gt[g].visib_fract < 0.9) continue;
+      ++well_visible;
+      const Pose3d T_gt = c.T_camera_world * c.bin.instances[g].T_world_object;
+      double best_t = 1e9, best_adi = 1e9;
+      for (const Detection& d : r.instances) {
+        const PoseError e = ComputePoseError(model, d.T_camera_object, T_gt);
+        if (e.translation_mm > 10) continue;
+        const double adi = Adi(model, d.T_camera_object, T_gt);
+        if (adi < best_adi) best_adi = adi, best_t = e.translation_mm;
+      }
+      // A 2 mm card lying on other cards has no depth edge to fix it in its
+      // plane: for it (thinner than two sampling steps) only the BOP-style
+      // ADI <= 0.1 d is asserted; every other part within a few mm.
+      const bool thin_plate = model.bbox_size.minCoeff() < 2 * model.sampling_step;
+      const bool ok = thin_plate ? best_adi <= 0.1 * model.diameter : best_t <= 5.0 && best_adi <= 3.0;
+      if (ok) {
+        ++recovered;
+        worst_t = std::max(worst_t, best_t);
+        worst_adi = std::max(worst_adi, best_adi);
+      }
+    }
+    for (const Detection& d : r.instances) {
+      ++detections;
+      for (const auto& inst : c.bin.instances)
+        if (Adi(model, d.T_camera_object, c.T_camera_world * inst.T_world_object) <= 0.1 * model.diameter) {
+          ++real;
+          break;
+        }
+    }
+  }
+  std::printf("[ info ] %s: %d of %d well-visible recovered (worst centre error %.1f mm, ADI %.1f mm); %d of %d detections real\n",
+              part.c_str(), recovered, well_visible, worst_t, worst_adi, real, detections);
+  ASSERT_GE(well_visible, 6) << "the simulated bins should show several parts in full";
+  EXPECT_GE(double(recovered), 0.75 * well_visible) << part;
+  EXPECT_GE(double(real), 0.9 * detections) << part;
+}
+
+INSTANTIATE_TEST_SUITE_P(BuiltinParts, DetectSimBins,
+                         ::testing::Values("bracket", "tee", "ring", "disc", "rod", "card"),
+                         [](const auto& info) { return info.param; });
+
+}  // namespace
+}  // namespace binpick
