@@ -8,6 +8,7 @@
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
+#include <map>
 #include <string>
 #include <vector>
 
@@ -27,19 +28,29 @@ int main(int argc, char** argv) {
   std::printf("| part | bins | with a pick | top-1 correct | full ms (median) | layered ms (median) | speedup |\n|---|---|---|---|---|---|---|\n");
   for (const std::string& part : parts) {
     const PartModel& model = TrainedModel(part);
-    int picked = 0, correct = 0;
+    int picked = 0, correct = 0, no_pick_bins = 0;
+    std::size_t detections_without_pick = 0;
+    std::map<std::string, int> reasons;  // rejection codes in the bins without a pick
     std::vector<double> full_ms, layered_ms;
     for (int b = 0; b < bins; ++b) {
       const SimCase c = MakeSimCase(part, count, std::uint64_t(1000 + b));
       PickConfig cfg;
       cfg.bin = c.bin_model;
       cfg.depth_noise_mm = c.noise_sigma_mm;
+      // Parts without a flat patch for the suction cup (ring rim, rod, tee
+      // tubes) are picked with the two-finger preset.
+      if (model.grasps.suction.empty()) cfg.gripper = TwoFingerGripperPreset();
       DetectConfig dc;
       const PickResult full = FullSearch(c.Scene(), {&model}, dc, cfg);
       const PickResult r = LayeredSearch(c.Scene(), {&model}, dc, cfg);
       full_ms.push_back(full.timings.total_ms);
       layered_ms.push_back(r.timings.total_ms);
-      if (r.picks.empty()) continue;
+      if (r.picks.empty()) {
+        ++no_pick_bins;
+        detections_without_pick += r.detections.size();
+        for (const Rejection& rej : r.rejected) ++reasons[ToString(rej.code)];
+        continue;
+      }
       ++picked;
       const Pick& top = r.picks[0];
       double adi = 0;
@@ -57,6 +68,12 @@ int main(int argc, char** argv) {
     const double fm = median(full_ms), lm = median(layered_ms);
     std::printf("| %s | %d | %d | %.1f %% | %.0f | %.0f | %.2fx |\n", part.c_str(), bins, picked,
                 picked ? 100.0 * correct / picked : 0.0, fm, lm, lm > 0 ? fm / lm : 0.0);
+    if (no_pick_bins > 0) {
+      std::string why;
+      for (const auto& [code, n] : reasons) why += (why.empty() ? "" : ", ") + code + " " + std::to_string(n);
+      std::fprintf(stderr, "%s: %d bins without a pick (%zu detections; rejected: %s)\n", part.c_str(), no_pick_bins,
+                   detections_without_pick, why.empty() ? "none" : why.c_str());
+    }
     std::fflush(stdout);
   }
   return 0;

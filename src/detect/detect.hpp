@@ -93,6 +93,7 @@ struct DetectConfig {
   // A reference point is skipped when at least this fraction of its
   // neighbours lie in its tangent plane with a parallel normal (both within
   // planar_angle_deg): a flat floor or wall cannot localise a part. 1 disables.
+  // Not applied to plate-like parts (thinner than two sampling steps).
   double planar_reference_fraction = 0.9;
   double planar_angle_deg = 25.0;
 

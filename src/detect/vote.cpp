@@ -165,7 +165,10 @@ std::vector<PoseHypothesis> VotePairs(const ScenePoints& scene, const PartModel&
   const float spread = float(std::clamp(config.spread_fraction, 0.0, 0.5));
   const float alpha_scale = float(n_alpha) / kTwoPi;
   const std::uint32_t key_cap = std::uint32_t(std::max(1, config.max_key_entries));
-  const float planar_skip = float(config.planar_reference_fraction);
+  // A plate-like part (thinner than two sampling steps, e.g. a card) is itself
+  // one flat patch: its references look like a floor's, so none are skipped.
+  const bool plate = model.bbox_size.minCoeff() < 2.0f * float(model.sampling_step);
+  const float planar_skip = plate ? 1.0f : float(config.planar_reference_fraction);
   const float planar_rad = float(config.planar_angle_deg * M_PI / 180.0);
   const float cos_planar = std::cos(planar_rad), sin_planar2 = std::sin(planar_rad) * std::sin(planar_rad);
 
