@@ -302,10 +302,7 @@ const Registrar kDetect{
     "detect", "Find every visible part in a depth image, a cloud or a BOP dataset",
     [](CLI::App& app, const GlobalOptions& g) -> Action {
       auto o = std::make_shared<DetectOptions>();
-      app.add_option("--model", o->models, "Trained model (.bpm from `binpick train`); repeat for several part types");
-      app.add_option("--depth", o->depth, "Depth image (16-bit PNG, or float TIFF/EXR in mm)");
-      app.add_option("--K", o->K, "Intrinsics fx,fy,cx,cy in pixels (optionally ,width,height)");
-      app.add_option("--depth-scale", o->depth_scale, "depth_mm = png value * scale")->capture_default_str();
+      AddModelAndDepthOptions(app, o->models, o->depth, o->K, o->depth_scale);
       app.add_option("--gray", o->gray, "Gray or colour image for --overlay");
       app.add_option("--cloud", o->cloud, "Unorganized scene cloud (.ply or .pcd, mm) instead of --depth");
       app.add_option("--bin", o->bin, "Bin ROI JSON (T_camera_box, size_mm, min_depth_mm, max_depth_mm)");

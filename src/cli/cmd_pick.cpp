@@ -41,7 +41,7 @@ namespace fs = std::filesystem;
 struct PickOptions {
   std::vector<std::string> models;
   std::string depth, K, gripper = "suction", bin, hand_eye, out, overlay, bop, split = "test";
-  std::string strategy = "highest,occlusion-free";
+  std::string strategy = "highest,occlusion-free,score";
   double depth_scale = 1.0;
   bool full_search = false;
   PickConfig config;
@@ -197,10 +197,7 @@ const Registrar kPick{
     "pick", "Plan picks: which detected part to take next, with a collision-free grasp",
     [](CLI::App& app, const GlobalOptions& g) -> Action {
       auto o = std::make_shared<PickOptions>();
-      app.add_option("--model", o->models, "Trained model (.bpm from `binpick train`); repeat for several part types");
-      app.add_option("--depth", o->depth, "Depth image (16-bit PNG, or float TIFF/EXR in mm)");
-      app.add_option("--K", o->K, "Intrinsics fx,fy,cx,cy in pixels (optionally ,width,height)");
-      app.add_option("--depth-scale", o->depth_scale, "depth_mm = png value * scale")->capture_default_str();
+      AddModelAndDepthOptions(app, o->models, o->depth, o->K, o->depth_scale);
       app.add_option("--gripper", o->gripper, "Gripper preset (suction, two-finger) or gripper JSON file")->capture_default_str();
       app.add_option("--bin", o->bin, "Bin JSON (T_camera_bin, inner_size_mm); detected from the depth image when absent");
       app.add_option("--hand-eye", o->hand_eye, "JSON with T_base_camera (robot base <- camera, mm) for T_base_grasp");

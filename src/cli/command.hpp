@@ -32,6 +32,11 @@ struct CommandSpec {
 
 std::vector<CommandSpec>& CommandRegistry();
 
+// The scene inputs shared by the image-based commands: --model (repeatable),
+// --depth, --K and --depth-scale.
+void AddModelAndDepthOptions(CLI::App& app, std::vector<std::string>& models, std::string& depth, std::string& K,
+                             double& depth_scale);
+
 struct Registrar {
   Registrar(std::string name, std::string help, Setup setup) {
     CommandRegistry().push_back({std::move(name), std::move(help), std::move(setup)});

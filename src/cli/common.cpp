@@ -17,6 +17,14 @@ std::vector<CommandSpec>& CommandRegistry() {
   return registry;
 }
 
+void AddModelAndDepthOptions(CLI::App& app, std::vector<std::string>& models, std::string& depth, std::string& K,
+                             double& depth_scale) {
+  app.add_option("--model", models, "Trained model (.bpm from `binpick train`); repeat for several part types");
+  app.add_option("--depth", depth, "Depth image (16-bit PNG, or float TIFF/EXR in mm)");
+  app.add_option("--K", K, "Intrinsics fx,fy,cx,cy in pixels (optionally ,width,height)");
+  app.add_option("--depth-scale", depth_scale, "depth_mm = png value * scale")->capture_default_str();
+}
+
 GlobalOptions& Globals() {
   static GlobalOptions g;
   return g;
