@@ -1,5 +1,7 @@
 // Detection on simulated bins: latency (Google Benchmark timing) and the
-// accuracy counters recall / precision for one part type.
+// accuracy counters recall / precision for one part type; and each stage on
+// its own (BM_Stage*: preprocessing, normals, voxel subsampling, voting,
+// clustering, one verification, one ICP) on a 30-bracket bin.
 //
 //   bench_detect [--benchmark_filter=bracket]   (env BINPICK_BENCH_PARTS=30 sets the parts per bin,
 //                                                BINPICK_BENCH_ITERS=6 the timed calls per part;
@@ -18,6 +20,7 @@
 #include <benchmark/benchmark.h>
 
 #include <algorithm>
+#include <cmath>
 #include <cstdlib>
 #include <map>
 #include <memory>
@@ -139,6 +142,102 @@ void BM_DetectBin(benchmark::State& state, const std::string& part) {
   state.counters["detections"] = prec_total / seeds;
   state.counters["voting_ms"] = state.iterations() > 0 ? voting_ms / double(state.iterations()) : 0;
 }
+
+// ---- The stages on their own (bracket, 30 parts, seed 1; default config, 2 threads) ----
+
+struct StageInputs {
+  DetectConfig config;
+  PreparedScene prepared;
+  std::vector<PoseHypothesis> hyps;
+  std::vector<PoseCluster> clusters;
+  std::vector<Vec3f> roi_points, roi_normals;
+};
+
+const StageInputs& Stages() {
+  static std::unique_ptr<StageInputs> in;
+  if (in) return *in;
+  in = std::make_unique<StageInputs>();
+  const BenchScene& s = Scene("bracket", 1);
+  in->config.threads = 2;
+  in->prepared = PrepareScene(s.scene, s.roi, s.model.sampling_step, in->config);
+  in->hyps = VotePairs(in->prepared.samples, s.model, in->config);
+  in->clusters = ClusterPoses(in->hyps, s.model, in->config);
+  if (int(in->clusters.size()) > in->config.max_hypotheses) in->clusters.resize(std::size_t(in->config.max_hypotheses));
+  const OrganizedScene& o = *in->prepared.organized;
+  for (std::size_t i = 0; i < o.roi.data.size(); ++i)
+    if (o.roi.data[i] && std::isfinite(o.normals.data[i].x())) {
+      in->roi_points.push_back(o.points.data[i]);
+      in->roi_normals.push_back(o.normals.data[i]);
+    }
+  return *in;
+}
+
+// Back-projection, organized normals and voxel subsampling of the ROI (PrepareScene).
+void BM_StagePreprocess(benchmark::State& state) {
+  const BenchScene& s = Scene("bracket", 1);
+  const StageInputs& in = Stages();
+  for (auto _ : state) benchmark::DoNotOptimize(PrepareScene(s.scene, s.roi, s.model.sampling_step, in.config));
+}
+// Per-pixel normals alone (4 cross products at one sampling step, jump test).
+void BM_StageNormals(benchmark::State& state) {
+  const BenchScene& s = Scene("bracket", 1);
+  const StageInputs& in = Stages();
+  const OrganizedScene& o = *in.prepared.organized;
+  Image<Vec3f> normals;
+  Mask edge;
+  for (auto _ : state) {
+    EstimateOrganizedNormals(o.points, o.roi, o.K, in.config.normal_radius_rel * s.model.sampling_step,
+                             in.config.depth_jump_rel, normals, edge);
+    benchmark::DoNotOptimize(normals.data.data());
+  }
+}
+void BM_StageVoxelSubsample(benchmark::State& state) {
+  const BenchScene& s = Scene("bracket", 1);
+  const StageInputs& in = Stages();
+  for (auto _ : state)
+    benchmark::DoNotOptimize(VoxelSubsample(in.roi_points, in.roi_normals, {}, s.model.sampling_step,
+                                            in.config.voxel_normal_split_deg));
+  state.counters["points"] = double(in.roi_points.size());
+}
+void BM_StageVoting(benchmark::State& state) {
+  const BenchScene& s = Scene("bracket", 1);
+  const StageInputs& in = Stages();
+  VoteStats st;
+  for (auto _ : state) benchmark::DoNotOptimize(VotePairs(in.prepared.samples, s.model, in.config, &st));
+  state.counters["pairs_M"] = double(st.pairs) * 1e-6;
+  state.counters["votes_M"] = double(st.votes) * 1e-6;
+}
+void BM_StageClustering(benchmark::State& state) {
+  const BenchScene& s = Scene("bracket", 1);
+  const StageInputs& in = Stages();
+  for (auto _ : state) benchmark::DoNotOptimize(ClusterPoses(in.hyps, s.model, in.config));
+  state.counters["hypotheses"] = double(in.hyps.size());
+}
+// One verification (per clustered pose), cycling over the refined top clusters.
+void BM_StageVerification(benchmark::State& state) {
+  const BenchScene& s = Scene("bracket", 1);
+  const StageInputs& in = Stages();
+  std::size_t k = 0;
+  for (auto _ : state)
+    benchmark::DoNotOptimize(VerifyOrganized(*in.prepared.organized, s.model,
+                                             in.clusters[k++ % in.clusters.size()].T_camera_object, in.config));
+}
+// One point-to-plane ICP (config.icp_iterations), cycling over the top clusters.
+void BM_StageIcp(benchmark::State& state) {
+  const BenchScene& s = Scene("bracket", 1);
+  const StageInputs& in = Stages();
+  std::size_t k = 0;
+  for (auto _ : state)
+    benchmark::DoNotOptimize(RefineIcpOrganized(*in.prepared.organized, s.model,
+                                                in.clusters[k++ % in.clusters.size()].T_camera_object, in.config));
+}
+BENCHMARK(BM_StagePreprocess)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_StageNormals)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_StageVoxelSubsample)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_StageVoting)->Unit(benchmark::kMillisecond)->MeasureProcessCPUTime()->UseRealTime();
+BENCHMARK(BM_StageClustering)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_StageVerification)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_StageIcp)->Unit(benchmark::kMicrosecond);
 
 BENCHMARK_CAPTURE(BM_DetectBin, bracket, std::string("bracket"))->Unit(benchmark::kMillisecond)->MeasureProcessCPUTime()->UseRealTime()->Iterations(TimedIterations());
 BENCHMARK_CAPTURE(BM_DetectBin, tee, std::string("tee"))->Unit(benchmark::kMillisecond)->MeasureProcessCPUTime()->UseRealTime()->Iterations(TimedIterations());
