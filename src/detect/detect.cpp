@@ -93,8 +93,8 @@ double FloorPenetration(const PartModel& model, const Pose3d& T_camera_object, c
 }  // namespace
 
 std::vector<Detection> SuppressOverlaps(std::vector<Candidate> candidates, const DetectConfig& config) {
-  // Conflicts go to the better-scoring hypothesis; equal scores to the one
-  // explaining more scene points.
+  // Conflicts go to the higher-ranked hypothesis (Candidate::rank, else the
+  // score); equal ranks to the one explaining more scene points.
   auto evidence = [&](std::uint32_t i) {
     const Candidate& c = candidates[i];
     return (c.rank >= 0 ? c.rank : c.detection.score) + 1e-6 * double(c.claimed.size());
