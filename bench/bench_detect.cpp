@@ -27,6 +27,7 @@
 #include <random>
 
 #include "detect/detect.hpp"
+#include "sim_bin_scene.hpp"
 #include "model/train.hpp"
 #include "sim/camera_presets.hpp"
 #include "sim/noise.hpp"
@@ -67,27 +68,11 @@ const BenchScene& Scene(const std::string& part, int scene_seed) {
   TrainConfig tc;
   tc.threads = 2;
   s->model = TrainFromMesh(sim::MakeBuiltinPart(part), tc, part);
-  sim::SimConfig sc;
-  sc.parts.push_back({sim::BuiltinSimPart(part), count});
-  sc.seed = std::uint64_t(scene_seed);
-  const sim::SimBin bin = sim::SimulateBin(sc);
-  const sim::CameraPreset cam = sim::FindCameraPreset("kinect-640x480");
-  std::mt19937_64 rng{std::uint64_t(scene_seed)};
-  const Pose3d T_camera_world = sim::TopDownCameraPose(cam.mounting_distance_mm, 0.0, rng);
-  sim::SceneImageConfig ic;
-  ic.threads = 2;
-  const sim::SceneImage img = sim::RenderSceneImage(bin, T_camera_world, cam.K, ic);
-  s->scene.depth = sim::ApplySensorNoise(img.depth, img.normals, cam.K, cam.noise, rng);
-  s->scene.K = cam.K;
-  const Vec3d inner = bin.bin.inner_size_mm;
-  Pose3d T_world_box = Pose3d::Identity();
-  T_world_box.translation() = Vec3d(0, 0, 3.0 + 0.5 * (inner.z() - 3.0));
-  s->roi.T_camera_box = T_camera_world * T_world_box;
-  s->roi.box_size = Vec3d(inner.x() - 2, inner.y() - 2, inner.z() - 3.0);
-  for (std::size_t i = 0; i < bin.instances.size(); ++i) {
-    s->gt.push_back(T_camera_world * bin.instances[i].T_world_object);
-    s->visib.push_back(img.gt[i].visib_fract);
-  }
+  bench::SimBinScene b = bench::MakeSimBinScene(part, count, std::uint64_t(scene_seed));
+  s->scene = std::move(b.scene);
+  s->roi = b.roi;
+  s->gt = std::move(b.T_camera_gt);
+  s->visib = std::move(b.visib_fract);
   return *s;
 }
 

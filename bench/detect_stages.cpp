@@ -22,6 +22,7 @@
 #include <random>
 
 #include "detect/detect.hpp"
+#include "sim_bin_scene.hpp"
 #include "eval/pose_error.hpp"
 #include "model/train.hpp"
 #include "sim/camera_presets.hpp"
@@ -68,31 +69,13 @@ int main(int argc, char** argv) {
       pts.push_back(model.samples.positions[i]);
     const double thr = 0.1 * model.diameter;
     for (int seed = 1; seed <= seeds; ++seed) {
-      sim::SimConfig sc;
-      sc.parts.push_back({sim::BuiltinSimPart(part), count});
-      sc.seed = std::uint64_t(seed);
-      const sim::SimBin bin = sim::SimulateBin(sc);
-      const sim::CameraPreset cam = sim::FindCameraPreset("kinect-640x480");
-      std::mt19937_64 rng{std::uint64_t(seed)};
-      const Pose3d T_camera_world = sim::TopDownCameraPose(cam.mounting_distance_mm, 0.0, rng);
-      sim::SceneImageConfig ic;
-      ic.threads = 2;
-      const sim::SceneImage img = sim::RenderSceneImage(bin, T_camera_world, cam.K, ic);
-      DetectScene scene;
-      scene.depth = sim::ApplySensorNoise(img.depth, img.normals, cam.K, cam.noise, rng);
-      scene.K = cam.K;
-      DetectRoi roi;
-      const Vec3d inner = bin.bin.inner_size_mm;
-      Pose3d T_world_box = Pose3d::Identity();
-      T_world_box.translation() = Vec3d(0, 0, 3.0 + 0.5 * (inner.z() - 3.0));
-      roi.T_camera_box = T_camera_world * T_world_box;
-      roi.box_size = Vec3d(inner.x() - 2, inner.y() - 2, inner.z() - 3.0);
-      std::vector<Pose3d> gt;
+      const bench::SimBinScene bin = bench::MakeSimBinScene(part, count, std::uint64_t(seed));
+      const DetectScene& scene = bin.scene;
+      const DetectRoi& roi = bin.roi;
+      const std::vector<Pose3d>& gt = bin.T_camera_gt;
       std::vector<int> wanted;
-      for (std::size_t i = 0; i < bin.instances.size(); ++i) {
-        gt.push_back(T_camera_world * bin.instances[i].T_world_object);
-        if (img.gt[i].visib_fract >= 0.5) wanted.push_back(int(i));
-      }
+      for (std::size_t i = 0; i < gt.size(); ++i)
+        if (bin.visib_fract[i] >= 0.5) wanted.push_back(int(i));
       // The ground-truth instance nearest to a pose (ADI) and that ADI.
       auto nearest_gt = [&](const Pose3d& T, double& best) {
         int match = -1;
@@ -148,7 +131,7 @@ int main(int argc, char** argv) {
           n_final += std::max(vf.score, vr.score) >= config.min_score;
           if (std::getenv("BINPICK_BENCH_DEBUG"))
             std::printf("  gt %d visib %.2f rank %d votes %.0f | coarse %.2f (vis %.2f occ %.2f fs %.2f exp %d) adi %.1f | icp %.2f (vis %.2f occ %.2f fs %.2f) adi %.1f rms %.2f it %d\n",
-                        g, img.gt[std::size_t(g)].visib_fract, rank, clusters[std::size_t(rank)].votes, vr.score,
+                        g, bin.visib_fract[std::size_t(g)], rank, clusters[std::size_t(rank)].votes, vr.score,
                         vr.visible_fraction, vr.occluded_fraction, vr.free_space_violation, vr.expected,
                         Adi(pts, clusters[std::size_t(rank)].T_camera_object, T), vf.score, vf.visible_fraction,
                         vf.occluded_fraction, vf.free_space_violation, Adi(pts, icp.T_camera_object, T), icp.rms_mm,
@@ -168,7 +151,7 @@ int main(int argc, char** argv) {
           const VerifyResult vgfine = VerifyOrganized(*prep.organized, model, T, fine);
           std::printf("  fine: candidate %.2f gt pose %.2f; candidate adi %.1f\n", vfine.score, vgfine.score, Adi(pts, icp.T_camera_object, T));
           std::printf("  lost gt %d visib %.2f: candidate score %.2f (vis %.2f occ %.2f fs %.2f) claimed %zu\n", g,
-                      img.gt[std::size_t(g)].visib_fract, vf.score, vf.visible_fraction, vf.occluded_fraction,
+                      bin.visib_fract[std::size_t(g)], vf.score, vf.visible_fraction, vf.occluded_fraction,
                       vf.free_space_violation, vf.claimed.size());
           for (std::size_t k = 0; k < full.instances.size(); ++k) {
             const Detection& d = full.instances[k];
@@ -207,7 +190,7 @@ int main(int argc, char** argv) {
           const int match = nearest_gt(d.T_camera_object, best);
           std::printf("  FP score %.2f vis %.2f occ %.2f fs %.2f inl %d icp %.2f votes %.0f | nearest gt %d (visib %.2f) adi %.1f", d.score,
                       d.visible_fraction, d.occluded_fraction, d.free_space_violation, d.inlier_count, d.icp_rms_mm,
-                      d.vote_score, match, match >= 0 ? img.gt[std::size_t(match)].visib_fract : -1.0, best);
+                      d.vote_score, match, match >= 0 ? bin.visib_fract[std::size_t(match)] : -1.0, best);
           if (match >= 0) {
             const Pose3d D = gt[std::size_t(match)].inverse() * d.T_camera_object;
             const Eigen::AngleAxisd aa(D.linear());

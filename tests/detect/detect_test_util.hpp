@@ -5,6 +5,7 @@
 
 #include "core/render.hpp"
 #include "detect/detect.hpp"
+#include "eval/pose_error.hpp"
 
 namespace binpick::test {
 
@@ -65,15 +66,7 @@ inline PoseError ComputePoseError(const PartModel& model, const Pose3d& T_est, c
 
 // ADI (average distance to the closest model point) in mm over the model samples.
 inline double Adi(const PartModel& model, const Pose3d& T_est, const Pose3d& T_gt) {
-  const auto& pts = model.samples.positions;
-  double sum = 0;
-  for (const Vec3f& p : pts) {
-    const Vec3d a = T_est * p.cast<double>();
-    double best = 1e30;
-    for (const Vec3f& q : pts) best = std::min(best, (a - T_gt * q.cast<double>()).squaredNorm());
-    sum += std::sqrt(best);
-  }
-  return pts.empty() ? 0 : sum / double(pts.size());
+  return eval::Adi(T_est, T_gt, model.samples.positions);
 }
 
 }  // namespace binpick::test

@@ -12,7 +12,6 @@
 
 #include "detect/detect.hpp"
 #include "detect_test_util.hpp"
-#include "eval/pose_error.hpp"
 #include "model/train.hpp"
 #include "sim/camera_presets.hpp"
 #include "sim/noise.hpp"
@@ -22,11 +21,9 @@
 namespace binpick {
 namespace {
 
+using test::Adi;
 using test::ComputePoseError;
 using test::PoseError;
-
-// ADI over the model samples (symmetry-aware by construction).
-double Adi(const PartModel& m, const Pose3d& A, const Pose3d& B) { return eval::Adi(A, B, m.samples.positions); }
 
 struct BinCase {
   sim::SimBin bin;

@@ -9,6 +9,7 @@
 #include <string>
 
 #include "detect/detect.hpp"
+#include "eval/pose_error.hpp"
 #include "model/train.hpp"
 #include "pick/pick.hpp"
 #include "pick/sweep.hpp"
@@ -64,15 +65,7 @@ inline const PartModel& TrainedModel(const std::string& part) {
 }
 
 inline double Adi(const PartModel& model, const Pose3d& T_est, const Pose3d& T_gt) {
-  const auto& pts = model.samples.positions;
-  double sum = 0;
-  for (const Vec3f& p : pts) {
-    const Vec3d a = T_est * p.cast<double>();
-    double best = 1e30;
-    for (const Vec3f& q : pts) best = std::min(best, (a - T_gt * q.cast<double>()).squaredNorm());
-    sum += std::sqrt(best);
-  }
-  return pts.empty() ? 0 : sum / double(pts.size());
+  return eval::Adi(T_est, T_gt, model.samples.positions);
 }
 
 // The GT instance a pose matches best (ADI), and that ADI.
