@@ -8,6 +8,7 @@
 #include "io/bop.hpp"
 #include "io/image_io.hpp"
 #include "io/mesh_io.hpp"
+#include "sim/parts.hpp"
 
 namespace binpick::sim {
 namespace fs = std::filesystem;
@@ -36,6 +37,24 @@ void PrepareRoot(const std::string& root, const std::string& split, bool overwri
   if (ec) throw InputError(root, "cannot create the output folder: " + ec.message());
 }
 
+// A type counts as built-in when its name is a built-in name and its mesh is
+// that part's mesh (the builders are deterministic): a user mesh that happens
+// to carry a built-in name gets no symmetries rather than wrong ones.
+bool IsBuiltinType(const SimPartType& t) {
+  if (!IsBuiltinPart(t.name)) return false;
+  const TriangleMesh m = MakeBuiltinPart(t.name);
+  return m.vertices == t.mesh.vertices && m.faces == t.mesh.faces;
+}
+
+// The analytic symmetries of a built-in part (BuiltinSymmetries); none for a
+// mesh from a file: they are not measured here (training detects its own).
+void FillSymmetries(const SimPartType& t, io::BopModelInfo& m) {
+  if (!IsBuiltinType(t)) return;
+  const PartSymmetries sym = BuiltinSymmetries(t.name);
+  m.symmetries_discrete = sym.discrete;
+  for (const SymmetryAxis& a : sym.continuous) m.symmetries_continuous.push_back({a.axis, a.offset});
+}
+
 void WriteModels(const std::string& root, const std::vector<SimPartType>& types) {
   std::map<int, io::BopModelInfo> info;
   for (std::size_t i = 0; i < types.size(); ++i) {
@@ -47,6 +66,7 @@ void WriteModels(const std::string& root, const std::vector<SimPartType>& types)
     m.min_x = s.min_corner.x(), m.min_y = s.min_corner.y(), m.min_z = s.min_corner.z();
     const Vec3f e = s.max_corner - s.min_corner;
     m.size_x = e.x(), m.size_y = e.y(), m.size_z = e.z();
+    FillSymmetries(types[i], m);
     info[obj_id] = m;
   }
   io::WriteModelsInfo((fs::path(root) / "models" / "models_info.json").string(), info);

@@ -4,8 +4,9 @@
 //   ROOT/models/models_info.json, ROOT/models/obj_%06d.ply (obj_id = part type + 1)
 //   ROOT/test/%06d/{scene_camera.json, scene_gt.json, scene_gt_info.json,
 //                   depth/%06d.png, gray/%06d.png, mask/%06d_%06d.png, mask_visib/...}
-// One image (im_id 0) per scene. Symmetries in models_info.json are written
-// as empty lists: they are not computed here (the training component does).
+// One image (im_id 0) per scene. Built-in parts get their analytic
+// symmetries in models_info.json (BuiltinSymmetries, sim/parts.hpp); meshes
+// from files get empty lists (they are not measured here).
 #include <string>
 #include <vector>
 

@@ -167,6 +167,49 @@ CollisionShapeSpec BuiltinCollisionShape(const std::string& name) {
   return s;
 }
 
+namespace {
+Pose3d HalfTurn(const Vec3d& axis) {
+  Pose3d T = Pose3d::Identity();
+  T.linear() = Eigen::AngleAxisd(M_PI, axis).toRotationMatrix();
+  return T;
+}
+}  // namespace
+
+// Derived from the frames above. Every axis passes through the object origin
+// and, like every proper symmetry, through the surface centroid.
+PartSymmetries BuiltinSymmetries(const std::string& name) {
+  PartSymmetries s;
+  if (name == "bracket") {
+    // None: the base plate (60 x 40) and the upright (40 x 30) differ, so a
+    // symmetry would keep the base plate in place, i.e. be a half turn about
+    // one of its own axes, and each of those moves the upright to the other
+    // end or below the base. The mirror y -> -y is not a rotation.
+  } else if (name == "tee") {
+    // Run along x centred on the origin, branch along +z: the half turn about z
+    // maps each onto itself. The run's axial symmetry is broken by the branch.
+    s.discrete = {HalfTurn(Vec3d::UnitZ())};
+  } else if (name == "ring") {
+    // Lathe about z, symmetric about the mid-plane z = 0: the axis, plus the
+    // flip (half turn about x) that swaps the faces; the flip composed with
+    // rotations about z gives the half turns about every radial axis.
+    s.continuous = {SymmetryAxis{Vec3d::UnitZ(), Vec3d::Zero()}};
+    s.discrete = {HalfTurn(Vec3d::UnitX())};
+  } else if (name == "card") {
+    // Centred box with three distinct edge lengths: the Klein four-group.
+    s.discrete = {HalfTurn(Vec3d::UnitX()), HalfTurn(Vec3d::UnitY()), HalfTurn(Vec3d::UnitZ())};
+  } else if (name == "rod") {
+    // None: the collar at z = 20..28 rules out a flip of the axis, and the
+    // 2 mm flat on +x rules out any turn about it. Both are what tell a
+    // pick which end is which, so declaring the lathe's axis would be wrong.
+  } else if (name == "disc") {
+    // Lathe about z; the hub is on the +z side only, so there is no flip.
+    s.continuous = {SymmetryAxis{Vec3d::UnitZ(), Vec3d::Zero()}};
+  } else {
+    MakeBuiltinPart(name);  // throws the standard unknown-part message
+  }
+  return s;
+}
+
 CollisionShapeSpec ConvexHullCollisionShape(const TriangleMesh& mesh) {
   ConvexPiece p;
   p.kind = ConvexPiece::Kind::kHull;
