@@ -56,6 +56,12 @@ int main(int argc, char** argv) {
   if (const char* e = std::getenv("BINPICK_BENCH_SCENE_REL")) config.scene_sampling_rel = std::atof(e);
   if (const char* e = std::getenv("BINPICK_BENCH_TOL")) config.verify_tolerance_rel = std::atof(e);
   if (const char* e = std::getenv("BINPICK_BENCH_HYPS")) config.max_hypotheses = std::atoi(e);
+  if (const char* e = std::getenv("BINPICK_BENCH_KEYCAP")) config.max_key_entries = std::atoi(e);
+  if (const char* e = std::getenv("BINPICK_BENCH_PEAKS")) config.peaks_per_reference = std::atoi(e);
+  if (const char* e = std::getenv("BINPICK_BENCH_COVERAGE")) config.full_coverage_fraction = std::atof(e);
+  // Totals over every part and seed: recall (found / gt), precision, voting CPU.
+  std::size_t total_gt = 0, total_found = 0, total_det = 0, total_false = 0;
+  double total_vote_cpu = 0, total_ms = 0;
   std::printf("%-8s %4s | %5s %5s %5s %5s %5s %5s | %5s %5s | %6s %6s %6s %6s %6s %7s | refs pairs(k) votes(M)\n", "part",
               "seed", "gt", "vote", "clus", "coars", "final", "nms", "det", "false", "prep", "vote", "clust", "verif",
               "icp", "total");
@@ -215,8 +221,14 @@ int main(int argc, char** argv) {
                   vs.lookups * 1e-6, vs.votes * 1e-6, cpu_vote, model.diameter, model.sampling_step, model.samples.size(),
                   model.ppf.entries.size() * 1e-6);
       (void)t_prep, (void)t_vote, (void)t_clust;
+      total_gt += wanted.size(), total_found += std::size_t(n_nms), total_det += full.instances.size();
+      total_false += std::size_t(false_pos), total_vote_cpu += cpu_vote, total_ms += t_total;
       std::fflush(stdout);
     }
   }
+  const double recall = total_gt ? double(total_found) / double(total_gt) : 0;
+  const double precision = total_det ? double(total_det - total_false) / double(total_det) : 1;
+  std::printf("TOTAL | gt %zu found %zu recall %.3f | det %zu false %zu precision %.3f | voting cpu %.0f ms, detect wall %.0f ms\n",
+              total_gt, total_found, recall, total_det, total_false, precision, total_vote_cpu, total_ms);
   return 0;
 }

@@ -101,6 +101,7 @@ nlohmann::json ResultJson(const DetectResult& r) {
                     {"score", d.score},
                     {"visible_fraction", d.visible_fraction},
                     {"free_space_violation", d.free_space_violation},
+                    {"occluded_fraction", d.occluded_fraction},
                     {"vote_score", d.vote_score},
                     {"icp_rms_mm", d.icp_rms_mm},
                     {"icp_improved", d.icp_improved},
@@ -311,6 +312,11 @@ const Registrar kDetect{
       app.add_option("--min-score", o->config.min_score, "Reject instances scoring below this")->capture_default_str();
       app.add_option("--max-instances", o->config.max_instances, "Report at most this many (0 = all)")->capture_default_str();
       app.add_option("--reference-stride", o->config.reference_stride, "Every k-th scene point votes")->capture_default_str();
+      app.add_option("--vote-spread", o->config.spread_fraction,
+                     "Also vote into the neighbouring feature bin when within this fraction of a bin of its edge "
+                     "(0..0.5; more robust to noisy normals, slower)")
+          ->check(CLI::Range(0.0, 0.5))
+          ->capture_default_str();
       app.add_option("--overlay", o->overlay, "Write a PNG with the found parts drawn over the image");
       app.add_option("--bop", o->bop, "BOP dataset root: detect in every target image");
       app.add_option("--targets", o->targets, "BOP targets file (default: DIR/test_targets_bop19.json when present)");

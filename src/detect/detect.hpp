@@ -61,8 +61,8 @@ struct DetectConfig {
 
   // --- Voting (Drost 2010 §3.3; Hinterstoisser 2016; Vidal 2018) ---
   // Every k-th scene sample is a reference point (Drost 2010 uses 5). On the
-  // simulated 30-part bins 10 loses no recall against 5 at half the voting
-  // time: a visible part still holds dozens of reference points.
+  // simulated 30-part bins (24 bins, 590 instances; BENCHMARKS.md) 10 finds
+  // as many instances as 5 with spreading on, at half the voting time.
   int reference_stride = 10;
   // Paired (second) points of the scene pairs come from a coarser voxel
   // subsample of the scene samples, of this size relative to the model's
@@ -76,6 +76,11 @@ struct DetectConfig {
   // Also vote with the neighbouring quantisation bin of each feature
   // dimension whose value lies within this fraction of a bin from the
   // boundary (only the nearer neighbour; Vidal 2018). 0 disables spreading.
+  // Each spread dimension doubles a pair's lookups: 0 casts ~1/3 of the votes
+  // of 0.25. On the simulated bins 0 with reference_stride 5 finds as many
+  // instances or more for ~0.6x the voting time and gives the same AR on the
+  // LM-O frame (BENCHMARKS.md, "fast profile"), but it misses more of the
+  // hardest part (bracket) in small bins, so the default keeps spreading.
   double spread_fraction = 0.25;
   // Suppress repeated votes of the same (feature key, scene alpha bin) for one
   // reference point (Hinterstoisser 2016 §3.3).
@@ -122,6 +127,10 @@ struct DetectConfig {
   // counts only (1 - occlusion_credit) against the score: in a bin most parts
   // are partly covered, yet a pose hidden almost entirely behind other
   // surfaces explains too little to pass. 0 = occluded points count fully.
+  // A scene seen through the part cannot happen at the true pose (up to
+  // mixed pixels at its rim), so a violation costs three explained points: a
+  // pose with a sixth of its surface in free space cannot pass. The score is
+  // then scaled by the planar-match and coverage factors (below).
   double free_space_weight = 2.0;
   double occlusion_credit = 0.5;
   // Hypotheses with a score under this (after refinement) are rejected.
@@ -144,6 +153,13 @@ struct DetectConfig {
   // ... and at least this fraction of the model points facing the camera at
   // that pose must fall on measured pixels (organized path).
   double min_measured_fraction = 0.5;
+  // The score is scaled by min(1, measured / (full_coverage_fraction *
+  // facing)): a pose whose facing surface falls partly outside the image or
+  // on unmeasured pixels has less evidence than one seen whole and ranks
+  // below it (on the LM-O frame, blob-shaped parts fitted at the image border
+  // outranked the true pose). A value at or below min_measured_fraction
+  // disables it.
+  double full_coverage_fraction = 0.75;
   // Model points seen at more than this angle between their normal and the
   // viewing ray (silhouette rims) are not scored: their pixel may show the
   // background even at the true pose.

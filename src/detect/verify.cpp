@@ -177,7 +177,8 @@ VerifyResult VerifyOrganized(const OrganizedScene& scene, const PartModel& model
   const double credit = std::clamp(config.occlusion_credit, 0.0, 1.0);
   const double denominator = std::max(1.0, double(r.expected) - credit * double(occluded));
   r.score = std::clamp((weighted_explained - config.free_space_weight * double(violations)) / denominator, 0.0, 1.0) *
-            PlanarOnlyFactor(expected_normals, explained_normals);
+            PlanarOnlyFactor(expected_normals, explained_normals) *
+            std::min(1.0, double(r.expected) / (std::max(1e-3, config.full_coverage_fraction) * double(facing)));
   std::sort(r.claimed.begin(), r.claimed.end());
   r.claimed.erase(std::unique(r.claimed.begin(), r.claimed.end()), r.claimed.end());
   return r;

@@ -8,12 +8,13 @@
 // Cost is the pairs (~10^6 per 30-part bin: features, keys) plus the votes
 // (pair x key x entry; ~10^7-10^8), so the loops are kept lean: one grid pass
 // per reference gathers its pairs and the planar-neighbourhood count, an
-// occupancy bitmap (L1-sized) rejects empty keys before the offsets array is
-// touched, angles use polynomial acos/atan2 (errors < 1e-4 rad against 12 deg
-// bins), the table is re-expressed once per call in accumulator units (row
-// start, alpha in bins), the alpha bin wraps with two compares instead of a
-// modulo, and the accumulator lives in per-thread scratch with only its
-// touched cells reset and searched for peaks. Optionally the paired points
+// occupancy bitmap (L1-sized) rejects empty keys and numbers the occupied ones
+// densely so that their offsets and duplicate masks stay cache-resident,
+// angles use polynomial acos/atan2 (errors < 1e-4 rad against 12 deg bins),
+// the table is re-expressed once per call in accumulator units (row start,
+// alpha in bins), the alpha bin wraps with two compares instead of a modulo,
+// and the accumulator holds 16-bit saturating counts in per-thread scratch,
+// searched for peaks block by block and cleared with one fill. Optionally the paired points
 // come from a coarser voxel subsample (DetectConfig::pair_sampling_rel).
 #include <algorithm>
 #include <cmath>
@@ -76,10 +77,10 @@ UniformGrid BuildGrid(const std::vector<Vec3f>& pts, float cell) {
   return g;
 }
 
-// Quantised bins of one feature dimension: the bin and, when the value is
-// within `spread` of a boundary, the neighbour across it (Vidal 2018).
-inline int Bins(float value, float inv_step, int n, float spread, int out[2]) {
-  const float x = value * inv_step;
+// Quantised bins of one feature dimension, from the value in bin units: the
+// bin and, when the value is within `spread` of a boundary, the neighbour
+// across it (Vidal 2018).
+inline int Bins(float x, int n, float spread, int out[2]) {
   int b = int(x);
   if (b >= n) b = n - 1;
   if (b < 0) b = 0;
@@ -109,43 +110,121 @@ struct ScaledEntry {
 // acos on [-1, 1] (clamped), Abramowitz & Stegun 4.4.45: |error| <= 6.7e-5
 // rad, far below the 12 deg angle bins; about 4x cheaper than std::acos.
 inline float AcosFast(float c) {
-  c = std::clamp(c, -1.0f, 1.0f);
-  const float x = std::abs(c);
+  c = c > 1.0f ? 1.0f : c;
+  c = c < -1.0f ? -1.0f : c;
+  const float x = std::fabs(c);
   const float r = std::sqrt(1.0f - x) * (1.5707288f + x * (-0.2121144f + x * (0.0742610f + x * -0.0187293f)));
   return c >= 0 ? r : float(M_PI) - r;
 }
 
 // atan2(y, x) with |error| <= 1e-5 rad (minimax polynomial for atan on
-// [0, 1] plus octant folding); atan2(0, 0) = 0.
+// [0, 1] plus octant folding); atan2(0, 0) = 0. Both functions are written
+// as selects, not branches, so that loops over them vectorise (the detect
+// target is built with -fno-trapping-math -fno-math-errno for that).
 inline float Atan2Fast(float y, float x) {
-  const float ax = std::abs(x), ay = std::abs(y);
-  const float mx = std::max(ax, ay), mn = std::min(ax, ay);
-  if (!(mx > 0)) return 0.0f;
-  const float a = mn / mx, s = a * a;
+  const float ax = std::fabs(x), ay = std::fabs(y);
+  const float mx = ax > ay ? ax : ay, mn = ax > ay ? ay : ax;
+  const float a = mn / (mx > 1e-30f ? mx : 1e-30f), s = a * a;
   float r = ((-0.0464964749f * s + 0.15931422f) * s - 0.327622764f) * s * a + a;
-  if (ay > ax) r = float(M_PI_2) - r;
-  if (x < 0) r = float(M_PI) - r;
+  r = ay > ax ? float(M_PI_2) - r : r;
+  r = x < 0 ? float(M_PI) - r : r;
   return y < 0 ? -r : r;
 }
 
-// A scene pair of the current reference point: second point and offset.
-struct Neighbour {
-  Vec3f d;       // s_i - s_r, camera frame
-  float dist2;
-  std::uint32_t index;
+// The scene pairs of the current reference point, structure of arrays so
+// that the feature loop vectorises: offset d = s_i - s_r (camera frame), its
+// squared length, the second point's normal; then the features in bin units
+// (distance, the three angles) and the plane angle alpha (radians).
+struct PairBuffer {
+  std::vector<float> dx, dy, dz, d2, nx, ny, nz;
+  std::vector<float> qd, q1, q2, q3, alpha;
+  void Reserve(std::size_t n) {
+    if (dx.size() >= n) return;
+    for (std::vector<float>* v : {&dx, &dy, &dz, &d2, &nx, &ny, &nz, &qd, &q1, &q2, &q3, &alpha}) v->resize(n);
+  }
 };
+
+// Point pair features of n pairs with one reference point (position implied
+// by the offsets, normal nr, alignment rows rs_y and rs_z: Drost 2010 §3.1,
+// 3.3), straight-line code over plain arrays so that the compiler vectorises it.
+// Not inlined: the vectoriser handles it as a function of its own.
+__attribute__((noinline)) void PairFeatures(std::size_t n, PairBuffer& b, const Vec3f& nr, const Vec3f& rs_y, const Vec3f& rs_z,
+                  float inv_dstep, float inv_astep) {
+  const float* __restrict dx = b.dx.data();
+  const float* __restrict dy = b.dy.data();
+  const float* __restrict dz = b.dz.data();
+  const float* __restrict d2 = b.d2.data();
+  const float* __restrict nx = b.nx.data();
+  const float* __restrict ny = b.ny.data();
+  const float* __restrict nz = b.nz.data();
+  float* __restrict qd = b.qd.data();
+  float* __restrict q1 = b.q1.data();
+  float* __restrict q2 = b.q2.data();
+  float* __restrict q3 = b.q3.data();
+  float* __restrict alpha = b.alpha.data();
+  const float rx = nr.x(), ry = nr.y(), rz = nr.z();
+  const float yx = rs_y.x(), yy = rs_y.y(), yz = rs_y.z(), zx = rs_z.x(), zy = rs_z.y(), zz = rs_z.z();
+  // The arrays are distinct vectors (GCC ignores __restrict on locals).
+#if defined(__GNUC__) && !defined(__clang__)
+#pragma GCC ivdep
+#endif
+  for (std::size_t j = 0; j < n; ++j) {
+    const float inv_dist = 1.0f / std::sqrt(d2[j]);
+    qd[j] = d2[j] * inv_dist * inv_dstep;
+    q1[j] = AcosFast((rx * dx[j] + ry * dy[j] + rz * dz[j]) * inv_dist) * inv_astep;
+    q2[j] = AcosFast((nx[j] * dx[j] + ny[j] * dy[j] + nz[j] * dz[j]) * inv_dist) * inv_astep;
+    q3[j] = AcosFast(rx * nx[j] + ry * ny[j] + rz * nz[j]) * inv_astep;
+    alpha[j] = Atan2Fast(zx * dx[j] + zy * dy[j] + zz * dz[j], yx * dx[j] + yy * dy[j] + yz * dz[j]);
+  }
+}
 
 // Per-thread voting state (see the invariant in VotePairs).
 struct VoteScratch {
-  std::vector<std::uint32_t> acc;        // model_points x alpha_bins vote counts
-  std::vector<std::uint64_t> seen;       // per key: bitmask over scene alpha bins
+  std::vector<std::uint16_t> acc;        // model_points x alpha_bins vote counts (saturating)
+  std::vector<std::uint16_t> block_max;  // per kAccBlock cells of acc: the largest count
+  std::vector<std::uint64_t> seen;       // per occupied key: bitmask over scene alpha bins
   std::vector<std::uint32_t> touched_keys;
-  std::vector<std::uint32_t> touched_cells;
   std::vector<Peak> peaks;
-  std::vector<Neighbour> neighbours;
+  PairBuffer pairs;
   bool clean = false;
 };
 
+// Cells of the accumulator searched per block for the peak threshold.
+constexpr std::size_t kAccBlock = 64;
+
+// The non-empty keys of the table, numbered densely (rank in the occupancy
+// bitmap): a probed key is rejected with one L1-resident bitmap word, and the
+// per-key arrays (offsets, duplicate-vote masks) hold only the occupied keys,
+// ~10x smaller than the key space and so cache-resident.
+struct OccupiedKeys {
+  std::vector<std::uint64_t> bits;    // bit k: key k has entries
+  std::vector<std::uint32_t> rank;    // per 64-bit word: occupied keys before it
+  std::vector<std::uint32_t> offsets; // per occupied key (dense), + 1: range in the entries
+  // Dense slot of `key`, or UINT32_MAX when the key is empty.
+  std::uint32_t Slot(std::uint32_t key) const {
+    const std::uint64_t word = bits[key >> 6], bit = std::uint64_t(1) << (key & 63);
+    if (!(word & bit)) return UINT32_MAX;
+    return rank[key >> 6] + std::uint32_t(__builtin_popcountll(word & (bit - 1)));
+  }
+};
+
+OccupiedKeys IndexOccupiedKeys(const PpfTable& table, std::size_t n_keys) {
+  OccupiedKeys o;
+  o.bits.assign((n_keys + 63) / 64, 0);
+  o.rank.assign(o.bits.size(), 0);
+  o.offsets.reserve(n_keys / 8 + 1);
+  for (std::size_t k = 0; k < n_keys; ++k) {
+    if ((k & 63) == 0) o.rank[k >> 6] = std::uint32_t(o.offsets.size());
+    if (table.offsets[k + 1] != table.offsets[k]) {
+      o.bits[k >> 6] |= std::uint64_t(1) << (k & 63);
+      o.offsets.push_back(table.offsets[k]);
+    }
+  }
+  // Each occupied key's range ends where the next occupied key's starts:
+  // the empty keys between them hold no entries.
+  o.offsets.push_back(table.offsets[n_keys]);
+  return o;
+}
 
 }  // namespace
 
@@ -222,40 +301,35 @@ std::vector<PoseHypothesis> VotePairs(const ScenePoints& scene, const PartModel&
     scaled[t] = {en.model_point * std::uint32_t(n_alpha), en.alpha_model * alpha_scale};
   }
 
-  // One bit per key: non-empty. The offsets array is too large for the L1/L2
-  // caches and most probed keys are empty; the bitmap (KeyCount / 8 bytes) is not.
-  std::vector<std::uint64_t> occupied((n_keys + 63) / 64, 0);
-  for (std::size_t k = 0; k < n_keys; ++k)
-    if (table.offsets[k + 1] != table.offsets[k]) occupied[k >> 6] |= std::uint64_t(1) << (k & 63);
-  const std::uint64_t* const occ = occupied.data();
+  // The occupied keys, numbered densely (see OccupiedKeys).
+  const OccupiedKeys keys = IndexOccupiedKeys(table, n_keys);
+  const std::size_t n_slots = keys.offsets.size() - 1;
+  // Stable copies for the inner loops (no reloads through captured references).
+  const std::uint32_t n_alpha_u = std::uint32_t(n_alpha);
+  const int n_dist = q.distance_bins, n_ang = q.angle_bins;
 
   ParallelForChunks(refs.size(), chunk, config.threads, [&](std::size_t c, std::size_t b, std::size_t e) {
     // Scratch reused across chunks and calls on this thread. Invariant between
-    // reference points: acc and seen are all zero (only touched cells/keys are
-    // reset). `clean` guards against a previous call that ended mid-reference.
+    // reference points: acc and seen are all zero (seen: only touched slots
+    // are reset). `clean` guards against a previous call that ended mid-reference.
     thread_local VoteScratch sc;
     if (!sc.clean) {
       sc.acc.clear();
       sc.seen.clear();
     }
     if (sc.acc.size() != n_cells) sc.acc.assign(n_cells, 0u);
-    if (config.suppress_duplicate_votes && sc.seen.size() != n_keys) sc.seen.assign(n_keys, 0u);
+    sc.block_max.resize((n_cells + kAccBlock - 1) / kAccBlock);
+    if (config.suppress_duplicate_votes && sc.seen.size() != n_slots) sc.seen.assign(n_slots, 0u);
     sc.touched_keys.clear();
     sc.clean = false;
-    std::uint32_t* const acc = sc.acc.data();
+    std::uint16_t* const acc = sc.acc.data();
     std::uint64_t* const seen = config.suppress_duplicate_votes ? sc.seen.data() : nullptr;
     std::vector<std::uint32_t>& touched = sc.touched_keys;
-    // Touched cells are written through a raw pointer and a local count: no
-    // thread-local or vector bookkeeping in the innermost loop.
-    // One spare slot: the branch-free append writes before it counts.
-    if (sc.touched_cells.size() != n_cells + 1) sc.touched_cells.assign(n_cells + 1, 0u);
-    std::uint32_t* const touched_cells = sc.touched_cells.data();
-    std::size_t n_touched = 0;
     std::vector<Peak>& peaks = sc.peaks;
     const ScaledEntry* const entries = scaled.data();
-    const std::uint32_t* const offsets = table.offsets.data();
+    const std::uint32_t* const key_offsets = keys.offsets.data();
     std::vector<PoseHypothesis>& hyps = per_chunk[c];
-    VoteStats& st = chunk_stats[c];
+    std::uint64_t n_refs = 0, n_pairs = 0, n_lookups = 0, n_votes = 0;
     for (std::size_t ri = b; ri < e; ++ri) {
       const std::uint32_t r = refs[ri];
       const Vec3f& pr = scene.positions[r];
@@ -269,8 +343,16 @@ std::vector<PoseHypothesis> VotePairs(const ScenePoints& scene, const PartModel&
       // grid) and count those lying in the reference's tangent plane with a
       // parallel normal: a reference point whose whole neighbourhood is one
       // flat patch (a bin floor, a wall) cannot localise anything.
-      std::vector<Neighbour>& nb = sc.neighbours;
-      nb.clear();
+      PairBuffer& pb = sc.pairs;
+      std::size_t candidates = 0;
+      for (int z = std::max(0, cz - 1); z <= std::min(grid.nz - 1, cz + 1); ++z)
+        for (int y = std::max(0, cy - 1); y <= std::min(grid.ny - 1, cy + 1); ++y) {
+          const std::size_t row = (std::size_t(z) * grid.ny + y) * grid.nx;
+          candidates += grid.offsets[row + std::size_t(std::min(grid.nx - 1, cx + 1)) + 1] -
+                        grid.offsets[row + std::size_t(std::max(0, cx - 1))];
+        }
+      pb.Reserve(candidates);
+      std::size_t n_nb = 0;
       std::uint32_t planar = 0;
       for (int z = std::max(0, cz - 1); z <= std::min(grid.nz - 1, cz + 1); ++z)
         for (int y = std::max(0, cy - 1); y <= std::min(grid.ny - 1, cy + 1); ++y) {
@@ -282,99 +364,105 @@ std::vector<PoseHypothesis> VotePairs(const ScenePoints& scene, const PartModel&
             const Vec3f d = pair_pos[i] - pr;
             const float dist2 = d.squaredNorm();
             if (dist2 > max_dist2 || dist2 <= 0) continue;  // also skips the reference itself
-            nb.push_back({d, dist2, i});
+            const Vec3f& ni = pair_nrm[i];
+            pb.dx[n_nb] = d.x(), pb.dy[n_nb] = d.y(), pb.dz[n_nb] = d.z(), pb.d2[n_nb] = dist2;
+            pb.nx[n_nb] = ni.x(), pb.ny[n_nb] = ni.y(), pb.nz[n_nb] = ni.z();
+            ++n_nb;
             const float off_plane = nr.dot(d);
-            planar += nr.dot(pair_nrm[i]) > cos_planar && off_plane * off_plane < sin_planar2 * dist2;
+            planar += nr.dot(ni) > cos_planar && off_plane * off_plane < sin_planar2 * dist2;
           }
         }
-      if (nb.empty() || (planar_skip < 1.0f && float(planar) >= planar_skip * float(nb.size()))) continue;
+      if (n_nb == 0 || (planar_skip < 1.0f && float(planar) >= planar_skip * float(n_nb))) continue;
       std::uint32_t pair_count = 0;
-      ++st.references;
-      const Vec3f rs_y = Rs.row(1).transpose(), rs_z = Rs.row(2).transpose();
-      for (const Neighbour& pair : nb) {
-            const Vec3f& d = pair.d;
-            const std::uint32_t i = pair.index;
-            ++pair_count;
-            const Vec3f& ni = pair_nrm[i];
-            const float inv_dist = 1.0f / std::sqrt(pair.dist2);
-            const float dist = pair.dist2 * inv_dist;
-            const float f1 = AcosFast(nr.dot(d) * inv_dist);
-            const float f2 = AcosFast(ni.dot(d) * inv_dist);
-            const float f3 = AcosFast(nr.dot(ni));
-            // Rotation angle of the aligned second point about x (PlaneAngle).
-            const float alpha_scene = Atan2Fast(rs_z.dot(d), rs_y.dot(d));
-            int bd[2], b1[2], b2[2], b3[2];
-            const int nd = Bins(dist, inv_dstep, q.distance_bins, spread, bd);
-            const int n1 = Bins(f1, inv_astep, q.angle_bins, spread, b1);
-            const int n2 = Bins(f2, inv_astep, q.angle_bins, spread, b2);
-            const int n3 = Bins(f3, inv_astep, q.angle_bins, spread, b3);
-            int scene_alpha_bin = int((alpha_scene + float(M_PI)) * alpha_scale);
-            scene_alpha_bin = std::clamp(scene_alpha_bin, 0, n_alpha - 1);
-            const std::uint64_t bit = std::uint64_t(1) << scene_alpha_bin;
-            const float a_scene = alpha_scene * alpha_scale + alpha_offset;
-            for (int id = 0; id < nd; ++id)
-              for (int i1 = 0; i1 < n1; ++i1)
-                for (int i2 = 0; i2 < n2; ++i2)
-                  for (int i3 = 0; i3 < n3; ++i3) {
-                    const std::uint32_t key = q.Key(bd[id], b1[i1], b2[i2], b3[i3]);
-                    if (!((occ[key >> 6] >> (key & 63)) & 1)) continue;
-                    const std::uint32_t e0 = offsets[key], e1 = offsets[key + 1];
-                    if (seen) {
-                      std::uint64_t& s = seen[key];
-                      if (s & bit) continue;
-                      if (s == 0) touched.push_back(key);
-                      s |= bit;
-                    }
-                    // Keys with very many entries (flat patches) are sampled:
-                    // every s-th entry votes with weight s, the phase moving
-                    // with the pair so that all entries get their turn.
-                    const std::uint32_t n_entries = e1 - e0;
-                    const std::uint32_t s = n_entries > key_cap ? (n_entries + key_cap - 1) / key_cap : 1;
-                    ++st.lookups;
-                    st.votes += (n_entries + s - 1) / s;
-                    for (std::uint32_t t = e0 + (s > 1 ? pair_count % s : 0); t < e1; t += s) {
-                      const ScaledEntry& en = entries[t];
-                      // Rotation about x from the model's aligned frame to the scene's.
-                      int ab = int(a_scene - en.alpha_scaled);
-                      if (ab >= n_alpha) ab -= n_alpha;
-                      if (ab >= n_alpha) ab -= n_alpha;
-                      const std::size_t cell = std::size_t(en.cell_base) + std::size_t(ab);
-                      const std::uint32_t before = acc[cell];
-                      // Branch-free: most cells get touched, at random.
-                      touched_cells[n_touched] = std::uint32_t(cell);
-                      n_touched += before == 0 ? 1 : 0;
-                      acc[cell] = before + s;
-                    }
-                  }
+      ++n_refs;
+      PairFeatures(n_nb, pb, nr, Rs.row(1).transpose(), Rs.row(2).transpose(), inv_dstep, inv_astep);
+      for (std::size_t j = 0; j < n_nb; ++j) {
+        ++pair_count;
+        const float alpha_scene = pb.alpha[j];
+        int bd[2], b1[2], b2[2], b3[2];
+        const int nd = Bins(pb.qd[j], n_dist, spread, bd);
+        const int n1 = Bins(pb.q1[j], n_ang, spread, b1);
+        const int n2 = Bins(pb.q2[j], n_ang, spread, b2);
+        const int n3 = Bins(pb.q3[j], n_ang, spread, b3);
+        int scene_alpha_bin = int((alpha_scene + float(M_PI)) * alpha_scale);
+        scene_alpha_bin = std::clamp(scene_alpha_bin, 0, n_alpha - 1);
+        const std::uint64_t bit = std::uint64_t(1) << scene_alpha_bin;
+        const float a_scene = alpha_scene * alpha_scale + alpha_offset;
+        for (int id = 0; id < nd; ++id)
+          for (int i1 = 0; i1 < n1; ++i1)
+            for (int i2 = 0; i2 < n2; ++i2)
+              for (int i3 = 0; i3 < n3; ++i3) {
+                // Bins() keeps every index in range: the key is valid.
+                const std::uint32_t key =
+                    ((std::uint32_t(bd[id]) * std::uint32_t(n_ang) + std::uint32_t(b1[i1])) * std::uint32_t(n_ang) +
+                     std::uint32_t(b2[i2])) * std::uint32_t(n_ang) + std::uint32_t(b3[i3]);
+                const std::uint32_t slot = keys.Slot(key);
+                if (slot == UINT32_MAX) continue;
+                if (seen) {
+                  std::uint64_t& m = seen[slot];
+                  if (m & bit) continue;
+                  if (m == 0) touched.push_back(slot);
+                  m |= bit;
+                }
+                const std::uint32_t e0 = key_offsets[slot], e1 = key_offsets[slot + 1];
+                // Keys with very many entries (flat patches) are sampled:
+                // every s-th entry votes with weight s, the phase moving
+                // with the pair so that all entries get their turn.
+                const std::uint32_t n_entries = e1 - e0;
+                const std::uint32_t s = n_entries > key_cap ? (n_entries + key_cap - 1) / key_cap : 1;
+                ++n_lookups;
+                n_votes += (n_entries + s - 1) / s;
+                for (std::uint32_t t = e0 + (s > 1 ? pair_count % s : 0); t < e1; t += s) {
+                  const ScaledEntry& en = entries[t];
+                  // Rotation about x from the model's aligned frame to the scene's.
+                  std::uint32_t ab = std::uint32_t(int(a_scene - en.alpha_scaled));
+                  if (ab >= n_alpha_u) ab -= n_alpha_u;
+                  if (ab >= n_alpha_u) ab -= n_alpha_u;
+                  std::uint16_t& cell = acc[en.cell_base + ab];
+                  const std::uint32_t v = std::uint32_t(cell) + s;
+                  cell = std::uint16_t(v > 0xFFFFu ? 0xFFFFu : v);  // saturating
+                }
+              }
       }
-      st.pairs += pair_count;
+      n_pairs += pair_count;
       if (seen)
-        for (std::uint32_t key : touched) seen[key] = 0;
+        for (std::uint32_t slot : touched) seen[slot] = 0;
       touched.clear();
 
       // Peaks: local maxima along alpha with at least peak_ratio of the best.
-      // Only touched cells can hold votes; the final order (votes, then cell)
-      // is a total order, so the visiting order does not matter.
-      std::uint32_t best = 0;
-      const std::uint32_t* const touched_end = touched_cells + n_touched;
-      for (const std::uint32_t* it = touched_cells; it != touched_end; ++it) best = std::max(best, acc[*it]);
+      // The whole accumulator is searched (a reference casts more votes than
+      // it has cells), in blocks whose maxima skip the quiet ones; the order
+      // (votes, then cell) is total, so the search order does not matter.
+      std::uint16_t* const block_max = sc.block_max.data();
+      const std::size_t n_blocks = sc.block_max.size();
+      std::uint16_t best = 0;
+      for (std::size_t k = 0; k < n_blocks; ++k) {
+        const std::size_t c0 = k * kAccBlock, c1 = std::min(n_cells, c0 + kAccBlock);
+        std::uint16_t m = 0;
+        for (std::size_t i = c0; i < c1; ++i) m = std::max(m, acc[i]);
+        block_max[k] = m;
+        best = std::max(best, m);
+      }
       peaks.clear();
       if (best >= 3) {
-        const std::uint32_t thr = std::max<std::uint32_t>(3, std::uint32_t(std::ceil(peak_ratio * float(best))));
-        for (const std::uint32_t* it = touched_cells; it != touched_end; ++it) {
-          const std::uint32_t cell = *it;
-          const std::uint32_t v = acc[cell];
-          if (v < thr) continue;
-          const std::uint32_t m = cell / std::uint32_t(n_alpha);
-          const int a = int(cell - m * std::uint32_t(n_alpha));
-          const std::uint32_t* row = acc + std::size_t(m) * n_alpha;
-          const std::uint32_t left = row[(a + n_alpha - 1) % n_alpha], right = row[(a + 1) % n_alpha];
-          if (v < left || v <= right) continue;
-          peaks.push_back({cell, v});
+        const std::uint16_t thr =
+            std::uint16_t(std::max<std::uint32_t>(3, std::uint32_t(std::ceil(peak_ratio * float(best)))));
+        for (std::size_t k = 0; k < n_blocks; ++k) {
+          if (block_max[k] < thr) continue;
+          const std::size_t c0 = k * kAccBlock, c1 = std::min(n_cells, c0 + kAccBlock);
+          for (std::size_t cell = c0; cell < c1; ++cell) {
+            const std::uint16_t v = acc[cell];
+            if (v < thr) continue;
+            const std::size_t m = cell / n_alpha_u;
+            const std::size_t a = cell - m * n_alpha_u;
+            const std::uint16_t* row = acc + m * n_alpha_u;
+            const std::uint16_t left = row[(a + n_alpha_u - 1) % n_alpha_u], right = row[(a + 1) % n_alpha_u];
+            if (v < left || v <= right) continue;
+            peaks.push_back({std::uint32_t(cell), v});
+          }
         }
       }
-      for (const std::uint32_t* it = touched_cells; it != touched_end; ++it) acc[*it] = 0;
-      n_touched = 0;
+      std::fill(acc, acc + n_cells, std::uint16_t(0));
       if (peaks.empty()) continue;
       const std::size_t keep = std::min<std::size_t>(peaks.size(), std::size_t(peaks_wanted));
       std::partial_sort(peaks.begin(), peaks.begin() + keep, peaks.end(), [](const Peak& x, const Peak& y) {
@@ -393,6 +481,7 @@ std::vector<PoseHypothesis> VotePairs(const ScenePoints& scene, const PartModel&
         hyps.push_back(h);
       }
     }
+    chunk_stats[c] = {n_refs, n_pairs, n_lookups, n_votes};
     sc.clean = true;
   });
   if (stats) {
