@@ -31,6 +31,7 @@ int main(int argc, char** argv) {
     int picked = 0, correct = 0, no_pick_bins = 0;
     std::size_t detections_without_pick = 0;
     std::map<std::string, int> reasons;  // rejection codes in the bins without a pick
+    std::map<std::string, int> wrong;    // failed criteria of the wrong top-1 picks
     std::vector<double> full_ms, layered_ms;
     for (int b = 0; b < bins; ++b) {
       const SimCase c = MakeSimCase(part, count, std::uint64_t(1000 + b));
@@ -55,11 +56,20 @@ int main(int argc, char** argv) {
       const Pick& top = r.picks[0];
       double adi = 0;
       const int gt = MatchGt(c, model, top.T_camera_object, &adi);
-      if (gt < 0) continue;
+      if (gt < 0) {
+        ++wrong["no GT part at the pose"];
+        continue;
+      }
       const double opening = top.grasp.kind == GripperType::kParallel ? JawOpening(cfg.gripper, top.grasp.width_mm) : 0;
       const GtGraspCheck g = CheckGraspAgainstGt(c, gt, top.T_camera_grasp, cfg, opening);
-      correct += adi <= 0.1 * model.diameter && c.image.gt[gt].visib_fract >= 0.95 && g.points_in_sweep == 0 &&
-                 g.points_above_cup == 0 && g.bin == detail::BinContact::kNone;
+      const bool pose_ok = adi <= 0.1 * model.diameter, free = c.image.gt[gt].visib_fract >= 0.95,
+                 clear = g.points_in_sweep == 0 && g.points_above_cup == 0, no_bin = g.bin == detail::BinContact::kNone;
+      correct += pose_ok && free && clear && no_bin;
+      // Why a top-1 pick is wrong (every failed criterion counts).
+      if (!pose_ok) ++wrong["wrong pose"];
+      if (!free) ++wrong["GT visib < 0.95"];
+      if (!clear) ++wrong["GT part in the gripper"];
+      if (!no_bin) ++wrong["bin contact"];
     }
     auto median = [](std::vector<double> v) {
       std::sort(v.begin(), v.end());
@@ -73,6 +83,11 @@ int main(int argc, char** argv) {
       for (const auto& [code, n] : reasons) why += (why.empty() ? "" : ", ") + code + " " + std::to_string(n);
       std::fprintf(stderr, "%s: %d bins without a pick (%zu detections; rejected: %s)\n", part.c_str(), no_pick_bins,
                    detections_without_pick, why.empty() ? "none" : why.c_str());
+    }
+    if (!wrong.empty()) {
+      std::string why;
+      for (const auto& [what, n] : wrong) why += (why.empty() ? "" : ", ") + what + " " + std::to_string(n);
+      std::fprintf(stderr, "%s: wrong top-1 picks: %s\n", part.c_str(), why.c_str());
     }
     std::fflush(stdout);
   }
