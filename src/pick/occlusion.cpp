@@ -1,7 +1,9 @@
 // Occlusion from depth (the depth-image counterpart of 003's occlusion-free
 // detector and 004's occlusion CNN): the instance's rendered surface against
 // the observed depth. A pixel of the silhouette is occluded when the scene is
-// nearer than the model surface by more than the tolerance there.
+// nearer than the model surface by more than the tolerance there, or when it
+// is level with it but another detection lying in front explains it better
+// (a thin part on top of the target).
 #include <cmath>
 #include <cstdio>
 #include <limits>
@@ -20,6 +22,10 @@ OcclusionEstimate EstimateOcclusion(const PickScene& scene, const std::vector<In
   const float tol = float(config.occlusion_tolerance_mm + 2 * config.depth_noise_mm);
   const float own_tol = float(std::max(config.own_point_tolerance_mm, config.occlusion_tolerance_mm) + 2 * config.depth_noise_mm);
   const int e = std::max(0, config.occlusion_edge_erosion_px);
+  // A detected part counts as lying on the target only when its rendered
+  // surface is in front by more than the depth noise (and at least 1 mm):
+  // touching neighbours meet the target at the same depth along its rim.
+  const float in_front = float(std::max(1.0, 2 * config.depth_noise_mm));
   // Other renders whose crops overlap the target's.
   std::vector<int> others;
   for (std::size_t j = 0; j < renders.size(); ++j) {
@@ -45,7 +51,25 @@ OcclusionEstimate EstimateOcclusion(const PickScene& scene, const std::vector<In
       if (z > d + tol) {
         ++occ.behind_pixels;
       } else if (z >= d - tol) {
-        ++occ.visible_pixels;
+        // Level with the target's surface within the tolerance, yet a thin
+        // part lying on it (a 2-4 mm plate) looks the same: the pixel is that
+        // part's when another detection's surface lies in front of the
+        // target's there and explains the measurement better.
+        int who = -1;
+        float best = std::abs(z - d);
+        for (int j : others) {
+          const float dj = renders[j].At(u, v);
+          if (dj > 0 && dj < d - in_front && std::abs(dj - z) < best) {
+            best = std::abs(dj - z);
+            who = j;
+          }
+        }
+        if (who >= 0) {
+          ++occ.occluded_pixels;
+          ++by_occluder[who];
+        } else {
+          ++occ.visible_pixels;
+        }
       } else {
         ++occ.occluded_pixels;
         int who = -1;

@@ -74,6 +74,28 @@ TEST(PlanPicks, OccludedPartIsRejectedAndTheOccluderNamed) {
   EXPECT_EQ(rej->reason.rfind("occluded ", 0), 0u);
 }
 
+// A 2 mm plate B lying across half of plate A: B's top is only 2 mm above A's,
+// inside the depth tolerance, so the depth alone reads A as free; B's rendered
+// surface in front of A's explains those pixels (the stacked-disc failures of
+// the bin-clearing runs).
+TEST(PlanPicks, AThinPartLyingOnTheTargetOccludesIt) {
+  PartModel plate = BoxPart(Vec3f(60, 40, 2));
+  TestScene ts;
+  ts.models = {&plate};
+  const int a = ts.Add(0, Vec3d(0, 0, 1));
+  const int b = ts.Add(0, Vec3d(20, 0, 3), RotZ(90));
+  PickConfig cfg = ts.Config();
+  ASSERT_GT(cfg.occlusion_tolerance_mm + 2 * cfg.depth_noise_mm, 2.0);  // level within the tolerance
+  const PickResult r = PlanPicks(ts.Scene(), ts.models, ts.Detections(), cfg);
+  ASSERT_NE(FindPick(r, b), nullptr);
+  const Rejection* rej = FindRejection(r, a);
+  ASSERT_NE(rej, nullptr);
+  EXPECT_EQ(rej->code, RejectCode::kOccluded);
+  EXPECT_NE(rej->reason.find("by instance 1"), std::string::npos) << rej->reason;
+  // B covers A's x in [0, 30] of [-30, 30] (B is 40 wide along x once turned).
+  EXPECT_NEAR(rej->occluded_fraction, 0.5, 0.06);
+}
+
 TEST(PlanPicks, UndetectedOccluderIsReportedAsUnexplained) {
   Fixture f;
   const int a = f.ts.Add(0, Vec3d(0, 0, 10));
