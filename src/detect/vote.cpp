@@ -17,6 +17,7 @@
 // searched for peaks block by block and cleared with one fill. Optionally the paired points
 // come from a coarser voxel subsample (DetectConfig::pair_sampling_rel).
 #include <algorithm>
+#include <bit>
 #include <cmath>
 #include <cstdint>
 #include <cstring>
@@ -150,21 +151,21 @@ struct PairBuffer {
 // Not inlined: the vectoriser handles it as a function of its own.
 __attribute__((noinline)) void PairFeatures(std::size_t n, PairBuffer& b, const Vec3f& nr, const Vec3f& rs_y, const Vec3f& rs_z,
                   float inv_dstep, float inv_astep) {
-  const float* __restrict dx = b.dx.data();
-  const float* __restrict dy = b.dy.data();
-  const float* __restrict dz = b.dz.data();
-  const float* __restrict d2 = b.d2.data();
-  const float* __restrict nx = b.nx.data();
-  const float* __restrict ny = b.ny.data();
-  const float* __restrict nz = b.nz.data();
-  float* __restrict qd = b.qd.data();
-  float* __restrict q1 = b.q1.data();
-  float* __restrict q2 = b.q2.data();
-  float* __restrict q3 = b.q3.data();
-  float* __restrict alpha = b.alpha.data();
+  const float* dx = b.dx.data();
+  const float* dy = b.dy.data();
+  const float* dz = b.dz.data();
+  const float* d2 = b.d2.data();
+  const float* nx = b.nx.data();
+  const float* ny = b.ny.data();
+  const float* nz = b.nz.data();
+  float* qd = b.qd.data();
+  float* q1 = b.q1.data();
+  float* q2 = b.q2.data();
+  float* q3 = b.q3.data();
+  float* alpha = b.alpha.data();
   const float rx = nr.x(), ry = nr.y(), rz = nr.z();
   const float yx = rs_y.x(), yy = rs_y.y(), yz = rs_y.z(), zx = rs_z.x(), zy = rs_z.y(), zz = rs_z.z();
-  // The arrays are distinct vectors (GCC ignores __restrict on locals).
+  // The arrays are distinct vectors: no iteration reads what another writes.
 #if defined(__GNUC__) && !defined(__clang__)
 #pragma GCC ivdep
 #endif
@@ -204,7 +205,7 @@ struct OccupiedKeys {
   std::uint32_t Slot(std::uint32_t key) const {
     const std::uint64_t word = bits[key >> 6], bit = std::uint64_t(1) << (key & 63);
     if (!(word & bit)) return UINT32_MAX;
-    return rank[key >> 6] + std::uint32_t(__builtin_popcountll(word & (bit - 1)));
+    return rank[key >> 6] + std::uint32_t(std::popcount(word & (bit - 1)));
   }
 };
 
