@@ -4,8 +4,17 @@
 //   layer search (seed 000 Algorithm 1) against the whole-bin search.
 // Usage: bench_pick [bins_per_part=50] [parts_per_bin=12] [part ...]
 // Reproduce: cmake -DBINPICK_BUILD_BENCH=ON ... && build/bin/bench_pick 50 12
+// Debugging (environment): BINPICK_BENCH_VERBOSE=1 explains every wrong top-1
+// pick against the ground truth (BINPICK_BENCH_PIXELS=1: pixel by pixel);
+// BINPICK_BENCH_SEEDS=1003,1017 runs only those bins; BINPICK_BENCH_LAYERS=1
+// prints the layer search's bands; BINPICK_BENCH_BEHIND=1 the occlusion
+// estimate's "behind" fraction of each top pick. PickConfig overrides:
+// BINPICK_BENCH_MIN_POINTS (min_collision_points), BINPICK_BENCH_DEPTH_SIGMAS
+// (clearance_depth_sigmas), BINPICK_BENCH_FOOTPRINT (clearance_footprint_fraction),
+// BINPICK_BENCH_HOLE_WINDOW (clearance_hole_window_px).
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <map>
@@ -18,7 +27,131 @@
 using namespace binpick;
 using namespace binpick::test;
 
+namespace {
+
+// BINPICK_BENCH_VERBOSE=1: why a wrong top-1 pick is wrong, point by point
+// against the ground truth (which primitive meets which GT part, and whether
+// the camera could see that surface).
+void ExplainWrongPick(const SimCase& c, const PartModel& model, const PickResult& r, const PickConfig& cfg, int gt,
+                      double adi, int seed) {
+  const Pick& top = r.picks[0];
+  std::fprintf(stderr, "  seed %d: instance %d (GT %d, visib %.3f, ADI %.1f mm, layer %d, tilt %.0f deg, width %.0f mm%s)\n", seed,
+               top.instance, gt, c.image.gt[gt].visib_fract, adi, top.layer, top.grasp.tilt_rad * 180 / M_PI,
+               top.grasp.width_mm, top.tight_clearance ? ", tight" : "");
+  const double opening = top.grasp.kind == GripperType::kParallel ? JawOpening(cfg.gripper, top.grasp.width_mm) : 0;
+  const Pose3d T_grasp_camera = top.T_camera_grasp.inverse();
+  for (std::size_t i = 0; i < c.bin.instances.size(); ++i) {
+    if (int(i) == gt) continue;
+    const auto& inst = c.bin.instances[i];
+    const Pose3d T_camera_obj = c.T_camera_world * inst.T_world_object;
+    std::map<std::string, int> hits;  // primitive / seen-or-hidden -> count
+    int detected = -1;
+    for (std::size_t d = 0; d < r.detections.size(); ++d)
+      if ((r.detections[d].T_camera_object.translation() - T_camera_obj.translation()).norm() < 0.1 * model.diameter)
+        detected = int(d);
+    for (const Vec3d& p : SurfacePoints(c.bin.types[inst.type].mesh)) {
+      const Vec3d pc = T_camera_obj * p;
+      const Vec3d q = T_grasp_camera * pc;
+      for (const GripperPrimitive& gp : cfg.gripper.primitives) {
+        const auto sp = detail::PrepareSwept(gp, opening, 0, cfg.gripper.approach_distance_mm);
+        if (!detail::SweptHits(sp, q)) continue;
+        const int u = int(std::lround(c.K.fx * pc.x() / pc.z() + c.K.cx)), v = int(std::lround(c.K.fy * pc.y() / pc.z() + c.K.cy));
+        std::string how = "outside image";
+        if (u >= 0 && v >= 0 && u < c.K.width && v < c.K.height) {
+          const float z = c.image.depth.at(u, v), zn = c.depth.at(u, v);
+          const int who = c.image.instance.at(u, v);
+          if (z > 0 && pc.z() <= z + 2) how = zn > 0 ? "seen" : "in a hole";
+          else how = "hidden behind " + (who == gt ? std::string("the target") : who == -2 ? "the bin" : who < 0 ? "nothing" : "GT " + std::to_string(who));
+          if (zn > 0 && how == "seen") {
+            const Vec3d pn = c.K.Unproject(u, v, zn).cast<double>();
+            how += detail::IsBinPoint(pn, c.bin_model.T_camera_bin.inverse(), c.bin_model, cfg.bin_point_margin_mm) ? " (bin point)" : "";
+            bool in_sweep = false;
+            for (const GripperPrimitive& gq : cfg.gripper.primitives)
+              in_sweep |= detail::SweptHits(detail::PrepareSwept(gq, opening, cfg.sweep_margin_mm, cfg.gripper.approach_distance_mm), T_grasp_camera * pn);
+            how += in_sweep ? " (measured in sweep)" : " (measured outside)";
+          }
+        }
+        ++hits[gp.name + " " + how];
+        if (std::getenv("BINPICK_BENCH_PIXELS")) {
+          const Vec3d qp = sp.T_primitive_grasp * q;
+          std::fprintf(stderr, "      px (%d,%d) GT z %.1f clean z %.1f noisy z %.1f who %d; in %s at (%.1f %.1f %.1f) half (%.1f %.1f %.1f)\n", u, v, pc.z(),
+                       (u >= 0 && v >= 0 && u < c.K.width && v < c.K.height) ? c.image.depth.at(u, v) : -1.f,
+                       (u >= 0 && v >= 0 && u < c.K.width && v < c.K.height) ? c.depth.at(u, v) : -1.f,
+                       (u >= 0 && v >= 0 && u < c.K.width && v < c.K.height) ? c.image.instance.at(u, v) : -9, gp.name.c_str(),
+                       qp.x(), qp.y(), qp.z(), sp.half.x(), sp.half.y(), sp.half.z());
+        }
+        break;
+      }
+    }
+    if (hits.empty()) continue;
+    std::string s;
+    for (const auto& [k, n] : hits) s += (s.empty() ? "" : ", ") + k + " " + std::to_string(n);
+    std::fprintf(stderr, "    GT %zu (visib %.2f, %s): %s\n", i, c.image.gt[i].visib_fract,
+                 detected >= 0 ? ("detected as " + std::to_string(detected)).c_str() : "not detected", s.c_str());
+  }
+  {
+    const PickScene ps = MakePickScene(c.Scene());
+    std::vector<InstanceRender> renders;
+    for (const Detection& d : r.detections) renders.push_back(RenderDetection(model, d.T_camera_object, c.K));
+    const Image<std::int32_t> owner = AssignPixels(ps, renders, cfg);
+    const CheckOutcome jaw = top.grasp.kind == GripperType::kParallel
+                                 ? CheckJawClearance(ps, top.grasp, owner, top.instance, r.bin, cfg)
+                                 : CheckOutcome{};
+    const CheckOutcome col = CheckCollisions(ps, owner, top.instance, top.T_camera_grasp, opening, r.bin, cfg);
+    std::fprintf(stderr, "    replan: jaw %d (%s, %.0f), collisions %d (%s, %.0f)\n", jaw.ok, jaw.reason.c_str(), jaw.value,
+                 col.ok, col.reason.c_str(), col.value);
+    if (c.image.gt[gt].visib_fract < 0.95) {
+      const OcclusionEstimate occ = EstimateOcclusion(ps, renders, top.instance, cfg);
+      std::fprintf(stderr, "    occlusion estimate: silhouette %d visible %d occluded %d behind %d missing %d unexplained %d (%s)\n",
+                   occ.silhouette_pixels, occ.visible_pixels, occ.occluded_pixels, occ.behind_pixels, occ.missing_pixels,
+                   occ.unexplained_pixels, DescribeOcclusion(occ).c_str());
+      // GT: who covers the target's silhouette, and what the sensor saw there.
+      std::map<int, int> cover, cover_rendered, cover_missing;
+      const InstanceRender& rt = renders[top.instance];
+      const InstanceRender rgt = RenderDetection(model, c.T_camera_world * c.bin.instances[gt].T_world_object, c.K);
+      for (std::size_t k = 0; k < c.image.gt[gt].mask.data.size(); ++k) {
+        if (!c.image.gt[gt].mask.data[k] || c.image.gt[gt].mask_visib.data[k]) continue;
+        const int who = c.image.instance.data[k];
+        ++cover[who];
+        const int u = int(k % std::size_t(c.K.width)), v = int(k / std::size_t(c.K.width));
+        const float d = rt.At(u, v), z = c.depth.data[k];
+        if (d > 0) ++cover_rendered[who];
+        if (d > 0 && !(z > 0)) ++cover_missing[who];
+        if (d > 0 && z > 0 && std::getenv("BINPICK_BENCH_PIXELS"))
+          std::fprintf(stderr, "      covered px (%d,%d) by GT %d: rendered target %.1f, measured %.1f, clean %.1f, GT target %.1f\n", u, v, who, d, z, c.image.depth.data[k], rgt.At(u, v));
+      }
+      for (const auto& [who, n] : cover) {
+        int det = -1;
+        double best = 1e30;
+        if (who >= 0)
+          for (std::size_t d = 0; d < r.detections.size(); ++d) {
+            double a = 0;
+            if (MatchGt(c, model, r.detections[d].T_camera_object, &a) == who && a < best) best = a, det = int(d);
+          }
+        std::fprintf(stderr, "    GT %d (visib %.2f) covers %d px of the target (%d inside the detected silhouette, %d of them without depth); %s\n", who,
+                     who >= 0 ? c.image.gt[who].visib_fract : 0.0, n, cover_rendered[who], cover_missing[who],
+                     det >= 0 ? ("detected as " + std::to_string(det) + ", ADI " + std::to_string(best) + ", score " + std::to_string(r.detections[det].score)).c_str() : "not detected");
+      }
+    }
+  }
+  for (const Rejection& rej : r.rejected)
+    std::fprintf(stderr, "    rejected %d (score %.2f): %s\n", rej.instance, rej.score, rej.reason.c_str());
+}
+
+}  // namespace
+
 int main(int argc, char** argv) {
+  const bool verbose = std::getenv("BINPICK_BENCH_VERBOSE") != nullptr;
+  // BINPICK_BENCH_SEEDS="1003,1017": only these bins (debugging).
+  std::vector<int> only;
+  if (const char* s = std::getenv("BINPICK_BENCH_SEEDS"))
+    for (const char* p = s; *p;) {
+      char* end = nullptr;
+      const long v = std::strtol(p, &end, 10);
+      if (end == p) break;
+      only.push_back(int(v));
+      p = *end ? end + 1 : end;
+    }
   const int bins = argc > 1 ? std::atoi(argv[1]) : 50;
   const int count = argc > 2 ? std::atoi(argv[2]) : 12;
   std::vector<std::string> parts;
@@ -28,12 +161,14 @@ int main(int argc, char** argv) {
   std::printf("| part | bins | with a pick | top-1 correct | full ms (median) | layered ms (median) | speedup |\n|---|---|---|---|---|---|---|\n");
   for (const std::string& part : parts) {
     const PartModel& model = TrainedModel(part);
-    int picked = 0, correct = 0, no_pick_bins = 0;
+    int picked = 0, correct = 0, no_pick_bins = 0, tight = 0, tight_correct = 0;
     std::size_t detections_without_pick = 0;
     std::map<std::string, int> reasons;  // rejection codes in the bins without a pick
     std::map<std::string, int> wrong;    // failed criteria of the wrong top-1 picks
-    std::vector<double> full_ms, layered_ms;
+    std::vector<double> full_ms, layered_ms, full_detect_ms, layered_detect_ms;
+    int detect_calls = 0, layers_searched = 0;
     for (int b = 0; b < bins; ++b) {
+      if (!only.empty() && std::find(only.begin(), only.end(), 1000 + b) == only.end()) continue;
       const SimCase c = MakeSimCase(part, count, std::uint64_t(1000 + b));
       PickConfig cfg;
       cfg.bin = c.bin_model;
@@ -41,11 +176,24 @@ int main(int argc, char** argv) {
       // Parts without a flat patch for the suction cup (ring rim, rod, tee
       // tubes) are picked with the two-finger preset.
       if (model.grasps.suction.empty()) cfg.gripper = TwoFingerGripperPreset();
+      if (const char* e = std::getenv("BINPICK_BENCH_MIN_POINTS")) cfg.min_collision_points = std::atoi(e);
+      if (const char* e = std::getenv("BINPICK_BENCH_DEPTH_SIGMAS")) cfg.clearance_depth_sigmas = std::atof(e);
+      if (const char* e = std::getenv("BINPICK_BENCH_FOOTPRINT")) cfg.clearance_footprint_fraction = std::atof(e);
+      if (const char* e = std::getenv("BINPICK_BENCH_HOLE_WINDOW")) cfg.clearance_hole_window_px = std::atoi(e);
       DetectConfig dc;
       const PickResult full = FullSearch(c.Scene(), {&model}, dc, cfg);
       const PickResult r = LayeredSearch(c.Scene(), {&model}, dc, cfg);
       full_ms.push_back(full.timings.total_ms);
       layered_ms.push_back(r.timings.total_ms);
+      full_detect_ms.push_back(full.timings.detect_ms);
+      layered_detect_ms.push_back(r.timings.detect_ms);
+      for (const LayerStats& st : r.layers) detect_calls += 1 + st.widenings;
+      layers_searched += int(r.layers.size());
+      if (std::getenv("BINPICK_BENCH_LAYERS"))
+        for (const LayerStats& st : r.layers)
+          std::fprintf(stderr, "  bin %d layer %d band [%.0f, %.0f] widenings %d detections %zu best %.2f picks %zu detect %.0f ms plan %.0f ms\n",
+                       1000 + b, st.layer, st.min_depth_mm, st.max_depth_mm, st.widenings, st.detections, st.best_score,
+                       st.feasible_picks, st.detect_ms, st.plan_ms);
       if (r.picks.empty()) {
         ++no_pick_bins;
         detections_without_pick += r.detections.size();
@@ -65,6 +213,18 @@ int main(int argc, char** argv) {
       const bool pose_ok = adi <= 0.1 * model.diameter, free = c.image.gt[gt].visib_fract >= 0.95,
                  clear = g.points_in_sweep == 0 && g.points_above_cup == 0, no_bin = g.bin == detail::BinContact::kNone;
       correct += pose_ok && free && clear && no_bin;
+      tight += top.tight_clearance;
+      if (std::getenv("BINPICK_BENCH_BEHIND")) {
+        const PickScene ps = MakePickScene(c.Scene());
+        std::vector<InstanceRender> renders;
+        for (const Detection& d : r.detections) renders.push_back(RenderDetection(model, d.T_camera_object, c.K));
+        const OcclusionEstimate occ = EstimateOcclusion(ps, renders, top.instance, cfg);
+        std::fprintf(stderr, "BEHIND %s %d %s %.3f %d\n", part.c_str(), 1000 + b, (pose_ok && free && clear && no_bin) ? "ok" : "wrong",
+                     occ.silhouette_pixels ? double(occ.behind_pixels) / occ.silhouette_pixels : 0.0, occ.silhouette_pixels);
+      }
+      tight_correct += top.tight_clearance && pose_ok && free && clear && no_bin;
+      if (verbose && !(pose_ok && free && clear && no_bin))
+        ExplainWrongPick(c, model, r, cfg, gt, adi, 1000 + b);
       // Why a top-1 pick is wrong (every failed criterion counts).
       if (!pose_ok) ++wrong["wrong pose"];
       if (!free) ++wrong["GT visib < 0.95"];
@@ -84,6 +244,11 @@ int main(int argc, char** argv) {
       std::fprintf(stderr, "%s: %d bins without a pick (%zu detections; rejected: %s)\n", part.c_str(), no_pick_bins,
                    detections_without_pick, why.empty() ? "none" : why.c_str());
     }
+    if (!layered_ms.empty())
+      std::fprintf(stderr, "%s: detect ms (median) full %.0f, layered %.0f over %.2f layers and %.2f detect calls per bin\n",
+                   part.c_str(), median(full_detect_ms), median(layered_detect_ms), double(layers_searched) / layered_ms.size(),
+                   double(detect_calls) / layered_ms.size());
+    if (tight > 0) std::fprintf(stderr, "%s: %d top picks with tight clearance, %d of them correct\n", part.c_str(), tight, tight_correct);
     if (!wrong.empty()) {
       std::string why;
       for (const auto& [what, n] : wrong) why += (why.empty() ? "" : ", ") + what + " " + std::to_string(n);

@@ -1,20 +1,79 @@
 // The gripper swept along its approach against the scene and the bin.
+#include <algorithm>
 #include <cstdio>
+#include <limits>
 #include <map>
 
+#include "pick/clearance.hpp"
 #include "pick/pick.hpp"
 #include "pick/sweep.hpp"
 
 namespace binpick {
 
+namespace detail {
+
+PixelPolicy MakePixelPolicy(const PickScene& scene, const Image<std::int32_t>& owner, int target, bool test_target,
+                            const std::optional<BinModel>& bin, const PickConfig& config,
+                            const ClearanceUncertainty& uncertainty) {
+  PixelPolicy p{scene, owner, target, test_target, std::nullopt, nullptr, config.bin_point_margin_mm, uncertainty};
+  if (bin) p.T_bin_camera = bin->T_camera_bin.inverse(), p.bin = &*bin;
+  return p;
+}
+
+PixelTest ClassifyPixel(const PixelPolicy& policy, std::size_t index) {
+  const PointCloud& cloud = policy.scene.cloud;
+  const auto is_bin = [&](const Vec3f& x) {
+    return policy.bin && IsBinPoint(x.cast<double>(), *policy.T_bin_camera, *policy.bin, policy.bin_margin_mm);
+  };
+  const ClearanceUncertainty& u = policy.uncertainty;
+  const Vec3f& p = cloud.positions[index];
+  if (PointCloud::IsValid(p)) {
+    if (is_bin(p)) return {};
+    if (policy.owner.data[index] == policy.target)
+      return policy.test_target ? PixelTest{PixelTest::kPoint, 0, 0} : PixelTest{};
+    if (u.depth_mm <= 0 && u.lateral_mm <= 0) return {PixelTest::kPoint, 0, 0};
+    return {PixelTest::kRay, std::max(1.0, double(p.z()) - u.depth_mm), double(p.z()) + u.depth_mm};
+  }
+  if (u.hole_window_px <= 0) return {};
+  // A hole: the depth range of the other parts' points around it, if any.
+  const int W = int(cloud.width), H = int(cloud.height), w = u.hole_window_px;
+  const int x0 = int(index % cloud.width), y0 = int(index / cloud.width);
+  double zmin = std::numeric_limits<double>::infinity(), zmax = -zmin;
+  for (int y = std::max(0, y0 - w); y <= std::min(H - 1, y0 + w); ++y)
+    for (int x = std::max(0, x0 - w); x <= std::min(W - 1, x0 + w); ++x) {
+      const std::size_t j = std::size_t(y) * cloud.width + std::size_t(x);
+      const Vec3f& q = cloud.positions[j];
+      if (!PointCloud::IsValid(q) || policy.owner.data[j] == policy.target || is_bin(q)) continue;
+      zmin = std::min(zmin, double(q.z())), zmax = std::max(zmax, double(q.z()));
+    }
+  if (!(zmin <= zmax)) return {};
+  return {PixelTest::kRay, std::max(1.0, zmin - u.depth_mm), zmax + u.depth_mm};
+}
+
+std::vector<SweptPrimitive> PrepareAll(const GripperModel& g, bool fingers_only, double opening_mm, double margin_mm) {
+  std::vector<SweptPrimitive> prims;
+  for (const GripperPrimitive& p : g.primitives)
+    if (!fingers_only || p.role == PrimitiveRole::kFinger)
+      prims.push_back(PrepareSwept(p, opening_mm, margin_mm, g.approach_distance_mm));
+  return prims;
+}
+
+}  // namespace detail
+
+ClearanceUncertainty MeasurementUncertainty(const PickConfig& config, const CameraIntrinsics& K, const Pose3d& T_camera_grasp) {
+  ClearanceUncertainty u;
+  u.depth_mm = std::max(0.0, config.clearance_depth_sigmas) * std::max(0.0, config.depth_noise_mm);
+  const double z = std::max(1.0, T_camera_grasp.translation().z());
+  u.lateral_mm = std::max(0.0, config.clearance_footprint_fraction) * z / std::min(K.fx, K.fy);
+  u.hole_window_px = std::max(0, config.clearance_hole_window_px);
+  return u;
+}
+
 CheckOutcome CheckCollisions(const PickScene& scene, const Image<std::int32_t>& owner, int target,
                              const Pose3d& T_camera_grasp, double opening_mm, const std::optional<BinModel>& bin,
-                             const PickConfig& config) {
+                             const PickConfig& config, const ClearanceUncertainty& uncertainty) {
   const GripperModel& g = config.gripper;
-  std::vector<detail::SweptPrimitive> prims;
-  prims.reserve(g.primitives.size());
-  for (const GripperPrimitive& p : g.primitives)
-    prims.push_back(detail::PrepareSwept(p, opening_mm, config.sweep_margin_mm, g.approach_distance_mm));
+  const std::vector<detail::SweptPrimitive> prims = detail::PrepareAll(g, false, opening_mm, config.sweep_margin_mm);
   // 1. Bin walls and floor, analytically.
   if (bin) {
     for (const auto& sp : prims) {
@@ -26,13 +85,11 @@ CheckOutcome CheckCollisions(const PickScene& scene, const Image<std::int32_t>& 
     }
   }
   // 2. Scene points, the target's own and the bin's excluded.
-  std::optional<Pose3d> T_bin_camera;
-  if (bin) T_bin_camera = bin->T_camera_bin.inverse();
-  const auto hits = detail::SweptSceneHits(scene.cloud, scene.K, T_camera_grasp, prims, [&](std::size_t idx) {
-    if (owner.data[idx] == target) return true;
-    return T_bin_camera &&
-           detail::IsBinPoint(scene.cloud.positions[idx].cast<double>(), *T_bin_camera, *bin, config.bin_point_margin_mm);
-  });
+  const std::vector<detail::SweptPrimitive> wide =
+      detail::PrepareAll(g, false, opening_mm, config.sweep_margin_mm + std::max(0.0, uncertainty.lateral_mm));
+  const detail::PixelPolicy policy = detail::MakePixelPolicy(scene, owner, target, false, bin, config, uncertainty);
+  const auto hits = detail::SweptSceneHits(scene.cloud, scene.K, T_camera_grasp, prims, wide,
+                                           [&](std::size_t idx) { return detail::ClassifyPixel(policy, idx); });
   if (int(hits.size()) < config.min_collision_points) return {true, RejectCode::kHitsScene, "", double(hits.size())};
   std::map<int, int> by_owner;
   for (std::size_t idx : hits) ++by_owner[owner.data[idx]];

@@ -7,6 +7,7 @@
 #include <cstdio>
 #include <map>
 
+#include "pick/clearance.hpp"
 #include "pick/pick.hpp"
 #include "pick/sweep.hpp"
 
@@ -189,7 +190,8 @@ CheckOutcome CheckSuctionSupport(const PickScene& scene, const Pose3d& T_camera_
 }
 
 CheckOutcome CheckJawClearance(const PickScene& scene, const SceneGrasp& grasp, const Image<std::int32_t>& owner,
-                               int target, const std::optional<BinModel>& bin, const PickConfig& config) {
+                               int target, const std::optional<BinModel>& bin, const PickConfig& config,
+                               const ClearanceUncertainty& uncertainty) {
   const GripperModel& g = config.gripper;
   const double usable = g.max_opening_mm - 2 * config.jaw_margin_mm;
   char buf[160];
@@ -198,18 +200,14 @@ CheckOutcome CheckJawClearance(const PickScene& scene, const SceneGrasp& grasp, 
     return {false, RejectCode::kJawWidth, buf, grasp.width_mm};
   }
   const double opening = JawOpening(g, grasp.width_mm);
-  std::vector<detail::SweptPrimitive> fingers;
-  for (const GripperPrimitive& p : g.primitives)
-    if (p.role == PrimitiveRole::kFinger)
-      fingers.push_back(detail::PrepareSwept(p, opening, config.sweep_margin_mm, g.approach_distance_mm));
+  const std::vector<detail::SweptPrimitive> fingers = detail::PrepareAll(g, true, opening, config.sweep_margin_mm);
+  const std::vector<detail::SweptPrimitive> wide =
+      detail::PrepareAll(g, true, opening, config.sweep_margin_mm + std::max(0.0, uncertainty.lateral_mm));
   // Every scene point counts, the target's own too: a finger must not land on the part.
   // Bin structure is left to the analytic wall test of CheckCollisions.
-  std::optional<Pose3d> T_bin_camera;
-  if (bin) T_bin_camera = bin->T_camera_bin.inverse();
-  const auto hits = detail::SweptSceneHits(scene.cloud, scene.K, grasp.T_camera_grasp, fingers, [&](std::size_t idx) {
-    return T_bin_camera &&
-           detail::IsBinPoint(scene.cloud.positions[idx].cast<double>(), *T_bin_camera, *bin, config.bin_point_margin_mm);
-  });
+  const detail::PixelPolicy policy = detail::MakePixelPolicy(scene, owner, target, true, bin, config, uncertainty);
+  const auto hits = detail::SweptSceneHits(scene.cloud, scene.K, grasp.T_camera_grasp, fingers, wide,
+                                           [&](std::size_t idx) { return detail::ClassifyPixel(policy, idx); });
   if (int(hits.size()) < config.min_collision_points) return {true, RejectCode::kJawBlocked, "", double(hits.size())};
   std::map<int, int> by_owner;
   for (std::size_t idx : hits) ++by_owner[owner.data[idx]];

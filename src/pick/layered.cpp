@@ -9,6 +9,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 
 #include "pick/pick.hpp"
 #include "pick/sweep.hpp"
@@ -34,19 +35,49 @@ struct DepthFrame {
   double pile_top_z = 0;
 };
 
+constexpr double kSurfaceStepMm = 5;  // neighbouring pixels of one surface differ by less than this in depth
+constexpr double kWallMarginMm = 5;   // points this close to the walls' or the floor's plane are the bin's
+
 DepthFrame MeasureDepthFrame(const PickScene& scene, const std::optional<BinModel>& bin, const LayerSearchConfig& lc) {
   DepthFrame f;
-  std::vector<double> zs;
+  std::vector<float> zs;
+  zs.reserve(scene.cloud.positions.size());
   std::optional<Pose3d> T_bin_camera;
   if (bin) T_bin_camera = bin->T_camera_bin.inverse();
-  for (const Vec3f& p : scene.cloud.positions) {
-    if (!PointCloud::IsValid(p)) continue;
-    if (bin && detail::IsBinPoint(p.cast<double>(), *T_bin_camera, *bin, 3.0)) continue;
-    zs.push_back(p.z());
+  const PointCloud& c = scene.cloud;
+  const int W = int(c.width), H = int(c.height);
+  for (int v = 0; v < H; ++v) {
+    for (int u = 0; u < W; ++u) {
+      const Vec3f& p = c.positions[std::size_t(v) * c.width + std::size_t(u)];
+      if (!PointCloud::IsValid(p)) continue;
+      // A pixel on a surface: its 4-neighbours measured within a few mm of it.
+      // Mixed pixels along the rim's edge float between the rim and what lies
+      // below it and would set the pile top at the rim.
+      bool smooth = u > 0 && v > 0 && u + 1 < W && v + 1 < H;
+      for (const auto& [du, dv] : {std::pair{1, 0}, std::pair{-1, 0}, std::pair{0, 1}, std::pair{0, -1}}) {
+        if (!smooth) break;
+        const Vec3f& n = c.positions[std::size_t(v + dv) * c.width + std::size_t(u + du)];
+        smooth = PointCloud::IsValid(n) && std::abs(n.z() - p.z()) < kSurfaceStepMm;
+      }
+      if (!smooth) continue;
+      if (bin) {
+        // The pile is what lies over the floor inside the walls' footprint, at
+        // any height: the rim's own points and whatever is outside the bin do not count.
+        const Vec3d q = *T_bin_camera * p.cast<double>();
+        if (q.z() < kWallMarginMm || std::abs(q.x()) > 0.5 * bin->inner_size_mm.x() - kWallMarginMm ||
+            std::abs(q.y()) > 0.5 * bin->inner_size_mm.y() - kWallMarginMm)
+          continue;
+      }
+      zs.push_back(p.z());
+    }
   }
   if (zs.empty()) return f;
-  std::sort(zs.begin(), zs.end());
-  const auto at = [&](double q) { return zs[std::min(zs.size() - 1, std::size_t(q * double(zs.size() - 1)))]; };
+  // Order statistics by selection (linear), not a full sort of the image.
+  const auto at = [&](double q) {
+    const auto k = zs.begin() + std::ptrdiff_t(std::min(zs.size() - 1, std::size_t(q * double(zs.size() - 1))));
+    std::nth_element(zs.begin(), k, zs.end());
+    return double(*k);
+  };
   f.pile_top_z = at(lc.pile_top_percentile);
   if (bin) {
     // The floor centre's depth and the rim's, along the optical axis.
@@ -54,7 +85,7 @@ DepthFrame MeasureDepthFrame(const PickScene& scene, const std::optional<BinMode
     f.rim_z = (bin->T_camera_bin * Vec3d(0, 0, bin->inner_size_mm.z())).z();
   } else {
     f.floor_z = at(0.999);
-    f.rim_z = zs.front();
+    f.rim_z = *std::min_element(zs.begin(), zs.end());
   }
   return f;
 }
@@ -129,7 +160,10 @@ PickResult LayeredSearch(const DetectScene& scene, const std::vector<const PartM
       st.feasible_picks = result.picks.size();
     }
     stats.push_back(st);
-    if (st.feasible_picks > 0 && lc.stop_at_first_pick) break;
+    // A layer whose picks are all tight (PickConfig::clearance_*) does not stop
+    // the search: a clear pick further down ranks before them.
+    const bool clear_pick = std::any_of(result.picks.begin(), result.picks.end(), [](const Pick& p) { return !p.tight_clearance; });
+    if (clear_pick && lc.stop_at_first_pick) break;
   }
   if (!lc.stop_at_first_pick || result.detections.size() != all.instances.size())
     result = PlanPicks(scene, models, all, cfg, layer_of);

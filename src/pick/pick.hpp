@@ -58,7 +58,7 @@ struct LayerSearchConfig {
   // bin) instead of at the rim (C - H) when that is lower. Same result, fewer empty bands.
   bool start_at_pile_top = true;
   double pile_top_percentile = 0.002;  // fraction of in-bin points allowed above the pile top (noise)
-  bool stop_at_first_pick = true;  // stop after the first layer that yields a feasible pick
+  bool stop_at_first_pick = true;  // stop after the first layer that yields a feasible pick with clear clearance
   double floor_margin_mm = 5;      // the detection ROI starts this far (+ 2 sigma noise) above the floor (BinRoi)
 };
 
@@ -88,6 +88,23 @@ struct PickConfig {
   // is physically impossible (typically a part matched into the floor plane).
   double max_bin_penetration_mm = 5;
   double bin_point_margin_mm = 3;         // scene points this close to a wall or the floor belong to the bin (checked analytically)
+  // Clearance under measurement uncertainty. A pixel fixes a surface only to
+  // within its footprint (z / f) across the ray and the depth noise along it,
+  // so a sweep that clears other parts' measured points by less than that may
+  // still graze them (a finger tip on the edge of a neighbour lying level with
+  // the target). Each grasp is checked twice: nominally (the measured points,
+  // above), then with every point of another part (not the target's, not the
+  // bin's) standing for its ray interval z +/- clearance_depth_sigmas sigma and
+  // the primitives inflated by clearance_footprint_fraction of a pixel
+  // footprint at the grasp depth. A grasp that passes only the nominal check
+  // is "tight": used when the instance has no clear grasp, and such picks rank
+  // after every clear pick (RankPicks).
+  double clearance_depth_sigmas = 2;          // x depth_noise_mm, along the viewing ray (either way)
+  double clearance_footprint_fraction = 0.5;  // x pixel footprint (mm per pixel at the grasp depth), across the ray
+  // A pixel without depth within this many pixels of another part's measured
+  // points stands for that part over their depth range (the projector shadow
+  // and edge holes hide the flank a finger goes down beside); 0 = holes are free space.
+  int clearance_hole_window_px = 1;
   GripperModel gripper = SuctionGripperPreset();
   std::optional<BinModel> bin;            // none: detected from the depth image when detect_bin is set
   bool detect_bin = true;
@@ -155,6 +172,9 @@ struct Pick {
   double centre_distance_mm = 0;      // object centre to the bin axis, in the floor plane
   double support_fraction = -1;       // suction only
   double flatness_mm = -1;            // suction only
+  // The sweep clears the measured scene, but not with the measurement's
+  // uncertainty (PickConfig::clearance_*): contact with a neighbour cannot be ruled out.
+  bool tight_clearance = false;
   double rank_value = 0;              // the combined ranking value, higher first
 };
 
@@ -238,11 +258,24 @@ std::vector<SceneGrasp> TransformGrasps(const PartModel& model, const Pose3d& T_
 // Suction: the cup disc in the scene must be covered by valid, flat data.
 CheckOutcome CheckSuctionSupport(const PickScene& scene, const Pose3d& T_camera_grasp, const PickConfig& config,
                                  double* support_fraction = nullptr, double* flatness_mm = nullptr);
+// How much a clearance test trusts the measured scene: nominal (every point
+// exactly where it was measured: the default) or with its uncertainty.
+struct ClearanceUncertainty {
+  double depth_mm = 0;     // other parts' points stand for z +/- this along their viewing ray
+  double lateral_mm = 0;   // and the primitives are inflated by this for them
+  int hole_window_px = 0;  // holes within this many pixels of other parts' points stand for those points' depth range
+  bool nominal() const { return depth_mm <= 0 && lateral_mm <= 0 && hole_window_px <= 0; }
+};
+// The uncertainty of PickConfig::clearance_* for a grasp at T_camera_grasp.
+ClearanceUncertainty MeasurementUncertainty(const PickConfig& config, const CameraIntrinsics& K, const Pose3d& T_camera_grasp);
+
 // Parallel: width within the stroke, and the finger paths free of scene points
 // (the target's own included: a finger must not land on the part).
 // `owner` from AssignPixels (names the blocker); `bin` points are left to CheckCollisions.
+// `uncertainty` applies to the points of other parts, never to the target's own.
 CheckOutcome CheckJawClearance(const PickScene& scene, const SceneGrasp& grasp, const Image<std::int32_t>& owner,
-                               int target, const std::optional<BinModel>& bin, const PickConfig& config);
+                               int target, const std::optional<BinModel>& bin, const PickConfig& config,
+                               const ClearanceUncertainty& uncertainty = {});
 // The opening the jaws approach with: width + 2 * clearance, capped at the stroke.
 double JawOpening(const GripperModel& gripper, double width_mm);
 
@@ -255,7 +288,7 @@ Image<std::int32_t> AssignPixels(const PickScene& scene, const std::vector<Insta
 // scene cloud (the target's own pixels excluded) and the bin's walls and floor.
 CheckOutcome CheckCollisions(const PickScene& scene, const Image<std::int32_t>& owner, int target,
                              const Pose3d& T_camera_grasp, double opening_mm, const std::optional<BinModel>& bin,
-                             const PickConfig& config);
+                             const PickConfig& config, const ClearanceUncertainty& uncertainty = {});
 
 // How far the model at T_camera_object reaches into the bin's floor (below z = 0)
 // and walls (outside the inner footprint, below the rim), mm; 0 when inside.
@@ -265,7 +298,8 @@ struct BinPenetration {
 BinPenetration MeasureBinPenetration(const PartModel& model, const Pose3d& T_camera_object, const BinModel& bin);
 
 // Orders picks by the weighted, normalised terms (higher rank_value first;
-// ties by instance index) and fills rank_value.
+// ties by instance index) and fills rank_value; picks with tight_clearance go
+// after every clear one (in the same order among themselves).
 void RankPicks(std::vector<Pick>& picks, const std::vector<RankTerm>& terms);
 
 // ---- Orchestrators -------------------------------------------------------
@@ -277,7 +311,8 @@ PickResult PlanPicks(const DetectScene& scene, const std::vector<const PartModel
 // Detection in a region; LayeredSearch calls it once per band.
 using DetectFn = std::function<DetectResult(const DetectRoi& roi)>;
 // Seed 000 Algorithm 1 (top-down). Returns the picks of the first layer that
-// yields one (or of all layers, stop_at_first_pick = false), with per-layer stats.
+// yields a clear one (Pick::tight_clearance false; or of all layers when none
+// does, or stop_at_first_pick = false), with per-layer stats.
 PickResult LayeredSearch(const DetectScene& scene, const std::vector<const PartModel*>& models, const DetectFn& detect,
                          const PickConfig& config);
 // Whole-bin search for comparison: one detection over the bin, then PlanPicks.

@@ -234,6 +234,7 @@ json PickResultToJson(const PickResult& r) {
             {"height_mm", p.height_mm},
             {"centre_distance_mm", p.centre_distance_mm},
             {"rank_value", p.rank_value},
+            {"tight_clearance", p.tight_clearance},
             {"T_camera_object", PoseToJson(p.T_camera_object)},
             {"T_camera_grasp", PoseToJson(p.T_camera_grasp)},
             {"T_camera_pregrasp", PoseToJson(p.T_camera_pregrasp)},

@@ -152,9 +152,12 @@ Outcome EvaluateInstance(const Context& cx, int i, int layer) {
   });
   if (cfg.max_grasps_per_instance > 0 && int(reachable.size()) > cfg.max_grasps_per_instance)
     reachable.resize(std::size_t(cfg.max_grasps_per_instance));
-  // 4. Contact and sweep checks; the first grasp passing both is taken.
+  // 4. Contact and sweep checks, nominal first: the first grasp that also
+  // passes them with the measurement's uncertainty is taken; failing that, the
+  // first that passes nominally, marked tight.
   int best_stage = -1;
   CheckOutcome best_fail;
+  std::optional<Pick> tight;
   for (const SceneGrasp& g : reachable) {
     ++rej.grasps_tried;
     double support = -1, flat = -1, opening = 0;
@@ -178,6 +181,13 @@ Outcome EvaluateInstance(const Context& cx, int i, int layer) {
       if (best_stage < 1) best_stage = 1, best_fail = coll;
       continue;
     }
+    // With the uncertainty (the suction cup's support is not a clearance: unchanged).
+    tc = Clock::now();
+    const ClearanceUncertainty u = MeasurementUncertainty(cfg, cx.scene.K, g.T_camera_grasp);
+    const bool clear = u.nominal() || ((g.kind == GripperType::kSuction || CheckJawClearance(cx.scene, g, cx.owner, i, cx.bin, cfg, u).ok) &&
+                                       CheckCollisions(cx.scene, cx.owner, i, g.T_camera_grasp, opening, cx.bin, cfg, u).ok);
+    out.collision_ms += Ms(tc, Clock::now());
+    if (!clear && tight) continue;
     Pick p;
     p.instance = i, p.model_index = det.model_index, p.part = rej.part, p.score = det.score;
     p.occluded_fraction = occ.occluded_fraction, p.layer = layer, p.grasp = g;
@@ -186,6 +196,7 @@ Outcome EvaluateInstance(const Context& cx, int i, int layer) {
     p.T_camera_pregrasp = g.T_camera_grasp * Pose3d(Eigen::Translation3d(0, 0, -cfg.gripper.approach_distance_mm));
     p.T_base_grasp = cfg.T_base_camera * g.T_camera_grasp;
     p.support_fraction = support, p.flatness_mm = flat;
+    p.tight_clearance = !clear;
     const Vec3d centre = det.T_camera_object * (model.bbox_min + 0.5 * model.bbox_size).cast<double>();
     if (cx.bin) {
       const Vec3d c_bin = cx.bin->T_camera_bin.inverse() * centre;
@@ -195,7 +206,15 @@ Outcome EvaluateInstance(const Context& cx, int i, int layer) {
       p.height_mm = -centre.z();
       p.centre_distance_mm = centre.head<2>().norm();
     }
+    if (!clear) {
+      tight = p;
+      continue;
+    }
     out.pick = p;
+    return out;
+  }
+  if (tight) {
+    out.pick = tight;
     return out;
   }
   rej.code = best_fail.code;

@@ -60,6 +60,7 @@ void RankPicks(std::vector<Pick>& picks, const std::vector<RankTerm>& terms) {
     for (Pick& p : picks) p.rank_value += t.weight * (range > 1e-12 ? (Key(p, t.strategy) - lo) / range : 1.0);
   }
   std::stable_sort(picks.begin(), picks.end(), [](const Pick& a, const Pick& b) {
+    if (a.tight_clearance != b.tight_clearance) return b.tight_clearance;
     if (a.rank_value != b.rank_value) return a.rank_value > b.rank_value;
     return a.instance < b.instance;
   });

@@ -122,6 +122,104 @@ bool SweptHits(const SweptPrimitive& sp, const Vec3d& q_grasp) {
   return std::max(lo, s0) <= std::min(hi, s1);
 }
 
+namespace {
+
+// Interval of v . x over the parallelogram a + t e + s d, (t, s) in [0,1] x [0,D].
+void ProjectParallelogram(const Vec3d& v, const Vec3d& a, const Vec3d& e, const Vec3d& d, double D, double& lo, double& hi) {
+  const double c = v.dot(a), pe = v.dot(e), pd = D * v.dot(d);
+  lo = c + std::min(0.0, pe) + std::min(0.0, pd);
+  hi = c + std::max(0.0, pe) + std::max(0.0, pd);
+}
+
+// Least |A + t E + s F|^2 over the convex polygon `poly` of (t, s).
+double MinRadial2(const Vec2& A, const Vec2& E, const Vec2& F, const std::vector<Vec2>& poly) {
+  const auto f = [&](const Vec2& ts) { return (A + ts.x() * E + ts.y() * F).squaredNorm(); };
+  double best = std::numeric_limits<double>::infinity();
+  const std::size_t m = poly.size();
+  for (std::size_t i = 0; i < m; ++i) {
+    const Vec2& p = poly[i];
+    const Vec2 q = poly[(i + 1) % m];
+    best = std::min(best, f(p));
+    // Along the edge p + u (q - p): the residual is r0 + u r1.
+    const Vec2 r0 = A + p.x() * E + p.y() * F, r1 = (q.x() - p.x()) * E + (q.y() - p.y()) * F;
+    const double rr = r1.squaredNorm();
+    if (rr > 1e-18) {
+      const double u = std::clamp(-r0.dot(r1) / rr, 0.0, 1.0);
+      best = std::min(best, (r0 + u * r1).squaredNorm());
+    }
+  }
+  // The unconstrained minimiser, when it is unique and inside the polygon.
+  Eigen::Matrix2d M;
+  M << E.dot(E), E.dot(F), E.dot(F), F.dot(F);
+  const double det = M.determinant();
+  if (m >= 3 && std::abs(det) > 1e-12 * std::max(1.0, M.squaredNorm())) {
+    const Vec2 ts = M.inverse() * Vec2(-A.dot(E), -A.dot(F));
+    bool inside = true;
+    for (std::size_t i = 0; i < m && inside; ++i) inside = Cross(poly[i], poly[(i + 1) % m], ts) >= -1e-12;
+    if (inside) best = std::min(best, f(ts));
+  }
+  return best;
+}
+
+}  // namespace
+
+bool SweptHitsSegment(const SweptPrimitive& sp, const Vec3d& a_grasp, const Vec3d& b_grasp) {
+  // In the primitive frame the swept segment is the parallelogram a + t e + s d.
+  const Vec3d a = sp.T_primitive_grasp * a_grasp;
+  const Vec3d e = sp.T_primitive_grasp.linear() * (b_grasp - a_grasp);
+  const Vec3d& d = sp.dir_primitive;
+  const double D = sp.sweep_mm;
+  if (sp.primitive->shape == PrimitiveShape::kBox) {
+    // Separating axes of a box and a parallelogram: the box's face normals,
+    // the parallelogram's normal, and the box edges crossed with its edges.
+    std::array<Vec3d, 10> axes = {Vec3d::UnitX(), Vec3d::UnitY(), Vec3d::UnitZ(), e.cross(d)};
+    for (int i = 0; i < 3; ++i) {
+      axes[4 + 2 * i] = Vec3d::Unit(i).cross(e);
+      axes[5 + 2 * i] = Vec3d::Unit(i).cross(d);
+    }
+    for (const Vec3d& v : axes) {
+      const double n = v.norm();
+      if (n < 1e-9) continue;
+      double lo = 0, hi = 0;
+      ProjectParallelogram(v, a, e, d, D, lo, hi);
+      const double r = std::abs(v.x()) * sp.half.x() + std::abs(v.y()) * sp.half.y() + std::abs(v.z()) * sp.half.z();
+      const double tol = 1e-9 * n;
+      if (lo > r + tol || hi < -r - tol) return false;
+    }
+    return true;
+  }
+  // Cylinder: the (t, s) rectangle clipped to the axial slab |a_z + t e_z + s d_z| <= h.
+  std::vector<Vec2> poly = {Vec2(0, 0), Vec2(1, 0), Vec2(1, D), Vec2(0, D)};
+  if (D <= 0) poly = {Vec2(0, 0), Vec2(1, 0)};
+  const double h = sp.half.z();
+  const auto clip = [&](const Vec2& n, double c) {
+    if (poly.size() >= 3) {
+      poly = ClipHalfPlane(poly, n, c);
+      return;
+    }
+    // A degenerate polygon (a segment or a point): clip the segment directly.
+    std::vector<Vec2> out;
+    if (poly.empty()) return;
+    const Vec2 p = poly.front(), q = poly.back();
+    const double dp = n.dot(p) - c, dq = n.dot(q) - c;
+    if (dp >= 0) out.push_back(p);
+    if ((dp >= 0) != (dq >= 0)) out.push_back(p + (dp / (dp - dq)) * (q - p));
+    if (dq >= 0 && (out.empty() || (q - out.back()).squaredNorm() > 0)) out.push_back(q);
+    poly = out;
+  };
+  // e_z t + d_z s >= -h - a_z and -(e_z t + d_z s) >= -h + a_z.
+  const Vec2 n(e.z(), d.z());
+  if (n.squaredNorm() < 1e-24) {
+    if (std::abs(a.z()) > h) return false;
+  } else {
+    clip(n, -h - a.z());
+    clip(-n, -h + a.z());
+  }
+  if (poly.empty()) return false;
+  const double r2 = sp.half.x() * sp.half.x();
+  return MinRadial2(a.head<2>(), e.head<2>(), d.head<2>(), poly) <= r2 * (1 + 1e-12);
+}
+
 PixelRect SweptPixelRect(const std::vector<SweptPrimitive>& prims, const Pose3d& T_camera_grasp, const CameraIntrinsics& K) {
   PixelRect r;
   double umin = std::numeric_limits<double>::infinity(), vmin = umin, umax = -umin, vmax = -umin;
@@ -162,6 +260,38 @@ std::vector<std::size_t> SweptSceneHits(const PointCloud& cloud, const CameraInt
           break;
         }
       }
+    }
+  }
+  return hits;
+}
+
+std::vector<std::size_t> SweptSceneHits(const PointCloud& cloud, const CameraIntrinsics& K, const Pose3d& T_camera_grasp,
+                                        const std::vector<SweptPrimitive>& prims,
+                                        const std::vector<SweptPrimitive>& prims_wide,
+                                        const std::function<PixelTest(std::size_t)>& test) {
+  std::vector<std::size_t> hits;
+  if (prims_wide.empty()) return hits;
+  const PixelRect rect = SweptPixelRect(prims_wide, T_camera_grasp, K);
+  if (rect.empty()) return hits;
+  const Pose3d T_grasp_camera = T_camera_grasp.inverse();
+  for (int v = rect.v0; v <= rect.v1; ++v) {
+    for (int u = rect.u0; u <= rect.u1; ++u) {
+      const std::size_t idx = std::size_t(v) * cloud.width + u;
+      const PixelTest t = test(idx);
+      bool hit = false;
+      if (t.kind == PixelTest::kPoint) {
+        const Vec3f& p = cloud.positions[idx];
+        if (!PointCloud::IsValid(p)) continue;
+        const Vec3d q = T_grasp_camera * p.cast<double>();
+        for (const SweptPrimitive& sp : prims)
+          if ((hit = SweptHits(sp, q))) break;
+      } else if (t.kind == PixelTest::kRay) {
+        const Vec3d ray = K.Unproject(u, v, 1.0).cast<double>();
+        const Vec3d a = T_grasp_camera * (t.z0 * ray), b = T_grasp_camera * (t.z1 * ray);
+        for (const SweptPrimitive& sp : prims_wide)
+          if ((hit = SweptHitsSegment(sp, a, b))) break;
+      }
+      if (hit) hits.push_back(idx);
     }
   }
   return hits;

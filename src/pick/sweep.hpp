@@ -29,6 +29,11 @@ SweptPrimitive PrepareSwept(const GripperPrimitive& p, double opening_mm, double
 
 // q_grasp: the point in the grasp frame (gripper at the grasp pose).
 bool SweptHits(const SweptPrimitive& sp, const Vec3d& q_grasp);
+// Whether any point of the segment [a_grasp, b_grasp] is hit: the parallelogram
+// {a + t (b - a) + s e_z} against the primitive, exactly (separating axes for a
+// box; for a cylinder the least radial distance over the axially admissible
+// polygon of (t, s)). Equals SweptHits(sp, a) when a == b.
+bool SweptHitsSegment(const SweptPrimitive& sp, const Vec3d& a_grasp, const Vec3d& b_grasp);
 
 // Pixel rectangle [u0, u1] x [v0, v1] (inclusive) that holds every scene point the
 // swept primitives can hit; the whole image when part of the sweep is behind the camera.
@@ -43,6 +48,21 @@ PixelRect SweptPixelRect(const std::vector<SweptPrimitive>& prims, const Pose3d&
 std::vector<std::size_t> SweptSceneHits(const PointCloud& cloud, const CameraIntrinsics& K, const Pose3d& T_camera_grasp,
                                         const std::vector<SweptPrimitive>& prims,
                                         const std::function<bool(std::size_t)>& skip);
+
+// How one pixel is tested against the sweep: skipped; its measured point
+// against `prims`; or every point of its viewing ray between camera depths z0
+// and z1 (mm, z0 <= z1) against `prims_wide` (the measurement's uncertainty).
+struct PixelTest {
+  enum Kind { kSkip, kPoint, kRay } kind = kSkip;
+  double z0 = 0, z1 = 0;
+};
+// Pixels hit, in raster order; `test(index)` is called for every pixel of the
+// swept pixel rectangle, valid or not (a kPoint on an invalid pixel is skipped).
+// `prims_wide` must contain `prims` (the same primitives, margins at least as large).
+std::vector<std::size_t> SweptSceneHits(const PointCloud& cloud, const CameraIntrinsics& K, const Pose3d& T_camera_grasp,
+                                        const std::vector<SweptPrimitive>& prims,
+                                        const std::vector<SweptPrimitive>& prims_wide,
+                                        const std::function<PixelTest(std::size_t)>& test);
 
 // Whether the swept primitive enters the bin's walls (below the rim, outside the
 // inner footprint) or goes below the floor. Exact for the convex swept hull

@@ -2,6 +2,8 @@
 // and the gripper presets.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cmath>
 #include <random>
 
 #include "core/error.hpp"
@@ -58,6 +60,45 @@ TEST(SweptPrimitive, PointTestsMatchBruteForce) {
   }
   EXPECT_GT(checked, 10000);
   EXPECT_GT(hits, 300);  // the test exercises both outcomes
+}
+
+// A segment hits the sweep when any of its points does: dense sampling of the
+// segment (0.1 mm) with the point test, away from the boundary.
+TEST(SweptPrimitive, SegmentTestsMatchDenseSampling) {
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<double> u(-1, 1), pos(5, 30);
+  int checked = 0, hits = 0;
+  for (int trial = 0; trial < 40; ++trial) {
+    GripperPrimitive p;
+    p.shape = trial % 2 ? PrimitiveShape::kBox : PrimitiveShape::kCylinder;
+    p.radius_mm = pos(rng);
+    p.height_mm = pos(rng);
+    p.size_mm = Vec3d(pos(rng), pos(rng), pos(rng));
+    p.T_grasp_primitive = RandomPose(rng, 20);
+    const double sweep = trial % 4 < 2 ? 40 : 0;
+    const detail::SweptPrimitive sp = detail::PrepareSwept(p, 0, 0, sweep);
+    const auto sampled = [&](const Vec3d& a, const Vec3d& b, double grow) {
+      const int n = std::max(1, int(std::ceil((b - a).norm() / 0.1)));
+      for (int i = 0; i <= n; ++i)
+        if (BruteSwept(p, p.T_grasp_primitive, a + (double(i) / n) * (b - a), sweep, grow)) return true;
+      return false;
+    };
+    for (int k = 0; k < 25; ++k) {
+      const Vec3d a(40 * u(rng), 40 * u(rng), 50 * u(rng));
+      // Along a viewing ray from a camera far above: mostly along z, some tilt; a point now and then.
+      const Vec3d b = k % 5 == 0 ? a : a + Vec3d(4 * u(rng), 4 * u(rng), 12 * u(rng));
+      const bool lo = sampled(a, b, -0.1), hi = sampled(a, b, 0.1);
+      if (lo != hi) continue;
+      ++checked;
+      hits += lo;
+      EXPECT_EQ(detail::SweptHitsSegment(sp, a, b), lo) << "trial " << trial << " segment " << a.transpose() << " -> " << b.transpose();
+      if (a == b) {
+        EXPECT_EQ(detail::SweptHitsSegment(sp, a, b), detail::SweptHits(sp, a));
+      }
+    }
+  }
+  EXPECT_GT(checked, 800);
+  EXPECT_GT(hits, 50);
 }
 
 TEST(SweptPrimitive, JawOffsetMovesFingersAlongX) {

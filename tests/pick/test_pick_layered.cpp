@@ -80,6 +80,30 @@ TEST(LayeredSearch, TopLayerGivesTheSamePickAsTheFullSearch) {
   EXPECT_LT(layered.detections.size(), full.detections.size());
 }
 
+// Isolated outliers (speckle, mixed pixels along the rim) 120 mm above the pile
+// on 1 % of the pixels do not move the pile top: only pixels on a surface count.
+TEST(LayeredSearch, PileTopIgnoresIsolatedOutliers) {
+  Pile p;
+  DetectScene scene = p.ts.Scene();
+  int injected = 0;
+  for (int v = 100; v < 380; v += 10)
+    for (int u = 150 + (v / 10) % 7; u < 490; u += 10) {
+      scene.depth->at(u, v) = 820;
+      ++injected;
+    }
+  ASSERT_GT(injected, 900);
+  PickConfig cfg = p.ts.Config();
+  cfg.layers.layer_height_mm = 25;
+  cfg.layers.s_min = 0.6;
+  BandDetector det(p.ts);
+  const PickResult r = LayeredSearch(scene, p.ts.models, std::ref(det), cfg);
+  // Band 1 starts at the pile top (camera z = 940), not at the outliers (the
+  // outliers themselves are scene points: the pick planning treats them as obstacles).
+  ASSERT_FALSE(r.layers.empty());
+  EXPECT_NEAR(r.layers[0].min_depth_mm, 940, 1.0);
+  EXPECT_GT(r.layers[0].best_score, 0.6);
+}
+
 TEST(LayeredSearch, StepsDownWhenTheTopLayerHasNothingPickable) {
   Pile p;
   // The highest part leans towards the wall: unreachable (004), so layer 1 yields nothing.

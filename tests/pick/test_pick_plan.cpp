@@ -208,6 +208,34 @@ TEST(PlanPicks, ParallelGripperClearanceWidthAndNeighbours) {
   EXPECT_EQ(r.rejected[0].reason, "grasp width 90 mm > usable jaw opening 78 mm");
 }
 
+// Two boxes side by side, 16 mm apart (faces at y = 20 and y = 36): the open
+// fingers (jaw 4 mm out, 8 mm thick, inflated by the 1 mm sweep margin) clear
+// the neighbour by 3 mm as measured. A third box stands alone. With the default
+// uncertainty (half a 1.65 mm pixel footprint) every pick is clear; when the
+// uncertainty is 4 footprints (6.6 mm) the pair's picks are tight and rank after
+// the lone box's, whatever their ranking values (all equal here).
+TEST(PlanPicks, AGraspClearOnlyAsMeasuredIsTightAndRanksLast) {
+  Fixture f;
+  f.ts.Add(0, Vec3d(0, 0, 10));
+  f.ts.Add(0, Vec3d(0, 56, 10));
+  f.ts.Add(0, Vec3d(-120, 0, 10));
+  PickConfig cfg = f.ts.Config();
+  cfg.gripper = TwoFingerGripperPreset();
+  auto plan = [&](const PickConfig& c) {
+    const PickResult r = PlanPicks(f.ts.Scene(), f.ts.models, f.ts.Detections(), c);
+    std::vector<std::pair<int, bool>> o;
+    for (const Pick& p : r.picks) o.emplace_back(p.instance, p.tight_clearance);
+    return o;
+  };
+  using Order = std::vector<std::pair<int, bool>>;
+  EXPECT_EQ(plan(cfg), (Order{{0, false}, {1, false}, {2, false}}));
+  cfg.clearance_footprint_fraction = 4;
+  EXPECT_EQ(plan(cfg), (Order{{2, false}, {0, true}, {1, true}}));
+  // Nominal clearance only: the uncertainty check is off.
+  cfg.clearance_footprint_fraction = 0, cfg.clearance_depth_sigmas = 0, cfg.clearance_hole_window_px = 0;
+  EXPECT_EQ(plan(cfg), (Order{{0, false}, {1, false}, {2, false}}));
+}
+
 TEST(PlanPicks, RankingStrategiesOrderAsDefined) {
   Fixture f;
   f.ts.Add(0, Vec3d(-120, 0, 10), Mat3d::Identity(), true, 0.5);
