@@ -31,6 +31,16 @@ namespace {
 
 constexpr float kTwoPi = float(2.0 * M_PI);
 
+// The voting loops (PairFeatures, VoteChunk) are cloned for x86-64-v3 (AVX2,
+// FMA, POPCNT: 8-wide feature math, one-instruction key ranks) with a
+// baseline fallback chosen when the library loads. The detect target is built
+// with -ffp-contract=off, so both clones compute bit-identical votes.
+#if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__) && defined(__ELF__)
+#define BINPICK_VOTE_CLONES __attribute__((target_clones("arch=x86-64-v3", "default")))
+#else
+#define BINPICK_VOTE_CLONES
+#endif
+
 // Dense uniform grid over the scene samples, CSR by cell.
 struct UniformGrid {
   Vec3f origin = Vec3f::Zero();
@@ -38,11 +48,14 @@ struct UniformGrid {
   int nx = 0, ny = 0, nz = 0;
   std::vector<std::uint32_t> offsets;  // nx*ny*nz + 1
   std::vector<std::uint32_t> indices;
+  // Positions and normals of the points in cell order (indices[k] is the
+  // point at k), so that a row of cells is one contiguous run.
+  std::vector<float> px, py, pz, qx, qy, qz;
 
   int CellCoord(float v, float o, int n) const { return std::clamp(int((v - o) * inv_cell), 0, n - 1); }
 };
 
-UniformGrid BuildGrid(const std::vector<Vec3f>& pts, float cell) {
+UniformGrid BuildGrid(const std::vector<Vec3f>& pts, const std::vector<Vec3f>& normals, float cell) {
   UniformGrid g;
   Vec3f lo = Vec3f::Constant(std::numeric_limits<float>::max()), hi = -lo;
   for (const Vec3f& p : pts) {
@@ -75,6 +88,13 @@ UniformGrid BuildGrid(const std::vector<Vec3f>& pts, float cell) {
   g.indices.resize(pts.size());
   std::vector<std::uint32_t> fill(g.offsets.begin(), g.offsets.end() - 1);
   for (std::size_t i = 0; i < pts.size(); ++i) g.indices[fill[cell_of[i]]++] = std::uint32_t(i);
+  for (std::vector<float>* v : {&g.px, &g.py, &g.pz, &g.qx, &g.qy, &g.qz}) v->resize(pts.size());
+  for (std::size_t k = 0; k < pts.size(); ++k) {
+    const Vec3f& p = pts[g.indices[k]];
+    const Vec3f& n = normals[g.indices[k]];
+    g.px[k] = p.x(), g.py[k] = p.y(), g.pz[k] = p.z();
+    g.qx[k] = n.x(), g.qy[k] = n.y(), g.qz[k] = n.z();
+  }
   return g;
 }
 
@@ -139,18 +159,32 @@ inline float Atan2Fast(float y, float x) {
 struct PairBuffer {
   std::vector<float> dx, dy, dz, d2, nx, ny, nz;
   std::vector<float> qd, q1, q2, q3, alpha;
+  // Per pair: the table key of the unspread bins, the scene alpha bin, and
+  // alpha_scene in accumulator units plus alpha_offset (see VotePairs).
+  std::vector<std::uint32_t> key, alpha_bin;
+  std::vector<float> alpha_acc;
   void Reserve(std::size_t n) {
     if (dx.size() >= n) return;
-    for (std::vector<float>* v : {&dx, &dy, &dz, &d2, &nx, &ny, &nz, &qd, &q1, &q2, &q3, &alpha}) v->resize(n);
+    for (std::vector<float>* v : {&dx, &dy, &dz, &d2, &nx, &ny, &nz, &qd, &q1, &q2, &q3, &alpha, &alpha_acc}) v->resize(n);
+    key.resize(n);
+    alpha_bin.resize(n);
   }
+};
+
+// Feature quantisation shared by the feature loop and the voting loop.
+struct PairQuant {
+  float inv_dstep = 1, inv_astep = 1;  // feature value -> bin units
+  int n_dist = 1, n_ang = 1, n_alpha = 1;
+  float alpha_scale = 1, alpha_offset = 0;  // alpha -> accumulator bins (see VotePairs)
 };
 
 // Point pair features of n pairs with one reference point (position implied
 // by the offsets, normal nr, alignment rows rs_y and rs_z: Drost 2010 §3.1,
 // 3.3), straight-line code over plain arrays so that the compiler vectorises it.
 // Not inlined: the vectoriser handles it as a function of its own.
-__attribute__((noinline)) void PairFeatures(std::size_t n, PairBuffer& b, const Vec3f& nr, const Vec3f& rs_y, const Vec3f& rs_z,
-                  float inv_dstep, float inv_astep) {
+BINPICK_VOTE_CLONES __attribute__((noinline)) void PairFeatures(std::size_t n, PairBuffer& b, const Vec3f& nr,
+                                                                const Vec3f& rs_y, const Vec3f& rs_z,
+                                                                const PairQuant& pq) {
   const float* dx = b.dx.data();
   const float* dy = b.dy.data();
   const float* dz = b.dz.data();
@@ -163,6 +197,12 @@ __attribute__((noinline)) void PairFeatures(std::size_t n, PairBuffer& b, const 
   float* q2 = b.q2.data();
   float* q3 = b.q3.data();
   float* alpha = b.alpha.data();
+  std::uint32_t* key = b.key.data();
+  std::uint32_t* alpha_bin = b.alpha_bin.data();
+  float* alpha_acc = b.alpha_acc.data();
+  const float inv_dstep = pq.inv_dstep, inv_astep = pq.inv_astep, alpha_scale = pq.alpha_scale,
+              alpha_offset = pq.alpha_offset;
+  const int n_dist = pq.n_dist, n_ang = pq.n_ang, n_alpha = pq.n_alpha;
   const float rx = nr.x(), ry = nr.y(), rz = nr.z();
   const float yx = rs_y.x(), yy = rs_y.y(), yz = rs_y.z(), zx = rs_z.x(), zy = rs_z.y(), zz = rs_z.z();
   // The arrays are distinct vectors: no iteration reads what another writes.
@@ -176,6 +216,18 @@ __attribute__((noinline)) void PairFeatures(std::size_t n, PairBuffer& b, const 
     q2[j] = AcosFast((nx[j] * dx[j] + ny[j] * dy[j] + nz[j] * dz[j]) * inv_dist) * inv_astep;
     q3[j] = AcosFast(rx * nx[j] + ry * ny[j] + rz * nz[j]) * inv_astep;
     alpha[j] = Atan2Fast(zx * dx[j] + zy * dy[j] + zz * dz[j], yx * dx[j] + yy * dy[j] + yz * dz[j]);
+  }
+  // The bins (clamped into range) and the key they make; the alpha bin and
+  // offset alpha of the votes. A loop of its own: it vectorises too.
+#if defined(__GNUC__) && !defined(__clang__)
+#pragma GCC ivdep
+#endif
+  for (std::size_t j = 0; j < n; ++j) {
+    const int bd = std::clamp(int(qd[j]), 0, n_dist - 1), b1 = std::clamp(int(q1[j]), 0, n_ang - 1),
+              b2 = std::clamp(int(q2[j]), 0, n_ang - 1), b3 = std::clamp(int(q3[j]), 0, n_ang - 1);
+    key[j] = std::uint32_t(((bd * n_ang + b1) * n_ang + b2) * n_ang + b3);
+    alpha_bin[j] = std::uint32_t(std::clamp(int((alpha[j] + float(M_PI)) * alpha_scale), 0, n_alpha - 1));
+    alpha_acc[j] = alpha[j] * alpha_scale + alpha_offset;
   }
 }
 
@@ -227,6 +279,221 @@ OccupiedKeys IndexOccupiedKeys(const PpfTable& table, std::size_t n_keys) {
   return o;
 }
 
+// Everything the voting of one chunk of reference points reads: the scene,
+// the table in voting units and the constants derived from the config.
+struct VoteSetup {
+  const ScenePoints* scene = nullptr;
+  const UniformGrid* grid = nullptr;
+  const std::uint32_t* refs = nullptr;
+  const ScaledEntry* entries = nullptr;
+  const OccupiedKeys* keys = nullptr;
+  const Pose3f* T_model_align = nullptr;
+  std::size_t n_cells = 0, n_slots = 0;
+  PairQuant pq;
+  std::uint32_t key_cap = 1;
+  float max_dist2 = 0, spread = 0;
+  float planar_skip = 1, cos_planar = 1, sin_planar2 = 0, peak_ratio = 0;
+  int peaks_wanted = 1;
+  bool suppress_duplicates = true;
+};
+
+// The votes of references refs[b, e): per reference, gather its pairs, vote,
+// and keep its accumulator peaks as pose hypotheses (Drost 2010 §3.3).
+BINPICK_VOTE_CLONES VoteStats VoteChunk(const VoteSetup& vs, VoteScratch& sc, std::size_t b, std::size_t e,
+                                        std::vector<PoseHypothesis>& hyps) {
+  const ScenePoints& scene = *vs.scene;
+  const UniformGrid& grid = *vs.grid;
+  const OccupiedKeys& keys = *vs.keys;
+  const std::size_t n_cells = vs.n_cells;
+  const std::uint32_t n_alpha_u = std::uint32_t(vs.pq.n_alpha), key_cap = vs.key_cap;
+  const int n_alpha = vs.pq.n_alpha, n_dist = vs.pq.n_dist, n_ang = vs.pq.n_ang;
+  const float max_dist2 = vs.max_dist2, spread = vs.spread, alpha_scale = vs.pq.alpha_scale,
+              planar_skip = vs.planar_skip, cos_planar = vs.cos_planar, sin_planar2 = vs.sin_planar2;
+  std::uint16_t* const acc = sc.acc.data();
+  std::uint64_t* const seen = vs.suppress_duplicates ? sc.seen.data() : nullptr;
+  std::vector<std::uint32_t>& touched = sc.touched_keys;
+  std::vector<Peak>& peaks = sc.peaks;
+  const ScaledEntry* const entries = vs.entries;
+  const std::uint32_t* const key_offsets = keys.offsets.data();
+  const float* const gpx = grid.px.data();
+  const float* const gpy = grid.py.data();
+  const float* const gpz = grid.pz.data();
+  const float* const gqx = grid.qx.data();
+  const float* const gqy = grid.qy.data();
+  const float* const gqz = grid.qz.data();
+  std::uint64_t n_refs = 0, n_pairs = 0, n_lookups = 0, n_votes = 0;
+  for (std::size_t ri = b; ri < e; ++ri) {
+    const std::uint32_t r = vs.refs[ri];
+    const Vec3f& pr = scene.positions[r];
+    const Vec3f& nr = scene.normals[r];
+    const Pose3f T_scene_align = AlignToXAxis(pr, nr);
+    const Mat3f Rs = T_scene_align.linear();
+    const int cx = grid.CellCoord(pr.x(), grid.origin.x(), grid.nx);
+    const int cy = grid.CellCoord(pr.y(), grid.origin.y(), grid.ny);
+    const int cz = grid.CellCoord(pr.z(), grid.origin.z(), grid.nz);
+    // Gather the pairs (within the model's feature distance, through the
+    // grid) and count those lying in the reference's tangent plane with a
+    // parallel normal: a reference point whose whole neighbourhood is one
+    // flat patch (a bin floor, a wall) cannot localise anything. Each row of
+    // three cells is one contiguous run of the grid's arrays; every candidate
+    // is written and kept by advancing the count (no unpredictable branch).
+    PairBuffer& pb = sc.pairs;
+    std::size_t candidates = 0;
+    for (int z = std::max(0, cz - 1); z <= std::min(grid.nz - 1, cz + 1); ++z)
+      for (int y = std::max(0, cy - 1); y <= std::min(grid.ny - 1, cy + 1); ++y) {
+        const std::size_t row = (std::size_t(z) * grid.ny + y) * grid.nx;
+        candidates += grid.offsets[row + std::size_t(std::min(grid.nx - 1, cx + 1)) + 1] -
+                      grid.offsets[row + std::size_t(std::max(0, cx - 1))];
+      }
+    pb.Reserve(candidates);
+    float* const bdx = pb.dx.data();
+    float* const bdy = pb.dy.data();
+    float* const bdz = pb.dz.data();
+    float* const bd2 = pb.d2.data();
+    float* const bnx = pb.nx.data();
+    float* const bny = pb.ny.data();
+    float* const bnz = pb.nz.data();
+    const float prx = pr.x(), pry = pr.y(), prz = pr.z(), nrx = nr.x(), nry = nr.y(), nrz = nr.z();
+    std::size_t n_nb = 0;
+    std::uint32_t planar = 0;
+    for (int z = std::max(0, cz - 1); z <= std::min(grid.nz - 1, cz + 1); ++z)
+      for (int y = std::max(0, cy - 1); y <= std::min(grid.ny - 1, cy + 1); ++y) {
+        const std::size_t row = (std::size_t(z) * grid.ny + y) * grid.nx;
+        const std::size_t c0 = row + std::size_t(std::max(0, cx - 1));
+        const std::size_t c1 = row + std::size_t(std::min(grid.nx - 1, cx + 1));
+        const std::uint32_t k1 = grid.offsets[c1 + 1];
+        for (std::uint32_t k = grid.offsets[c0]; k < k1; ++k) {
+          const float dx = gpx[k] - prx, dy = gpy[k] - pry, dz = gpz[k] - prz;
+          const float dist2 = dx * dx + dy * dy + dz * dz;
+          const float nx = gqx[k], ny = gqy[k], nz = gqz[k];
+          bdx[n_nb] = dx, bdy[n_nb] = dy, bdz[n_nb] = dz, bd2[n_nb] = dist2;
+          bnx[n_nb] = nx, bny[n_nb] = ny, bnz[n_nb] = nz;
+          // Within the feature distance; dist2 > 0 also skips the reference itself.
+          const bool keep = (dist2 <= max_dist2) & (dist2 > 0);
+          const float off_plane = nrx * dx + nry * dy + nrz * dz;
+          // Bitwise & throughout: both sides are cheap, a branch would mispredict.
+          const bool in_plane = (nrx * nx + nry * ny + nrz * nz > cos_planar) & (off_plane * off_plane < sin_planar2 * dist2);
+          planar += std::uint32_t(keep & in_plane);
+          n_nb += std::size_t(keep);
+        }
+      }
+    if (n_nb == 0 || (planar_skip < 1.0f && float(planar) >= planar_skip * float(n_nb))) continue;
+    std::uint32_t pair_count = 0;
+    ++n_refs;
+    PairFeatures(n_nb, pb, nr, Rs.row(1).transpose(), Rs.row(2).transpose(), vs.pq);
+    // One table key: duplicate suppression, then the votes of its entries.
+    auto vote_key = [&](std::uint32_t key, std::uint64_t bit, float a_scene) {
+      const std::uint32_t slot = keys.Slot(key);
+      if (slot == UINT32_MAX) return;
+      if (seen) {
+        std::uint64_t& m = seen[slot];
+        if (m & bit) return;
+        if (m == 0) touched.push_back(slot);
+        m |= bit;
+      }
+      const std::uint32_t e0 = key_offsets[slot], e1 = key_offsets[slot + 1];
+      // Keys with very many entries (flat patches) are sampled: every s-th
+      // entry votes with weight s, the phase moving with the pair so that
+      // all entries get their turn.
+      const std::uint32_t n_entries = e1 - e0;
+      const std::uint32_t s = n_entries > key_cap ? (n_entries + key_cap - 1) / key_cap : 1;
+      ++n_lookups;
+      n_votes += (n_entries + s - 1) / s;
+      for (std::uint32_t t = e0 + (s > 1 ? pair_count % s : 0); t < e1; t += s) {
+        const ScaledEntry& en = entries[t];
+        // Rotation about x from the model's aligned frame to the scene's.
+        std::uint32_t ab = std::uint32_t(int(a_scene - en.alpha_scaled));
+        if (ab >= n_alpha_u) ab -= n_alpha_u;
+        if (ab >= n_alpha_u) ab -= n_alpha_u;
+        std::uint16_t& cell = acc[en.cell_base + ab];
+        const std::uint32_t v = std::uint32_t(cell) + s;
+        cell = std::uint16_t(v > 0xFFFFu ? 0xFFFFu : v);  // saturating
+      }
+    };
+    for (std::size_t j = 0; j < n_nb; ++j) {
+      ++pair_count;
+      const std::uint64_t bit = std::uint64_t(1) << pb.alpha_bin[j];
+      const float a_scene = pb.alpha_acc[j];
+      if (spread <= 0) {
+        vote_key(pb.key[j], bit, a_scene);
+        continue;
+      }
+      // Spreading (Vidal 2018): also the neighbouring bin of every feature
+      // whose value lies within `spread` of a bin boundary.
+      int bd[2], b1[2], b2[2], b3[2];
+      const int nd = Bins(pb.qd[j], n_dist, spread, bd);
+      const int n1 = Bins(pb.q1[j], n_ang, spread, b1);
+      const int n2 = Bins(pb.q2[j], n_ang, spread, b2);
+      const int n3 = Bins(pb.q3[j], n_ang, spread, b3);
+      for (int id = 0; id < nd; ++id)
+        for (int i1 = 0; i1 < n1; ++i1)
+          for (int i2 = 0; i2 < n2; ++i2)
+            for (int i3 = 0; i3 < n3; ++i3)
+              // Bins() keeps every index in range: the key is valid.
+              vote_key(((std::uint32_t(bd[id]) * std::uint32_t(n_ang) + std::uint32_t(b1[i1])) * std::uint32_t(n_ang) +
+                        std::uint32_t(b2[i2])) * std::uint32_t(n_ang) + std::uint32_t(b3[i3]),
+                       bit, a_scene);
+    }
+    n_pairs += pair_count;
+    if (seen)
+      for (std::uint32_t slot : touched) seen[slot] = 0;
+    touched.clear();
+
+    // Peaks: local maxima along alpha with at least peak_ratio of the best.
+    // The whole accumulator is searched (a reference casts more votes than
+    // it has cells), in blocks whose maxima skip the quiet ones; the order
+    // (votes, then cell) is total, so the search order does not matter.
+    std::uint16_t* const block_max = sc.block_max.data();
+    const std::size_t n_blocks = sc.block_max.size();
+    std::uint16_t best = 0;
+    for (std::size_t k = 0; k < n_blocks; ++k) {
+      const std::size_t c0 = k * kAccBlock, c1 = std::min(n_cells, c0 + kAccBlock);
+      std::uint16_t m = 0;
+      for (std::size_t i = c0; i < c1; ++i) m = std::max(m, acc[i]);
+      block_max[k] = m;
+      best = std::max(best, m);
+    }
+    peaks.clear();
+    if (best >= 3) {
+      const std::uint16_t thr =
+          std::uint16_t(std::max<std::uint32_t>(3, std::uint32_t(std::ceil(vs.peak_ratio * float(best)))));
+      for (std::size_t k = 0; k < n_blocks; ++k) {
+        if (block_max[k] < thr) continue;
+        const std::size_t c0 = k * kAccBlock, c1 = std::min(n_cells, c0 + kAccBlock);
+        for (std::size_t cell = c0; cell < c1; ++cell) {
+          const std::uint16_t v = acc[cell];
+          if (v < thr) continue;
+          const std::size_t m = cell / n_alpha_u;
+          const std::size_t a = cell - m * n_alpha_u;
+          const std::uint16_t* row = acc + m * n_alpha_u;
+          const std::uint16_t left = row[(a + n_alpha_u - 1) % n_alpha_u], right = row[(a + 1) % n_alpha_u];
+          if (v < left || v <= right) continue;
+          peaks.push_back({std::uint32_t(cell), v});
+        }
+      }
+    }
+    std::fill(acc, acc + n_cells, std::uint16_t(0));
+    if (peaks.empty()) continue;
+    const std::size_t keep = std::min<std::size_t>(peaks.size(), std::size_t(vs.peaks_wanted));
+    std::partial_sort(peaks.begin(), peaks.begin() + keep, peaks.end(), [](const Peak& x, const Peak& y) {
+      return x.votes != y.votes ? x.votes > y.votes : x.cell < y.cell;
+    });
+    const Pose3f T_align_scene = T_scene_align.inverse();
+    for (std::size_t k = 0; k < keep; ++k) {
+      const std::uint32_t m = peaks[k].cell / n_alpha_u;
+      const int a = int(peaks[k].cell % n_alpha_u);
+      const float alpha = (float(a - n_alpha / 2) + 0.5f) / alpha_scale;
+      PoseHypothesis h;
+      // Drost §3.3: s_i = T_s^-1 Rx(alpha) T_m m_i.
+      h.T_camera_object = T_align_scene * Eigen::AngleAxisf(alpha, Vec3f::UnitX()) * vs.T_model_align[m];
+      h.votes = float(peaks[k].votes);
+      h.reference = r;
+      hyps.push_back(h);
+    }
+  }
+  return {n_refs, n_pairs, n_lookups, n_votes};
+}
+
 }  // namespace
 
 std::vector<PoseHypothesis> VotePairs(const ScenePoints& scene, const PartModel& model, const DetectConfig& config,
@@ -238,19 +505,20 @@ std::vector<PoseHypothesis> VotePairs(const ScenePoints& scene, const PartModel&
   if (scene.size() < 2 || n_model == 0 || table.offsets.size() != std::size_t(q.KeyCount()) + 1 ||
       table.offsets.back() != table.entries.size())
     return out;
+  VoteSetup vs;
   const int n_alpha = std::clamp(config.alpha_bins, 4, 64);
   const float max_dist = std::min(float(model.diameter), float(q.distance_bins) * q.distance_step);
-  const float max_dist2 = max_dist * max_dist;
-  const float inv_dstep = 1.0f / q.distance_step, inv_astep = 1.0f / q.angle_step;
-  const float spread = float(std::clamp(config.spread_fraction, 0.0, 0.5));
-  const float alpha_scale = float(n_alpha) / kTwoPi;
-  const std::uint32_t key_cap = std::uint32_t(std::max(1, config.max_key_entries));
+  vs.max_dist2 = max_dist * max_dist;
+  vs.pq.inv_dstep = 1.0f / q.distance_step, vs.pq.inv_astep = 1.0f / q.angle_step;
+  vs.spread = float(std::clamp(config.spread_fraction, 0.0, 0.5));
+  vs.pq.alpha_scale = float(n_alpha) / kTwoPi;
+  vs.key_cap = std::uint32_t(std::max(1, config.max_key_entries));
   // A plate-like part (thinner than two sampling steps, e.g. a card) is itself
   // one flat patch: its references look like a floor's, so none are skipped.
   const bool plate = model.bbox_size.minCoeff() < 2.0f * float(model.sampling_step);
-  const float planar_skip = plate ? 1.0f : float(config.planar_reference_fraction);
+  vs.planar_skip = plate ? 1.0f : float(config.planar_reference_fraction);
   const float planar_rad = float(config.planar_angle_deg * M_PI / 180.0);
-  const float cos_planar = std::cos(planar_rad), sin_planar2 = std::sin(planar_rad) * std::sin(planar_rad);
+  vs.cos_planar = std::cos(planar_rad), vs.sin_planar2 = std::sin(planar_rad) * std::sin(planar_rad);
 
   // Second points of the pairs (Drost's s_i): the scene samples, or a coarser
   // voxel subsample of them. Reference points are always scene samples.
@@ -261,9 +529,7 @@ std::vector<PoseHypothesis> VotePairs(const ScenePoints& scene, const PartModel&
                             config.voxel_normal_split_deg);
     if (coarse.size() >= 2) paired = &coarse;
   }
-  const std::vector<Vec3f>& pair_pos = paired->positions;
-  const std::vector<Vec3f>& pair_nrm = paired->normals;
-  const UniformGrid grid = BuildGrid(pair_pos, max_dist);
+  const UniformGrid grid = BuildGrid(paired->positions, paired->normals, max_dist);
 
   std::vector<std::uint32_t> refs;
   const std::size_t stride = std::size_t(std::max(1, config.reference_stride));
@@ -282,32 +548,34 @@ std::vector<PoseHypothesis> VotePairs(const ScenePoints& scene, const PartModel&
   const std::size_t num_chunks = (refs.size() + chunk - 1) / chunk;
   std::vector<std::vector<PoseHypothesis>> per_chunk(num_chunks);
   std::vector<VoteStats> chunk_stats(num_chunks);
-  const int peaks_wanted = std::max(1, config.peaks_per_reference);
-  const float peak_ratio = float(std::clamp(config.peak_ratio, 0.0, 1.0));
+  vs.peaks_wanted = std::max(1, config.peaks_per_reference);
+  vs.peak_ratio = float(std::clamp(config.peak_ratio, 0.0, 1.0));
 
-  const std::size_t n_cells = n_model * std::size_t(n_alpha);
+  vs.n_cells = n_model * std::size_t(n_alpha);
   const std::size_t n_keys = q.KeyCount();
   // Alpha bin of a vote: floor((alpha_scene - alpha_model) * alpha_scale) + n_alpha / 2
   // taken modulo n_alpha. Both angles lie in [-pi, pi], so the argument is in
   // [-n_alpha, n_alpha]; adding alpha_offset = 1.5 n_alpha keeps it in
   // [0.5 n_alpha, 2.5 n_alpha] (int() truncation is then the floor), and two
   // conditional subtractions wrap it into [0, n_alpha).
-  const float alpha_offset = float(n_alpha + n_alpha / 2);
+  vs.pq.alpha_offset = float(n_alpha + n_alpha / 2);
   // The table in voting units: accumulator row start and alpha_model in bins
   // (one pass over the entries, saves a multiply-add per vote).
   std::vector<ScaledEntry> scaled(table.entries.size());
   for (std::size_t t = 0; t < scaled.size(); ++t) {
     const PpfEntry& en = table.entries[t];
     if (en.model_point >= n_model) return out;  // corrupt table: never index out of bounds
-    scaled[t] = {en.model_point * std::uint32_t(n_alpha), en.alpha_model * alpha_scale};
+    scaled[t] = {en.model_point * std::uint32_t(n_alpha), en.alpha_model * vs.pq.alpha_scale};
   }
 
   // The occupied keys, numbered densely (see OccupiedKeys).
   const OccupiedKeys keys = IndexOccupiedKeys(table, n_keys);
-  const std::size_t n_slots = keys.offsets.size() - 1;
-  // Stable copies for the inner loops (no reloads through captured references).
-  const std::uint32_t n_alpha_u = std::uint32_t(n_alpha);
-  const int n_dist = q.distance_bins, n_ang = q.angle_bins;
+  vs.n_slots = keys.offsets.size() - 1;
+  vs.pq.n_alpha = n_alpha;
+  vs.pq.n_dist = q.distance_bins, vs.pq.n_ang = q.angle_bins;
+  vs.scene = &scene, vs.grid = &grid, vs.refs = refs.data(), vs.entries = scaled.data(), vs.keys = &keys;
+  vs.T_model_align = T_model_align.data();
+  vs.suppress_duplicates = config.suppress_duplicate_votes;
 
   ParallelForChunks(refs.size(), chunk, config.threads, [&](std::size_t c, std::size_t b, std::size_t e) {
     // Scratch reused across chunks and calls on this thread. Invariant between
@@ -318,171 +586,12 @@ std::vector<PoseHypothesis> VotePairs(const ScenePoints& scene, const PartModel&
       sc.acc.clear();
       sc.seen.clear();
     }
-    if (sc.acc.size() != n_cells) sc.acc.assign(n_cells, 0u);
-    sc.block_max.resize((n_cells + kAccBlock - 1) / kAccBlock);
-    if (config.suppress_duplicate_votes && sc.seen.size() != n_slots) sc.seen.assign(n_slots, 0u);
+    if (sc.acc.size() != vs.n_cells) sc.acc.assign(vs.n_cells, 0u);
+    sc.block_max.resize((vs.n_cells + kAccBlock - 1) / kAccBlock);
+    if (vs.suppress_duplicates && sc.seen.size() != vs.n_slots) sc.seen.assign(vs.n_slots, 0u);
     sc.touched_keys.clear();
     sc.clean = false;
-    std::uint16_t* const acc = sc.acc.data();
-    std::uint64_t* const seen = config.suppress_duplicate_votes ? sc.seen.data() : nullptr;
-    std::vector<std::uint32_t>& touched = sc.touched_keys;
-    std::vector<Peak>& peaks = sc.peaks;
-    const ScaledEntry* const entries = scaled.data();
-    const std::uint32_t* const key_offsets = keys.offsets.data();
-    std::vector<PoseHypothesis>& hyps = per_chunk[c];
-    std::uint64_t n_refs = 0, n_pairs = 0, n_lookups = 0, n_votes = 0;
-    for (std::size_t ri = b; ri < e; ++ri) {
-      const std::uint32_t r = refs[ri];
-      const Vec3f& pr = scene.positions[r];
-      const Vec3f& nr = scene.normals[r];
-      const Pose3f T_scene_align = AlignToXAxis(pr, nr);
-      const Mat3f Rs = T_scene_align.linear();
-      const int cx = grid.CellCoord(pr.x(), grid.origin.x(), grid.nx);
-      const int cy = grid.CellCoord(pr.y(), grid.origin.y(), grid.ny);
-      const int cz = grid.CellCoord(pr.z(), grid.origin.z(), grid.nz);
-      // Gather the pairs (within the model's feature distance, through the
-      // grid) and count those lying in the reference's tangent plane with a
-      // parallel normal: a reference point whose whole neighbourhood is one
-      // flat patch (a bin floor, a wall) cannot localise anything.
-      PairBuffer& pb = sc.pairs;
-      std::size_t candidates = 0;
-      for (int z = std::max(0, cz - 1); z <= std::min(grid.nz - 1, cz + 1); ++z)
-        for (int y = std::max(0, cy - 1); y <= std::min(grid.ny - 1, cy + 1); ++y) {
-          const std::size_t row = (std::size_t(z) * grid.ny + y) * grid.nx;
-          candidates += grid.offsets[row + std::size_t(std::min(grid.nx - 1, cx + 1)) + 1] -
-                        grid.offsets[row + std::size_t(std::max(0, cx - 1))];
-        }
-      pb.Reserve(candidates);
-      std::size_t n_nb = 0;
-      std::uint32_t planar = 0;
-      for (int z = std::max(0, cz - 1); z <= std::min(grid.nz - 1, cz + 1); ++z)
-        for (int y = std::max(0, cy - 1); y <= std::min(grid.ny - 1, cy + 1); ++y) {
-          const std::size_t row = (std::size_t(z) * grid.ny + y) * grid.nx;
-          const std::size_t c0 = row + std::size_t(std::max(0, cx - 1));
-          const std::size_t c1 = row + std::size_t(std::min(grid.nx - 1, cx + 1));
-          for (std::uint32_t k = grid.offsets[c0]; k < grid.offsets[c1 + 1]; ++k) {
-            const std::uint32_t i = grid.indices[k];
-            const Vec3f d = pair_pos[i] - pr;
-            const float dist2 = d.squaredNorm();
-            if (dist2 > max_dist2 || dist2 <= 0) continue;  // also skips the reference itself
-            const Vec3f& ni = pair_nrm[i];
-            pb.dx[n_nb] = d.x(), pb.dy[n_nb] = d.y(), pb.dz[n_nb] = d.z(), pb.d2[n_nb] = dist2;
-            pb.nx[n_nb] = ni.x(), pb.ny[n_nb] = ni.y(), pb.nz[n_nb] = ni.z();
-            ++n_nb;
-            const float off_plane = nr.dot(d);
-            planar += nr.dot(ni) > cos_planar && off_plane * off_plane < sin_planar2 * dist2;
-          }
-        }
-      if (n_nb == 0 || (planar_skip < 1.0f && float(planar) >= planar_skip * float(n_nb))) continue;
-      std::uint32_t pair_count = 0;
-      ++n_refs;
-      PairFeatures(n_nb, pb, nr, Rs.row(1).transpose(), Rs.row(2).transpose(), inv_dstep, inv_astep);
-      for (std::size_t j = 0; j < n_nb; ++j) {
-        ++pair_count;
-        const float alpha_scene = pb.alpha[j];
-        int bd[2], b1[2], b2[2], b3[2];
-        const int nd = Bins(pb.qd[j], n_dist, spread, bd);
-        const int n1 = Bins(pb.q1[j], n_ang, spread, b1);
-        const int n2 = Bins(pb.q2[j], n_ang, spread, b2);
-        const int n3 = Bins(pb.q3[j], n_ang, spread, b3);
-        int scene_alpha_bin = int((alpha_scene + float(M_PI)) * alpha_scale);
-        scene_alpha_bin = std::clamp(scene_alpha_bin, 0, n_alpha - 1);
-        const std::uint64_t bit = std::uint64_t(1) << scene_alpha_bin;
-        const float a_scene = alpha_scene * alpha_scale + alpha_offset;
-        for (int id = 0; id < nd; ++id)
-          for (int i1 = 0; i1 < n1; ++i1)
-            for (int i2 = 0; i2 < n2; ++i2)
-              for (int i3 = 0; i3 < n3; ++i3) {
-                // Bins() keeps every index in range: the key is valid.
-                const std::uint32_t key =
-                    ((std::uint32_t(bd[id]) * std::uint32_t(n_ang) + std::uint32_t(b1[i1])) * std::uint32_t(n_ang) +
-                     std::uint32_t(b2[i2])) * std::uint32_t(n_ang) + std::uint32_t(b3[i3]);
-                const std::uint32_t slot = keys.Slot(key);
-                if (slot == UINT32_MAX) continue;
-                if (seen) {
-                  std::uint64_t& m = seen[slot];
-                  if (m & bit) continue;
-                  if (m == 0) touched.push_back(slot);
-                  m |= bit;
-                }
-                const std::uint32_t e0 = key_offsets[slot], e1 = key_offsets[slot + 1];
-                // Keys with very many entries (flat patches) are sampled:
-                // every s-th entry votes with weight s, the phase moving
-                // with the pair so that all entries get their turn.
-                const std::uint32_t n_entries = e1 - e0;
-                const std::uint32_t s = n_entries > key_cap ? (n_entries + key_cap - 1) / key_cap : 1;
-                ++n_lookups;
-                n_votes += (n_entries + s - 1) / s;
-                for (std::uint32_t t = e0 + (s > 1 ? pair_count % s : 0); t < e1; t += s) {
-                  const ScaledEntry& en = entries[t];
-                  // Rotation about x from the model's aligned frame to the scene's.
-                  std::uint32_t ab = std::uint32_t(int(a_scene - en.alpha_scaled));
-                  if (ab >= n_alpha_u) ab -= n_alpha_u;
-                  if (ab >= n_alpha_u) ab -= n_alpha_u;
-                  std::uint16_t& cell = acc[en.cell_base + ab];
-                  const std::uint32_t v = std::uint32_t(cell) + s;
-                  cell = std::uint16_t(v > 0xFFFFu ? 0xFFFFu : v);  // saturating
-                }
-              }
-      }
-      n_pairs += pair_count;
-      if (seen)
-        for (std::uint32_t slot : touched) seen[slot] = 0;
-      touched.clear();
-
-      // Peaks: local maxima along alpha with at least peak_ratio of the best.
-      // The whole accumulator is searched (a reference casts more votes than
-      // it has cells), in blocks whose maxima skip the quiet ones; the order
-      // (votes, then cell) is total, so the search order does not matter.
-      std::uint16_t* const block_max = sc.block_max.data();
-      const std::size_t n_blocks = sc.block_max.size();
-      std::uint16_t best = 0;
-      for (std::size_t k = 0; k < n_blocks; ++k) {
-        const std::size_t c0 = k * kAccBlock, c1 = std::min(n_cells, c0 + kAccBlock);
-        std::uint16_t m = 0;
-        for (std::size_t i = c0; i < c1; ++i) m = std::max(m, acc[i]);
-        block_max[k] = m;
-        best = std::max(best, m);
-      }
-      peaks.clear();
-      if (best >= 3) {
-        const std::uint16_t thr =
-            std::uint16_t(std::max<std::uint32_t>(3, std::uint32_t(std::ceil(peak_ratio * float(best)))));
-        for (std::size_t k = 0; k < n_blocks; ++k) {
-          if (block_max[k] < thr) continue;
-          const std::size_t c0 = k * kAccBlock, c1 = std::min(n_cells, c0 + kAccBlock);
-          for (std::size_t cell = c0; cell < c1; ++cell) {
-            const std::uint16_t v = acc[cell];
-            if (v < thr) continue;
-            const std::size_t m = cell / n_alpha_u;
-            const std::size_t a = cell - m * n_alpha_u;
-            const std::uint16_t* row = acc + m * n_alpha_u;
-            const std::uint16_t left = row[(a + n_alpha_u - 1) % n_alpha_u], right = row[(a + 1) % n_alpha_u];
-            if (v < left || v <= right) continue;
-            peaks.push_back({std::uint32_t(cell), v});
-          }
-        }
-      }
-      std::fill(acc, acc + n_cells, std::uint16_t(0));
-      if (peaks.empty()) continue;
-      const std::size_t keep = std::min<std::size_t>(peaks.size(), std::size_t(peaks_wanted));
-      std::partial_sort(peaks.begin(), peaks.begin() + keep, peaks.end(), [](const Peak& x, const Peak& y) {
-        return x.votes != y.votes ? x.votes > y.votes : x.cell < y.cell;
-      });
-      const Pose3f T_align_scene = T_scene_align.inverse();
-      for (std::size_t k = 0; k < keep; ++k) {
-        const std::uint32_t m = peaks[k].cell / n_alpha;
-        const int a = int(peaks[k].cell % n_alpha);
-        const float alpha = (float(a - n_alpha / 2) + 0.5f) / alpha_scale;
-        PoseHypothesis h;
-        // Drost §3.3: s_i = T_s^-1 Rx(alpha) T_m m_i.
-        h.T_camera_object = T_align_scene * Eigen::AngleAxisf(alpha, Vec3f::UnitX()) * T_model_align[m];
-        h.votes = float(peaks[k].votes);
-        h.reference = r;
-        hyps.push_back(h);
-      }
-    }
-    chunk_stats[c] = {n_refs, n_pairs, n_lookups, n_votes};
+    chunk_stats[c] = VoteChunk(vs, sc, b, e, per_chunk[c]);
     sc.clean = true;
   });
   if (stats) {
