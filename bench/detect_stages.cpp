@@ -189,8 +189,9 @@ int main(int argc, char** argv) {
             ok = true;
         false_pos += !ok;
         if (std::getenv("BINPICK_BENCH_ALL"))
-          std::printf("  det %s score %.2f vis %.2f occ %.2f fs %.2f inl %d votes %.0f\n", ok ? "ok " : "BAD", d.score,
-                      d.visible_fraction, d.occluded_fraction, d.free_space_violation, d.inlier_count, d.vote_score);
+          std::printf("  det %s %s score %.2f vis %.2f occ %.2f fs %.2f inl %d votes %.0f exp %d rms %.2f\n", ok ? "ok " : "BAD",
+                      part.c_str(), d.score, d.visible_fraction, d.occluded_fraction, d.free_space_violation,
+                      d.inlier_count, d.vote_score, VerifyOrganized(*prep.organized, model, d.T_camera_object, config).expected, d.icp_rms_mm);
         if (!ok && std::getenv("BINPICK_BENCH_FP")) {
           double best = 1e9;
           const int match = nearest_gt(d.T_camera_object, best);
