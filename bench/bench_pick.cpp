@@ -17,6 +17,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <exception>
 #include <map>
 #include <string>
 #include <vector>
@@ -140,7 +141,7 @@ void ExplainWrongPick(const SimCase& c, const PartModel& model, const PickResult
 
 }  // namespace
 
-int main(int argc, char** argv) {
+int Run(int argc, char** argv) {
   const bool verbose = std::getenv("BINPICK_BENCH_VERBOSE") != nullptr;
   // BINPICK_BENCH_SEEDS="1003,1017": only these bins (debugging).
   std::vector<int> only;
@@ -257,4 +258,13 @@ int main(int argc, char** argv) {
     std::fflush(stdout);
   }
   return 0;
+}
+
+int main(int argc, char** argv) {
+  try {
+    return Run(argc, argv);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "bench_pick: %s\nusage: bench_pick [bins_per_part=50] [parts_per_bin=12] [part ...]\n", e.what());
+    return 2;
+  }
 }

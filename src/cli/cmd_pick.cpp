@@ -176,7 +176,7 @@ int RunBop(const PickOptions& o, const GlobalOptions& g) {
       for (const Pick& p : r.picks)
         picks.push_back({{"scene_id", scene_id}, {"im_id", im}, {"obj_id", obj_ids[std::size_t(p.model_index)]},
                          {"score", p.score}, {"layer", p.layer}, {"occluded_fraction", p.occluded_fraction},
-                         {"T_camera_object", PoseToJson(p.T_camera_object)}, {"T_camera_grasp", PoseToJson(p.T_camera_grasp)},
+                         {"tight_clearance", p.tight_clearance}, {"T_camera_object", PoseToJson(p.T_camera_object)}, {"T_camera_grasp", PoseToJson(p.T_camera_grasp)},
                          {"T_base_grasp", PoseToJson(p.T_base_grasp)}});
       for (const Rejection& x : r.rejected)
         rejected.push_back({{"scene_id", scene_id}, {"im_id", im}, {"obj_id", obj_ids[std::size_t(x.model_index)]},

@@ -83,8 +83,10 @@ void PrintPickTable(const PickResult& r) {
   for (std::size_t k = 0; k < r.picks.size(); ++k) {
     const Pick& p = r.picks[k];
     const Vec3d t = p.T_camera_grasp.translation();
-    std::printf("%4zu %8d %-14s %6.3f %6.1f %5d %6.1f° %5.0f°  (%.1f, %.1f, %.1f)\n", k + 1, p.instance, p.part.c_str(), p.score,
-                100 * p.occluded_fraction, p.layer, p.grasp.tilt_rad * 180 / M_PI, p.grasp.yaw_rad * 180 / M_PI, t.x(), t.y(), t.z());
+    // "tight": clear of the measured scene but not of its uncertainty (ranked after every clear pick).
+    std::printf("%4zu %8d %-14s %6.3f %6.1f %5d %6.1f° %5.0f°  (%.1f, %.1f, %.1f)%s\n", k + 1, p.instance, p.part.c_str(), p.score,
+                100 * p.occluded_fraction, p.layer, p.grasp.tilt_rad * 180 / M_PI, p.grasp.yaw_rad * 180 / M_PI, t.x(), t.y(), t.z(),
+                p.tight_clearance ? "  tight clearance" : "");
   }
   for (const Rejection& x : r.rejected)
     std::printf("   - %8d %-14s %6.3f %6.1f %5d  rejected: %s\n", x.instance, x.part.c_str(), x.score, 100 * x.occluded_fraction,
