@@ -243,26 +243,10 @@ PixelRect SweptPixelRect(const std::vector<SweptPrimitive>& prims, const Pose3d&
 std::vector<std::size_t> SweptSceneHits(const PointCloud& cloud, const CameraIntrinsics& K, const Pose3d& T_camera_grasp,
                                         const std::vector<SweptPrimitive>& prims,
                                         const std::function<bool(std::size_t)>& skip) {
-  std::vector<std::size_t> hits;
-  if (prims.empty()) return hits;
-  const PixelRect rect = SweptPixelRect(prims, T_camera_grasp, K);
-  if (rect.empty()) return hits;
-  const Pose3d T_grasp_camera = T_camera_grasp.inverse();
-  for (int v = rect.v0; v <= rect.v1; ++v) {
-    for (int u = rect.u0; u <= rect.u1; ++u) {
-      const std::size_t idx = std::size_t(v) * cloud.width + u;
-      const Vec3f& p = cloud.positions[idx];
-      if (!PointCloud::IsValid(p) || (skip && skip(idx))) continue;
-      const Vec3d q = T_grasp_camera * p.cast<double>();
-      for (const SweptPrimitive& sp : prims) {
-        if (SweptHits(sp, q)) {
-          hits.push_back(idx);
-          break;
-        }
-      }
-    }
-  }
-  return hits;
+  // Every pixel at its measured point (the uncertainty-free case of the overload below).
+  return SweptSceneHits(cloud, K, T_camera_grasp, prims, prims, [&](std::size_t idx) {
+    return skip && skip(idx) ? PixelTest{} : PixelTest{PixelTest::kPoint, 0, 0};
+  });
 }
 
 std::vector<std::size_t> SweptSceneHits(const PointCloud& cloud, const CameraIntrinsics& K, const Pose3d& T_camera_grasp,

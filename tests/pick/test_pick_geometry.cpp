@@ -35,17 +35,24 @@ Pose3d RandomPose(std::mt19937& rng, double trans) {
   return T;
 }
 
+// A box (odd trials) or a cylinder (even) of 5-30 mm sizes at a random pose.
+GripperPrimitive RandomPrimitive(std::mt19937& rng, int trial) {
+  std::uniform_real_distribution<double> pos(5, 30);
+  GripperPrimitive p;
+  p.shape = trial % 2 ? PrimitiveShape::kBox : PrimitiveShape::kCylinder;
+  p.radius_mm = pos(rng);
+  p.height_mm = pos(rng);
+  p.size_mm = Vec3d(pos(rng), pos(rng), pos(rng));
+  p.T_grasp_primitive = RandomPose(rng, 20);
+  return p;
+}
+
 TEST(SweptPrimitive, PointTestsMatchBruteForce) {
   std::mt19937 rng(7);
-  std::uniform_real_distribution<double> u(-1, 1), pos(5, 30);
+  std::uniform_real_distribution<double> u(-1, 1);
   int checked = 0, hits = 0;
   for (int trial = 0; trial < 60; ++trial) {
-    GripperPrimitive p;
-    p.shape = trial % 2 ? PrimitiveShape::kBox : PrimitiveShape::kCylinder;
-    p.radius_mm = pos(rng);
-    p.height_mm = pos(rng);
-    p.size_mm = Vec3d(pos(rng), pos(rng), pos(rng));
-    p.T_grasp_primitive = RandomPose(rng, 20);
+    const GripperPrimitive p = RandomPrimitive(rng, trial);
     const double sweep = 40;
     const detail::SweptPrimitive sp = detail::PrepareSwept(p, 0, 0, sweep);
     for (int k = 0; k < 200; ++k) {
@@ -66,15 +73,10 @@ TEST(SweptPrimitive, PointTestsMatchBruteForce) {
 // segment (0.1 mm) with the point test, away from the boundary.
 TEST(SweptPrimitive, SegmentTestsMatchDenseSampling) {
   std::mt19937 rng(11);
-  std::uniform_real_distribution<double> u(-1, 1), pos(5, 30);
+  std::uniform_real_distribution<double> u(-1, 1);
   int checked = 0, hits = 0;
   for (int trial = 0; trial < 40; ++trial) {
-    GripperPrimitive p;
-    p.shape = trial % 2 ? PrimitiveShape::kBox : PrimitiveShape::kCylinder;
-    p.radius_mm = pos(rng);
-    p.height_mm = pos(rng);
-    p.size_mm = Vec3d(pos(rng), pos(rng), pos(rng));
-    p.T_grasp_primitive = RandomPose(rng, 20);
+    const GripperPrimitive p = RandomPrimitive(rng, trial);
     const double sweep = trial % 4 < 2 ? 40 : 0;
     const detail::SweptPrimitive sp = detail::PrepareSwept(p, 0, 0, sweep);
     const auto sampled = [&](const Vec3d& a, const Vec3d& b, double grow) {
