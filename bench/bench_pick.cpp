@@ -1,6 +1,7 @@
 // Pick-planning targets over simulated bins (not a unit test):
 //   top-1 pick correctness (ADI <= 0.1 d, GT visib_fract >= 0.95, no GT part in
-//   the gripper sweep or above the cup, no bin contact), and the latency of the
+//   the gripper sweep or above the cup, the picked part itself not in a parallel
+//   gripper's sweep, no bin contact), and the latency of the
 //   layer search (seed 000 Algorithm 1) against the whole-bin search.
 // Usage: bench_pick [bins_per_part=50] [parts_per_bin=12] [part ...]
 // Reproduce: cmake -DBINPICK_BUILD_BENCH=ON ... && build/bin/bench_pick 50 12
@@ -11,7 +12,8 @@
 // estimate's "behind" fraction of each top pick. PickConfig overrides:
 // BINPICK_BENCH_MIN_POINTS (min_collision_points), BINPICK_BENCH_DEPTH_SIGMAS
 // (clearance_depth_sigmas), BINPICK_BENCH_FOOTPRINT (clearance_footprint_fraction),
-// BINPICK_BENCH_HOLE_WINDOW (clearance_hole_window_px).
+// BINPICK_BENCH_HOLE_WINDOW (clearance_hole_window_px), BINPICK_BENCH_REAIM=0
+// (reaim_parallel_grasps off), BINPICK_BENCH_SELF_CLEARANCE (self_clearance_mm).
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -89,6 +91,28 @@ void ExplainWrongPick(const SimCase& c, const PartModel& model, const PickResult
     for (const auto& [k, n] : hits) s += (s.empty() ? "" : ", ") + k + " " + std::to_string(n);
     std::fprintf(stderr, "    GT %zu (visib %.2f, %s): %s\n", i, c.image.gt[i].visib_fract,
                  detected >= 0 ? ("detected as " + std::to_string(detected)).c_str() : "not detected", s.c_str());
+  }
+  if (top.grasp.kind == GripperType::kParallel) {
+    // The picked part itself: its GT surface in the sweep, against what the
+    // planner's own check saw (the model samples at the estimated pose).
+    const Pose3d T_camera_gt = c.T_camera_world * c.bin.instances[std::size_t(gt)].T_world_object;
+    std::string s;
+    for (const GripperPrimitive& gp : cfg.gripper.primitives) {
+      const auto sp = detail::PrepareSwept(gp, opening, 0, cfg.gripper.approach_distance_mm);
+      const auto sp_self = detail::PrepareSwept(gp, opening, cfg.self_clearance_mm, cfg.gripper.approach_distance_mm);
+      int n_gt = 0, n_est = 0;
+      for (const Vec3d& p : SurfacePoints(c.bin.types[c.bin.instances[std::size_t(gt)].type].mesh))
+        n_gt += detail::SweptHits(sp, T_grasp_camera * T_camera_gt * p);
+      int n_gt_samples = 0;
+      for (const Vec3f& p : model.samples.positions) {
+        n_est += detail::SweptHits(sp_self, T_grasp_camera * top.T_camera_object * p.cast<double>());
+        n_gt_samples += detail::SweptHits(sp, T_grasp_camera * T_camera_gt * p.cast<double>());
+      }
+      if (n_gt || n_est)
+        s += " " + gp.name + " GT " + std::to_string(n_gt) + " (model samples at the GT pose " + std::to_string(n_gt_samples) +
+             ") / planned " + std::to_string(n_est);
+    }
+    std::fprintf(stderr, "    the part itself (%s approach):%s\n", top.grasp.reaimed ? "turned" : "model", s.empty() ? " clear" : s.c_str());
   }
   {
     const PickScene ps = MakePickScene(c.Scene());
@@ -178,6 +202,8 @@ int Run(int argc, char** argv) {
       // tubes) are picked with the two-finger preset.
       if (model.grasps.suction.empty()) cfg.gripper = TwoFingerGripperPreset();
       if (const char* e = std::getenv("BINPICK_BENCH_MIN_POINTS")) cfg.min_collision_points = std::atoi(e);
+      if (const char* e = std::getenv("BINPICK_BENCH_REAIM")) cfg.reaim_parallel_grasps = std::atoi(e) != 0;
+      if (const char* e = std::getenv("BINPICK_BENCH_SELF_CLEARANCE")) cfg.self_clearance_mm = std::atof(e);
       if (const char* e = std::getenv("BINPICK_BENCH_DEPTH_SIGMAS")) cfg.clearance_depth_sigmas = std::atof(e);
       if (const char* e = std::getenv("BINPICK_BENCH_FOOTPRINT")) cfg.clearance_footprint_fraction = std::atof(e);
       if (const char* e = std::getenv("BINPICK_BENCH_HOLE_WINDOW")) cfg.clearance_hole_window_px = std::atoi(e);
@@ -212,25 +238,27 @@ int Run(int argc, char** argv) {
       const double opening = top.grasp.kind == GripperType::kParallel ? JawOpening(cfg.gripper, top.grasp.width_mm) : 0;
       const GtGraspCheck g = CheckGraspAgainstGt(c, gt, top.T_camera_grasp, cfg, opening);
       const bool pose_ok = adi <= 0.1 * model.diameter, free = c.image.gt[gt].visib_fract >= 0.95,
-                 clear = g.points_in_sweep == 0 && g.points_above_cup == 0, no_bin = g.bin == detail::BinContact::kNone;
-      correct += pose_ok && free && clear && no_bin;
+                 clear = g.points_in_sweep == 0 && g.points_above_cup == 0, no_bin = g.bin == detail::BinContact::kNone,
+                 self_clear = g.target_points_in_sweep == 0;
+      correct += pose_ok && free && clear && no_bin && self_clear;
       tight += top.tight_clearance;
       if (std::getenv("BINPICK_BENCH_BEHIND")) {
         const PickScene ps = MakePickScene(c.Scene());
         std::vector<InstanceRender> renders;
         for (const Detection& d : r.detections) renders.push_back(RenderDetection(model, d.T_camera_object, c.K));
         const OcclusionEstimate occ = EstimateOcclusion(ps, renders, top.instance, cfg);
-        std::fprintf(stderr, "BEHIND %s %d %s %.3f %d\n", part.c_str(), 1000 + b, (pose_ok && free && clear && no_bin) ? "ok" : "wrong",
+        std::fprintf(stderr, "BEHIND %s %d %s %.3f %d\n", part.c_str(), 1000 + b, (pose_ok && free && clear && no_bin && self_clear) ? "ok" : "wrong",
                      occ.silhouette_pixels ? double(occ.behind_pixels) / occ.silhouette_pixels : 0.0, occ.silhouette_pixels);
       }
-      tight_correct += top.tight_clearance && pose_ok && free && clear && no_bin;
-      if (verbose && !(pose_ok && free && clear && no_bin))
+      tight_correct += top.tight_clearance && pose_ok && free && clear && no_bin && self_clear;
+      if (verbose && !(pose_ok && free && clear && no_bin && self_clear))
         ExplainWrongPick(c, model, r, cfg, gt, adi, 1000 + b);
       // Why a top-1 pick is wrong (every failed criterion counts).
       if (!pose_ok) ++wrong["wrong pose"];
       if (!free) ++wrong["GT visib < 0.95"];
       if (!clear) ++wrong["GT part in the gripper"];
       if (!no_bin) ++wrong["bin contact"];
+      if (!self_clear) ++wrong["gripper in the GT part itself"];
     }
     auto median = [](std::vector<double> v) {
       std::sort(v.begin(), v.end());

@@ -206,6 +206,11 @@ const Registrar kPick{
       app.add_option("--max-tilt-deg", o->config.max_tilt_deg, "Largest approach tilt from the bin's vertical")->capture_default_str();
       app.add_option("--max-occlusion", o->config.max_occlusion, "Largest occluded fraction of a pickable part")->capture_default_str();
       app.add_option("--min-score", o->config.min_score, "Reject instances scoring below this")->capture_default_str();
+      app.add_option("--self-clearance-mm", o->config.self_clearance_mm,
+                     "Parallel jaws: clearance of the gripper from the picked part's own surface")
+          ->capture_default_str();
+      app.add_flag("!--keep-grasp-approach", o->config.reaim_parallel_grasps,
+                   "Never turn a jaw grasp beyond --max-tilt-deg about its closing axis towards the vertical");
       app.add_option("--depth-noise-mm", o->config.depth_noise_mm, "Sensor depth noise (1 sigma) widening every depth tolerance")
           ->capture_default_str();
       app.add_option("--s-min", o->config.layers.s_min, "Layer search: S_min (seed 000 Algorithm 1)")->capture_default_str();

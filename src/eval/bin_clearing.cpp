@@ -143,9 +143,15 @@ GtGraspCheck CheckGraspAgainstGt(const ClearingGt& gt, int target, const Pose3d&
   const double footprint = gripper.type == GripperType::kSuction ? gripper.cup_radius_mm : 0.5 * opening_mm;
   const Pose3d T_grasp_camera = T_camera_grasp.inverse();
   for (std::size_t i = 0; i < gt.bin->instances.size(); ++i) {
-    if (int(i) == target) continue;
     const sim::SimInstance& inst = gt.bin->instances[i];
     const Pose3d T_grasp_object = T_grasp_camera * gt.T_camera_world * inst.T_world_object;
+    if (int(i) == target) {
+      if (gripper.type == GripperType::kParallel)
+        for (const Vec3d& p : (*gt.surface_points)[std::size_t(inst.type)])
+          r.target_points_in_sweep += std::any_of(prims.begin(), prims.end(),
+                                                  [&](const detail::SweptPrimitive& sp) { return detail::SweptHits(sp, T_grasp_object * p); });
+      continue;
+    }
     for (const Vec3d& p : (*gt.surface_points)[std::size_t(inst.type)]) {
       const Vec3d q = T_grasp_object * p;
       for (const detail::SweptPrimitive& sp : prims)
@@ -215,6 +221,11 @@ PickJudgement JudgeTopPick(const PickResult& result, const PartModel& model, con
   if (j.grasp.points_in_sweep > 0) {
     j.outcome = PickOutcome::kHitsPart;
     j.reason = "gripper hits another part (" + std::to_string(j.grasp.points_in_sweep) + " GT points in the sweep)";
+    return j;
+  }
+  if (j.grasp.target_points_in_sweep > 0) {
+    j.outcome = PickOutcome::kHitsPart;
+    j.reason = "gripper hits the part it picks (" + std::to_string(j.grasp.target_points_in_sweep) + " GT points in the sweep)";
     return j;
   }
   if (j.grasp.hits_bin_wall || j.grasp.hits_bin_floor) {

@@ -178,6 +178,9 @@ int MatchGtInstance(const PartModel& model, const std::vector<Pose3d>& T_camera_
 // footprint, and contact with the bin.
 struct GtGraspCheck {
   int points_in_sweep = 0;
+  // Parallel grippers: GT surface points of the picked part itself inside the
+  // swept gripper (a finger landing on the part; suction cups touch it by design).
+  int target_points_in_sweep = 0;
   int points_above = 0;
   bool hits_bin_wall = false, hits_bin_floor = false;
 };

@@ -105,4 +105,27 @@ CheckOutcome CheckCollisions(const PickScene& scene, const Image<std::int32_t>& 
   return {false, RejectCode::kHitsScene, buf, double(hits.size())};
 }
 
+CheckOutcome CheckGripperClearsPart(const PartModel& model, const Pose3d& T_camera_object, const Pose3d& T_camera_grasp,
+                                    double opening_mm, const PickConfig& config) {
+  const std::vector<detail::SweptPrimitive> prims =
+      detail::PrepareAll(config.gripper, false, opening_mm, std::max(0.0, config.self_clearance_mm));
+  const Pose3d T_grasp_object = T_camera_grasp.inverse() * T_camera_object;
+  int hits = 0;
+  const detail::SweptPrimitive* first = nullptr;
+  for (const Vec3f& p : model.samples.positions) {
+    const Vec3d q = T_grasp_object * p.cast<double>();
+    for (const auto& sp : prims)
+      if (detail::SweptHits(sp, q)) {
+        if (!first) first = &sp;
+        ++hits;
+        break;
+      }
+  }
+  if (hits == 0) return {true, RejectCode::kJawBlocked, "", 0};
+  char buf[160];
+  std::snprintf(buf, sizeof buf, "gripper would hit the part itself (%s, %d surface points)", first->primitive->name.c_str(),
+                hits);
+  return {false, RejectCode::kJawBlocked, buf, double(hits)};
+}
+
 }  // namespace binpick

@@ -14,6 +14,10 @@
 namespace binpick {
 namespace {
 
+// A parallel grasp is offered re-aimed towards the vertical when that turns
+// its approach by more than this.
+constexpr double kReaimMinAngleRad = 5.0 * M_PI / 180.0;
+
 // Any unit vector perpendicular to z.
 Vec3d Perpendicular(const Vec3d& z) {
   const Vec3d a = std::abs(z.x()) < 0.9 ? Vec3d::UnitX() : Vec3d::UnitY();
@@ -55,7 +59,7 @@ SceneGrasp MakeGrasp(const Vec3d& origin, const Vec3d& z, Vec3d x, const Vec3d& 
 }  // namespace
 
 std::vector<SceneGrasp> TransformGrasps(const PartModel& model, const Pose3d& T_camera_object, GripperType type,
-                                        const Vec3d& down_camera, const Vec3d& yaw_reference_camera) {
+                                        const Vec3d& down_camera, const Vec3d& yaw_reference_camera, double reaim_tilt_rad) {
   std::vector<SceneGrasp> out;
   const Mat3d R = T_camera_object.linear();
   const Vec3d down = down_camera.normalized();
@@ -86,7 +90,21 @@ std::vector<SceneGrasp> TransformGrasps(const PartModel& model, const Pose3d& T_
       const Vec3d z = (R * a).normalized();
       const Vec3d x = ProjectPerp(R * p.closing_axis.cast<double>(), z);
       if (x.isZero()) continue;  // closing axis along the approach: not a usable jaw grasp
-      SceneGrasp g = MakeGrasp(T_camera_object * p.center.cast<double>(), z, x, down, yaw_reference_camera);
+      const Vec3d centre = T_camera_object * p.center.cast<double>();
+      SceneGrasp g = MakeGrasp(centre, z, x, down, yaw_reference_camera);
+      // The jaws hold the same contacts from any approach about the closing
+      // axis: one beyond the tilt limit is turned to the approach nearest the
+      // vertical (a rod lying flat is taken from above, not along its axis).
+      // PlanPicks checks that the gripper then clears the part's own surface
+      // (CheckGripperClearsPart). A user's grasp file fixes its approaches.
+      if (g.tilt_rad > reaim_tilt_rad && !model.grasps.user_defined) {
+        const Vec3d closing = (R * p.closing_axis.cast<double>()).normalized();
+        const Vec3d z_vertical = ProjectPerp(down, closing);
+        if (!z_vertical.isZero() && z_vertical.dot(z) < std::cos(kReaimMinAngleRad)) {
+          g = MakeGrasp(centre, z_vertical, closing, down, yaw_reference_camera);
+          g.reaimed = true;
+        }
+      }
       g.grasp_index = int(i);
       g.kind = GripperType::kParallel;
       g.width_mm = p.width_mm;

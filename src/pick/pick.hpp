@@ -3,7 +3,8 @@
 //
 //   PlanPicks(scene, models, detections, config):
 //     ResolveBin -> for each instance: score gate -> EstimateOcclusion
-//     -> TransformGrasps (tilt limit, yaw 001 §4.1) -> CheckSuctionSupport | CheckJawClearance
+//     -> TransformGrasps (tilt limit, yaw 001 §4.1; jaw grasps beyond it turned towards the vertical)
+//     -> CheckSuctionSupport | CheckJawClearance + CheckGripperClearsPart
 //     -> CheckCollisions (scene cloud minus the target, bin walls and floor) -> RankPicks
 //
 //   LayeredSearch(scene, models, detector, config): seed 000 Algorithm 1, detect
@@ -15,6 +16,7 @@
 // hand-eye extrinsic (robot base <- camera).
 #include <cstdint>
 #include <functional>
+#include <limits>
 #include <optional>
 #include <string>
 #include <vector>
@@ -83,6 +85,11 @@ struct PickConfig {
   double jaw_margin_mm = 1;               // grasp width must be <= max_opening - 2 * margin
   // Collisions.
   double sweep_margin_mm = 1;             // primitives inflated by this
+  // Parallel: the gripper must clear the target's own model surface by this
+  // (CheckGripperClearsPart). The pose is known only to a few mm, but more
+  // than the sweep margin rejects most ring rim grasps (the finger in the
+  // ring's hole clears its wall by 2.1 mm) for no measured gain (BENCHMARKS.md).
+  double self_clearance_mm = 1;
   int min_collision_points = 3;           // fewer colliding points are treated as noise
   // A pose whose model reaches further than this into the bin's floor or walls
   // is physically impossible (typically a part matched into the floor plane).
@@ -115,6 +122,11 @@ struct PickConfig {
   Vec3d yaw_reference_base = Vec3d::UnitX();
   std::size_t max_picks = 0;              // 0 = every feasible instance
   int max_grasps_per_instance = 64;       // grasps checked per instance (best quality first, within the tilt limit)
+  // A parallel grasp (not from a user's grasp file) whose approach is beyond
+  // max_tilt_deg is turned about its closing axis to the approach nearest the
+  // vertical: the jaws hold the same contacts (a rod lying flat is taken from
+  // above, not along its axis).
+  bool reaim_parallel_grasps = true;
   LayerSearchConfig layers;
   int threads = 1;
 };
@@ -147,6 +159,9 @@ struct SceneGrasp {
   double yaw_rad = 0;                        // about the approach axis, vs the yaw reference
   double width_mm = 0;                       // parallel: opening needed
   double quality = 0;                        // the model's grasp quality
+  // Parallel: the model's approach was beyond the tilt limit and is turned
+  // about the closing axis to the direction nearest the vertical (same contacts and width).
+  bool reaimed = false;
 };
 
 struct CheckOutcome {
@@ -252,8 +267,12 @@ std::string DescribeOcclusion(const OcclusionEstimate& occ);
 // The model's grasps of the gripper's type in the camera frame, with tilt and
 // yaw (001 §4.1) filled in. `down_camera` = the unit direction the gripper
 // should move along (minus the bin's up axis).
+// A parallel grasp (not from a user's grasp file) whose approach is more than
+// `reaim_tilt_rad` from `down_camera` is turned about its closing axis to the
+// approach nearest `down_camera` (SceneGrasp::reaimed); infinity = never.
 std::vector<SceneGrasp> TransformGrasps(const PartModel& model, const Pose3d& T_camera_object, GripperType type,
-                                        const Vec3d& down_camera, const Vec3d& yaw_reference_camera);
+                                        const Vec3d& down_camera, const Vec3d& yaw_reference_camera,
+                                        double reaim_tilt_rad = std::numeric_limits<double>::infinity());
 
 // Suction: the cup disc in the scene must be covered by valid, flat data.
 CheckOutcome CheckSuctionSupport(const PickScene& scene, const Pose3d& T_camera_grasp, const PickConfig& config,
@@ -289,6 +308,13 @@ Image<std::int32_t> AssignPixels(const PickScene& scene, const std::vector<Insta
 CheckOutcome CheckCollisions(const PickScene& scene, const Image<std::int32_t>& owner, int target,
                              const Pose3d& T_camera_grasp, double opening_mm, const std::optional<BinModel>& bin,
                              const PickConfig& config, const ClearanceUncertainty& uncertainty = {});
+
+// Parallel: the gripper swept from the pre-grasp pose to the grasp pose at
+// `opening_mm`, inflated by self_clearance_mm, must not enter the target's own
+// model surface (hidden sides included), which the scene checks cannot see.
+// Rejects as jaw_blocked.
+CheckOutcome CheckGripperClearsPart(const PartModel& model, const Pose3d& T_camera_object, const Pose3d& T_camera_grasp,
+                                    double opening_mm, const PickConfig& config);
 
 // How far the model at T_camera_object reaches into the bin's floor (below z = 0)
 // and walls (outside the inner footprint, below the rim), mm; 0 when inside.

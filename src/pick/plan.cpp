@@ -5,6 +5,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <limits>
 
 #include "core/error.hpp"
 #include "core/parallel.hpp"
@@ -125,14 +126,16 @@ Outcome EvaluateInstance(const Context& cx, int i, int layer) {
   }
   // 3. Grasps in the scene, within the tilt limit, best quality first.
   t0 = Clock::now();
-  std::vector<SceneGrasp> grasps = TransformGrasps(model, det.T_camera_object, cfg.gripper.type, cx.down, cx.yaw_ref);
+  const double max_tilt = cfg.max_tilt_deg * M_PI / 180.0;
+  std::vector<SceneGrasp> grasps =
+      TransformGrasps(model, det.T_camera_object, cfg.gripper.type, cx.down, cx.yaw_ref,
+                      cfg.reaim_parallel_grasps ? max_tilt : std::numeric_limits<double>::infinity());
   if (grasps.empty()) {
     rej.code = RejectCode::kNoGrasps;
     rej.reason = std::string("the model has no ") + (cfg.gripper.type == GripperType::kSuction ? "suction" : "parallel-jaw") +
                  " grasps";
     return out;
   }
-  const double max_tilt = cfg.max_tilt_deg * M_PI / 180.0;
   double min_tilt = M_PI;
   std::vector<SceneGrasp> reachable;
   for (const SceneGrasp& g : grasps) {
@@ -168,6 +171,7 @@ Outcome EvaluateInstance(const Context& cx, int i, int layer) {
     } else {
       contact = CheckJawClearance(cx.scene, g, cx.owner, i, cx.bin, cfg);
       opening = JawOpening(cfg.gripper, g.width_mm);
+      if (contact.ok) contact = CheckGripperClearsPart(model, det.T_camera_object, g.T_camera_grasp, opening, cfg);
     }
     out.grasps_ms += Ms(tc, Clock::now());
     if (!contact.ok) {

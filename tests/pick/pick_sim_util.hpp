@@ -3,6 +3,7 @@
 // parts settled by physics (sim/), seen by the Kinect-like preset from 1000 mm,
 // detected (detect/), then planned. Ground-truth oracles: ADI, GT visibility,
 // GT geometry above the grasp and in the gripper's sweep.
+#include <algorithm>
 #include <map>
 #include <memory>
 #include <random>
@@ -97,6 +98,7 @@ inline std::vector<Vec3d> SurfacePoints(const TriangleMesh& m, double step = 2.0
 
 struct GtGraspCheck {
   int points_in_sweep = 0;     // GT surface points of other parts inside the swept gripper
+  int target_points_in_sweep = 0;  // parallel: GT points of the picked part itself inside it
   int points_above_cup = 0;    // GT points of other parts above the contact within the cup footprint
   detail::BinContact bin = detail::BinContact::kNone;
 };
@@ -109,9 +111,15 @@ inline GtGraspCheck CheckGraspAgainstGt(const SimCase& c, int target, const Pose
   const Pose3d T_grasp_camera = T_camera_grasp.inverse();
   const double footprint = cfg.gripper.type == GripperType::kSuction ? cfg.gripper.cup_radius_mm : 0.5 * opening_mm;
   for (std::size_t i = 0; i < c.bin.instances.size(); ++i) {
-    if (int(i) == target) continue;
     const auto& inst = c.bin.instances[i];
     const Pose3d T = T_grasp_camera * c.T_camera_world * inst.T_world_object;
+    if (int(i) == target) {
+      if (cfg.gripper.type == GripperType::kParallel)
+        for (const Vec3d& p : SurfacePoints(c.bin.types[inst.type].mesh))
+          r.target_points_in_sweep +=
+              std::any_of(prims.begin(), prims.end(), [&](const detail::SweptPrimitive& sp) { return detail::SweptHits(sp, T * p); });
+      continue;
+    }
     for (const Vec3d& p : SurfacePoints(c.bin.types[inst.type].mesh)) {
       const Vec3d q = T * p;
       for (const auto& sp : prims)

@@ -3,6 +3,8 @@
 // the floor of a 400 x 300 x 200 mm bin, looking straight down, box-shaped
 // parts placed by hand, the depth image rendered exactly (core/render), and
 // "detections" at the ground-truth poses.
+#include <algorithm>
+#include <cmath>
 #include <memory>
 #include <vector>
 
@@ -50,6 +52,22 @@ inline PartModel BoxPart(const Vec3f& size, const std::string& name = "box") {
   pg.quality = 1.0f;
   m.grasps.parallel = {pg};
   return m;
+}
+
+// Surface samples of the model's mesh on a grid of about `step` mm per
+// triangle, normals from the faces (what CheckGripperClearsPart tests).
+inline void SampleMeshSurface(PartModel& m, double step = 2.0) {
+  m.samples = PointCloud();
+  for (const Vec3i& f : m.mesh.faces) {
+    const Vec3f a = m.mesh.vertices[f[0]], b = m.mesh.vertices[f[1]], c = m.mesh.vertices[f[2]];
+    const Vec3f n = (b - a).cross(c - a).normalized();
+    const int k = std::max(1, int(std::ceil(std::max((b - a).norm(), (c - a).norm()) / step)));
+    for (int i = 0; i <= k; ++i)
+      for (int j = 0; i + j <= k; ++j) {
+        m.samples.positions.push_back(a + (b - a) * (float(i) / k) + (c - a) * (float(j) / k));
+        m.samples.normals.push_back(n);
+      }
+  }
 }
 
 struct TestScene {

@@ -187,6 +187,7 @@ TEST(PlanPicks, ParallelGripperClearanceWidthAndNeighbours) {
   {
     const PickResult r = PlanPicks(f.ts.Scene(), f.ts.models, f.ts.Detections(), cfg);
     ASSERT_EQ(r.picks.size(), 1u) << (r.rejected.empty() ? "" : r.rejected[0].reason);
+    EXPECT_FALSE(r.picks[0].grasp.reaimed);  // the model's approach is within the tilt limit: kept
     // Closing axis = object y = camera -y (folded by the yaw rule).
     EXPECT_GT(std::abs(r.picks[0].T_camera_grasp.linear().col(0).dot(Vec3d::UnitY())), 1 - 1e-9);
     EXPECT_LT((r.picks[0].T_camera_grasp.translation() - Vec3d(0, 0, 990)).norm(), 1e-6);
@@ -206,6 +207,66 @@ TEST(PlanPicks, ParallelGripperClearanceWidthAndNeighbours) {
   ASSERT_EQ(r.rejected.size(), 1u);
   EXPECT_EQ(r.rejected[0].code, RejectCode::kJawWidth);
   EXPECT_EQ(r.rejected[0].reason, "grasp width 90 mm > usable jaw opening 78 mm");
+}
+
+// A 120 x 16 x 16 mm bar lying flat on the floor, with one jaw grasp across
+// its middle whose model approach runs along the bar (as the generated rod
+// grasps do): taken as defined it is 90 deg from the vertical, beyond the
+// 40 deg limit. The jaws hold the same contacts from above, so the planner
+// turns the approach about the closing axis to the vertical: fingers 4 mm out from the 16 mm faces, tips
+// 5 mm below the centre, 2 mm above the floor with the 1 mm margin. A user's
+// grasp file fixes its approaches: then the bar is rejected for tilt.
+TEST(PlanPicks, AJawGraspIsTurnedAboutItsClosingAxisToTheVertical) {
+  PartModel bar = BoxPart(Vec3f(120, 16, 16), "bar");
+  bar.grasps.parallel[0].approach = Vec3f::UnitX();
+  SampleMeshSurface(bar);
+  TestScene ts;
+  ts.models = {&bar};
+  ts.Add(0, Vec3d(0, 0, 8), RotZ(20));
+  PickConfig cfg = ts.Config();
+  cfg.gripper = TwoFingerGripperPreset();
+  const PickResult r = PlanPicks(ts.Scene(), ts.models, ts.Detections(), cfg);
+  ASSERT_EQ(r.picks.size(), 1u) << (r.rejected.empty() ? "" : r.rejected[0].reason);
+  const Pick& p = r.picks[0];
+  EXPECT_TRUE(p.grasp.reaimed);
+  EXPECT_NEAR(p.grasp.tilt_rad, 0, 1e-6);
+  // Approach straight down into the bin (camera +z); closing across the bar (object y).
+  EXPECT_GT(p.T_camera_grasp.linear().col(2).dot(Vec3d::UnitZ()), 1 - 1e-9);
+  const Vec3d bar_y = ts.T_camera_object(0).linear().col(1);
+  EXPECT_GT(std::abs(p.T_camera_grasp.linear().col(0).dot(bar_y)), 1 - 1e-9);
+  EXPECT_LT((p.T_camera_grasp.translation() - ts.T_camera_object(0).translation()).norm(), 1e-6);
+  bar.grasps.user_defined = true;
+  const PickResult fixed = PlanPicks(ts.Scene(), ts.models, ts.Detections(), cfg);
+  ASSERT_EQ(fixed.rejected.size(), 1u);
+  EXPECT_EQ(fixed.rejected[0].code, RejectCode::kTilt);
+  EXPECT_EQ(fixed.rejected[0].reason, "approach tilt 90° > 40°");
+}
+
+// The gripper against the target's own model surface, hidden sides included:
+// the bar above, grasped from above, clears itself; with a 60 mm wide plate
+// 4 mm under the bar (object z in [-14, -10], hidden from a camera above), the
+// finger tips (5 mm below the centre, 1 mm margin: down to z = -6) still clear
+// it, but lowered 6 mm deeper (grasp centre 6 mm below the bar's) they reach
+// z = -12, inside the plate.
+TEST(PlanPicks, TheGripperMustNotEnterThePartsOwnHiddenSurface) {
+  PartModel bar = BoxPart(Vec3f(120, 16, 16), "bar");
+  AppendMesh(bar.mesh, BoxMesh(Vec3f(30, 60, 4), Vec3f(0, 0, -12)));
+  SampleMeshSurface(bar);
+  PickConfig cfg;
+  cfg.gripper = TwoFingerGripperPreset();
+  const double opening = JawOpening(cfg.gripper, 16);
+  Pose3d T_object_grasp = Pose3d::Identity();  // approach -z of the object (from above), closing along y
+  T_object_grasp.linear().col(0) = Vec3d::UnitY();
+  T_object_grasp.linear().col(1) = Vec3d::UnitX();
+  T_object_grasp.linear().col(2) = -Vec3d::UnitZ();
+  const Pose3d T_camera_object(Eigen::Translation3d(10, -5, 900));
+  const CheckOutcome ok = CheckGripperClearsPart(bar, T_camera_object, T_camera_object * T_object_grasp, opening, cfg);
+  EXPECT_TRUE(ok.ok) << ok.reason;
+  T_object_grasp.translation() = Vec3d(0, 0, -6);
+  const CheckOutcome hit = CheckGripperClearsPart(bar, T_camera_object, T_camera_object * T_object_grasp, opening, cfg);
+  EXPECT_FALSE(hit.ok);
+  EXPECT_EQ(hit.code, RejectCode::kJawBlocked);
+  EXPECT_EQ(hit.reason.rfind("gripper would hit the part itself (finger_", 0), 0u) << hit.reason;
 }
 
 // Two boxes side by side, 16 mm apart (faces at y = 20 and y = 36): the open

@@ -30,6 +30,7 @@ void ExpectTopPickIsSound(const SimCase& c, const PartModel& model, const PickRe
   const GtGraspCheck g = CheckGraspAgainstGt(c, gt, top.T_camera_grasp, cfg, opening);
   EXPECT_EQ(g.points_above_cup, 0) << label << ": a GT part lies above the grasp";
   EXPECT_EQ(g.points_in_sweep, 0) << label << ": the gripper sweep hits GT parts";
+  EXPECT_EQ(g.target_points_in_sweep, 0) << label << ": the gripper sweep hits the picked part itself";
   EXPECT_EQ(int(g.bin), int(detail::BinContact::kNone)) << label << ": the gripper hits the bin";
 }
 
