@@ -6,7 +6,8 @@
 //   detect_stages [part ...]   env: BINPICK_BENCH_PARTS (30), BINPICK_BENCH_SEEDS (2)
 //
 // Overrides of DetectConfig / TrainConfig defaults for experiments:
-// BINPICK_BENCH_STRIDE, _PAIR_REL, _SPREAD, _SCENE_REL, _TOL, _HYPS, _TRAIN_REL.
+// BINPICK_BENCH_STRIDE, _PAIR_REL, _SPREAD, _SCENE_REL, _TOL, _HYPS, _KEYCAP, _PEAKS,
+// _COVERAGE, _FSW (free_space_weight), _MIN_SCORE, _TRAIN_REL.
 // Diagnostics: BINPICK_BENCH_DEBUG (per-instance scores before/after ICP),
 // _NMS (instances lost in overlap suppression and who took their points),
 // _FP (false detections against the nearest ground truth), _ALL (every detection).
@@ -59,6 +60,8 @@ int main(int argc, char** argv) {
   if (const char* e = std::getenv("BINPICK_BENCH_KEYCAP")) config.max_key_entries = std::atoi(e);
   if (const char* e = std::getenv("BINPICK_BENCH_PEAKS")) config.peaks_per_reference = std::atoi(e);
   if (const char* e = std::getenv("BINPICK_BENCH_COVERAGE")) config.full_coverage_fraction = std::atof(e);
+  if (const char* e = std::getenv("BINPICK_BENCH_FSW")) config.free_space_weight = std::atof(e);
+  if (const char* e = std::getenv("BINPICK_BENCH_MIN_SCORE")) config.min_score = std::atof(e);
   // Totals over every part and seed: recall (found / gt), precision, voting CPU.
   std::size_t total_gt = 0, total_found = 0, total_det = 0, total_false = 0;
   double total_vote_cpu = 0, total_ms = 0;
