@@ -209,6 +209,9 @@ const Registrar kPick{
       app.add_option("--self-clearance-mm", o->config.self_clearance_mm,
                      "Parallel jaws: clearance of the gripper from the picked part's own surface")
           ->capture_default_str();
+      app.add_option("--max-grasp-lift-mm", o->config.max_grasp_lift_mm,
+                     "Parallel jaws: back a grasp off along its approach by up to this to keep the fingers off the bin floor")
+          ->capture_default_str();
       app.add_flag("!--keep-grasp-approach", o->config.reaim_parallel_grasps,
                    "Never turn a jaw grasp beyond --max-tilt-deg about its closing axis towards the vertical");
       app.add_option("--depth-noise-mm", o->config.depth_noise_mm, "Sensor depth noise (1 sigma) widening every depth tolerance")

@@ -9,6 +9,12 @@
 #include "pick/sweep.hpp"
 
 namespace binpick {
+namespace {
+
+// A grasp lifted off the floor clears it by this much (SweptBinContact's floor is at 0).
+constexpr double kFloorLiftClearanceMm = 0.5;
+
+}  // namespace
 
 namespace detail {
 
@@ -103,6 +109,23 @@ CheckOutcome CheckCollisions(const PickScene& scene, const Image<std::int32_t>& 
   }
   std::snprintf(buf, sizeof buf, "gripper hits unexplained scene points (%zu points)", hits.size());
   return {false, RejectCode::kHitsScene, buf, double(hits.size())};
+}
+
+SceneGrasp LiftGraspOffFloor(const SceneGrasp& grasp, double opening_mm, const BinModel& bin, const PickConfig& config) {
+  const std::vector<detail::SweptPrimitive> prims =
+      detail::PrepareAll(config.gripper, false, opening_mm, config.sweep_margin_mm);
+  double lowest = std::numeric_limits<double>::infinity();
+  for (const auto& sp : prims) lowest = std::min(lowest, detail::SweptLowestBinZ(sp, grasp.T_camera_grasp, bin));
+  // Backing off along the approach raises the gripper by lift * (how much the approach points down).
+  const Vec3d z = grasp.T_camera_grasp.linear().col(2);
+  const double descent = -(bin.T_camera_bin.linear().transpose() * z).z();
+  if (!(lowest < 0) || !(descent > 1e-6)) return grasp;
+  const double lift = (kFloorLiftClearanceMm - lowest) / descent;
+  if (lift > config.max_grasp_lift_mm) return grasp;
+  SceneGrasp g = grasp;
+  g.T_camera_grasp.translation() -= lift * z;
+  g.lift_mm = lift;
+  return g;
 }
 
 CheckOutcome CheckGripperClearsPart(const PartModel& model, const Pose3d& T_camera_object, const Pose3d& T_camera_grasp,

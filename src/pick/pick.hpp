@@ -4,7 +4,7 @@
 //   PlanPicks(scene, models, detections, config):
 //     ResolveBin -> for each instance: score gate -> EstimateOcclusion
 //     -> TransformGrasps (tilt limit, yaw 001 §4.1; jaw grasps beyond it turned towards the vertical)
-//     -> CheckSuctionSupport | CheckJawClearance + CheckGripperClearsPart
+//     -> CheckSuctionSupport | LiftGraspOffFloor + CheckJawClearance + CheckGripperClearsPart
 //     -> CheckCollisions (scene cloud minus the target, bin walls and floor) -> RankPicks
 //
 //   LayeredSearch(scene, models, detector, config): seed 000 Algorithm 1, detect
@@ -83,6 +83,10 @@ struct PickConfig {
   double support_cell_mm = 1.5;           // disc sampling step
   // Parallel jaws.
   double jaw_margin_mm = 1;               // grasp width must be <= max_opening - 2 * margin
+  // A jaw grasp whose fingers would reach into the bin floor (a rod or ring
+  // lying on it: the finger tips go below the contacts) is backed off along its
+  // approach by up to this, so that the jaws close higher on the part (LiftGraspOffFloor).
+  double max_grasp_lift_mm = 4;
   // Collisions.
   double sweep_margin_mm = 1;             // primitives inflated by this
   // Parallel: the gripper must clear the target's own model surface by this
@@ -162,6 +166,9 @@ struct SceneGrasp {
   // Parallel: the model's approach was beyond the tilt limit and is turned
   // about the closing axis to the direction nearest the vertical (same contacts and width).
   bool reaimed = false;
+  // Parallel: how far the grasp was backed off along its approach so that the
+  // fingers clear the bin floor (LiftGraspOffFloor); 0 = at the model's contacts.
+  double lift_mm = 0;
 };
 
 struct CheckOutcome {
@@ -308,6 +315,11 @@ Image<std::int32_t> AssignPixels(const PickScene& scene, const std::vector<Insta
 CheckOutcome CheckCollisions(const PickScene& scene, const Image<std::int32_t>& owner, int target,
                              const Pose3d& T_camera_grasp, double opening_mm, const std::optional<BinModel>& bin,
                              const PickConfig& config, const ClearanceUncertainty& uncertainty = {});
+
+// Parallel: the grasp backed off along its approach (at most
+// max_grasp_lift_mm) until the swept gripper at `opening_mm` clears the bin
+// floor by 0.5 mm; unchanged when it clears it already or would need more.
+SceneGrasp LiftGraspOffFloor(const SceneGrasp& grasp, double opening_mm, const BinModel& bin, const PickConfig& config);
 
 // Parallel: the gripper swept from the pre-grasp pose to the grasp pose at
 // `opening_mm`, inflated by self_clearance_mm, must not enter the target's own

@@ -161,8 +161,10 @@ Outcome EvaluateInstance(const Context& cx, int i, int layer) {
   int best_stage = -1;
   CheckOutcome best_fail;
   std::optional<Pick> tight;
-  for (const SceneGrasp& g : reachable) {
+  for (SceneGrasp g : reachable) {
     ++rej.grasps_tried;
+    if (g.kind == GripperType::kParallel && cx.bin)
+      g = LiftGraspOffFloor(g, JawOpening(cfg.gripper, g.width_mm), *cx.bin, cfg);
     double support = -1, flat = -1, opening = 0;
     auto tc = Clock::now();
     CheckOutcome contact;

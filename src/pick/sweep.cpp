@@ -308,6 +308,13 @@ BinContact SweptBinContact(const SweptPrimitive& sp, const Pose3d& T_camera_gras
   return BinContact::kNone;
 }
 
+double SweptLowestBinZ(const SweptPrimitive& sp, const Pose3d& T_camera_grasp, const BinModel& bin) {
+  const Pose3d T_bin_grasp = bin.T_camera_bin.inverse() * T_camera_grasp;
+  double zmin = std::numeric_limits<double>::infinity();
+  for (const Vec3d& g : SweptHullGrasp(sp)) zmin = std::min(zmin, (T_bin_grasp * g).z());
+  return zmin;
+}
+
 bool IsBinPoint(const Vec3d& p_camera, const Pose3d& T_bin_camera, const BinModel& bin, double margin_mm) {
   const Vec3d p = T_bin_camera * p_camera;
   if (p.z() > bin.inner_size_mm.z() + margin_mm) return false;

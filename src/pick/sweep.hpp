@@ -70,6 +70,10 @@ std::vector<std::size_t> SweptSceneHits(const PointCloud& cloud, const CameraInt
 enum class BinContact { kNone, kWall, kFloor };
 BinContact SweptBinContact(const SweptPrimitive& sp, const Pose3d& T_camera_grasp, const BinModel& bin);
 
+// The lowest point of the swept primitive's convex hull, as height above the
+// bin's floor (bin frame z, mm; negative = below the floor).
+double SweptLowestBinZ(const SweptPrimitive& sp, const Pose3d& T_camera_grasp, const BinModel& bin);
+
 // True when a camera-frame point belongs to the bin's structure (outside the inner
 // volume shrunk by `margin`, below the rim), so the analytic bin test covers it.
 bool IsBinPoint(const Vec3d& p_camera, const Pose3d& T_bin_camera, const BinModel& bin, double margin_mm);

@@ -242,6 +242,30 @@ TEST(PlanPicks, AJawGraspIsTurnedAboutItsClosingAxisToTheVertical) {
   EXPECT_EQ(fixed.rejected[0].reason, "approach tilt 90° > 40°");
 }
 
+// A 10 mm bar lying on the floor, grasped from above across its width: the
+// finger tips reach 5 mm below the grasp centre, i.e. to the floor, and 1 mm
+// into it with the sweep margin. Backed off by 1.5 mm along the approach they
+// clear it by 0.5 mm, and the jaws close 1.5 mm higher on the bar. Allowed
+// only 1 mm of lift, the grasp hits the floor.
+TEST(PlanPicks, AJawGraspIsLiftedOffTheBinFloor) {
+  PartModel bar = BoxPart(Vec3f(120, 10, 10), "bar");
+  SampleMeshSurface(bar);
+  TestScene ts;
+  ts.models = {&bar};
+  ts.Add(0, Vec3d(0, 0, 5));
+  PickConfig cfg = ts.Config();
+  cfg.gripper = TwoFingerGripperPreset();
+  const PickResult r = PlanPicks(ts.Scene(), ts.models, ts.Detections(), cfg);
+  ASSERT_EQ(r.picks.size(), 1u) << (r.rejected.empty() ? "" : r.rejected[0].reason);
+  EXPECT_NEAR(r.picks[0].grasp.lift_mm, 1.5, 1e-6);
+  const Vec3d centre_bin = ts.bin.T_camera_bin.inverse() * r.picks[0].T_camera_grasp.translation();
+  EXPECT_LT((centre_bin - Vec3d(0, 0, 6.5)).norm(), 1e-6);
+  cfg.max_grasp_lift_mm = 1;
+  const PickResult low = PlanPicks(ts.Scene(), ts.models, ts.Detections(), cfg);
+  ASSERT_EQ(low.rejected.size(), 1u);
+  EXPECT_EQ(low.rejected[0].code, RejectCode::kHitsBinFloor) << low.rejected[0].reason;
+}
+
 // The gripper against the target's own model surface, hidden sides included:
 // the bar above, grasped from above, clears itself; with a 60 mm wide plate
 // 4 mm under the bar (object z in [-14, -10], hidden from a camera above), the
