@@ -13,7 +13,8 @@
 // BINPICK_BENCH_MIN_POINTS (min_collision_points), BINPICK_BENCH_DEPTH_SIGMAS
 // (clearance_depth_sigmas), BINPICK_BENCH_FOOTPRINT (clearance_footprint_fraction),
 // BINPICK_BENCH_HOLE_WINDOW (clearance_hole_window_px), BINPICK_BENCH_REAIM=0
-// (reaim_parallel_grasps off), BINPICK_BENCH_SELF_CLEARANCE (self_clearance_mm).
+// (reaim_parallel_grasps off), BINPICK_BENCH_SELF_CLEARANCE (self_clearance_mm),
+// BINPICK_BENCH_JAW_SHIFT (max_jaw_shift_mm).
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -204,6 +205,7 @@ int Run(int argc, char** argv) {
       if (const char* e = std::getenv("BINPICK_BENCH_MIN_POINTS")) cfg.min_collision_points = std::atoi(e);
       if (const char* e = std::getenv("BINPICK_BENCH_REAIM")) cfg.reaim_parallel_grasps = std::atoi(e) != 0;
       if (const char* e = std::getenv("BINPICK_BENCH_SELF_CLEARANCE")) cfg.self_clearance_mm = std::atof(e);
+      if (const char* e = std::getenv("BINPICK_BENCH_JAW_SHIFT")) cfg.max_jaw_shift_mm = std::atof(e);
       if (const char* e = std::getenv("BINPICK_BENCH_DEPTH_SIGMAS")) cfg.clearance_depth_sigmas = std::atof(e);
       if (const char* e = std::getenv("BINPICK_BENCH_FOOTPRINT")) cfg.clearance_footprint_fraction = std::atof(e);
       if (const char* e = std::getenv("BINPICK_BENCH_HOLE_WINDOW")) cfg.clearance_hole_window_px = std::atoi(e);

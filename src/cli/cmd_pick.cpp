@@ -212,6 +212,9 @@ const Registrar kPick{
       app.add_option("--max-grasp-lift-mm", o->config.max_grasp_lift_mm,
                      "Parallel jaws: back a grasp off along its approach by up to this to keep the fingers off the bin floor")
           ->capture_default_str();
+      app.add_option("--max-jaw-shift-mm", o->config.max_jaw_shift_mm,
+                     "Parallel jaws: move the open jaws up to this along the closing axis to clear the part")
+          ->capture_default_str();
       app.add_flag("!--keep-grasp-approach", o->config.reaim_parallel_grasps,
                    "Never turn a jaw grasp beyond --max-tilt-deg about its closing axis towards the vertical");
       app.add_option("--depth-noise-mm", o->config.depth_noise_mm, "Sensor depth noise (1 sigma) widening every depth tolerance")

@@ -13,6 +13,10 @@ namespace {
 
 // A grasp lifted off the floor clears it by this much (SweptBinContact's floor is at 0).
 constexpr double kFloorLiftClearanceMm = 0.5;
+// CentreJawsOnPart looks for this clearance of the open fingers from the part,
+// in steps of this (shift and clearance alike).
+constexpr double kJawClearanceGoalMm = 3.0;
+constexpr double kJawClearanceStepMm = 0.5;
 
 }  // namespace
 
@@ -125,6 +129,61 @@ SceneGrasp LiftGraspOffFloor(const SceneGrasp& grasp, double opening_mm, const B
   SceneGrasp g = grasp;
   g.T_camera_grasp.translation() -= lift * z;
   g.lift_mm = lift;
+  return g;
+}
+
+SceneGrasp CentreJawsOnPart(const PartModel& model, const Pose3d& T_camera_object, const SceneGrasp& grasp,
+                            double opening_mm, const PickConfig& config) {
+  const double max_shift = std::max(0.0, config.max_jaw_shift_mm);
+  if (!(max_shift > 0) || model.samples.empty()) return grasp;
+  const Pose3d T_grasp_object = grasp.T_camera_grasp.inverse() * T_camera_object;
+  // Only the samples that can come near a finger: inside the bounding box of
+  // some finger over its sweep (back along -z), grown by the clearance sought
+  // and, along x, the shift.
+  std::vector<std::pair<Vec3d, Vec3d>> boxes;
+  const Vec3d grow(kJawClearanceGoalMm + max_shift, kJawClearanceGoalMm, kJawClearanceGoalMm);
+  for (const GripperPrimitive& prim : config.gripper.primitives) {
+    if (prim.role != PrimitiveRole::kFinger) continue;
+    Vec3d lo = Vec3d::Constant(std::numeric_limits<double>::infinity()), hi = -lo;
+    for (const Vec3d& c : PrimitiveCorners(prim, opening_mm)) lo = lo.cwiseMin(c), hi = hi.cwiseMax(c);
+    lo.z() -= config.gripper.approach_distance_mm;
+    boxes.emplace_back(lo - grow, hi + grow);
+  }
+  std::vector<Vec3d> pts;
+  for (const Vec3f& p : model.samples.positions) {
+    const Vec3d q = T_grasp_object * p.cast<double>();
+    if (std::any_of(boxes.begin(), boxes.end(), [&](const auto& b) {
+          return (q.array() >= b.first.array()).all() && (q.array() <= b.second.array()).all();
+        }))
+      pts.push_back(q);
+  }
+  // The clearance of the fingers from the part with the jaws shifted by `shift`
+  // along x, to the nearest kJawClearanceStepMm, up to kJawClearanceGoalMm.
+  std::vector<std::vector<detail::SweptPrimitive>> fingers;
+  for (double m = kJawClearanceGoalMm; m > 0; m -= kJawClearanceStepMm)
+    fingers.push_back(detail::PrepareAll(config.gripper, true, opening_mm, m));
+  auto clearance = [&](double shift) {
+    for (std::size_t k = 0; k < fingers.size(); ++k) {
+      const bool hit = std::any_of(pts.begin(), pts.end(), [&](const Vec3d& q) {
+        const Vec3d qs(q.x() - shift, q.y(), q.z());
+        return std::any_of(fingers[k].begin(), fingers[k].end(), [&](const auto& sp) { return detail::SweptHits(sp, qs); });
+      });
+      if (!hit) return kJawClearanceGoalMm - double(k) * kJawClearanceStepMm;
+    }
+    return 0.0;
+  };
+  double best_shift = 0, best = clearance(0);
+  const int steps = int(std::floor(max_shift / kJawClearanceStepMm + 1e-9));
+  for (int i = 1; i <= steps && best < kJawClearanceGoalMm; ++i)
+    for (int sign = -1; sign <= 1; sign += 2) {
+      const double shift = sign * i * kJawClearanceStepMm;
+      const double c = clearance(shift);
+      if (c > best) best = c, best_shift = shift;
+    }
+  if (best_shift == 0) return grasp;
+  SceneGrasp g = grasp;
+  g.T_camera_grasp.translation() += best_shift * grasp.T_camera_grasp.linear().col(0);
+  g.jaw_shift_mm = best_shift;
   return g;
 }
 

@@ -4,7 +4,7 @@
 //   PlanPicks(scene, models, detections, config):
 //     ResolveBin -> for each instance: score gate -> EstimateOcclusion
 //     -> TransformGrasps (tilt limit, yaw 001 §4.1; jaw grasps beyond it turned towards the vertical)
-//     -> CheckSuctionSupport | LiftGraspOffFloor + CheckJawClearance + CheckGripperClearsPart
+//     -> CheckSuctionSupport | LiftGraspOffFloor + CentreJawsOnPart + CheckJawClearance + CheckGripperClearsPart
 //     -> CheckCollisions (scene cloud minus the target, bin walls and floor) -> RankPicks
 //
 //   LayeredSearch(scene, models, detector, config): seed 000 Algorithm 1, detect
@@ -87,6 +87,10 @@ struct PickConfig {
   // lying on it: the finger tips go below the contacts) is backed off along its
   // approach by up to this, so that the jaws close higher on the part (LiftGraspOffFloor).
   double max_grasp_lift_mm = 4;
+  // The open jaws may be moved up to this along the closing axis, off the
+  // contacts' midpoint, where that clears the part's own surface by more (the
+  // finger inside a ring's hole): the part is pushed by up to this as they close.
+  double max_jaw_shift_mm = 2;
   // Collisions.
   double sweep_margin_mm = 1;             // primitives inflated by this
   // Parallel: the gripper must clear the target's own model surface by this
@@ -169,6 +173,9 @@ struct SceneGrasp {
   // Parallel: how far the grasp was backed off along its approach so that the
   // fingers clear the bin floor (LiftGraspOffFloor); 0 = at the model's contacts.
   double lift_mm = 0;
+  // Parallel: how far the open jaws were moved along the closing axis (grasp
+  // x) off the contacts' midpoint to clear the part (CentreJawsOnPart).
+  double jaw_shift_mm = 0;
 };
 
 struct CheckOutcome {
@@ -320,6 +327,13 @@ CheckOutcome CheckCollisions(const PickScene& scene, const Image<std::int32_t>& 
 // max_grasp_lift_mm) until the swept gripper at `opening_mm` clears the bin
 // floor by 0.5 mm; unchanged when it clears it already or would need more.
 SceneGrasp LiftGraspOffFloor(const SceneGrasp& grasp, double opening_mm, const BinModel& bin, const PickConfig& config);
+
+// Parallel: the open jaws moved along the closing axis, by up to
+// max_jaw_shift_mm in 0.5 mm steps, to where the swept fingers clear the
+// target's model surface most (up to 3 mm; unchanged when they clear it by that
+// at the midpoint or no shift does better).
+SceneGrasp CentreJawsOnPart(const PartModel& model, const Pose3d& T_camera_object, const SceneGrasp& grasp,
+                            double opening_mm, const PickConfig& config);
 
 // Parallel: the gripper swept from the pre-grasp pose to the grasp pose at
 // `opening_mm`, inflated by self_clearance_mm, must not enter the target's own

@@ -163,8 +163,10 @@ Outcome EvaluateInstance(const Context& cx, int i, int layer) {
   std::optional<Pick> tight;
   for (SceneGrasp g : reachable) {
     ++rej.grasps_tried;
-    if (g.kind == GripperType::kParallel && cx.bin)
-      g = LiftGraspOffFloor(g, JawOpening(cfg.gripper, g.width_mm), *cx.bin, cfg);
+    if (g.kind == GripperType::kParallel) {
+      if (cx.bin) g = LiftGraspOffFloor(g, JawOpening(cfg.gripper, g.width_mm), *cx.bin, cfg);
+      g = CentreJawsOnPart(model, det.T_camera_object, g, JawOpening(cfg.gripper, g.width_mm), cfg);
+    }
     double support = -1, flat = -1, opening = 0;
     auto tc = Clock::now();
     CheckOutcome contact;

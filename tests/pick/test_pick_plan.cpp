@@ -266,6 +266,37 @@ TEST(PlanPicks, AJawGraspIsLiftedOffTheBinFloor) {
   EXPECT_EQ(low.rejected[0].code, RejectCode::kHitsBinFloor) << low.rejected[0].reason;
 }
 
+// Jaws across a 10 mm wall (contacts at x = +/-5 of the grasp frame, which is
+// the object frame here), opening 18: the fingers span |x| in [9, 17]. A second
+// face of the part stands at x = -18.6, 1.6 mm beyond the left finger. Moved by
+// s along x the fingers clear the part by min(4 - s, 1.6 + s), sought in
+// 0.5 mm steps up to 3 mm: 1.5 at s = 0, 2.0 at 0.5, 2.5 at 1.0 (at 1.5 the
+// left finger's inner face is 2.5 mm from the wall: no better). Without the
+// second face both fingers clear the wall by 4 mm: nothing to move.
+TEST(PlanPicks, OpenJawsAreCentredWhereTheyClearThePart) {
+  PartModel part = BoxPart(Vec3f(10, 40, 20), "wall");
+  AppendMesh(part.mesh, BoxMesh(Vec3f(3.25f, 40, 20), Vec3f(-20.225f, 0, 0)));
+  SampleMeshSurface(part, 1.0);
+  PickConfig cfg;
+  cfg.gripper = TwoFingerGripperPreset();
+  const double opening = JawOpening(cfg.gripper, 10);
+  ASSERT_DOUBLE_EQ(opening, 18);
+  SceneGrasp g;
+  g.kind = GripperType::kParallel;
+  g.width_mm = 10;
+  const Pose3d T_camera_object(Eigen::Translation3d(0, 0, 900));
+  g.T_camera_grasp = T_camera_object;
+  const SceneGrasp c = CentreJawsOnPart(part, T_camera_object, g, opening, cfg);
+  EXPECT_DOUBLE_EQ(c.jaw_shift_mm, 1.0);
+  EXPECT_LT((c.T_camera_grasp.translation() - Vec3d(1.0, 0, 900)).norm(), 1e-9);
+  cfg.max_jaw_shift_mm = 0.5;
+  EXPECT_DOUBLE_EQ(CentreJawsOnPart(part, T_camera_object, g, opening, cfg).jaw_shift_mm, 0.5);
+  cfg.max_jaw_shift_mm = 2;
+  PartModel wall = BoxPart(Vec3f(10, 40, 20), "wall");  // nothing beyond the fingers: they clear it by 4 mm
+  SampleMeshSurface(wall, 1.0);
+  EXPECT_EQ(CentreJawsOnPart(wall, T_camera_object, g, opening, cfg).jaw_shift_mm, 0.0);
+}
+
 // The gripper against the target's own model surface, hidden sides included:
 // the bar above, grasped from above, clears itself; with a 60 mm wide plate
 // 4 mm under the bar (object z in [-14, -10], hidden from a camera above), the
