@@ -113,7 +113,8 @@ void ExplainWrongPick(const SimCase& c, const PartModel& model, const PickResult
         s += " " + gp.name + " GT " + std::to_string(n_gt) + " (model samples at the GT pose " + std::to_string(n_gt_samples) +
              ") / planned " + std::to_string(n_est);
     }
-    std::fprintf(stderr, "    the part itself (%s approach):%s\n", top.grasp.reaimed ? "turned" : "model", s.empty() ? " clear" : s.c_str());
+    std::fprintf(stderr, "    the part itself (%s approach, lift %.1f mm, jaw shift %.1f mm):%s\n",
+                 top.grasp.reaimed ? "turned" : "model", top.grasp.lift_mm, top.grasp.jaw_shift_mm, s.empty() ? " clear" : s.c_str());
   }
   {
     const PickScene ps = MakePickScene(c.Scene());

@@ -14,8 +14,8 @@
 namespace binpick {
 namespace {
 
-// A parallel grasp is offered re-aimed towards the vertical when that turns
-// its approach by more than this.
+// A jaw grasp beyond the tilt limit is turned towards the vertical only when
+// that changes its approach by more than this.
 constexpr double kReaimMinAngleRad = 5.0 * M_PI / 180.0;
 
 // Any unit vector perpendicular to z.

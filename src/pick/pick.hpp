@@ -94,9 +94,10 @@ struct PickConfig {
   // Collisions.
   double sweep_margin_mm = 1;             // primitives inflated by this
   // Parallel: the gripper must clear the target's own model surface by this
-  // (CheckGripperClearsPart). The pose is known only to a few mm, but more
-  // than the sweep margin rejects most ring rim grasps (the finger in the
-  // ring's hole clears its wall by 2.1 mm) for no measured gain (BENCHMARKS.md).
+  // (CheckGripperClearsPart). The pose is known only to a few mm, but before
+  // the jaw centring (max_jaw_shift_mm) 2-3 mm rejected most ring rim grasps
+  // (the finger in the ring's hole clears its wall by 2.1 mm at the contacts'
+  // midpoint) for no measured gain on rod and tee (BENCHMARKS.md).
   double self_clearance_mm = 1;
   int min_collision_points = 3;           // fewer colliding points are treated as noise
   // A pose whose model reaches further than this into the bin's floor or walls
