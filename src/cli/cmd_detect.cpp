@@ -2,7 +2,8 @@
 //   binpick detect --model part.bpm [--model other.bpm] --depth d.png --K fx,fy,cx,cy [--depth-scale s]
 //                  [--bin bin.json] [--gray g.png] [--overlay o.png] --out result.json
 //   binpick detect --model part.bpm --cloud scene.ply|pcd --out result.json
-//   binpick detect --bop DIR [--targets test_targets_bop19.json] [--split test] --out results.csv
+//   binpick detect --bop DIR [--targets test_targets_bop19.json] [--split test] [--bin bin.json]
+//                  [--min-depth-mm a] [--max-depth-mm b] --out results.csv   (one ROI for every image)
 // A thin adapter: files in, Detect() (detect/detect.hpp), files out.
 //
 // bin.json (all fields optional, mm):
@@ -167,6 +168,16 @@ void WriteOverlay(const std::string& path, const DetectScene& scene, const std::
   io::WriteRgbPng(path, img);
 }
 
+// The region of interest of --bin, --min-depth-mm and --max-depth-mm (the
+// depth band overrides the bin file's).
+DetectRoi RoiFromOptions(const DetectOptions& o) {
+  DetectRoi roi;
+  if (!o.bin.empty()) roi = ReadBinJson(o.bin);
+  if (o.min_depth_mm > 0) roi.min_depth_mm = o.min_depth_mm;
+  if (o.max_depth_mm > 0) roi.max_depth_mm = o.max_depth_mm;
+  return roi;
+}
+
 int RunSingle(const DetectOptions& o, const GlobalOptions& g) {
   if (o.models.empty()) throw UsageError("give at least one --model part.bpm (or use --bop DIR)");
   if (o.depth.empty() == o.cloud.empty()) throw UsageError("give exactly one of --depth d.png or --cloud scene.ply|pcd");
@@ -185,13 +196,9 @@ int RunSingle(const DetectOptions& o, const GlobalOptions& g) {
   } else {
     scene.cloud = io::ReadPointCloud(o.cloud);
   }
-  DetectRoi roi;
-  if (!o.bin.empty()) roi = ReadBinJson(o.bin);
-  if (o.min_depth_mm > 0) roi.min_depth_mm = o.min_depth_mm;
-  if (o.max_depth_mm > 0) roi.max_depth_mm = o.max_depth_mm;
   DetectConfig config = o.config;
   config.threads = g.threads;
-  const DetectResult r = Detect(scene, ptrs, config, roi);
+  const DetectResult r = Detect(scene, ptrs, config, RoiFromOptions(o));
   const nlohmann::json j = ResultJson(r);
   io::WriteFileAtomic(o.out, j.dump(2) + "\n");
   if (!o.overlay.empty()) WriteOverlay(o.overlay, scene, ptrs, r);
@@ -260,6 +267,7 @@ int RunBop(const DetectOptions& o, const GlobalOptions& g) {
   std::vector<io::BopResult> results;
   DetectConfig config = o.config;
   config.threads = g.threads;
+  const DetectRoi roi = RoiFromOptions(o);  // the same for every image of the dataset
   std::map<int, std::map<int, io::BopSceneCamera>> cameras;
   for (const auto& [key, objs] : wanted) {
     const auto [scene_id, im_id] = key;
@@ -271,7 +279,8 @@ int RunBop(const DetectOptions& o, const GlobalOptions& g) {
       throw InputError(dir + "/scene_camera.json", "image " + std::to_string(im_id) + " is a target but has no camera");
     DetectScene scene;
     const auto t0 = std::chrono::steady_clock::now();
-    scene.depth = io::ReadDepthImage(io::BopImagePath(dir, "depth", im_id), cit->second.depth_scale);
+    const std::string depth_path = io::BopImagePath(dir, "depth", im_id);
+    scene.depth = io::ReadDepthImage(depth_path, cit->second.depth_scale);
     scene.K = cit->second.K;
     std::vector<const PartModel*> ptrs;
     std::vector<int> ids;
@@ -279,7 +288,12 @@ int RunBop(const DetectOptions& o, const GlobalOptions& g) {
       ptrs.push_back(&models.at(obj));
       ids.push_back(obj);
     }
-    const DetectResult r = Detect(scene, ptrs, config);
+    DetectResult r;
+    try {
+      r = Detect(scene, ptrs, config, roi);
+    } catch (const InputError& e) {
+      throw InputError(depth_path, e.what());  // which image of the dataset
+    }
     const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     for (const Detection& d : r.instances) {
       io::BopResult b;

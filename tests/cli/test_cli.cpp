@@ -100,3 +100,22 @@ TEST(Cli, SimWritesADatasetAndRefusesToOverwriteIt) {
   const auto info = RunCli("info " + out);
   EXPECT_EQ(info.exit_code, 0) << info.err;
 }
+
+// The BOP mode applies --min-depth-mm / --max-depth-mm (and --bin) to every
+// image, as the single-image mode does: a band beyond the whole simulated bin
+// (floor at 1000 mm) leaves no depth, a clear error naming the image; a band
+// around it detects as usual.
+TEST(Cli, DetectBopModeAppliesTheDepthBand) {
+  TempDir tmp;
+  const std::string ds = tmp / "ds";
+  const auto sim = RunCli("--seed 3 sim --part ring --count 3 --scenes 1 --camera kinect-640x480 --out " + ds);
+  ASSERT_EQ(sim.exit_code, 0) << sim.err;
+  const auto none = RunCli("detect --bop " + ds + " --min-depth-mm 1100 --out " + (tmp / "none.csv"));
+  EXPECT_EQ(none.exit_code, 3) << none.err;
+  EXPECT_NE(none.err.find("region of interest"), std::string::npos) << none.err;
+  EXPECT_NE(none.err.find("000000.png"), std::string::npos) << none.err;
+  EXPECT_FALSE(std::filesystem::exists(tmp / "none.csv"));
+  const auto band = RunCli("detect --bop " + ds + " --min-depth-mm 500 --max-depth-mm 1100 --out " + (tmp / "band.csv"));
+  EXPECT_EQ(band.exit_code, 0) << band.err;
+  EXPECT_TRUE(std::filesystem::exists(tmp / "band.csv"));
+}
