@@ -108,8 +108,14 @@ nlohmann::json ResultJson(const DetectResult& r) {
                     {"icp_improved", d.icp_improved},
                     {"inlier_count", d.inlier_count}});
   const DetectTimings& t = r.timings;
+  nlohmann::json plane = nullptr;  // null: no ROI box and no dominant plane, or an ROI box
+  if (r.support_plane)
+    plane = {{"normal", {r.support_plane->normal.x(), r.support_plane->normal.y(), r.support_plane->normal.z()}},
+             {"offset_mm", r.support_plane->offset},
+             {"scene_points", r.support_plane->points}};
   return {{"instances", inst},
           {"scene_points", r.scene_points},
+          {"support_plane", plane},
           {"warnings", r.warnings},
           {"timings_ms",
            {{"preprocess", t.preprocess_ms},
@@ -330,6 +336,16 @@ const Registrar kDetect{
                      "Also vote into the neighbouring feature bin when within this fraction of a bin of its edge "
                      "(0..0.5; more robust to noisy normals, slower)")
           ->check(CLI::Range(0.0, 0.5))
+          ->capture_default_str();
+      app.add_option("--max-flush-outline", o->config.max_flush_outline_fraction,
+                     "Reject a pose when the scene continues its faces flush past more than this fraction of its "
+                     "outline (a face laid into the floor; 1 = off)")
+          ->check(CLI::Range(0.0, 1.0))
+          ->capture_default_str();
+      app.add_option("--support-plane-fraction", o->config.support_plane_min_fraction,
+                     "Without a --bin box: the scene's dominant plane (a table, a bin floor) holding at least this "
+                     "fraction of the scene points neither votes nor claims points (0 = off)")
+          ->check(CLI::Range(0.0, 1.0))
           ->capture_default_str();
       app.add_option("--overlay", o->overlay, "Write a PNG with the found parts drawn over the image");
       app.add_option("--bop", o->bop, "BOP dataset root: detect in every target image");

@@ -162,6 +162,20 @@ DetectResult Detect(const DetectScene& scene, const std::vector<const PartModel*
   result.scene_points = prepared.samples.size();
   std::optional<SceneKdTree> tree;
   if (!prepared.organized) tree.emplace(prepared.samples.positions);
+  // Without an ROI box, the scene's supporting plane votes no more.
+  ScenePoints off_plane;
+  if (!roi.T_camera_box) {
+    double largest = 0;
+    for (const PartModel* m : models) largest = std::max(largest, m->diameter);
+    result.support_plane =
+        FindSupportPlane(prepared.samples, step, config.support_plane_min_area_rel * largest * largest, config);
+    if (result.support_plane) {
+      off_plane = WithoutPlane(prepared.samples, *result.support_plane);
+      if (prepared.organized)
+        ExcludePlaneFromBox(*prepared.organized, *result.support_plane, config.support_plane_margin_rel * step);
+    }
+  }
+  const ScenePoints& voting_base = result.support_plane ? off_plane : prepared.samples;
   result.timings.preprocess_ms = MsSince(t0);
 
   std::vector<Candidate> candidates;
@@ -174,9 +188,9 @@ DetectResult Detect(const DetectScene& scene, const std::vector<const PartModel*
     ScenePoints coarser;
     const double model_step = config.scene_sampling_rel * model.sampling_step;
     if (model_step > 1.25 * config.scene_sampling_rel * step)
-      coarser = VoxelSubsample(prepared.samples.positions, prepared.samples.normals, prepared.samples.edge, model_step,
+      coarser = VoxelSubsample(voting_base.positions, voting_base.normals, voting_base.edge, model_step,
                                config.voxel_normal_split_deg);
-    const ScenePoints& voting_scene = coarser.size() >= 2 ? coarser : prepared.samples;
+    const ScenePoints& voting_scene = coarser.size() >= 2 ? coarser : voting_base;
     const std::vector<PoseHypothesis> hyps = VotePairs(voting_scene, model, config);
     result.timings.voting_ms += MsSince(t0);
     // 4. Clustering.

@@ -59,6 +59,22 @@ struct DetectConfig {
   // are kept as separate samples (Vidal 2018: keeps edges and corners).
   double voxel_normal_split_deg = 30.0;
 
+  // Without an ROI box (a whole camera frame: a table, a bin floor seen
+  // with everything around it) the dominant plane of the scene is found, and
+  // its samples (within support_plane_margin_rel steps of it, normals within
+  // support_plane_normal_deg) neither vote nor pair: a flat face matches any
+  // patch of a floor, and such fits outvote the parts lying on it. They stay
+  // in verification and ICP. Only a plane holding at least this fraction of
+  // the samples and an area of support_plane_min_area_rel x the largest
+  // model diameter squared counts (a large flat part filling the view is not
+  // a support). Its pixels then explain as the floor under a bin ROI's
+  // floor margin does (outside_box_weight, no claims). 0 disables. With an
+  // ROI box, the box floor margin does all this.
+  double support_plane_min_fraction = 0.15;
+  double support_plane_margin_rel = 1.0;
+  double support_plane_normal_deg = 25.0;
+  double support_plane_min_area_rel = 4.0;
+
   // --- Voting (Drost 2010 §3.3; Hinterstoisser 2016; Vidal 2018) ---
   // Every k-th scene sample is a reference point (Drost 2010 uses 5). On the
   // simulated 30-part bins (24 bins, 590 instances; BENCHMARKS.md) 10 finds
@@ -165,6 +181,18 @@ struct DetectConfig {
   // background even at the true pose.
   double verify_max_incidence_deg = 75.0;
 
+  // A pose whose faces the scene continues flush (within
+  // outline_flush_tolerance_rel steps, the face's plane extended) past more
+  // than this fraction of its judged outline is rejected: a face laid into a
+  // larger surface, e.g. a flat ring fitted into the floor it lies on, its
+  // body hidden below. A real part ends in a depth step to what lies behind
+  // it, or under a nearer neighbour (not judged). Needs min_outline_probes
+  // judged probes and a quarter of the outline; parts thinner than twice the
+  // tolerance (a card) are exempt. 1 disables.
+  double max_flush_outline_fraction = 0.8;
+  double outline_flush_tolerance_rel = 0.75;
+  int min_outline_probes = 8;
+
   // --- Refinement (point-to-plane ICP, robust kernel) ---
   int icp_iterations = 12;
   // Initial association distance relative to the sampling step; shrinks to
@@ -213,10 +241,20 @@ struct DetectTimings {
   double preprocess_ms = 0, voting_ms = 0, clustering_ms = 0, verification_ms = 0, icp_ms = 0, total_ms = 0;
 };
 
+// The scene's dominant plane (camera frame): normal . x = offset, the
+// normal towards the camera.
+struct SupportPlane {
+  Vec3d normal = Vec3d::Zero();
+  double offset = 0;
+  std::size_t points = 0;                // scene samples on it
+  std::vector<std::uint8_t> on_plane;    // per scene sample
+};
+
 struct DetectResult {
   std::vector<Detection> instances;  // sorted by score, best first; empty = nothing found
   DetectTimings timings;
   std::size_t scene_points = 0;     // after ROI and subsampling
+  std::optional<SupportPlane> support_plane;  // found without an ROI box (DetectConfig::support_plane_min_fraction)
   std::vector<std::string> warnings;  // data, not log lines (e.g. "ROI holds only 12 valid points")
 };
 
@@ -284,6 +322,21 @@ ScenePoints VoxelSubsample(const std::vector<Vec3f>& points, const std::vector<V
 // size, or no valid depth in the ROI.
 PreparedScene PrepareScene(const DetectScene& scene, const DetectRoi& roi, double step_mm, const DetectConfig& config);
 
+// The dominant plane of the samples by 1-point RANSAC (a sample and its
+// normal) and a least-squares refit: samples within
+// config.support_plane_margin_rel * step_mm of it with normals within
+// config.support_plane_normal_deg. nullopt when disabled, or when it holds
+// fewer than config.support_plane_min_fraction of the samples or covers less
+// than min_area_mm2. Deterministic.
+std::optional<SupportPlane> FindSupportPlane(const ScenePoints& samples, double step_mm, double min_area_mm2,
+                                             const DetectConfig& config);
+// The samples not on the plane (the voting scene).
+ScenePoints WithoutPlane(const ScenePoints& samples, const SupportPlane& plane);
+// Marks the pixels within margin_mm of the plane as outside the ROI box: like
+// a bin floor under the box's floor margin, they explain a model point with
+// DetectConfig::outside_box_weight only and claim nothing.
+void ExcludePlaneFromBox(OrganizedScene& scene, const SupportPlane& plane, double margin_mm);
+
 // A pose candidate from one vote peak.
 struct PoseHypothesis {
   Pose3f T_camera_object = Pose3f::Identity();
@@ -324,6 +377,7 @@ struct VerifyResult {
   double visible_fraction = 0;
   double free_space_violation = 0;
   double occluded_fraction = 0;  // expected points with the scene nearer than the surface (organized path)
+  bool outline_flush = false;  // rejected: the scene continues flush past the outline (organized path)
   int expected = 0;   // model points expected visible (self-occlusion, inside the image, with depth)
   int explained = 0;  // of those, explained by the scene
   std::vector<std::uint32_t> claimed;  // organized: pixel indices explained; cloud: scene sample indices
@@ -334,6 +388,19 @@ struct VerifyResult {
 // occluded (neutral); no depth: ignored.
 VerifyResult VerifyOrganized(const OrganizedScene& scene, const PartModel& model, const Pose3d& T_camera_object,
                              const DetectConfig& config);
+
+// The depth contrast along a pose's outline in the image: the model's
+// silhouette is rasterised in cells of about 1.5 sampling steps; at each
+// outline cell where a face is seen (not edge-on) and the scene shows it, the
+// measured depth two cells outside is compared with that face's plane
+// continued there: flush (within outline_flush_tolerance_rel steps), a step
+// down to something farther, or nearer (an occluder or a taller neighbour).
+struct OutlineContrast {
+  int outline = 0;  // outline probes (cell, outward direction) in the image
+  int flush = 0, step = 0, nearer = 0;
+};
+OutlineContrast MeasureOutlineContrast(const OrganizedScene& scene, const PartModel& model,
+                                       const Pose3d& T_camera_object, const DetectConfig& config);
 
 // A nearest-neighbour index over scene samples (for the cloud path). Borrows
 // `points`, which must outlive it; const queries are thread-safe.

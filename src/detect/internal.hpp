@@ -30,4 +30,9 @@ int ClaimCellPixels(const OrganizedScene& scene, double step_mm);
 // Score factor in (0, 1] against flat-patch matches (see verify.cpp).
 double PlanarOnlyFactor(const std::vector<Vec3f>& expected_normals, const std::vector<Vec3f>& explained_normals);
 
+// True when the scene continues the part's faces flush past almost its whole
+// judged outline (DetectConfig::max_flush_outline_fraction; see verify.cpp).
+bool OutlineContinuesFlush(const OrganizedScene& scene, const PartModel& model, const Pose3d& T_camera_object,
+                           const DetectConfig& config);
+
 }  // namespace binpick::detect_internal

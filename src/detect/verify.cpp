@@ -7,6 +7,7 @@
 // occluded and neutral.
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <numeric>
 
 #include "detect/internal.hpp"
@@ -83,6 +84,145 @@ double PlanarOnlyFactor(const std::vector<Vec3f>& expected_normals, const std::v
   if (expected_off < 0.15) return 1.0;  // the visible part is itself mostly flat
   const double ratio = off_fraction(explained_normals) / expected_off;
   return std::clamp(ratio / 0.5, 0.0, 1.0);
+}
+
+
+}  // namespace detect_internal
+
+OutlineContrast MeasureOutlineContrast(const OrganizedScene& scene, const PartModel& model,
+                                       const Pose3d& T_camera_object, const DetectConfig& config) {
+  OutlineContrast out;
+  if (model.samples.empty() || scene.depth.empty()) return out;
+  const Pose3f T = T_camera_object.cast<float>();
+  const Mat3f R = T.linear();
+  const float fx = float(scene.K.fx), fy = float(scene.K.fy), cx = float(scene.K.cx), cy = float(scene.K.cy);
+  const int W = scene.depth.width, H = scene.depth.height;
+  const Vec3f centre = T * detect_internal::ModelCentre(model);
+  if (!(centre.z() > 0)) return out;
+  // Cells of about 1.5 sampling steps at the part's depth: the projected
+  // samples (about a step apart on the surface, closer where it is tilted)
+  // leave few cells of the part's silhouette empty; single gaps are closed.
+  const float step_px = float(model.sampling_step) * fx / centre.z();
+  const int cell = std::clamp(int(std::lround(1.5f * step_px)), 2, 24);
+  std::vector<Vec3f> pts(model.samples.size());
+  float umin = 1e30f, vmin = 1e30f, umax = -1e30f, vmax = -1e30f;
+  for (std::size_t i = 0; i < pts.size(); ++i) {
+    pts[i] = T * model.samples.positions[i];
+    if (!(pts[i].z() > 0)) return out;  // the part reaches behind the camera
+    const float u = fx * pts[i].x() / pts[i].z() + cx, v = fy * pts[i].y() / pts[i].z() + cy;
+    umin = std::min(umin, u), umax = std::max(umax, u), vmin = std::min(vmin, v), vmax = std::max(vmax, v);
+  }
+  constexpr int kMargin = 3;
+  const int u0 = int(std::floor(umin)) - kMargin * cell, v0 = int(std::floor(vmin)) - kMargin * cell;
+  const int gw = int(std::ceil((umax - float(u0)) / float(cell))) + kMargin + 1;
+  const int gh = int(std::ceil((vmax - float(v0)) / float(cell))) + kMargin + 1;
+  if (gw <= 0 || gh <= 0 || std::int64_t(gw) * gh > 4'000'000) return out;
+  const auto at = [&](int gx, int gy) { return std::size_t(gy) * std::size_t(gw) + std::size_t(gx); };
+  constexpr float kEmpty = std::numeric_limits<float>::infinity();
+  std::vector<float> zmin(std::size_t(gw) * gh, kEmpty);
+  std::vector<std::uint32_t> cell_of(pts.size());
+  for (std::size_t i = 0; i < pts.size(); ++i) {
+    const float u = fx * pts[i].x() / pts[i].z() + cx, v = fy * pts[i].y() / pts[i].z() + cy;
+    const int gx = std::clamp(int((u - float(u0)) / float(cell)), 0, gw - 1);
+    const int gy = std::clamp(int((v - float(v0)) / float(cell)), 0, gh - 1);
+    cell_of[i] = std::uint32_t(at(gx, gy));
+    zmin[cell_of[i]] = std::min(zmin[cell_of[i]], pts[i].z());
+  }
+  // The surface seen at each cell: of the samples near its front depth, the
+  // one facing the camera most (a face's sample rather than its rim's).
+  std::vector<Vec3f> front_normal(zmin.size(), Vec3f::Zero());
+  std::vector<float> front_cos(zmin.size(), -2.f);
+  const float near_band = 0.5f * float(model.sampling_step);
+  for (std::size_t i = 0; i < pts.size(); ++i) {
+    const std::uint32_t c = cell_of[i];
+    if (pts[i].z() > zmin[c] + near_band) continue;
+    const Vec3f n = R * model.samples.normals[i];
+    const float facing = -n.dot(pts[i].normalized());
+    if (facing > front_cos[c]) front_cos[c] = facing, front_normal[c] = n;
+  }
+  std::vector<std::uint8_t> inside(zmin.size(), 0);
+  for (std::size_t k = 0; k < zmin.size(); ++k) inside[k] = zmin[k] < kEmpty;
+  for (int gy = 1; gy + 1 < gh; ++gy)
+    for (int gx = 1; gx + 1 < gw; ++gx)
+      if (zmin[at(gx, gy)] == kEmpty && ((zmin[at(gx - 1, gy)] < kEmpty && zmin[at(gx + 1, gy)] < kEmpty) ||
+                                         (zmin[at(gx, gy - 1)] < kEmpty && zmin[at(gx, gy + 1)] < kEmpty)))
+        inside[at(gx, gy)] = 1;
+  const float tol = float(config.verify_tolerance_rel * model.sampling_step);
+  // Measured depth over a cell's pixels (0 = too few measured): the mean of
+  // those within the tolerance of their median. A median alone snaps to the
+  // sensor's depth quantisation (about 3 mm for a Kinect at 1 m).
+  std::vector<float> buf;
+  const auto cell_depth = [&](int gx, int gy) {
+    buf.clear();
+    const int pu = u0 + gx * cell, pv = v0 + gy * cell;
+    for (int v = std::max(0, pv); v < std::min(H, pv + cell); ++v)
+      for (int u = std::max(0, pu); u < std::min(W, pu + cell); ++u) {
+        const float z = scene.depth.at(u, v);
+        if (z > 0 && std::isfinite(z)) buf.push_back(z);
+      }
+    if (buf.size() * 2 < std::size_t(cell) * std::size_t(cell)) return 0.f;
+    std::nth_element(buf.begin(), buf.begin() + buf.size() / 2, buf.end());
+    const float median = buf[buf.size() / 2];
+    double sum = 0;
+    int n = 0;
+    for (float z : buf)
+      if (std::abs(z - median) <= tol) sum += z, ++n;
+    return float(sum / n);
+  };
+  const auto ray = [&](int gx, int gy) {
+    const float u = float(u0) + (float(gx) + 0.5f) * float(cell), v = float(v0) + (float(gy) + 0.5f) * float(cell);
+    return Vec3f((u - cx) / fx, (v - cy) / fy, 1.f);
+  };
+  const float flush_tol = float(config.outline_flush_tolerance_rel * model.sampling_step);
+  const float cos_grazing = std::cos(float(60.0 * M_PI / 180.0));
+  constexpr int kDx[4] = {1, -1, 0, 0}, kDy[4] = {0, 0, 1, -1};
+  for (int gy = 2; gy + 2 < gh; ++gy)
+    for (int gx = 2; gx + 2 < gw; ++gx) {
+      const std::size_t c = at(gx, gy);
+      if (zmin[c] == kEmpty || front_cos[c] < cos_grazing) continue;  // no face here, or seen edge-on
+      for (int d = 0; d < 4; ++d) {
+        // Probe two cells out, past the mixed pixels of the outline itself.
+        const int ax = gx + kDx[d], ay = gy + kDy[d], bx = gx + 2 * kDx[d], by = gy + 2 * kDy[d];
+        if (inside[at(ax, ay)] || inside[at(bx, by)]) continue;
+        ++out.outline;
+        const float z_in = cell_depth(gx, gy);
+        if (!(z_in > 0) || std::abs(z_in - zmin[c]) > tol) continue;  // the outline itself is not seen
+        const float z_out = cell_depth(bx, by);
+        if (!(z_out > 0)) continue;
+        // The measured surface at the outline, continued to the probe in the
+        // plane of the model's face there (the pose's tilt fitted over the
+        // whole face; the measured depth anchors it).
+        const Vec3f& n = front_normal[c];
+        const Vec3f P = ray(gx, gy) * z_in;
+        const Vec3f r = ray(bx, by);
+        const float denom = n.dot(r);
+        if (std::abs(denom) < 1e-3f) continue;
+        const float z_plane = n.dot(P) / denom;
+        const float dz = z_out - z_plane;
+        if (std::abs(dz) <= flush_tol)
+          ++out.flush;
+        else if (dz > 0)
+          ++out.step;
+        else
+          ++out.nearer;
+      }
+    }
+  return out;
+}
+
+namespace detect_internal {
+
+bool OutlineContinuesFlush(const OrganizedScene& scene, const PartModel& model, const Pose3d& T_camera_object,
+                           const DetectConfig& config) {
+  if (!(config.max_flush_outline_fraction < 1)) return false;
+  // A part thinner than twice the flush tolerance lying on a surface looks
+  // flush at its true pose: the rule cannot tell it from a face in the floor.
+  const double thickness = double(model.bbox_size.minCoeff());
+  if (thickness < 2 * config.outline_flush_tolerance_rel * model.sampling_step) return false;
+  const OutlineContrast c = MeasureOutlineContrast(scene, model, T_camera_object, config);
+  const int judged = c.flush + c.step;
+  if (judged < config.min_outline_probes || double(judged) < 0.25 * double(c.outline)) return false;
+  return double(c.flush) > config.max_flush_outline_fraction * double(judged);
 }
 
 }  // namespace detect_internal
@@ -179,6 +319,13 @@ VerifyResult VerifyOrganized(const OrganizedScene& scene, const PartModel& model
   r.score = std::clamp((weighted_explained - config.free_space_weight * double(violations)) / denominator, 0.0, 1.0) *
             PlanarOnlyFactor(expected_normals, explained_normals) *
             std::min(1.0, double(r.expected) / (std::max(1e-3, config.full_coverage_fraction) * double(facing)));
+  // A face laid into a larger surface (a ring's top face fitted into the bin
+  // floor, its body below it, hidden): the scene continues flush past the
+  // outline where a real part ends in a depth step.
+  if (r.score >= config.min_score && OutlineContinuesFlush(scene, model, T_camera_object, config)) {
+    r.score = 0;
+    r.outline_flush = true;
+  }
   std::sort(r.claimed.begin(), r.claimed.end());
   r.claimed.erase(std::unique(r.claimed.begin(), r.claimed.end()), r.claimed.end());
   return r;

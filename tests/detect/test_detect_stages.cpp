@@ -298,5 +298,119 @@ TEST(DetectStages, AFlatFloorCastsNoVotes) {
   EXPECT_LT(voting.size(), prep.samples.size() / config.reference_stride / 100);
 }
 
+TEST(DetectStages, AFaceLaidIntoTheFloorIsRejected) {
+  // A flat ring lying on the floor (front face z = 560), and the pose a
+  // voting stage finds on bare floor: the ring's top face in the floor plane,
+  // its body hidden below it. The floor explains that top face perfectly and
+  // nothing is seen through the part, so only the outline tells them apart:
+  // the true ring ends in an 8 mm step down to the floor all round, the floor
+  // fit has the floor continuing flush past it.
+  const PartModel& model = Model("ring");
+  const CameraIntrinsics K = TestCamera();
+  const TriangleMesh mesh = sim::MakeBuiltinPart("ring");
+  const Pose3d T_true = MakePose(0, 0, 0, Vec3d(-60, 0, 556));
+  const Pose3d T_in_floor = MakePose(0, 0, 0.3, Vec3d(60, 10, 564));
+  const DetectScene scene = DepthScene({{&mesh, T_true}}, K, 0.5);
+  DetectConfig config;
+  const PreparedScene prep = PrepareScene(scene, {}, model.sampling_step, config);
+
+  const OutlineContrast at_true = MeasureOutlineContrast(*prep.organized, model, T_true, config);
+  EXPECT_GT(at_true.step, 20) << at_true.outline << " probes, " << at_true.flush << " flush";
+  EXPECT_LT(at_true.flush, at_true.step / 10);
+  const OutlineContrast in_floor = MeasureOutlineContrast(*prep.organized, model, T_in_floor, config);
+  EXPECT_GT(in_floor.flush, 20) << in_floor.outline << " probes, " << in_floor.step << " steps";
+  EXPECT_LT(in_floor.step, in_floor.flush / 10);
+
+  const VerifyResult good = VerifyOrganized(*prep.organized, model, T_true, config);
+  EXPECT_GT(good.score, 0.8);
+  EXPECT_FALSE(good.outline_flush);
+  const VerifyResult bad = VerifyOrganized(*prep.organized, model, T_in_floor, config);
+  EXPECT_TRUE(bad.outline_flush);
+  EXPECT_EQ(bad.score, 0);
+  // Without the outline rule the floor fit scores as well as the true ring.
+  DetectConfig no_rule = config;
+  no_rule.max_flush_outline_fraction = 1;
+  EXPECT_GT(VerifyOrganized(*prep.organized, model, T_in_floor, no_rule).score, 0.8);
+
+  // The whole pipeline without any ROI: the ring, and nothing in the floor.
+  config.threads = 2;
+  const DetectResult r = Detect(scene, {&model}, config);
+  ASSERT_FALSE(r.instances.empty());
+  for (const Detection& d : r.instances) {
+    EXPECT_LT(test::Adi(model, d.T_camera_object, T_true), 3.0)
+        << "at " << d.T_camera_object.translation().transpose() << ", score " << d.score;
+  }
+}
+
+TEST(DetectStages, WithoutAnRoiTheFloorPlaneNeitherVotesNorClaims) {
+  // Three rings lying on a noisy floor, no ROI at all (a whole camera frame).
+  const PartModel& model = Model("ring");
+  const CameraIntrinsics K = TestCamera();
+  const TriangleMesh mesh = sim::MakeBuiltinPart("ring");
+  const std::vector<Pose3d> poses = {MakePose(0, 0, 0, Vec3d(-70, -20, 556)), MakePose(0, 0, 0.4, Vec3d(30, 40, 556)),
+                                     MakePose(0, 0, 1.1, Vec3d(80, -50, 556))};
+  std::vector<RenderInstance> parts;
+  for (const Pose3d& T : poses) parts.push_back({&mesh, T});
+  const DetectScene scene = DepthScene(parts, K, 1.0);
+  DetectConfig config;
+  config.threads = 2;
+  const PreparedScene prep = PrepareScene(scene, {}, model.sampling_step, config);
+  const auto plane = FindSupportPlane(prep.samples, model.sampling_step, 0, config);
+  ASSERT_TRUE(plane.has_value());
+  EXPECT_GT(plane->normal.dot(-Vec3d::UnitZ()), 0.999);
+  EXPECT_NEAR(plane->offset, -560, 1.0);  // the floor's front face, z = 560
+  // The rings' top faces (z = 552) are not on it; the floor (z = 560) is.
+  std::size_t ring_tops_on = 0, floor = 0, floor_on = 0;
+  for (std::size_t i = 0; i < prep.samples.size(); ++i) {
+    const float z = prep.samples.positions[i].z();
+    if (z < 554) ring_tops_on += plane->on_plane[i];
+    if (z > 559) ++floor, floor_on += plane->on_plane[i];
+  }
+  EXPECT_EQ(ring_tops_on, 0u);
+  EXPECT_GT(double(floor_on), 0.85 * double(floor));
+  EXPECT_EQ(WithoutPlane(prep.samples, *plane).size(), prep.samples.size() - plane->points);
+
+  const DetectResult r = Detect(scene, {&model}, config);
+  ASSERT_TRUE(r.support_plane.has_value());
+  EXPECT_EQ(r.instances.size(), poses.size());
+  for (const Detection& d : r.instances) {
+    double best = 1e9;
+    for (const Pose3d& T : poses) best = std::min(best, test::Adi(model, d.T_camera_object, T));
+    EXPECT_LT(best, 3.0) << "at " << d.T_camera_object.translation().transpose() << ", score " << d.score;
+  }
+  // Disabled, the floor votes again: its fits (a ring's top face in the
+  // floor) take every cluster and the rings are lost.
+  DetectConfig no_plane = config;
+  no_plane.support_plane_min_fraction = 0;
+  const DetectResult without = Detect(scene, {&model}, no_plane);
+  EXPECT_FALSE(without.support_plane.has_value());
+  std::size_t right = 0;
+  for (const Detection& d : without.instances) {
+    double best = 1e9;
+    for (const Pose3d& T : poses) best = std::min(best, test::Adi(model, d.T_camera_object, T));
+    right += best <= 3.0;
+  }
+  EXPECT_LT(right, poses.size());
+}
+
+TEST(DetectStages, AFlatPartFillingTheViewIsNoSupportPlane) {
+  // A card 120 mm in front of the camera covers most of the image: the
+  // dominant plane, but far smaller than a support for parts of its size.
+  const PartModel& model = Model("card");
+  const CameraIntrinsics K = TestCamera();
+  const TriangleMesh mesh = sim::MakeBuiltinPart("card");
+  DetectScene scene;
+  scene.depth = test::RenderTestDepth({{&mesh, MakePose(0, 0, 0, Vec3d(0, 0, 120))}}, K, 0.2);
+  scene.K = K;
+  DetectConfig config;
+  const PreparedScene prep = PrepareScene(scene, {}, model.sampling_step, config);
+  const double min_area = config.support_plane_min_area_rel * model.diameter * model.diameter;
+  EXPECT_FALSE(FindSupportPlane(prep.samples, model.sampling_step, min_area, config).has_value());
+  // The same plane is found when any area would do.
+  const auto any = FindSupportPlane(prep.samples, model.sampling_step, 0, config);
+  ASSERT_TRUE(any.has_value());
+  EXPECT_GT(double(any->points), 0.9 * double(prep.samples.size()));
+}
+
 }  // namespace
 }  // namespace binpick
