@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <filesystem>
+#include <map>
 #include <random>
 
 #include "core/error.hpp"
@@ -31,6 +32,7 @@ void PrepareRoot(const std::string& root, const std::string& split, bool overwri
     fs::remove_all(r / split);
     fs::remove_all(r / "models");
     fs::remove(r / "camera.json");
+    fs::remove(r / "test_targets_bop19.json");
   }
   std::error_code ec;
   fs::create_directories(r / "models", ec);
@@ -120,6 +122,7 @@ DatasetSummary WriteBopDataset(const DatasetConfig& config, const std::string& r
   summary.root = root;
   io::WriteBopCamera((fs::path(root) / "camera.json").string(), {preset.K, config.depth_scale});
   bool models_written = false;
+  std::vector<io::BopTarget> targets;
   for (int scene = 0; scene < config.scenes; ++scene) {
     SimConfig sc = config.sim;
     sc.seed = SceneSeed(config.sim.seed, scene);
@@ -143,6 +146,11 @@ DatasetSummary WriteBopDataset(const DatasetConfig& config, const std::string& r
     CountValid(depth, image.gt);
     if (progress) progress((scene + 0.9) / config.scenes, "writing");
     WriteScene(io::BopSceneDir(root, config.split, scene), bin, T_camera_world, preset.K, image, depth, config.depth_scale);
+    // BOP19 targets: per object, the instances at least 10 % visible.
+    std::map<int, int> visible;
+    for (std::size_t i = 0; i < bin.instances.size(); ++i)
+      if (image.gt[i].visib_fract >= 0.1) ++visible[bin.instances[i].type + 1];
+    for (const auto& [obj_id, n] : visible) targets.push_back({scene, 0, obj_id, n});
     DatasetSceneSummary s;
     s.scene_id = scene;
     s.requested = bin.requested;
@@ -152,6 +160,7 @@ DatasetSummary WriteBopDataset(const DatasetConfig& config, const std::string& r
     s.max_penetration_mm = bin.max_penetration_mm;
     summary.scenes.push_back(s);
   }
+  io::WriteTargets((fs::path(root) / "test_targets_bop19.json").string(), targets);
   if (progress) progress(1.0, "done");
   return summary;
 }

@@ -53,6 +53,21 @@ TEST(Dataset, ReadsBackThroughTheBopReaderAndMatchesTheSimulation) {
   EXPECT_TRUE(ComputeMeshStats(io::ReadMesh(io::BopModelPath(root.string(), 1))).closed);
   const io::BopDatasetIndex index = io::IndexBopDataset(root.string());
   ASSERT_EQ(index.images.size(), 2u);
+  // BOP19 targets (what `binpick eval` reads by default): per image and
+  // object, the instances at least 10 % visible.
+  const auto targets = io::ReadTargets((root / "test_targets_bop19.json").string());
+  for (int scene = 0; scene < 2; ++scene) {
+    const auto gt = io::ReadSceneGt(io::BopSceneDir(root.string(), "test", scene) + "/scene_gt.json").at(0);
+    const auto info = io::ReadSceneGtInfo(io::BopSceneDir(root.string(), "test", scene) + "/scene_gt_info.json").at(0);
+    for (int obj_id = 1; obj_id <= 2; ++obj_id) {
+      int expect = 0;
+      for (std::size_t i = 0; i < gt.size(); ++i) expect += gt[i].obj_id == obj_id && info[i].visib_fract >= 0.1;
+      int listed = 0;
+      for (const io::BopTarget& t : targets)
+        if (t.scene_id == scene && t.im_id == 0 && t.obj_id == obj_id) listed += t.inst_count;
+      EXPECT_EQ(listed, expect) << "scene " << scene << " object " << obj_id;
+    }
+  }
   for (int scene = 0; scene < 2; ++scene) {
     const std::string dir = io::BopSceneDir(root.string(), "test", scene);
     const auto gt = io::ReadSceneGt(dir + "/scene_gt.json").at(0);
