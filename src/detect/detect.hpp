@@ -125,8 +125,12 @@ struct DetectConfig {
   double cluster_rotation_deg = 30.0;
   // Clusters refined and verified, per model, best summed votes first. Every
   // one is refined before it is judged: a pose one quantisation step off
-  // explains much less of a thin part than it will after ICP.
-  int max_hypotheses = 300;
+  // explains much less of a thin part than it will after ICP (refining only
+  // those beyond the 300th whose unrefined pose scores 0.25 saved 6 % of the
+  // time and cost 1.7 % recall). In a 30-part bin a well-visible part's
+  // cluster often ranks beyond the 300th of about 1500: on the simulated bins
+  // 300 -> 1000 took recall from 0.85 to 0.91 (BENCHMARKS.md).
+  int max_hypotheses = 1000;
 
   // --- Verification (free-space aware; Hinterstoisser 2016 §3.5 spirit) ---
   // Depth tolerance relative to the sampling step for a model point to count
