@@ -86,7 +86,6 @@ double PlanarOnlyFactor(const std::vector<Vec3f>& expected_normals, const std::v
   return std::clamp(ratio / 0.5, 0.0, 1.0);
 }
 
-
 }  // namespace detect_internal
 
 OutlineContrast MeasureOutlineContrast(const OrganizedScene& scene, const PartModel& model,
@@ -105,11 +104,13 @@ OutlineContrast MeasureOutlineContrast(const OrganizedScene& scene, const PartMo
   const float step_px = float(model.sampling_step) * fx / centre.z();
   const int cell = std::clamp(int(std::lround(1.5f * step_px)), 2, 24);
   std::vector<Vec3f> pts(model.samples.size());
+  std::vector<Eigen::Vector2f> uv(pts.size());
   float umin = 1e30f, vmin = 1e30f, umax = -1e30f, vmax = -1e30f;
   for (std::size_t i = 0; i < pts.size(); ++i) {
     pts[i] = T * model.samples.positions[i];
     if (!(pts[i].z() > 0)) return out;  // the part reaches behind the camera
     const float u = fx * pts[i].x() / pts[i].z() + cx, v = fy * pts[i].y() / pts[i].z() + cy;
+    uv[i] = Eigen::Vector2f(u, v);
     umin = std::min(umin, u), umax = std::max(umax, u), vmin = std::min(vmin, v), vmax = std::max(vmax, v);
   }
   constexpr int kMargin = 3;
@@ -122,9 +123,8 @@ OutlineContrast MeasureOutlineContrast(const OrganizedScene& scene, const PartMo
   std::vector<float> zmin(std::size_t(gw) * gh, kEmpty);
   std::vector<std::uint32_t> cell_of(pts.size());
   for (std::size_t i = 0; i < pts.size(); ++i) {
-    const float u = fx * pts[i].x() / pts[i].z() + cx, v = fy * pts[i].y() / pts[i].z() + cy;
-    const int gx = std::clamp(int((u - float(u0)) / float(cell)), 0, gw - 1);
-    const int gy = std::clamp(int((v - float(v0)) / float(cell)), 0, gh - 1);
+    const int gx = std::clamp(int((uv[i].x() - float(u0)) / float(cell)), 0, gw - 1);
+    const int gy = std::clamp(int((uv[i].y() - float(v0)) / float(cell)), 0, gh - 1);
     cell_of[i] = std::uint32_t(at(gx, gy));
     zmin[cell_of[i]] = std::min(zmin[cell_of[i]], pts[i].z());
   }
