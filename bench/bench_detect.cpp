@@ -33,6 +33,7 @@
 #include "sim/noise.hpp"
 #include "sim/parts.hpp"
 #include "sim/simulate.hpp"
+#include "model/symmetry.hpp"
 
 namespace binpick {
 namespace {
@@ -67,7 +68,8 @@ const BenchScene& Scene(const std::string& part, int scene_seed) {
   const int count = env ? std::atoi(env) : 30;
   TrainConfig tc;
   tc.threads = 2;
-  s->model = TrainFromMesh(sim::MakeBuiltinPart(part), tc, part);
+  const sim::PartSymmetries known = sim::BuiltinSymmetries(part);
+  s->model = TrainFromMesh(sim::MakeBuiltinPart(part), tc, part, {}, DeclaredSymmetries(known.discrete, known.continuous));
   bench::SimBinScene b = bench::MakeSimBinScene(part, count, std::uint64_t(scene_seed));
   s->scene = std::move(b.scene);
   s->roi = b.roi;

@@ -7,14 +7,18 @@
 //
 // Overrides of DetectConfig / TrainConfig defaults for experiments:
 // BINPICK_BENCH_STRIDE, _PAIR_REL, _SPREAD, _SCENE_REL, _TOL, _HYPS, _KEYCAP, _PEAKS,
-// _COVERAGE, _FSW (free_space_weight), _MIN_SCORE, _TRAIN_REL.
+// _COVERAGE, _FSW (free_space_weight), _MIN_SCORE, _TRAIN_REL; _DETECTED_SYM (the
+// symmetries detected from the mesh, not the part's declared ones).
 // Diagnostics: BINPICK_BENCH_DEBUG (per-instance scores before/after ICP),
 // _NMS (instances lost in overlap suppression and who took their points),
 // _FP (false detections against the nearest ground truth), _ALL (every detection).
 // Columns: gt = instances with visib_fract >= 0.5; vote = a hypothesis within
 // ADI 0.1 d exists; clus = a cluster within the refined top max_hypotheses;
 // coars = its unrefined pose passes min_score; final = after ICP; nms = in the
-// result; det / false = detections / those matching no instance.
+// result; det / false = detections / those matching no instance. ACCURACY
+// lines: the symmetry-aware ADD of each found instance's best detection
+// (median, p75, p90); with BINPICK_BENCH_ICPGT also that of ICP started at the
+// ground truth.
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
@@ -25,6 +29,7 @@
 #include "detect/detect.hpp"
 #include "sim_bin_scene.hpp"
 #include "eval/pose_error.hpp"
+#include "model/symmetry.hpp"
 #include "model/train.hpp"
 #include "sim/camera_presets.hpp"
 #include "sim/noise.hpp"
@@ -36,6 +41,29 @@ using namespace binpick;
 namespace {
 
 double Adi(const std::vector<Vec3f>& pts, const Pose3d& A, const Pose3d& B) { return eval::Adi(A, B, pts); }
+
+// Symmetry-aware ADD: the mean point distance between the estimate and the
+// ground truth under the model's nearest symmetry (discrete ones, and a
+// continuous one sampled at 0.5 deg). Unlike ADI over sparse points it has no
+// floor of half the point spacing for a part turned about its axis.
+double SymAdd(const PartModel& model, const std::vector<Vec3f>& pts, const Pose3d& est, const Pose3d& gt) {
+  std::vector<Pose3d> syms = {Pose3d::Identity()};
+  for (const Pose3d& S : model.symmetries.discrete) syms.push_back(S);
+  if (!model.symmetries.continuous.empty()) {
+    const ContinuousSymmetry& c = model.symmetries.continuous.front();
+    std::vector<Pose3d> turned;
+    for (int k = 0; k < 720; ++k) {
+      Pose3d R = Pose3d::Identity();
+      R.linear() = Eigen::AngleAxisd(k * M_PI / 360, c.axis).toRotationMatrix();
+      R.translation() = c.offset - R.linear() * c.offset;
+      for (const Pose3d& S : syms) turned.push_back(R * S);
+    }
+    syms = std::move(turned);
+  }
+  double best = 1e9;
+  for (const Pose3d& S : syms) best = std::min(best, eval::Add(est, gt * S, pts));
+  return best;
+}
 
 double Ms(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
@@ -65,6 +93,7 @@ int main(int argc, char** argv) {
   // Totals over every part and seed: recall (found / gt), precision, voting CPU.
   std::size_t total_gt = 0, total_found = 0, total_det = 0, total_false = 0;
   double total_vote_cpu = 0, total_ms = 0;
+  std::vector<double> all_adi_rel;
   std::printf("%-8s %4s | %5s %5s %5s %5s %5s %5s | %5s %5s | %6s %6s %6s %6s %6s %7s | refs pairs(k) votes(M)\n", "part",
               "seed", "gt", "vote", "clus", "coars", "final", "nms", "det", "false", "prep", "vote", "clust", "verif",
               "icp", "total");
@@ -72,11 +101,18 @@ int main(int argc, char** argv) {
     TrainConfig tc;
     tc.threads = 2;
     if (const char* e = std::getenv("BINPICK_BENCH_TRAIN_REL")) tc.sampling_rel = std::atof(e);
-    const PartModel model = TrainFromMesh(sim::MakeBuiltinPart(part), tc, part);
+    // The part's exact symmetries, as `binpick train <part>` declares them;
+    // BINPICK_BENCH_DETECTED_SYM=1 detects them from the mesh instead.
+    const sim::PartSymmetries known = sim::BuiltinSymmetries(part);
+    std::optional<Symmetries> declared = DeclaredSymmetries(known.discrete, known.continuous);
+    if (std::getenv("BINPICK_BENCH_DETECTED_SYM")) declared.reset();
+    const PartModel model = TrainFromMesh(sim::MakeBuiltinPart(part), tc, part, {}, declared);
     std::vector<Vec3f> pts;
     for (std::size_t i = 0; i < model.samples.size(); i += std::max<std::size_t>(1, model.samples.size() / 150))
       pts.push_back(model.samples.positions[i]);
     const double thr = 0.1 * model.diameter;
+    std::vector<double> part_adi;  // symmetric ADD of the found instances, mm (pose accuracy)
+    std::vector<double> part_adi_from_gt;  // BINPICK_BENCH_ICPGT: symmetric ADD after ICP started at the ground truth
     for (int seed = 1; seed <= seeds; ++seed) {
       const bench::SimBinScene bin = bench::MakeSimBinScene(part, count, std::uint64_t(seed));
       const DetectScene& scene = bin.scene;
@@ -147,9 +183,38 @@ int main(int argc, char** argv) {
                         icp.iterations);
         }
         bool found = false;
-        for (const Detection& d : full.instances)
-          if (Adi(pts, d.T_camera_object, T) <= thr) found = true;
+        double best_adi = 1e9;
+        const Detection* best_det = nullptr;
+        for (const Detection& d : full.instances) {
+          const double a = Adi(pts, d.T_camera_object, T);
+          if (a <= thr) found = true;
+          if (a < best_adi) best_adi = a, best_det = &d;
+        }
         n_nms += found;
+        if (found) part_adi.push_back(SymAdd(model, pts, best_det->T_camera_object, T));
+        if (found && std::getenv("BINPICK_BENCH_RELPOSE")) {
+          const Pose3d D = T.inverse() * best_det->T_camera_object;
+          const Eigen::AngleAxisd aa(D.linear());
+          DetectConfig fine = config;
+          fine.verify_tolerance_rel *= 0.5;
+          fine.verify_pixel_radius = 0;
+          const VerifyResult vg = VerifyOrganized(*prep.organized, model, T, config);
+          const VerifyResult vgf = VerifyOrganized(*prep.organized, model, T, fine);
+          const VerifyResult vdf = VerifyOrganized(*prep.organized, model, best_det->T_camera_object, fine);
+          const IcpResult gicp = RefineIcpOrganized(*prep.organized, model, T, config);
+          const VerifyResult vgi = VerifyOrganized(*prep.organized, model, gicp.T_camera_object, config);
+          const VerifyResult vgif = VerifyOrganized(*prep.organized, model, gicp.T_camera_object, fine);
+          std::printf("  relpose gt %d visib %.2f: rot %.1f deg about (%.2f %.2f %.2f) t (%.1f %.1f %.1f) symADD %.1f | det %.3f fine %.3f (fs %.3f) | gt %.3f fine %.3f (fs %.3f) | gt+icp %.3f fine %.3f\n",
+                      g, bin.visib_fract[std::size_t(g)], aa.angle() * 180 / M_PI,
+                      aa.axis().x(), aa.axis().y(), aa.axis().z(), D.translation().x(), D.translation().y(), D.translation().z(),
+                      SymAdd(model, pts, best_det->T_camera_object, T), best_det->score, vdf.score, vdf.free_space_violation,
+                      vg.score, vgf.score, vgf.free_space_violation, vgi.score, vgif.score);
+        }
+        if (found && std::getenv("BINPICK_BENCH_ICPGT")) {
+          // ICP started at the ground truth: how far refinement alone drifts.
+          const IcpResult from_gt = RefineIcpOrganized(*prep.organized, model, T, config);
+          part_adi_from_gt.push_back(SymAdd(model, pts, from_gt.T_camera_object, T));
+        }
         if (!found && in_top && std::getenv("BINPICK_BENCH_NMS")) {
           const IcpResult icp = RefineIcpOrganized(*prep.organized, model, clusters[std::size_t(rank)].T_camera_object, config);
           const VerifyResult vf = VerifyOrganized(*prep.organized, model, icp.T_camera_object, config);
@@ -229,7 +294,23 @@ int main(int argc, char** argv) {
       total_false += std::size_t(false_pos), total_vote_cpu += cpu_vote, total_ms += t_total;
       std::fflush(stdout);
     }
+    if (!part_adi.empty()) {
+      std::sort(part_adi.begin(), part_adi.end());
+      auto q = [&](double f) { return part_adi[std::min(part_adi.size() - 1, std::size_t(f * double(part_adi.size())))]; };
+      std::printf("ACCURACY %-8s found %zu | symmetric ADD median %.2f mm p75 %.2f p90 %.2f max %.2f | d %.0f mm\n", part.c_str(),
+                  part_adi.size(), q(0.5), q(0.75), q(0.9), part_adi.back(), model.diameter);
+      for (double a : part_adi) all_adi_rel.push_back(a / model.diameter);
+      if (!part_adi_from_gt.empty()) {
+        std::sort(part_adi_from_gt.begin(), part_adi_from_gt.end());
+        std::printf("ACCURACY %-8s ICP from the ground truth: symmetric ADD median %.2f mm p90 %.2f\n", part.c_str(),
+                    part_adi_from_gt[part_adi_from_gt.size() / 2], part_adi_from_gt[part_adi_from_gt.size() * 9 / 10]);
+      }
+    }
   }
+  std::sort(all_adi_rel.begin(), all_adi_rel.end());
+  if (!all_adi_rel.empty())
+    std::printf("ACCURACY all | symmetric ADD / d median %.4f p90 %.4f\n", all_adi_rel[all_adi_rel.size() / 2],
+                all_adi_rel[std::min(all_adi_rel.size() - 1, all_adi_rel.size() * 9 / 10)]);
   const double recall = total_gt ? double(total_found) / double(total_gt) : 0;
   const double precision = total_det ? double(total_det - total_false) / double(total_det) : 1;
   std::printf("TOTAL | gt %zu found %zu recall %.3f | det %zu false %zu precision %.3f | voting cpu %.0f ms, detect wall %.0f ms\n",

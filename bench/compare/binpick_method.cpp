@@ -2,6 +2,7 @@
 #include <nlohmann/json.hpp>
 
 #include "methods.hpp"
+#include "model/symmetry.hpp"
 #include "model/train.hpp"
 #include "pick/pick.hpp"
 
@@ -21,7 +22,12 @@ class BinpickMethod final : public Method {
     TrainConfig tc;
     tc.threads = threads_;
     for (const MethodObject& o : objects) {
-      models_.push_back(o.mesh.faces.empty() ? TrainFromCloud(o.cloud, tc, o.name) : TrainFromMesh(o.mesh, tc, o.name));
+      // Listed symmetries are used as the CLI's --bop mode uses them.
+      std::optional<Symmetries> declared;
+      if (!o.symmetries_discrete.empty() || !o.symmetries_continuous.empty())
+        declared = DeclaredSymmetries(o.symmetries_discrete, o.symmetries_continuous);
+      models_.push_back(o.mesh.faces.empty() ? TrainFromCloud(o.cloud, tc, o.name, {}, declared)
+                                             : TrainFromMesh(o.mesh, tc, o.name, {}, declared));
       obj_ids_.push_back(o.obj_id);
     }
     return MsSince(t0);

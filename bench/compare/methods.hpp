@@ -14,6 +14,7 @@
 #include "core/point_cloud.hpp"
 #include "core/types.hpp"
 #include "detect/detect.hpp"
+#include "io/bop.hpp"
 #include "pick/bin.hpp"
 
 namespace binpick::bench {
@@ -25,6 +26,11 @@ struct MethodObject {
   std::string name;
   TriangleMesh mesh;
   PointCloud cloud;  // used when mesh has no faces
+  // Symmetries the dataset's models_info.json lists for the object (BOP
+  // convention); both empty = none stated. The simulated bins' built-in parts
+  // list their exact ones.
+  std::vector<Pose3d> symmetries_discrete;
+  std::vector<io::BopContinuousSymmetry> symmetries_continuous;
 };
 
 // One scene as every method sees it: the same depth (or cloud), the same ROI.

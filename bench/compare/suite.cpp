@@ -23,11 +23,18 @@ BopSuite LoadBopSuite(const std::string& root, const Vec3d& bin_inner_mm, bool o
   BopSuite suite;
   std::set<int> obj_ids;
   for (const io::BopTarget& t : targets) obj_ids.insert(t.obj_id);
+  const fs::path models_info = fs::path(root) / "models" / "models_info.json";
+  const auto info = fs::is_regular_file(models_info) ? io::ReadModelsInfo(models_info.string())
+                                                      : std::map<int, io::BopModelInfo>{};
   for (int obj : obj_ids) {
     MethodObject o;
     o.obj_id = obj;
     o.name = "obj_" + std::to_string(obj);
     o.mesh = io::ReadPly(io::BopModelPath(root, obj));
+    if (const auto it = info.find(obj); it != info.end()) {
+      o.symmetries_discrete = it->second.symmetries_discrete;
+      o.symmetries_continuous = it->second.symmetries_continuous;
+    }
     suite.objects.push_back(std::move(o));
   }
 

@@ -22,6 +22,7 @@
 #include "pick/pick_json.hpp"
 #include "sim/camera_presets.hpp"
 #include "sim/simulate.hpp"
+#include "model/symmetry.hpp"
 
 namespace binpick::cli {
 namespace {
@@ -97,7 +98,9 @@ int RunDemo(const DemoOptions& o, const GlobalOptions& g) {
   t0 = Clock::now();
   TrainConfig tc;
   tc.threads = g.threads;
-  const PartModel model = TrainFromMesh(bin.types[0].mesh, tc, o.part);
+  std::optional<Symmetries> declared;  // a built-in part's exact symmetries; a user mesh's are detected
+  if (const auto known = sim::KnownSymmetries(bin.types[0])) declared = DeclaredSymmetries(known->discrete, known->continuous);
+  const PartModel model = TrainFromMesh(bin.types[0].mesh, tc, o.part, {}, declared);
   std::printf("trained %s: %zu points, %zu pairs, %zu suction grasps (%.0f ms)\n", o.part.c_str(), model.samples.size(),
               model.ppf.entries.size(), model.grasps.suction.size(), ms(t0));
 

@@ -18,6 +18,7 @@
 #include <set>
 #include <sstream>
 
+#include "cli/bop_models.hpp"
 #include "cli/command.hpp"
 #include "core/error.hpp"
 #include "detect/detect.hpp"
@@ -250,25 +251,8 @@ int RunBop(const DetectOptions& o, const GlobalOptions& g) {
   const fs::path cache = fs::path(o.out).parent_path() / (fs::path(o.out).stem().string() + ".models");
   fs::create_directories(cache);
   std::map<int, PartModel> models;
-  for (int obj : obj_ids) {
-    char name[32];
-    std::snprintf(name, sizeof(name), "obj_%06d", obj);
-    const fs::path bpm = cache / (std::string(name) + ".bpm");
-    if (fs::exists(bpm)) {
-      try {
-        models[obj] = ReadModel(bpm.string());
-        LogInfo("loaded cached model " + bpm.string());
-        continue;
-      } catch (const InputError& e) {
-        LogWarn(std::string("retraining: ") + e.what());
-      }
-    }
-    TrainConfig tc;
-    tc.threads = g.threads;
-    ProgressBar bar(std::string("train ") + name);
-    models[obj] = TrainFromMesh(io::ReadMesh(io::BopModelPath(o.bop, obj)), tc, name, bar.AsCallback());
-    WriteModel(bpm.string(), models[obj]);
-  }
+  const auto info = ReadModelsInfoIfPresent(o.bop);
+  for (int obj : obj_ids) models[obj] = BopObjectModel(o.bop, obj, info, cache, g.threads);
 
   std::vector<io::BopResult> results;
   DetectConfig config = o.config;

@@ -20,6 +20,7 @@
 #include <set>
 #include <sstream>
 
+#include "cli/bop_models.hpp"
 #include "cli/command.hpp"
 #include "cli/pick_output.hpp"
 #include "core/error.hpp"
@@ -141,23 +142,8 @@ int RunBop(const PickOptions& o, const GlobalOptions& g) {
   std::vector<PartModel> models;
   std::vector<int> obj_ids;
   for (const auto& [obj, mi] : info) {
-    char name[32];
-    std::snprintf(name, sizeof(name), "obj_%06d", obj);
-    const fs::path bpm = cache / (std::string(name) + ".bpm");
     obj_ids.push_back(obj);
-    if (fs::exists(bpm)) {
-      try {
-        models.push_back(ReadModel(bpm.string()));
-        continue;
-      } catch (const InputError& e) {
-        LogWarn(std::string("retraining: ") + e.what());
-      }
-    }
-    TrainConfig tc;
-    tc.threads = g.threads;
-    ProgressBar bar(std::string("train ") + name);
-    models.push_back(TrainFromMesh(io::ReadMesh(io::BopModelPath(o.bop, obj)), tc, name, bar.AsCallback()));
-    WriteModel(bpm.string(), models.back());
+    models.push_back(BopObjectModel(o.bop, obj, info, cache, g.threads));
   }
   std::vector<const PartModel*> ptrs;
   for (const PartModel& m : models) ptrs.push_back(&m);

@@ -17,6 +17,7 @@
 #include "io/mesh_io.hpp"
 #include "model/grasps.hpp"
 #include "model/model_file.hpp"
+#include "model/symmetry.hpp"
 #include "model/train.hpp"
 #include "model/units.hpp"
 #if __has_include("sim/parts.hpp")
@@ -36,6 +37,8 @@ struct TrainOptions {
   std::string models_info;
   std::string mask;     // with a depth image input
   std::string camera;   // BOP camera.json for a depth image input
+  std::string symmetries;  // BOP models_info.json whose entry declares the symmetries
+  int obj_id = -1;         // its entry; -1 = the only one
   TrainConfig config;
   bool all_pairs = false;
 };
@@ -65,6 +68,33 @@ PointCloud DepthSegment(const TrainOptions& o) {
   return seg;
 }
 
+// The symmetries --symmetries declares (the entry --obj-id of a models_info.json,
+// or its only entry), or a built-in part's analytic group; nullopt = detect.
+std::optional<Symmetries> Declared(const TrainOptions& o, [[maybe_unused]] bool builtin) {
+  if (!o.symmetries.empty()) {
+    const auto info = io::ReadModelsInfo(o.symmetries);
+    if (info.empty()) throw InputError(o.symmetries, "lists no objects");
+    int id = o.obj_id;
+    if (id < 0) {
+      if (info.size() != 1)
+        throw UsageError(o.symmetries + " lists " + std::to_string(info.size()) + " objects: choose one with --obj-id");
+      id = info.begin()->first;
+    }
+    const auto it = info.find(id);
+    if (it == info.end()) throw InputError(o.symmetries, "has no object " + std::to_string(id));
+    // An entry without symmetry lists declares the part asymmetric.
+    return DeclaredSymmetries(it->second.symmetries_discrete, it->second.symmetries_continuous);
+  }
+  if (o.obj_id >= 0) throw UsageError("--obj-id needs --symmetries models_info.json");
+#ifdef BINPICK_TRAIN_HAS_BUILTIN_PARTS
+  if (builtin) {
+    const sim::PartSymmetries s = sim::BuiltinSymmetries(o.input);
+    return DeclaredSymmetries(s.discrete, s.continuous);
+  }
+#endif
+  return std::nullopt;
+}
+
 PartModel Train(const TrainOptions& o, const GlobalOptions& g) {
   const LengthUnit unit = ParseLengthUnit(o.unit);
   const double scale = MillimetresPer(unit);
@@ -86,7 +116,7 @@ PartModel Train(const TrainOptions& o, const GlobalOptions& g) {
 #ifdef BINPICK_TRAIN_HAS_BUILTIN_PARTS
   if (!exists && sim::IsBuiltinPart(o.input)) {
     TriangleMesh mesh = sim::MakeBuiltinPart(o.input);  // already mm
-    model = TrainFromMesh(mesh, config, name, progress);
+    model = TrainFromMesh(mesh, config, name, progress, Declared(o, true));
     return model;
   }
 #endif
@@ -99,24 +129,25 @@ PartModel Train(const TrainOptions& o, const GlobalOptions& g) {
 #endif
     throw InputError(o.input, msg);
   }
+  const std::optional<Symmetries> declared = Declared(o, false);
   if (ext == "png" || ext == "tif" || ext == "tiff" || ext == "exr") {
     PointCloud seg = DepthSegment(o);  // mm by the camera's depth_scale
-    model = TrainFromCloud(seg, config, name, progress);
+    model = TrainFromCloud(seg, config, name, progress, declared);
   } else if (ext == "pcd") {
     PointCloud cloud = io::ReadPointCloud(o.input);
     for (Vec3f& p : cloud.positions) p *= float(scale);
     check_unit(RemoveInvalid(cloud).positions);
-    model = TrainFromCloud(cloud, config, name, progress);
+    model = TrainFromCloud(cloud, config, name, progress, declared);
   } else if (ext == "ply" || ext == "stl" || ext == "obj") {
     TriangleMesh mesh = io::ReadMesh(o.input);
     Scale(mesh, scale);
     if (mesh.faces.empty() && ext == "ply") {  // a scanned segment stored as PLY vertices
       PointCloud cloud = io::MeshVerticesAsCloud(mesh);
       check_unit(cloud.positions);
-      model = TrainFromCloud(cloud, config, name, progress);
+      model = TrainFromCloud(cloud, config, name, progress, declared);
     } else {
       check_unit(mesh.vertices);
-      model = TrainFromMesh(mesh, config, name, progress);
+      model = TrainFromMesh(mesh, config, name, progress, declared);
     }
   } else {
     throw InputError(o.input, "unknown input type \"." + ext +
@@ -150,6 +181,10 @@ const Registrar kTrain{
       app.add_option("--angle-step", o->config.angle_step_deg, "PPF angle quantisation step, degrees")->capture_default_str();
       app.add_option("--views", o->config.view_count, "Virtual views on the sphere")->capture_default_str();
       app.add_flag("--all-pairs", o->all_pairs, "Keep point pairs never seen together (default: only co-visible pairs)");
+      app.add_option("--symmetries", o->symmetries,
+                     "BOP models_info.json whose entry declares the part's symmetries (used instead of detecting "
+                     "them; a built-in part uses its exact ones)");
+      app.add_option("--obj-id", o->obj_id, "The entry of --symmetries (needed when it lists several objects)");
       app.add_option("--symmetry-tol", o->config.symmetry_tolerance_rel, "Symmetry tolerance relative to the diameter")
           ->capture_default_str();
       app.add_option("--cup-radius", o->config.suction_cup_radius_mm, "Suction cup radius, mm")->capture_default_str();

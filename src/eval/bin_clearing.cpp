@@ -16,6 +16,8 @@
 #include "model/train.hpp"
 #include "pick/sweep.hpp"
 #include "sim/camera_presets.hpp"
+#include "model/symmetry.hpp"
+#include "sim/simulate.hpp"
 
 namespace binpick::eval {
 namespace {
@@ -295,7 +297,9 @@ Prepared Prepare(const BinClearingConfig& config, const ProgressFn& progress) {
   const auto t0 = Clock::now();
   ProgressFn train_progress;
   if (progress) train_progress = [&](double f, std::string_view) { progress(0.05 * f, "train"); };
-  p.model = TrainFromMesh(p.part.mesh, tc, p.part.name, train_progress);
+  std::optional<Symmetries> declared;  // a built-in part's exact symmetries; a user mesh's are detected
+  if (const auto known = sim::KnownSymmetries(p.part)) declared = DeclaredSymmetries(known->discrete, known->continuous);
+  p.model = TrainFromMesh(p.part.mesh, tc, p.part.name, train_progress, declared);
   p.train_ms = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
   p.surface_points.push_back(SampleSurfacePoints(p.part.mesh, config.gt_surface_step_mm));
   return p;

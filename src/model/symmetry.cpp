@@ -162,6 +162,17 @@ bool IsAboutAxis(const Pose3d& T, const ContinuousSymmetry& c, double tol_mm) {
 
 }  // namespace
 
+Symmetries DeclaredSymmetries(const std::vector<Pose3d>& discrete,
+                              const std::vector<io::BopContinuousSymmetry>& continuous) {
+  Symmetries s;
+  s.discrete = discrete;
+  for (const io::BopContinuousSymmetry& c : continuous) {
+    const double n = c.axis.norm();
+    s.continuous.push_back({n > 0 ? Vec3d(c.axis / n) : c.axis, c.offset});
+  }
+  return s;
+}
+
 Pose3d RotationAboutLine(const Vec3d& axis, const Vec3d& point, double angle) {
   Pose3d T = Pose3d::Identity();
   T.linear() = Eigen::AngleAxisd(angle, axis.normalized()).toRotationMatrix();

@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "core/point_cloud.hpp"
+#include "io/bop.hpp"
 #include "model/part_model.hpp"
 
 namespace binpick {
@@ -41,6 +42,14 @@ SymmetryError MeasureSymmetryError(const SymmetrySurface& surface, const Pose3d&
 // continuous axis, and those equal to another up to such a rotation, are left
 // out. Deterministic for any thread count.
 Symmetries DetectSymmetries(const SymmetrySurface& surface, const SymmetryConfig& config);
+
+// Symmetries declared in BOP's convention (models_info.json's
+// symmetries_discrete and symmetries_continuous, or a built-in part's analytic
+// list, sim::BuiltinSymmetries) for TrainFromMesh / TrainFromCloud's
+// `declared`; both lists empty declares the part asymmetric. Axes are
+// normalised.
+Symmetries DeclaredSymmetries(const std::vector<Pose3d>& discrete,
+                              const std::vector<io::BopContinuousSymmetry>& continuous);
 
 // Rotation by `angle` radians about the line through `point` along unit `axis`.
 Pose3d RotationAboutLine(const Vec3d& axis, const Vec3d& point, double angle);

@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 
 #include <Eigen/Eigenvalues>
 
@@ -55,8 +56,63 @@ void SetExtent(PartModel& m, const std::vector<Vec3f>& points) {
 }
 
 // Views, PPF table, symmetries and grasps: the same for meshes and scans.
+// A declared symmetry is accepted as a fit with more outliers than detection
+// allows: a tessellation's noisy normals put about 6 % of the meshed tee's
+// samples off its true half turn (tests/sim/test_sim_symmetries.cpp).
+constexpr double kDeclaredMaxOutlierFraction = 0.15;
+
+void ValidateDeclared(const Symmetries& s) {
+  for (const Pose3d& T : s.discrete) {
+    const Mat3d R = T.linear();
+    if (!T.matrix().allFinite() || (R * R.transpose() - Mat3d::Identity()).norm() > 1e-3 || R.determinant() < 0)
+      throw UsageError("declared discrete symmetry is not a rotation (a proper rigid transform)");
+  }
+  for (const ContinuousSymmetry& c : s.continuous)
+    if (!c.axis.allFinite() || !c.offset.allFinite() || std::abs(c.axis.norm() - 1.0) > 1e-3)
+      throw UsageError("declared continuous symmetry axis must be a finite unit vector");
+}
+
+// Words for a warning: "180 deg about (0, 0, 1)".
+std::string DescribeTurn(const Pose3d& T) {
+  const Eigen::AngleAxisd aa(T.linear());
+  char buf[96];
+  std::snprintf(buf, sizeof buf, "%.0f deg about (%.2f, %.2f, %.2f)", aa.angle() * 180.0 / M_PI, aa.axis().x(),
+                aa.axis().y(), aa.axis().z());
+  return buf;
+}
+
+// Measures each declared symmetry against the surface (a continuous axis at six
+// turns) and warns about those that do not fit.
+void CheckDeclared(PartModel& m, const SymmetrySurface& surface, const SymmetryConfig& config) {
+  auto fits = [&](const Pose3d& T, SymmetryError& e) {
+    e = MeasureSymmetryError(surface, T, config);
+    return e.mean_mm <= config.tolerance_mm && e.outlier_fraction <= kDeclaredMaxOutlierFraction;
+  };
+  auto warn = [&](const std::string& what, const SymmetryError& e) {
+    char buf[160];
+    std::snprintf(buf, sizeof buf, ": mean deviation %.2f mm (tolerance %.2f mm), %.0f %% of the samples off the surface",
+                  e.mean_mm, config.tolerance_mm, 100.0 * e.outlier_fraction);
+    m.warnings.push_back("declared symmetry " + what + " does not map the surface onto itself" + buf);
+  };
+  for (const Pose3d& T : m.symmetries.discrete) {
+    SymmetryError e;
+    if (!fits(T, e)) warn(DescribeTurn(T), e);
+  }
+  for (const ContinuousSymmetry& c : m.symmetries.continuous)
+    for (int k = 1; k <= 6; ++k) {
+      SymmetryError e;
+      const Pose3d T = RotationAboutLine(c.axis, c.offset, 2.0 * M_PI * k / 7.0);
+      if (!fits(T, e)) {
+        warn("(every turn about the axis through (" + std::to_string(c.offset.x()) + ", " + std::to_string(c.offset.y()) +
+                 ", " + std::to_string(c.offset.z()) + "), e.g. " + DescribeTurn(T) + ")",
+             e);
+        break;
+      }
+    }
+}
+
 void BuildDescriptors(PartModel& m, const std::vector<Vec3f>& dense_positions, const std::vector<Vec3f>& dense_normals,
-                      double dense_spacing, const ProgressFn& progress) {
+                      double dense_spacing, const ProgressFn& progress, const std::optional<Symmetries>& declared) {
   const TrainConfig& c = m.config;
   Report(progress, 0.3, "views");
   m.views = ComputeViews(m.samples, m.mesh.faces.empty() ? nullptr : &m.mesh, SphereViewDirections(c.view_count),
@@ -84,7 +140,12 @@ void BuildDescriptors(PartModel& m, const std::vector<Vec3f>& dense_positions, c
   SymmetryConfig sym;
   sym.tolerance_mm = c.symmetry_tolerance_rel * m.diameter;
   sym.threads = c.threads;
-  m.symmetries = DetectSymmetries(surface, sym);
+  if (declared) {
+    m.symmetries = *declared;
+    CheckDeclared(m, surface, sym);
+  } else {
+    m.symmetries = DetectSymmetries(surface, sym);
+  }
 
   Report(progress, 0.85, "grasps");
   GraspSurface gs;
@@ -164,9 +225,10 @@ double Seconds(std::chrono::steady_clock::time_point t0) {
 }  // namespace
 
 PartModel TrainFromMesh(const TriangleMesh& mesh, const TrainConfig& config, const std::string& name,
-                        const ProgressFn& progress) {
+                        const ProgressFn& progress, const std::optional<Symmetries>& declared) {
   const auto t0 = std::chrono::steady_clock::now();
   ValidateConfig(config);
+  if (declared) ValidateDeclared(*declared);
   if (mesh.vertices.empty() || mesh.faces.empty()) throw InputError(name, "the mesh has no triangles to train from");
   for (const Vec3f& v : mesh.vertices)
     if (!v.allFinite()) throw InputError(name, "the mesh has a vertex with a non-finite coordinate");
@@ -191,15 +253,16 @@ PartModel TrainFromMesh(const TriangleMesh& mesh, const TrainConfig& config, con
   const DenseSurface dense = SampleSurfaceDense(m.mesh, dense_spacing, config.seed);
   if (dense.positions.empty()) throw InputError(name, "the mesh has no triangles with non-zero area");
   m.samples = SubsampleUniform(dense.positions, dense.normals, m.sampling_step, kClusterNormalAngle, config.seed + 1);
-  BuildDescriptors(m, dense.positions, dense.normals, dense.spacing, progress);
+  BuildDescriptors(m, dense.positions, dense.normals, dense.spacing, progress, declared);
   m.train_seconds = Seconds(t0);
   return m;
 }
 
 PartModel TrainFromCloud(const PointCloud& cloud, const TrainConfig& config, const std::string& name,
-                         const ProgressFn& progress) {
+                         const ProgressFn& progress, const std::optional<Symmetries>& declared) {
   const auto t0 = std::chrono::steady_clock::now();
   ValidateConfig(config);
+  if (declared) ValidateDeclared(*declared);
   const PointCloud valid = RemoveInvalid(cloud);
   if (valid.size() < 10)
     throw InputError(name, "the point cloud has " + std::to_string(valid.size()) +
@@ -218,7 +281,7 @@ PartModel TrainFromCloud(const PointCloud& cloud, const TrainConfig& config, con
 
   Report(progress, 0.1, "sampling");
   m.samples = SubsampleUniform(valid.positions, normals, m.sampling_step, kClusterNormalAngle, config.seed + 1);
-  BuildDescriptors(m, valid.positions, normals, MedianNeighbourSpacing(valid.positions), progress);
+  BuildDescriptors(m, valid.positions, normals, MedianNeighbourSpacing(valid.positions), progress, declared);
   m.train_seconds = Seconds(t0);
   return m;
 }

@@ -39,22 +39,13 @@ void PrepareRoot(const std::string& root, const std::string& split, bool overwri
   if (ec) throw InputError(root, "cannot create the output folder: " + ec.message());
 }
 
-// A type counts as built-in when its name is a built-in name and its mesh is
-// that part's mesh (the builders are deterministic): a user mesh that happens
-// to carry a built-in name gets no symmetries rather than wrong ones.
-bool IsBuiltinType(const SimPartType& t) {
-  if (!IsBuiltinPart(t.name)) return false;
-  const TriangleMesh m = MakeBuiltinPart(t.name);
-  return m.vertices == t.mesh.vertices && m.faces == t.mesh.faces;
-}
-
-// The analytic symmetries of a built-in part (BuiltinSymmetries); none for a
+// The analytic symmetries of a built-in part (KnownSymmetries); none for a
 // mesh from a file: they are not measured here (training detects its own).
 void FillSymmetries(const SimPartType& t, io::BopModelInfo& m) {
-  if (!IsBuiltinType(t)) return;
-  const PartSymmetries sym = BuiltinSymmetries(t.name);
-  m.symmetries_discrete = sym.discrete;
-  for (const SymmetryAxis& a : sym.continuous) m.symmetries_continuous.push_back({a.axis, a.offset});
+  const std::optional<PartSymmetries> sym = KnownSymmetries(t);
+  if (!sym) return;
+  m.symmetries_discrete = sym->discrete;
+  m.symmetries_continuous = sym->continuous;
 }
 
 void WriteModels(const std::string& root, const std::vector<SimPartType>& types) {

@@ -6,6 +6,7 @@
 
 #include "core/mesh.hpp"
 #include "core/types.hpp"
+#include "io/bop.hpp"
 
 namespace binpick::sim {
 
@@ -21,11 +22,10 @@ bool IsBuiltinPart(const std::string& name);
 TriangleMesh MakeBuiltinPart(const std::string& name);
 
 // A continuous rotational symmetry: every rotation about the line through
-// `offset` (mm, object frame) along unit `axis` maps the part onto itself.
-struct SymmetryAxis {
-  Vec3d axis = Vec3d::UnitZ();
-  Vec3d offset = Vec3d::Zero();
-};
+// `offset` (mm, object frame) along unit `axis` maps the part onto itself
+// (the models_info.json entry's type, so that the list goes to BOP files and
+// to training, model/symmetry.hpp DeclaredSymmetries, as it is).
+using SymmetryAxis = io::BopContinuousSymmetry;
 // The proper rotational symmetries of a built-in part, exact by construction
 // of its shape (not measured from the mesh), in BOP's models_info.json
 // convention: `discrete` holds T_object_object' (identity excluded) and, for a

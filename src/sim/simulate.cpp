@@ -50,6 +50,13 @@ bool InsideBin(const Pose3d& T, const BinGeometry& bin) {
 
 }  // namespace
 
+std::optional<PartSymmetries> KnownSymmetries(const SimPartType& type) {
+  if (!IsBuiltinPart(type.name)) return std::nullopt;
+  const TriangleMesh m = MakeBuiltinPart(type.name);  // the builders are deterministic
+  if (m.vertices != type.mesh.vertices || m.faces != type.mesh.faces) return std::nullopt;
+  return BuiltinSymmetries(type.name);
+}
+
 SimPartType BuiltinSimPart(const std::string& name) {
   SimPartType t;
   t.name = name;

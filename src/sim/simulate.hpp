@@ -4,6 +4,7 @@
 // are the adapters). World frame: bin floor centre at the origin, z up, mm.
 #include <cstdint>
 #include <memory>
+#include <optional>
 #include <random>
 #include <string>
 #include <vector>
@@ -16,6 +17,7 @@
 #include "sim/camera_presets.hpp"
 #include "sim/collision.hpp"
 #include "sim/noise.hpp"
+#include "sim/parts.hpp"
 #include "sim/physics.hpp"
 
 namespace binpick::sim {
@@ -32,6 +34,11 @@ struct SimPartType {
 
 // A built-in part, ready for simulation. Throws UsageError for unknown names.
 SimPartType BuiltinSimPart(const std::string& name);
+// The analytic symmetries (sim/parts.hpp BuiltinSymmetries) of a type that is a
+// built-in part (its built-in name and that part's mesh); nullopt for any other
+// mesh, whose symmetries are not known here (training detects its own), even
+// when it carries a built-in name.
+std::optional<PartSymmetries> KnownSymmetries(const SimPartType& type);
 // A user mesh (already read): convex hull for physics. Throws InputError
 // naming `source` when the mesh has no faces or non-positive volume; returns
 // a warning in `warning` (empty if none) when it is not closed.

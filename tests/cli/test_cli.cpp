@@ -86,6 +86,42 @@ TEST(Cli, TrainThenInfoShowsTheSameModel) {
   EXPECT_NE(bad.err.find("bad.bpm"), std::string::npos) << bad.err;
 }
 
+// A built-in part trains with its exact symmetries (the tee's half turn, which
+// detection misses on the mesh); a mesh file with those a models_info.json
+// entry declares.
+TEST(Cli, TrainTakesDeclaredSymmetries) {
+  TempDir tmp;
+  const auto builtin = RunCli("--json --threads 2 train tee --out " + tmp / "tee.bpm");
+  ASSERT_EQ(builtin.exit_code, 0) << builtin.err;
+  EXPECT_EQ(json::parse(builtin.out)["symmetries"]["discrete"], 1) << builtin.out;
+
+  ASSERT_EQ(RunCli("parts export tee " + tmp / "tee.ply").exit_code, 0);
+  {
+    std::ofstream(tmp / "models_info.json")
+        << R"({"1": {"diameter": 64.1, "min_x": -30, "min_y": -12, "min_z": -12, "size_x": 60, "size_y": 24, "size_z": 48,)"
+        << R"( "symmetries_discrete": [[-1, 0, 0, 0, 0, -1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1]]},)"
+        << R"( "2": {"diameter": 64.1, "min_x": -30, "min_y": -12, "min_z": -12, "size_x": 60, "size_y": 24, "size_z": 48}})";
+  }
+  const std::string train = "--json --threads 2 train " + tmp / "tee.ply" + " --out " + tmp / "t.bpm";
+  const auto detected = RunCli(train);
+  ASSERT_EQ(detected.exit_code, 0) << detected.err;
+  EXPECT_EQ(json::parse(detected.out)["symmetries"]["discrete"], 0) << detected.out;
+  const auto one = RunCli(train + " --symmetries " + tmp / "models_info.json" + " --obj-id 1");
+  ASSERT_EQ(one.exit_code, 0) << one.err;
+  EXPECT_EQ(json::parse(one.out)["symmetries"]["discrete"], 1) << one.out;
+  EXPECT_EQ(one.err.find("does not map"), std::string::npos) << one.err;  // the half turn fits
+  const auto none = RunCli(train + " --symmetries " + tmp / "models_info.json" + " --obj-id 2");
+  ASSERT_EQ(none.exit_code, 0) << none.err;
+  EXPECT_EQ(json::parse(none.out)["symmetries"]["discrete"], 0) << none.out;
+
+  const auto which = RunCli(train + " --symmetries " + tmp / "models_info.json");
+  EXPECT_EQ(which.exit_code, 2);
+  EXPECT_NE(which.err.find("--obj-id"), std::string::npos) << which.err;
+  const auto missing = RunCli(train + " --symmetries " + tmp / "models_info.json" + " --obj-id 7");
+  EXPECT_EQ(missing.exit_code, 3);
+  EXPECT_NE(missing.err.find("has no object 7"), std::string::npos) << missing.err;
+}
+
 TEST(Cli, SimWritesADatasetAndRefusesToOverwriteIt) {
   TempDir tmp;
   const std::string out = tmp / "ds";
@@ -118,4 +154,30 @@ TEST(Cli, DetectBopModeAppliesTheDepthBand) {
   const auto band = RunCli("detect --bop " + ds + " --min-depth-mm 500 --max-depth-mm 1100 --out " + (tmp / "band.csv"));
   EXPECT_EQ(band.exit_code, 0) << band.err;
   EXPECT_TRUE(std::filesystem::exists(tmp / "band.csv"));
+}
+
+// The BOP mode trains with the symmetries models_info.json lists (the
+// simulator writes a built-in part's exact ones), and retrains a cached model
+// whose symmetries differ.
+TEST(Cli, DetectBopModeUsesTheDatasetsSymmetries) {
+  TempDir tmp;
+  const std::string ds = tmp / "ds";
+  ASSERT_EQ(RunCli("--seed 3 sim --part tee --count 2 --scenes 1 --camera kinect-640x480 --out " + ds).exit_code, 0);
+  const std::string detect = "--threads 2 detect --bop " + ds + " --out " + (tmp / "r.csv");
+  const std::string cached = (tmp.path / "r.models" / "obj_000001.bpm").string();
+  auto discrete = [&] {
+    const auto info = RunCli("--json info " + cached);
+    EXPECT_EQ(info.exit_code, 0) << info.err;
+    return json::parse(info.out)["symmetries"]["discrete"];
+  };
+  const auto first = RunCli(detect);
+  ASSERT_EQ(first.exit_code, 0) << first.err;
+  EXPECT_EQ(discrete(), 1);  // the tee's half turn, which detection from the mesh misses
+  // A stale cache (trained without the declared symmetry) is replaced.
+  ASSERT_EQ(RunCli("--threads 2 train " + ds + "/models/obj_000001.ply --out " + cached).exit_code, 0);
+  EXPECT_EQ(discrete(), 0);
+  const auto again = RunCli("--log-level info " + detect);
+  ASSERT_EQ(again.exit_code, 0) << again.err;
+  EXPECT_NE(again.err.find("symmetries differ"), std::string::npos) << again.err;
+  EXPECT_EQ(discrete(), 1);
 }

@@ -17,6 +17,7 @@
 #include "sim/noise.hpp"
 #include "sim/parts.hpp"
 #include "sim/simulate.hpp"
+#include "model/symmetry.hpp"
 
 namespace binpick {
 namespace {
@@ -62,7 +63,9 @@ TEST_P(DetectSimBins, WellVisibleInstancesAreFoundWithinAFewMillimetresAndDegree
   const std::string part = GetParam();
   TrainConfig tc;
   tc.threads = 2;
-  const PartModel model = TrainFromMesh(sim::MakeBuiltinPart(part), tc, part);
+  const sim::PartSymmetries known = sim::BuiltinSymmetries(part);
+  const PartModel model =
+      TrainFromMesh(sim::MakeBuiltinPart(part), tc, part, {}, DeclaredSymmetries(known.discrete, known.continuous));
   DetectConfig config;
   config.threads = 2;
   int well_visible = 0, recovered = 0, detections = 0, real = 0;

@@ -13,6 +13,7 @@
 #include "model/train.hpp"
 #include "sim/mesh_builders.hpp"
 #include "sim/parts.hpp"
+#include "model/symmetry.hpp"
 
 namespace binpick {
 namespace {
@@ -32,7 +33,9 @@ const PartModel& Model(const std::string& name) {
   if (!m) {
     TrainConfig tc;
     tc.threads = 2;
-    m = std::make_unique<PartModel>(TrainFromMesh(sim::MakeBuiltinPart(name), tc, name));
+    const sim::PartSymmetries known = sim::BuiltinSymmetries(name);
+    m = std::make_unique<PartModel>(
+        TrainFromMesh(sim::MakeBuiltinPart(name), tc, name, {}, DeclaredSymmetries(known.discrete, known.continuous)));
   }
   return *m;
 }

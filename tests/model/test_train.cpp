@@ -3,6 +3,7 @@
 #include "core/error.hpp"
 #include "model/model_file.hpp"
 #include "model/sampling.hpp"
+#include "model/symmetry.hpp"
 #include "model/test_meshes.hpp"
 #include "model/train.hpp"
 
@@ -102,4 +103,50 @@ TEST(Train, CloudModelEstimatesNormalsTowardsTheSensor) {
   EXPECT_GT(m.ppf.entries.size(), 0u);
   const PartModel back = ParseModel(SerializeModel(m), "scan.bpm");
   EXPECT_EQ(back.samples.positions, m.samples.positions);
+}
+
+// Declared symmetries (BOP models_info.json's, a built-in part's) replace the
+// detected ones; each is measured against the surface, and one that does not
+// map it onto itself is kept but reported.
+TEST(Train, DeclaredSymmetriesReplaceTheDetectedOnesAndAreChecked) {
+  const TriangleMesh bracket = LBracketWithHole();  // asymmetric: nothing detected
+  const Vec3d centre = TrainFromMesh(bracket, Fast(), "bracket").surface_centroid;
+  Symmetries half_turn;
+  half_turn.discrete.push_back(RotationAboutLine(Vec3d::UnitZ(), centre, M_PI));
+  const PartModel wrong = TrainFromMesh(bracket, Fast(), "bracket", {}, half_turn);
+  ASSERT_EQ(wrong.symmetries.discrete.size(), 1u);  // the user said so
+  EXPECT_TRUE(wrong.symmetries.discrete[0].isApprox(half_turn.discrete[0]));
+  ASSERT_EQ(wrong.warnings.size(), 1u);
+  EXPECT_NE(wrong.warnings[0].find("declared symmetry 180 deg about (0.00, 0.00, 1.00) does not map the surface"),
+            std::string::npos)
+      << wrong.warnings[0];
+
+  // A box 60 x 40 x 30 centred at the origin: its three half turns are true.
+  const TriangleMesh box = Box(60, 40, 30);
+  Symmetries d2;
+  for (const Vec3d& axis : {Vec3d::UnitX(), Vec3d::UnitY(), Vec3d::UnitZ()})
+    d2.discrete.push_back(RotationAboutLine(axis, Vec3d::Zero(), M_PI));
+  const PartModel right = TrainFromMesh(box, Fast(), "box", {}, d2);
+  EXPECT_EQ(right.symmetries.discrete.size(), 3u);
+  EXPECT_TRUE(right.warnings.empty()) << right.warnings[0];
+  // Declared asymmetric: nothing, although the box has three.
+  EXPECT_EQ(TrainFromMesh(box, Fast(), "box").symmetries.discrete.size(), 3u);
+  const PartModel none = TrainFromMesh(box, Fast(), "box", {}, Symmetries{});
+  EXPECT_TRUE(none.symmetries.discrete.empty());
+  EXPECT_TRUE(none.symmetries.continuous.empty());
+
+  // A continuous axis that is not one: every turn is checked (the first misfit reported).
+  Symmetries spin;
+  spin.continuous.push_back({Vec3d::UnitZ(), Vec3d::Zero()});
+  const PartModel spun = TrainFromMesh(box, Fast(), "box", {}, spin);
+  ASSERT_EQ(spun.warnings.size(), 1u);
+  EXPECT_NE(spun.warnings[0].find("every turn about the axis"), std::string::npos) << spun.warnings[0];
+
+  Symmetries bad;
+  bad.discrete.push_back(Pose3d::Identity());
+  bad.discrete[0].linear() = Mat3d::Identity() * 2.0;
+  EXPECT_THROW(TrainFromMesh(box, Fast(), "box", {}, bad), UsageError);
+  Symmetries no_axis;
+  no_axis.continuous.push_back({Vec3d::Zero(), Vec3d::Zero()});
+  EXPECT_THROW(TrainFromMesh(box, Fast(), "box", {}, no_axis), UsageError);
 }

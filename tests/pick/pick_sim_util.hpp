@@ -15,6 +15,8 @@
 #include "pick/pick.hpp"
 #include "pick/sweep.hpp"
 #include "sim/simulate.hpp"
+#include "model/symmetry.hpp"
+#include "sim/parts.hpp"
 
 namespace binpick::test {
 
@@ -61,7 +63,11 @@ inline SimCase MakeSimCase(const std::string& part, int count, std::uint64_t see
 inline const PartModel& TrainedModel(const std::string& part) {
   static std::map<std::string, std::unique_ptr<PartModel>> cache;
   auto& m = cache[part];
-  if (!m) m = std::make_unique<PartModel>(TrainFromMesh(sim::BuiltinSimPart(part).mesh, TrainConfig{}, part));
+  if (!m) {
+    const sim::PartSymmetries known = sim::BuiltinSymmetries(part);
+    m = std::make_unique<PartModel>(TrainFromMesh(sim::BuiltinSimPart(part).mesh, TrainConfig{}, part, {},
+                                                  DeclaredSymmetries(known.discrete, known.continuous)));
+  }
   return *m;
 }
 

@@ -26,6 +26,8 @@
 #include "sim/dataset.hpp"
 #include "sim/mesh_builders.hpp"
 #include "sim/parts.hpp"
+#include "sim/simulate.hpp"
+#include "model/train.hpp"
 
 namespace binpick::sim {
 namespace {
@@ -417,4 +419,37 @@ TEST(SimSymmetries, DatasetWritesThemIntoModelsInfo) {
 }
 
 }  // namespace
+// What detection misses on the meshed tee, training takes when it is declared:
+// `binpick train tee`, the simulator's BOP files (models_info.json) and the
+// benchmarks train the built-in parts with KnownSymmetries. The declared half
+// turn passes training's own check (no warning), and only the built-in mesh
+// under its built-in name has known symmetries.
+TEST(SimSymmetries, TheTeeTrainsWithItsDeclaredHalfTurn) {
+  const SimPartType tee = BuiltinSimPart("tee");
+  const std::optional<PartSymmetries> known = KnownSymmetries(tee);
+  ASSERT_TRUE(known);
+  ASSERT_EQ(known->discrete.size(), 1u);
+  TrainConfig tc;
+  tc.threads = 2;
+  const PartModel detected = TrainFromMesh(tee.mesh, tc, "tee");
+  EXPECT_TRUE(detected.symmetries.discrete.empty());
+  const PartModel declared = TrainFromMesh(tee.mesh, tc, "tee", {}, DeclaredSymmetries(known->discrete, known->continuous));
+  ASSERT_EQ(declared.symmetries.discrete.size(), 1u);
+  EXPECT_TRUE(declared.symmetries.discrete[0].isApprox(known->discrete[0]));
+  EXPECT_TRUE(declared.warnings.empty()) << declared.warnings[0];
+  // The rest of the model is the same as detection's.
+  EXPECT_EQ(declared.samples.positions, detected.samples.positions);
+  EXPECT_EQ(declared.ppf.entries.size(), detected.ppf.entries.size());
+
+  SimPartType renamed = tee;
+  renamed.name = "tee.ply";
+  EXPECT_FALSE(KnownSymmetries(renamed));
+  SimPartType edited = tee;
+  edited.mesh.vertices[0].x() += 0.5f;
+  EXPECT_FALSE(KnownSymmetries(edited));
+  const std::optional<PartSymmetries> ring = KnownSymmetries(BuiltinSimPart("ring"));
+  ASSERT_TRUE(ring);
+  EXPECT_EQ(ring->continuous.size(), 1u);
+}
+
 }  // namespace binpick::sim
