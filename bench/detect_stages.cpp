@@ -192,6 +192,29 @@ int main(int argc, char** argv) {
         }
         n_nms += found;
         if (found) part_adi.push_back(SymAdd(model, pts, best_det->T_camera_object, T));
+        if (found && std::getenv("BINPICK_BENCH_FLIPS") && SymAdd(model, pts, best_det->T_camera_object, T) > 0.2 * model.diameter) {
+          // A found instance whose pose is wrong under the part's symmetries
+          // (ADI cannot tell): the clusters that are right, refined and scored.
+          DetectConfig fine = config;
+          fine.verify_tolerance_rel *= 0.5;
+          fine.verify_pixel_radius = 0;
+          const double det_fine = VerifyOrganized(*prep.organized, model, best_det->T_camera_object, fine).score;
+          int shown = 0, right = 0;
+          for (std::size_t c = 0; c < clusters.size() && int(c) < config.max_hypotheses; ++c) {
+            if ((clusters[c].T_camera_object.translation() - T.translation()).norm() > 0.3 * model.diameter) continue;
+            if (SymAdd(model, pts, clusters[c].T_camera_object, T) > 0.1 * model.diameter) continue;
+            ++right;
+            if (shown >= 3) continue;
+            ++shown;
+            const IcpResult icp = RefineIcpOrganized(*prep.organized, model, clusters[c].T_camera_object, config);
+            const VerifyResult v = VerifyOrganized(*prep.organized, model, icp.T_camera_object, config);
+            const double f = VerifyOrganized(*prep.organized, model, icp.T_camera_object, fine).score;
+            const double f0 = VerifyOrganized(*prep.organized, model, clusters[c].T_camera_object, fine).score;
+            std::printf("  flip gt %d: det %.3f fine %.3f | right cluster rank %zu votes %.0f: fine %.3f -> icp %.3f fine %.3f symADD %.1f\n", g,
+                        best_det->score, det_fine, c, clusters[c].votes, f0, v.score, f, SymAdd(model, pts, icp.T_camera_object, T));
+          }
+          std::printf("  flip gt %d: %d right clusters in the top %d (det rank by votes: %.0f)\n", g, right, config.max_hypotheses, best_det->vote_score);
+        }
         if (found && std::getenv("BINPICK_BENCH_RELPOSE")) {
           const Pose3d D = T.inverse() * best_det->T_camera_object;
           const Eigen::AngleAxisd aa(D.linear());
@@ -214,6 +237,13 @@ int main(int argc, char** argv) {
           // ICP started at the ground truth: how far refinement alone drifts.
           const IcpResult from_gt = RefineIcpOrganized(*prep.organized, model, T, config);
           part_adi_from_gt.push_back(SymAdd(model, pts, from_gt.T_camera_object, T));
+          if (std::getenv("BINPICK_BENCH_RELPOSE")) {
+            const Pose3d D = T.inverse() * from_gt.T_camera_object;
+            const Eigen::AngleAxisd aa(D.linear());
+            std::printf("  icp from gt %d: rot %.2f deg about (%.2f %.2f %.2f) t (%.2f %.2f %.2f) rms %.2f inl %d\n", g,
+                        aa.angle() * 180 / M_PI, aa.axis().x(), aa.axis().y(), aa.axis().z(), D.translation().x(),
+                        D.translation().y(), D.translation().z(), from_gt.rms_mm, from_gt.inliers);
+          }
         }
         if (!found && in_top && std::getenv("BINPICK_BENCH_NMS")) {
           const IcpResult icp = RefineIcpOrganized(*prep.organized, model, clusters[std::size_t(rank)].T_camera_object, config);

@@ -92,6 +92,10 @@ double FloorPenetration(const PartModel& model, const Pose3d& T_camera_object, c
 
 }  // namespace
 
+double NetExplained(const VerifyResult& v, const DetectConfig& config) {
+  return double(v.explained) - config.free_space_weight * v.free_space_violation * double(v.expected);
+}
+
 std::vector<Detection> SuppressOverlaps(std::vector<Candidate> candidates, const DetectConfig& config) {
   // Conflicts go to the higher-ranked hypothesis (Candidate::rank, else the
   // score); equal ranks to the one explaining more scene points.
@@ -244,16 +248,18 @@ DetectResult Detect(const DetectScene& scene, const std::vector<const PartModel*
       refined[i].claimed = std::move(v.claimed);
     }, 1);
     result.timings.icp_ms += MsSince(t0);
-    // Conflict order: the score at half the tolerance and without the pixel
-    // neighbourhood.
+    // Conflict order: the model points the pose explains at half the
+    // tolerance and without the pixel neighbourhood, less its free-space
+    // violations (NetExplained).
     DetectConfig fine = config;
     fine.verify_tolerance_rel *= 0.5;
     fine.verify_pixel_radius = 0;
     ParallelFor(refined.size(), config.threads, [&](std::size_t i) {
       Candidate& c = refined[i];
       if (c.detection.score < config.min_score) return;
-      c.rank = prepared.organized ? VerifyOrganized(*prepared.organized, model, c.detection.T_camera_object, fine).score
-                                  : VerifyCloud(prepared.samples, *tree, model, c.detection.T_camera_object, fine).score;
+      const VerifyResult vf = prepared.organized ? VerifyOrganized(*prepared.organized, model, c.detection.T_camera_object, fine)
+                                                 : VerifyCloud(prepared.samples, *tree, model, c.detection.T_camera_object, fine);
+      c.rank = NetExplained(vf, fine);
     }, 4);
     for (Candidate& c : refined)
       if (c.detection.score >= config.min_score) candidates.push_back(std::move(c));

@@ -445,10 +445,18 @@ struct Candidate {
   Detection detection;
   std::vector<std::uint32_t> claimed;
   // Order of conflict resolution, higher first; negative = detection.score.
-  // Detect() uses the score at a finer tolerance, which separates a pose from
-  // a near-miss (e.g. a plate-like part flipped over) that the coarse score ties.
+  // Detect() uses NetExplained at a finer tolerance, which separates a pose
+  // from a near-miss (e.g. a plate-like part flipped over) that the coarse
+  // score ties.
   double rank = -1;
 };
+// The conflict rank of a verified pose: the model points it explains less
+// config.free_space_weight times those behind which the scene is seen. Unlike
+// the score, a fraction of the points expected visible, it does not favour a
+// pose that hides part of the model: a disc flipped over, hub down into the
+// pile, expects only its plate and explains all of it, but leaves the real
+// hub's points unexplained.
+double NetExplained(const VerifyResult& v, const DetectConfig& config);
 // Non-maximum suppression by claimed scene points across all models: in
 // decreasing rank order (Candidate::rank, else score), an instance is dropped
 // when one accepted instance already claims more than config.max_overlap of

@@ -345,6 +345,46 @@ TEST(DetectStages, AFaceLaidIntoTheFloorIsRejected) {
   }
 }
 
+TEST(DetectStages, ADiscFlippedOverLosesTheConflictToTheRightPose) {
+  // A disc lying hub up on the floor (plate z 0..4, hub z 4..10 in its frame;
+  // turned by pi about x so that the hub faces the camera), and the same disc
+  // flipped over: its plate's other face in the place of the plate's top, the
+  // hub down into the floor, hidden. The flipped pose expects only its plate
+  // and explains about as large a fraction of it as the right pose does of
+  // plate and hub. It explains fewer scene points, which is what the conflict
+  // rank counts.
+  const PartModel& model = Model("disc");
+  const CameraIntrinsics K = TestCamera();
+  const TriangleMesh mesh = sim::MakeBuiltinPart("disc");
+  const Pose3d T_true = MakePose(M_PI, 0, 0, Vec3d(0, 0, 560));
+  const Pose3d T_flipped = MakePose(0, 0, 0, Vec3d(0, 0, 556));
+  const DetectScene scene = DepthScene({{&mesh, T_true}}, K, 0.5);
+  DetectConfig config;
+  const PreparedScene prep = PrepareScene(scene, {}, model.sampling_step, config);
+  DetectConfig fine = config;
+  fine.verify_tolerance_rel *= 0.5;
+  fine.verify_pixel_radius = 0;
+  const VerifyResult right = VerifyOrganized(*prep.organized, model, T_true, fine);
+  const VerifyResult flipped = VerifyOrganized(*prep.organized, model, T_flipped, fine);
+  EXPECT_GT(flipped.score, right.score - 0.05);  // a fraction of what it expects: nearly a tie
+  EXPECT_GT(NetExplained(right, fine), 1.05 * NetExplained(flipped, fine))
+      << "right: " << right.explained << " of " << right.expected << " (score " << right.score << "), flipped: "
+      << flipped.explained << " of " << flipped.expected << " (score " << flipped.score << ")";
+  // Free-space violations count against a pose: shifted sideways by 20 mm it
+  // explains part of the plate and hangs over the floor.
+  const VerifyResult aside = VerifyOrganized(*prep.organized, model, Pose3d(Eigen::Translation3d(20, 0, 0)) * T_true, fine);
+  EXPECT_LT(NetExplained(aside, fine), double(aside.explained));
+  EXPECT_LT(NetExplained(aside, fine), NetExplained(right, fine));
+
+  config.threads = 2;
+  const DetectResult r = Detect(scene, {&model}, config);
+  ASSERT_EQ(r.instances.size(), 1u);
+  // The right side up: the hub towards the camera (object +z to camera -z).
+  const Vec3d hub_axis = r.instances[0].T_camera_object.linear() * Vec3d::UnitZ();
+  EXPECT_LT(hub_axis.z(), -0.95) << hub_axis.transpose();
+  EXPECT_LT(test::Adi(model, r.instances[0].T_camera_object, T_true), 2.0);
+}
+
 TEST(DetectStages, WithoutAnRoiTheFloorPlaneNeitherVotesNorClaims) {
   // Three rings lying on a noisy floor, no ROI at all (a whole camera frame).
   const PartModel& model = Model("ring");
