@@ -202,7 +202,7 @@ int main(int argc, char** argv) {
           int shown = 0, right = 0;
           for (std::size_t c = 0; c < clusters.size() && int(c) < config.max_hypotheses; ++c) {
             if ((clusters[c].T_camera_object.translation() - T.translation()).norm() > 0.3 * model.diameter) continue;
-            if (SymAdd(model, pts, clusters[c].T_camera_object, T) > 0.1 * model.diameter) continue;
+            if (SymAdd(model, pts, clusters[c].T_camera_object, T) > 0.2 * model.diameter) continue;
             ++right;
             if (shown >= 3) continue;
             ++shown;
