@@ -39,9 +39,10 @@ namespace {
 void ExplainWrongPick(const SimCase& c, const PartModel& model, const PickResult& r, const PickConfig& cfg, int gt,
                       double adi, int seed) {
   const Pick& top = r.picks[0];
-  std::fprintf(stderr, "  seed %d: instance %d (GT %d, visib %.3f, ADI %.1f mm, layer %d, tilt %.0f deg, width %.0f mm%s)\n", seed,
+  std::fprintf(stderr, "  seed %d: instance %d (GT %d, visib %.3f, ADI %.1f mm, layer %d, tilt %.0f deg, width %.0f mm%s, %zu alternative poses)\n", seed,
                top.instance, gt, c.image.gt[gt].visib_fract, adi, top.layer, top.grasp.tilt_rad * 180 / M_PI,
-               top.grasp.width_mm, top.tight_clearance ? ", tight" : "");
+               top.grasp.width_mm, top.tight_clearance ? ", tight" : "",
+               std::size_t(top.instance) < r.detections.size() ? r.detections[std::size_t(top.instance)].alternatives.size() : 0);
   const double opening = top.grasp.kind == GripperType::kParallel ? JawOpening(cfg.gripper, top.grasp.width_mm) : 0;
   const Pose3d T_grasp_camera = top.T_camera_grasp.inverse();
   for (std::size_t i = 0; i < c.bin.instances.size(); ++i) {

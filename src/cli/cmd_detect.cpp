@@ -96,7 +96,9 @@ nlohmann::json PoseJson(const Pose3d& T) {
 
 nlohmann::json ResultJson(const DetectResult& r) {
   nlohmann::json inst = nlohmann::json::array();
-  for (const Detection& d : r.instances)
+  for (const Detection& d : r.instances) {
+    nlohmann::json alternatives = nlohmann::json::array();
+    for (const Pose3d& T : d.alternatives) alternatives.push_back(PoseJson(T));
     inst.push_back({{"part", d.part},
                     {"model_index", d.model_index},
                     {"T_camera_object", PoseJson(d.T_camera_object)},
@@ -107,7 +109,9 @@ nlohmann::json ResultJson(const DetectResult& r) {
                     {"vote_score", d.vote_score},
                     {"icp_rms_mm", d.icp_rms_mm},
                     {"icp_improved", d.icp_improved},
-                    {"inlier_count", d.inlier_count}});
+                    {"inlier_count", d.inlier_count},
+                    {"alternatives", alternatives}});
+  }
   const DetectTimings& t = r.timings;
   nlohmann::json plane = nullptr;  // null: no ROI box and no dominant plane, or an ROI box
   if (r.support_plane)

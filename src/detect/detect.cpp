@@ -90,6 +90,38 @@ double FloorPenetration(const PartModel& model, const Pose3d& T_camera_object, c
   return deepest;
 }
 
+// A candidate dropped for `winner`: kept as one of its alternatives when it
+// is the same part, verified, close in rank and turned away from the winner
+// and from the alternatives kept so far.
+void KeepAsAlternative(const Candidate& c, Detection& winner, double winner_rank, double rank, const DetectConfig& config) {
+  const Detection& d = c.detection;
+  if (int(winner.alternatives.size()) >= config.max_alternatives || d.model_index != winner.model_index) return;
+  if (d.score < config.min_score || rank < config.alternative_rank_fraction * winner_rank) return;
+  const double min_angle = config.cluster_rotation_deg * M_PI / 180.0;
+  if (RotationAngle(d.T_camera_object.linear(), winner.T_camera_object.linear()) <= min_angle) return;
+  for (const Pose3d& a : winner.alternatives)
+    if (RotationAngle(d.T_camera_object.linear(), a.linear()) <= min_angle) return;
+  winner.alternatives.push_back(d.T_camera_object);
+}
+
+// Drops the alternatives that are the same pose under one of the model's
+// symmetries (a tee's half turn, any turn of a ring about its axis).
+void PruneSymmetricAlternatives(Detection& d, const PartModel& model, const DetectConfig& config) {
+  const double min_angle = config.cluster_rotation_deg * M_PI / 180.0;
+  std::erase_if(d.alternatives, [&](const Pose3d& a) {
+    const Mat3d R_rel = d.T_camera_object.linear().transpose() * a.linear();  // object frame
+    std::vector<Mat3d> candidates = {R_rel};
+    for (const Pose3d& S : model.symmetries.discrete) candidates.push_back(R_rel * S.linear().transpose());
+    for (const Mat3d& R : candidates) {
+      if (RotationAngle(R, Mat3d::Identity()) <= min_angle) return true;
+      for (const ContinuousSymmetry& c : model.symmetries.continuous)
+        // A turn about the axis, up to min_angle: the axis maps onto itself.
+        if (std::acos(std::clamp((R * c.axis).dot(c.axis), -1.0, 1.0)) <= min_angle) return true;
+    }
+    return false;
+  });
+}
+
 }  // namespace
 
 double NetExplained(const VerifyResult& v, const DetectConfig& config) {
@@ -113,6 +145,7 @@ std::vector<Detection> SuppressOverlaps(std::vector<Candidate> candidates, const
   std::vector<std::uint32_t> owner(std::size_t(max_index) + 1, 0);
   std::vector<std::uint32_t> per_owner;
   std::vector<Detection> out;
+  std::vector<double> rank_of;  // conflict rank of each accepted instance
   for (std::uint32_t ci : order) {
     Candidate& c = candidates[ci];
     if (c.claimed.empty()) continue;
@@ -130,8 +163,14 @@ std::vector<Detection> SuppressOverlaps(std::vector<Candidate> candidates, const
     const double n = double(c.claimed.size());
     const double fresh_fraction = 1.0 - double(overlap) / n;
     bool conflict = fresh_fraction < 0.5 || c.detection.score * fresh_fraction < config.min_score;
-    for (std::size_t k = 1; k < per_owner.size() && !conflict; ++k) conflict = double(per_owner[k]) > config.max_overlap * n;
-    if (conflict) continue;
+    std::size_t by = 0;  // 1 + the instance that already explains too much of it
+    for (std::size_t k = 1; k < per_owner.size() && !by; ++k)
+      if (double(per_owner[k]) > config.max_overlap * n) by = k;
+    conflict = conflict || by != 0;
+    if (conflict) {
+      if (by) KeepAsAlternative(c, out[by - 1], rank_of[by - 1], evidence(ci), config);
+      continue;
+    }
     int fresh = 0;
     for (std::uint32_t i : c.claimed)
       if (!owner[i]) {
@@ -140,6 +179,7 @@ std::vector<Detection> SuppressOverlaps(std::vector<Candidate> candidates, const
       }
     c.detection.inlier_count = fresh;
     out.push_back(std::move(c.detection));
+    rank_of.push_back(evidence(ci));
     if (config.max_instances > 0 && int(out.size()) >= config.max_instances) break;
   }
   std::stable_sort(out.begin(), out.end(), [](const Detection& a, const Detection& b) { return a.score > b.score; });
@@ -268,6 +308,7 @@ DetectResult Detect(const DetectScene& scene, const std::vector<const PartModel*
   // 7. Multiple instances and part types: NMS by claimed scene points.
   t0 = Clock::now();
   result.instances = SuppressOverlaps(std::move(candidates), config);
+  for (Detection& d : result.instances) PruneSymmetricAlternatives(d, *models[std::size_t(d.model_index)], config);
   result.timings.verification_ms += MsSince(t0);
   result.timings.total_ms = MsSince(t_total);
   return result;

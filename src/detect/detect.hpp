@@ -222,6 +222,11 @@ struct DetectConfig {
   double max_overlap = 0.3;
   // Instances returned at most (all models together); 0 = no limit.
   int max_instances = 0;
+  // A candidate of the same part dropped in favour of an instance is kept as
+  // one of its Detection::alternatives when its conflict rank is at least this
+  // fraction of the instance's; at most max_alternatives (0 = none).
+  double alternative_rank_fraction = 0.8;
+  int max_alternatives = 3;
 
   int threads = 0;  // 0 = all cores; results do not depend on it
 };
@@ -239,6 +244,12 @@ struct Detection {
   double icp_rms_mm = -1;     // point-to-plane RMS after refinement; -1 when not refined
   bool icp_improved = false;  // false when ICP would have worsened the fit and its result was discarded
   int inlier_count = 0;       // scene points explained by this instance
+  // Other readings of the same scene points that also passed verification and
+  // came close in the conflict (DetectConfig::max_alternatives): a rod with its
+  // collar at the other end, a disc flipped over. Poses turned by more than
+  // cluster_rotation_deg from this one and from each other, best first. Pick
+  // planning wants a jaw grasp to clear the part under each of them.
+  std::vector<Pose3d> alternatives;
 };
 
 struct DetectTimings {

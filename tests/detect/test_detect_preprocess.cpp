@@ -212,5 +212,37 @@ TEST(DetectPreprocess, SuppressOverlapsKeepsTheExactNonConflictingSet) {
   EXPECT_EQ(kept[2].inlier_count, 9);
 }
 
+// A candidate dropped for an instance is kept as one of its alternatives when
+// it is the same part, verified, within alternative_rank_fraction of its rank
+// and turned away from it (and from the alternatives already kept).
+TEST(DetectPreprocess, SuppressOverlapsKeepsCloseReadingsAsAlternatives) {
+  DetectConfig config;
+  auto cand = [](double rank, double turn_deg, int model, double score = 0.9) {
+    Candidate c;
+    c.detection.model_index = model;
+    c.detection.score = score;
+    c.detection.T_camera_object.linear() = Eigen::AngleAxisd(turn_deg * M_PI / 180, Vec3d::UnitX()).toRotationMatrix();
+    c.rank = rank;
+    c.claimed = {0, 1, 2, 3, 4, 5, 6, 7, 8, 9};
+    return c;
+  };
+  std::vector<Candidate> c;
+  c.push_back(cand(100, 0, 0));          // the instance
+  c.push_back(cand(95, 180, 0));         // end for end: an alternative
+  c.push_back(cand(90, 175, 0));         // the same as the one before: not again
+  c.push_back(cand(85, 10, 0));          // a near-duplicate of the instance: no
+  c.push_back(cand(85, 90, 1));          // another part: no
+  c.push_back(cand(70, 90, 0));          // under 0.8 of the rank: no
+  c.push_back(cand(90, 90, 0, 0.4));     // under min_score: no
+  c.push_back(cand(82, 90, 0));          // a third reading: yes
+  const std::vector<Detection> kept = SuppressOverlaps(c, config);
+  ASSERT_EQ(kept.size(), 1u);
+  ASSERT_EQ(kept[0].alternatives.size(), 2u);
+  EXPECT_NEAR(RotationAngle(kept[0].alternatives[0].linear(), Mat3d::Identity()), M_PI, 1e-9);
+  EXPECT_NEAR(RotationAngle(kept[0].alternatives[1].linear(), Mat3d::Identity()), M_PI / 2, 1e-9);
+  config.max_alternatives = 0;
+  EXPECT_TRUE(SuppressOverlaps(c, config)[0].alternatives.empty());
+}
+
 }  // namespace
 }  // namespace binpick

@@ -324,6 +324,47 @@ TEST(PlanPicks, TheGripperMustNotEnterThePartsOwnHiddenSurface) {
   EXPECT_EQ(hit.reason.rfind("gripper would hit the part itself (finger_", 0), 0u) << hit.reason;
 }
 
+// A bar with a collar at one end (object x = -40), grasped across at x = +40.
+// Read end for end (an alternative pose: turned 180 deg about the vertical)
+// the same fingers would close on the collar, so with that alternative the
+// grasp is rejected; a grasp across the middle, clear under both readings, is
+// taken instead.
+TEST(PlanPicks, AJawGraspMustClearThePartUnderItsAlternativePoses) {
+  PartModel bar = BoxPart(Vec3f(120, 16, 16), "collared bar");
+  AppendMesh(bar.mesh, BoxMesh(Vec3f(8, 28, 16), Vec3f(-40, 0, 0)));
+  bar.grasps.parallel[0].center = Vec3f(40, 0, 0);
+  SampleMeshSurface(bar);
+  TestScene ts;
+  ts.models = {&bar};
+  ts.Add(0, Vec3d(0, 0, 8));
+  PickConfig cfg = ts.Config();
+  cfg.gripper = TwoFingerGripperPreset();
+  DetectResult det = ts.Detections();
+  ASSERT_EQ(det.instances.size(), 1u);
+  {
+    const PickResult r = PlanPicks(ts.Scene(), ts.models, det, cfg);
+    ASSERT_EQ(r.picks.size(), 1u) << (r.rejected.empty() ? "" : r.rejected[0].reason);
+  }
+  Pose3d turn = Pose3d::Identity();
+  turn.linear() = RotZ(180);
+  det.instances[0].alternatives = {det.instances[0].T_camera_object * turn};
+  {
+    const PickResult r = PlanPicks(ts.Scene(), ts.models, det, cfg);
+    ASSERT_TRUE(r.picks.empty());
+    ASSERT_EQ(r.rejected.size(), 1u);
+    EXPECT_EQ(r.rejected[0].code, RejectCode::kJawBlocked);
+    EXPECT_NE(r.rejected[0].reason.find("under the alternative pose 1"), std::string::npos) << r.rejected[0].reason;
+  }
+  ParallelGrasp middle = bar.grasps.parallel[0];
+  middle.center = Vec3f::Zero();
+  middle.quality = 0.5f;
+  bar.grasps.parallel.push_back(middle);
+  const PickResult r = PlanPicks(ts.Scene(), ts.models, det, cfg);
+  ASSERT_EQ(r.picks.size(), 1u) << (r.rejected.empty() ? "" : r.rejected[0].reason);
+  const Vec3d centre_object = det.instances[0].T_camera_object.inverse() * r.picks[0].T_camera_grasp.translation();
+  EXPECT_LT(std::abs(centre_object.x()), 1.0) << centre_object.transpose();
+}
+
 // Two boxes side by side, 16 mm apart (faces at y = 20 and y = 36): the open
 // fingers (jaw 4 mm out, 8 mm thick, inflated by the 1 mm sweep margin) clear
 // the neighbour by 3 mm as measured. A third box stands alone. With the default
