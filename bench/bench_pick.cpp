@@ -43,6 +43,14 @@ void ExplainWrongPick(const SimCase& c, const PartModel& model, const PickResult
                top.instance, gt, c.image.gt[gt].visib_fract, adi, top.layer, top.grasp.tilt_rad * 180 / M_PI,
                top.grasp.width_mm, top.tight_clearance ? ", tight" : "",
                std::size_t(top.instance) < r.detections.size() ? r.detections[std::size_t(top.instance)].alternatives.size() : 0);
+  {
+    // The estimate in the ground-truth part's frame.
+    const Pose3d D = (c.T_camera_world * c.bin.instances[std::size_t(gt)].T_world_object).inverse() * top.T_camera_object;
+    const Eigen::AngleAxisd aa(D.linear());
+    std::fprintf(stderr, "    estimate in the GT frame: turned %.1f deg about (%.2f %.2f %.2f), moved (%.1f %.1f %.1f) mm\n",
+                 aa.angle() * 180 / M_PI, aa.axis().x(), aa.axis().y(), aa.axis().z(), D.translation().x(),
+                 D.translation().y(), D.translation().z());
+  }
   const double opening = top.grasp.kind == GripperType::kParallel ? JawOpening(cfg.gripper, top.grasp.width_mm) : 0;
   const Pose3d T_grasp_camera = top.T_camera_grasp.inverse();
   for (std::size_t i = 0; i < c.bin.instances.size(); ++i) {
