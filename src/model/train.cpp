@@ -55,7 +55,6 @@ void SetExtent(PartModel& m, const std::vector<Vec3f>& points) {
   m.sampling_step = m.config.sampling_rel * m.diameter;
 }
 
-// Views, PPF table, symmetries and grasps: the same for meshes and scans.
 // A declared symmetry is accepted as a fit with more outliers than detection
 // allows: a tessellation's noisy normals put about 6 % of the meshed tee's
 // samples off its true half turn (tests/sim/test_sim_symmetries.cpp).
@@ -103,14 +102,15 @@ void CheckDeclared(PartModel& m, const SymmetrySurface& surface, const SymmetryC
       SymmetryError e;
       const Pose3d T = RotationAboutLine(c.axis, c.offset, 2.0 * M_PI * k / 7.0);
       if (!fits(T, e)) {
-        warn("(every turn about the axis through (" + std::to_string(c.offset.x()) + ", " + std::to_string(c.offset.y()) +
-                 ", " + std::to_string(c.offset.z()) + "), e.g. " + DescribeTurn(T) + ")",
-             e);
+        char through[96];
+        std::snprintf(through, sizeof through, "(%.1f, %.1f, %.1f)", c.offset.x(), c.offset.y(), c.offset.z());
+        warn("(every turn about the axis through " + std::string(through) + ", e.g. " + DescribeTurn(T) + ")", e);
         break;
       }
     }
 }
 
+// Views, PPF table, symmetries and grasps: the same for meshes and scans.
 void BuildDescriptors(PartModel& m, const std::vector<Vec3f>& dense_positions, const std::vector<Vec3f>& dense_normals,
                       double dense_spacing, const ProgressFn& progress, const std::optional<Symmetries>& declared) {
   const TrainConfig& c = m.config;

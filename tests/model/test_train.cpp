@@ -124,8 +124,8 @@ TEST(Train, DeclaredSymmetriesReplaceTheDetectedOnesAndAreChecked) {
   // A box 60 x 40 x 30 centred at the origin: its three half turns are true.
   const TriangleMesh box = Box(60, 40, 30);
   Symmetries d2;
-  for (const Vec3d& axis : {Vec3d::UnitX(), Vec3d::UnitY(), Vec3d::UnitZ()})
-    d2.discrete.push_back(RotationAboutLine(axis, Vec3d::Zero(), M_PI));
+  const Vec3d axes[] = {Vec3d::UnitX(), Vec3d::UnitY(), Vec3d::UnitZ()};
+  for (const Vec3d& axis : axes) d2.discrete.push_back(RotationAboutLine(axis, Vec3d::Zero(), M_PI));
   const PartModel right = TrainFromMesh(box, Fast(), "box", {}, d2);
   EXPECT_EQ(right.symmetries.discrete.size(), 3u);
   EXPECT_TRUE(right.warnings.empty()) << right.warnings[0];
