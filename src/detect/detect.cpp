@@ -92,10 +92,11 @@ double FloorPenetration(const PartModel& model, const Pose3d& T_camera_object, c
 
 // A candidate dropped for `winner`: kept as one of its alternatives when it
 // is the same part, verified, close in rank and turned away from the winner
-// and from the alternatives kept so far.
+// and from the alternatives kept so far. Not capped here: symmetric
+// equivalents are only known with the model (PruneSymmetricAlternatives).
 void KeepAsAlternative(const Candidate& c, Detection& winner, double winner_rank, double rank, const DetectConfig& config) {
   const Detection& d = c.detection;
-  if (int(winner.alternatives.size()) >= config.max_alternatives || d.model_index != winner.model_index) return;
+  if (config.max_alternatives <= 0 || d.model_index != winner.model_index) return;
   if (d.score < config.min_score || rank < config.alternative_rank_fraction * winner_rank) return;
   const double min_angle = config.cluster_rotation_deg * M_PI / 180.0;
   if (RotationAngle(d.T_camera_object.linear(), winner.T_camera_object.linear()) <= min_angle) return;
@@ -308,7 +309,10 @@ DetectResult Detect(const DetectScene& scene, const std::vector<const PartModel*
   // 7. Multiple instances and part types: NMS by claimed scene points.
   t0 = Clock::now();
   result.instances = SuppressOverlaps(std::move(candidates), config);
-  for (Detection& d : result.instances) PruneSymmetricAlternatives(d, *models[std::size_t(d.model_index)], config);
+  for (Detection& d : result.instances) {
+    PruneSymmetricAlternatives(d, *models[std::size_t(d.model_index)], config);
+    if (int(d.alternatives.size()) > config.max_alternatives) d.alternatives.resize(std::size_t(config.max_alternatives));
+  }
   result.timings.verification_ms += MsSince(t0);
   result.timings.total_ms = MsSince(t_total);
   return result;

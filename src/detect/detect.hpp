@@ -473,7 +473,12 @@ double NetExplained(const VerifyResult& v, const DetectConfig& config);
 // when one accepted instance already claims more than config.max_overlap of
 // its points, or when its unclaimed points are under half of them or would
 // score under config.min_score alone; survivors claim theirs. inlier_count
-// becomes the number of points it claims first. Sorted by score, best first.
+// becomes the number of points it claims first. A candidate dropped for one
+// instance of its part, verified and within config.alternative_rank_fraction
+// of its rank, becomes one of its alternatives when turned more than
+// cluster_rotation_deg from it and from those already kept (every such one:
+// Detect() then drops the symmetric equivalents and keeps max_alternatives;
+// none when that is 0). Sorted by score, best first.
 std::vector<Detection> SuppressOverlaps(std::vector<Candidate> candidates, const DetectConfig& config);
 
 // The full pipeline. Throws InputError for bad input (see PrepareScene) and

@@ -235,11 +235,13 @@ TEST(DetectPreprocess, SuppressOverlapsKeepsCloseReadingsAsAlternatives) {
   c.push_back(cand(70, 90, 0));          // under 0.8 of the rank: no
   c.push_back(cand(90, 90, 0, 0.4));     // under min_score: no
   c.push_back(cand(82, 90, 0));          // a third reading: yes
+  c.push_back(cand(81, 45, 0));          // 45 deg from all three: yes (Detect caps at max_alternatives)
   const std::vector<Detection> kept = SuppressOverlaps(c, config);
   ASSERT_EQ(kept.size(), 1u);
-  ASSERT_EQ(kept[0].alternatives.size(), 2u);
+  ASSERT_EQ(kept[0].alternatives.size(), 3u);
   EXPECT_NEAR(RotationAngle(kept[0].alternatives[0].linear(), Mat3d::Identity()), M_PI, 1e-9);
   EXPECT_NEAR(RotationAngle(kept[0].alternatives[1].linear(), Mat3d::Identity()), M_PI / 2, 1e-9);
+  EXPECT_NEAR(RotationAngle(kept[0].alternatives[2].linear(), Mat3d::Identity()), M_PI / 4, 1e-9);
   config.max_alternatives = 0;
   EXPECT_TRUE(SuppressOverlaps(c, config)[0].alternatives.empty());
 }
