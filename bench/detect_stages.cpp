@@ -8,7 +8,9 @@
 // Overrides of DetectConfig / TrainConfig defaults for experiments:
 // BINPICK_BENCH_STRIDE, _PAIR_REL, _SPREAD, _SCENE_REL, _TOL, _HYPS, _KEYCAP, _PEAKS,
 // _COVERAGE, _FSW (free_space_weight), _MIN_SCORE, _TRAIN_REL; _DETECTED_SYM (the
-// symmetries detected from the mesh, not the part's declared ones).
+// symmetries detected from the mesh, not the part's declared ones); _NEARSYM=0
+// (resolve_near_symmetries off), _AGREE_FACTOR, _AGREE_MARGIN, _AGREE_MAXTOL
+// (depth_agreement_*). _FLIPS also prints the rendered-depth agreement.
 // Diagnostics: BINPICK_BENCH_DEBUG (per-instance scores before/after ICP),
 // _NMS (instances lost in overlap suppression and who took their points),
 // _FP (false detections against the nearest ground truth), _ALL (every detection).
@@ -90,6 +92,10 @@ int main(int argc, char** argv) {
   if (const char* e = std::getenv("BINPICK_BENCH_COVERAGE")) config.full_coverage_fraction = std::atof(e);
   if (const char* e = std::getenv("BINPICK_BENCH_FSW")) config.free_space_weight = std::atof(e);
   if (const char* e = std::getenv("BINPICK_BENCH_MIN_SCORE")) config.min_score = std::atof(e);
+  if (const char* e = std::getenv("BINPICK_BENCH_NEARSYM")) config.resolve_near_symmetries = std::atoi(e) != 0;
+  if (const char* e = std::getenv("BINPICK_BENCH_AGREE_FACTOR")) config.depth_agreement_rms_factor = std::atof(e);
+  if (const char* e = std::getenv("BINPICK_BENCH_AGREE_MARGIN")) config.depth_agreement_margin = std::atof(e);
+  if (const char* e = std::getenv("BINPICK_BENCH_AGREE_MAXTOL")) config.depth_agreement_max_tolerance_rel = std::atof(e);
   // Totals over every part and seed: recall (found / gt), precision, voting CPU.
   std::size_t total_gt = 0, total_found = 0, total_det = 0, total_false = 0;
   double total_vote_cpu = 0, total_ms = 0;
@@ -214,6 +220,30 @@ int main(int argc, char** argv) {
                         best_det->score, det_fine, c, clusters[c].votes, f0, v.score, f, SymAdd(model, pts, icp.T_camera_object, T));
           }
           std::printf("  flip gt %d: %d right clusters in the top %d (det rank by votes: %.0f)\n", g, right, config.max_hypotheses, best_det->vote_score);
+          {
+            // The rendered-depth agreement (ResolveNearSymmetries) of the
+            // detection, the ground truth and ICP from the ground truth.
+            const double fine_tol = config.depth_agreement_max_tolerance_rel * model.sampling_step;
+            const double tol = best_det->icp_rms_mm > 0 ? std::clamp(config.depth_agreement_rms_factor * best_det->icp_rms_mm, 0.5, fine_tol) : fine_tol;
+            const IcpResult gicp = RefineIcpOrganized(*prep.organized, model, T, config);
+            const auto ag = MeasureDepthAgreement(*prep.organized, model, {best_det->T_camera_object, T, gicp.T_camera_object}, tol);
+            std::printf("  flip gt %d visib %.2f: depth agreement at %.2f mm (icp rms %.2f): det %d/%d (%d behind) | gt %d/%d (%d) | gt+icp %d/%d (%d), %zu alternatives\n", g,
+                        bin.visib_fract[std::size_t(g)], tol, best_det->icp_rms_mm, ag[0].explained, ag[0].silhouette, ag[0].violated, ag[1].explained,
+                        ag[1].silhouette, ag[1].violated, ag[2].explained, ag[2].silhouette, ag[2].violated, best_det->alternatives.size());
+            for (const Pose3d& S : NearSymmetries(model, config.near_symmetry_min_overlap)) {
+              const IcpResult ni = RefineIcpOrganized(*prep.organized, model, best_det->T_camera_object * S, config);
+              const auto an = MeasureDepthAgreement(*prep.organized, model, {ni.T_camera_object}, tol);
+              const Eigen::AngleAxisd aa(S.linear());
+              std::printf("    near-symmetry about (%.2f %.2f %.2f): symADD %.1f, agreement %d/%d (%d behind), rms %.2f\n", aa.axis().x(),
+                          aa.axis().y(), aa.axis().z(), SymAdd(model, pts, ni.T_camera_object, T), an[0].explained, an[0].silhouette,
+                          an[0].violated, ni.rms_mm);
+            }
+            for (const Pose3d& a : best_det->alternatives) {
+              const auto an = MeasureDepthAgreement(*prep.organized, model, {a}, tol);
+              std::printf("    alternative: symADD %.1f, agreement %d/%d (%d behind)\n", SymAdd(model, pts, a, T), an[0].explained,
+                          an[0].silhouette, an[0].violated);
+            }
+          }
         }
         if (found && std::getenv("BINPICK_BENCH_RELPOSE")) {
           const Pose3d D = T.inverse() * best_det->T_camera_object;

@@ -128,6 +128,7 @@ nlohmann::json ResultJson(const DetectResult& r) {
             {"clustering", t.clustering_ms},
             {"verification", t.verification_ms},
             {"icp", t.icp_ms},
+            {"near_symmetry", t.near_symmetry_ms},
             {"total", t.total_ms}}}};
 }
 

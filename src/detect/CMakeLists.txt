@@ -5,6 +5,7 @@ add_library(binpick_detect
   cluster.cpp
   verify.cpp
   refine.cpp
+  disambiguate.cpp
   detect.cpp)
 add_library(binpick::detect ALIAS binpick_detect)
 target_link_libraries(binpick_detect PUBLIC binpick::core binpick::model PRIVATE nanoflann::nanoflann binpick::warnings)

@@ -110,16 +110,7 @@ void KeepAsAlternative(const Candidate& c, Detection& winner, double winner_rank
 void PruneSymmetricAlternatives(Detection& d, const PartModel& model, const DetectConfig& config) {
   const double min_angle = config.cluster_rotation_deg * M_PI / 180.0;
   std::erase_if(d.alternatives, [&](const Pose3d& a) {
-    const Mat3d R_rel = d.T_camera_object.linear().transpose() * a.linear();  // object frame
-    std::vector<Mat3d> candidates = {R_rel};
-    for (const Pose3d& S : model.symmetries.discrete) candidates.push_back(R_rel * S.linear().transpose());
-    for (const Mat3d& R : candidates) {
-      if (RotationAngle(R, Mat3d::Identity()) <= min_angle) return true;
-      for (const ContinuousSymmetry& c : model.symmetries.continuous)
-        // A turn about the axis, up to min_angle: the axis maps onto itself.
-        if (std::acos(std::clamp((R * c.axis).dot(c.axis), -1.0, 1.0)) <= min_angle) return true;
-    }
-    return false;
+    return detect_internal::IsSymmetricTurn(model, d.T_camera_object.linear().transpose() * a.linear(), min_angle);
   });
 }
 
@@ -314,6 +305,22 @@ DetectResult Detect(const DetectScene& scene, const std::vector<const PartModel*
     if (int(d.alternatives.size()) > config.max_alternatives) d.alternatives.resize(std::size_t(config.max_alternatives));
   }
   result.timings.verification_ms += MsSince(t0);
+  // 8. Near-symmetric readings, judged by the rendered depth.
+  if (prepared.organized && config.resolve_near_symmetries) {
+    t0 = Clock::now();
+    std::vector<std::vector<Pose3d>> near(models.size());
+    for (std::size_t i = 0; i < models.size(); ++i) near[i] = NearSymmetries(*models[i], config.near_symmetry_min_overlap);
+    ParallelFor(result.instances.size(), config.threads, [&](std::size_t i) {
+      Detection& d = result.instances[i];
+      const PartModel& model = *models[std::size_t(d.model_index)];
+      if (!ResolveNearSymmetries(*prepared.organized, model, near[std::size_t(d.model_index)], d, config)) return;
+      PruneSymmetricAlternatives(d, model, config);
+      if (int(d.alternatives.size()) > config.max_alternatives) d.alternatives.resize(std::size_t(config.max_alternatives));
+    }, 1);
+    std::stable_sort(result.instances.begin(), result.instances.end(),
+                     [](const Detection& a, const Detection& b) { return a.score > b.score; });
+    result.timings.near_symmetry_ms = MsSince(t0);
+  }
   result.timings.total_ms = MsSince(t_total);
   return result;
 }

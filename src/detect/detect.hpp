@@ -6,7 +6,7 @@
 //   Detect(scene, models, config):
 //     SelectRoi -> SampleScene (normals, voxel subsampling) -> per model:
 //     VotePairs -> ClusterPoses -> Verify -> RefineIcp -> Verify
-//     -> SuppressOverlaps (across models)
+//     -> SuppressOverlaps (across models) -> ResolveNearSymmetries
 //
 // Frames: the scene is in the camera frame (x right, y down, z forward, mm);
 // models in their object frame (mm). Results are T_camera_object.
@@ -228,6 +228,32 @@ struct DetectConfig {
   double alternative_rank_fraction = 0.8;
   int max_alternatives = 3;
 
+  // --- Near-symmetric readings (organized path, models with a mesh) ---
+  // Each instance is compared pixel by pixel with its readings under the
+  // half turns about the model's principal axes that map at least
+  // near_symmetry_min_overlap of its samples onto its surface without being
+  // symmetries (a rod end for end, a disc face down), each refined by ICP
+  // (ResolveNearSymmetries). The reading whose
+  // rendered depth agrees with the measured depth at more pixels (explained
+  // within depth_agreement_rms_factor x the instance's ICP RMS, at most
+  // depth_agreement_max_tolerance_rel steps, less
+  // depth_agreement_free_space_weight x those seen behind it; the outline and
+  // the pose's own depth steps, where sensors mix depths, not counted)
+  // replaces it when it leads by depth_agreement_margin of the instance's
+  // counted pixels (at least 3) and passes verification. On the simulated
+  // 30-part bins (SEEDS=4) this takes the rod's symmetric-ADD p90 from 64 to
+  // 14 mm (end-for-end flips) and the disc's from 31 to 8 mm (face down);
+  // the tolerance matters: at 2.5 x RMS, capped at 0.75 steps, quantised
+  // depth puts a sixth of a disc's pixels "behind" even at the true pose and
+  // the flips stay. Pixels seen behind weigh like the explained ones here
+  // (2 kept more flips: the rims of holes and hubs).
+  bool resolve_near_symmetries = true;
+  double near_symmetry_min_overlap = 0.6;
+  double depth_agreement_rms_factor = 3.5;
+  double depth_agreement_max_tolerance_rel = 1.0;
+  double depth_agreement_free_space_weight = 1.0;
+  double depth_agreement_margin = 0.02;
+
   int threads = 0;  // 0 = all cores; results do not depend on it
 };
 
@@ -254,6 +280,7 @@ struct Detection {
 
 struct DetectTimings {
   double preprocess_ms = 0, voting_ms = 0, clustering_ms = 0, verification_ms = 0, icp_ms = 0, total_ms = 0;
+  double near_symmetry_ms = 0;  // ResolveNearSymmetries over all instances (part of total_ms)
 };
 
 // The scene's dominant plane (camera frame): normal . x = offset, the
@@ -480,6 +507,34 @@ double NetExplained(const VerifyResult& v, const DetectConfig& config);
 // Detect() then drops the symmetric equivalents and keeps max_alternatives;
 // none when that is 0). Sorted by score, best first.
 std::vector<Detection> SuppressOverlaps(std::vector<Candidate> candidates, const DetectConfig& config);
+
+// Half turns T_object_object' about the model's principal axes (lines
+// through its surface centroid) that map at least `min_overlap` of its
+// samples within a sampling step of its surface (normals within 45 deg) but
+// are not among its symmetries; one per reading up to the symmetries,
+// longest axis first. The rod's end-for-end flip and its half roll, a disc's
+// flip face down; none for a part whose half turns all move it visibly.
+std::vector<Pose3d> NearSymmetries(const PartModel& model, double min_overlap);
+
+// How a pose's rendered depth (the model mesh) agrees with the measured depth
+// inside its silhouette (pixels whose four neighbours are rendered at about
+// the same depth: not the outline, not the pose's own depth steps): pixels
+// with a measurement within the tolerance (explained) and farther than it
+// (violated: the scene seen through the part).
+struct DepthAgreement {
+  int silhouette = 0, explained = 0, violated = 0;  // silhouette: the pixels counted (inside the outline)
+  double Net(double free_space_weight) const;  // explained - free_space_weight * violated
+};
+// For each pose; all zero for a model without a mesh.
+std::vector<DepthAgreement> MeasureDepthAgreement(const OrganizedScene& scene, const PartModel& model,
+                                                  const std::vector<Pose3d>& poses, double tolerance_mm);
+
+// Replaces d's pose by the reading that agrees best with the measured depth
+// (DetectConfig::resolve_near_symmetries) among d's pose and d's pose turned
+// by each of `near` (NearSymmetries), refined. The pose replaced becomes d's
+// first alternative. Returns whether it changed.
+bool ResolveNearSymmetries(const OrganizedScene& scene, const PartModel& model, const std::vector<Pose3d>& near,
+                           Detection& d, const DetectConfig& config);
 
 // The full pipeline. Throws InputError for bad input (see PrepareScene) and
 // for a model whose size does not fit the scene (wrong units).

@@ -455,5 +455,71 @@ TEST(DetectStages, AFlatPartFillingTheViewIsNoSupportPlane) {
   EXPECT_GT(double(any->points), 0.9 * double(prep.samples.size()));
 }
 
+
+TEST(DetectStages, NearSymmetriesAreTheHalfTurnsThatNearlyMapThePartOntoItself) {
+  // The rod: end for end (its axis z reversed) and the half roll about the
+  // axis, both off only at the collar and the 2 mm flat.
+  const std::vector<Pose3d> rod = NearSymmetries(Model("rod"), 0.6);
+  bool flip = false, roll = false;
+  for (const Pose3d& S : rod) {
+    const double z = (S.linear() * Vec3d::UnitZ()).z();
+    flip |= z < -0.99;
+    roll |= z > 0.99;
+    // About a line through the surface centroid.
+    EXPECT_LT((S * Model("rod").surface_centroid - Model("rod").surface_centroid).norm(), 1e-6);
+  }
+  EXPECT_TRUE(flip);
+  EXPECT_TRUE(roll);
+  // The disc: face down, once (any in-plane axis is the same reading under
+  // its axial symmetry).
+  const std::vector<Pose3d> disc = NearSymmetries(Model("disc"), 0.6);
+  ASSERT_EQ(disc.size(), 1u);
+  EXPECT_LT((disc[0].linear() * Vec3d::UnitZ()).z(), -0.99);
+  // Every half turn of the ring and the card is a symmetry: nothing to tell apart.
+  EXPECT_TRUE(NearSymmetries(Model("ring"), 0.6).empty());
+  EXPECT_TRUE(NearSymmetries(Model("card"), 0.6).empty());
+}
+
+TEST(DetectStages, ARodReadEndForEndIsTurnedBackByItsRenderedDepth) {
+  // A rod lying across the view, collar (z 20..28 in its frame, 4 mm proud of
+  // the shaft) to one side. End for end, its samples fit the shaft and the
+  // ends as well as the true pose does; the rendered depth sees the collar.
+  const PartModel& model = Model("rod");
+  const CameraIntrinsics K = TestCamera(640, 480, 600);
+  const TriangleMesh mesh = sim::MakeBuiltinPart("rod");
+  const Pose3d T_true = MakePose(0.3, M_PI / 2, 0.2, Vec3d(10, -5, 550));
+  const DetectScene scene = DepthScene({{&mesh, T_true}}, K, 0.5);
+  DetectConfig config;
+  config.threads = 2;
+  const PreparedScene prep = PrepareScene(scene, {}, model.sampling_step, config);
+  const Pose3d flip = RotationAboutLine(Vec3d::UnitX(), model.surface_centroid, M_PI);
+  const Vec3d collar(0, 0, 24);
+  Detection d;
+  d.T_camera_object = RefineIcpOrganized(*prep.organized, model, T_true * flip, config).T_camera_object;
+  d.icp_rms_mm = 0.5;
+  ASSERT_GT((d.T_camera_object * collar - T_true * collar).norm(), 40.0);  // the collar at the other end
+  EXPECT_GT(VerifyOrganized(*prep.organized, model, d.T_camera_object, config).score, config.min_score);  // and it passes
+  const Pose3d read_flipped = d.T_camera_object;
+  const std::vector<Pose3d> near = NearSymmetries(model, config.near_symmetry_min_overlap);
+  ASSERT_TRUE(ResolveNearSymmetries(*prep.organized, model, near, d, config));
+  EXPECT_LT((d.T_camera_object * collar - T_true * collar).norm(), 3.0);
+  EXPECT_GT((d.T_camera_object.linear() * Vec3d::UnitZ()).dot(T_true.linear() * Vec3d::UnitZ()), 0.99);
+  ASSERT_FALSE(d.alternatives.empty());  // the reading it replaced, for pick planning
+  EXPECT_LT((d.alternatives[0].translation() - read_flipped.translation()).norm(), 1e-9);
+  // The depth agreement itself: the true pose explains more pixels.
+  const auto agree = MeasureDepthAgreement(*prep.organized, model, {T_true, read_flipped}, 1.5);
+  EXPECT_GT(agree[0].Net(1.0), agree[1].Net(1.0) + 30) << agree[0].explained << "/" << agree[0].silhouette << " vs "
+                                                        << agree[1].explained << "/" << agree[1].silhouette;
+  // From the true pose nothing changes.
+  Detection right;
+  right.T_camera_object = T_true;
+  right.icp_rms_mm = 0.5;
+  EXPECT_FALSE(ResolveNearSymmetries(*prep.organized, model, near, right, config));
+  // The whole pipeline puts the collar at its end.
+  const DetectResult r = Detect(scene, {&model}, config);
+  ASSERT_EQ(r.instances.size(), 1u);
+  EXPECT_LT((r.instances[0].T_camera_object * collar - T_true * collar).norm(), 4.0);
+}
+
 }  // namespace
 }  // namespace binpick

@@ -1,0 +1,183 @@
+// Near-symmetric readings of a found instance: a rod with its collar at the
+// other end, a disc face down, a tee with its branch into the pile. Their
+// samples explain almost as many scene points as the true pose at the
+// verification tolerance, so the voting, the score and the conflict rank
+// cannot tell them apart. The rendered depth can: the collar is a 4 mm step
+// over a hundred pixels. Each instance is compared, pixel by pixel, with its
+// refined half-turn readings at a tolerance taken from its own fit error
+// (ResolveNearSymmetries). Not with its alternatives: a card's alternatives
+// are other cards' readings of the same plane, which the depth cannot judge.
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include <Eigen/Eigenvalues>
+
+#include "core/render.hpp"
+#include "detect/internal.hpp"
+
+namespace binpick {
+namespace {
+
+constexpr int kNeighbours[4][2] = {{1, 0}, {-1, 0}, {0, 1}, {0, -1}};
+
+// Fraction of the samples that T maps within one sampling step of another
+// sample with a normal within 45 degrees.
+double SelfOverlap(const PartModel& model, const SceneKdTree& index, const Pose3d& T) {
+  const float tol2 = float(model.sampling_step * model.sampling_step);
+  const float cos_max = float(std::cos(45.0 * M_PI / 180.0));
+  const Pose3f Tf = T.cast<float>();
+  std::size_t hit = 0;
+  for (std::size_t i = 0; i < model.samples.size(); ++i) {
+    std::uint32_t j = 0;
+    float d2 = 0;
+    if (!index.Nearest(Tf * model.samples.positions[i], j, d2) || d2 > tol2) continue;
+    hit += (Tf.linear() * model.samples.normals[i]).dot(model.samples.normals[j]) >= cos_max;
+  }
+  return model.samples.size() ? double(hit) / double(model.samples.size()) : 0.0;
+}
+
+// Pixel rectangle [u0, u1] x [v0, v1] covering the mesh at T, clipped to the
+// image; false when it is empty or the mesh reaches behind the camera.
+bool ProjectedBox(const TriangleMesh& mesh, const Pose3d& T, const CameraIntrinsics& K, int& u0, int& v0, int& u1,
+                  int& v1) {
+  double umin = std::numeric_limits<double>::infinity(), vmin = umin, umax = -umin, vmax = -umin;
+  for (const Vec3f& p : mesh.vertices) {
+    const Vec3d c = T * p.cast<double>();
+    if (c.z() < 1.0) return false;
+    const double u = K.fx * c.x() / c.z() + K.cx, v = K.fy * c.y() / c.z() + K.cy;
+    umin = std::min(umin, u), umax = std::max(umax, u), vmin = std::min(vmin, v), vmax = std::max(vmax, v);
+  }
+  u0 = std::max(0, int(std::floor(umin))), v0 = std::max(0, int(std::floor(vmin)));
+  u1 = std::min(K.width - 1, int(std::ceil(umax))), v1 = std::min(K.height - 1, int(std::ceil(vmax)));
+  return u0 <= u1 && v0 <= v1;
+}
+
+}  // namespace
+
+std::vector<Pose3d> NearSymmetries(const PartModel& model, double min_overlap) {
+  std::vector<Pose3d> out;
+  if (model.samples.size() < 3 || !model.samples.HasNormals()) return out;
+  const Vec3d c = model.surface_centroid;
+  Mat3d cov = Mat3d::Zero();
+  for (const Vec3f& p : model.samples.positions) {
+    const Vec3d d = p.cast<double>() - c;
+    cov += d * d.transpose();
+  }
+  const Eigen::SelfAdjointEigenSolver<Mat3d> eig(cov);
+  const SceneKdTree index(model.samples.positions);
+  const double min_angle = 30.0 * M_PI / 180.0;
+  for (int k = 2; k >= 0; --k) {  // the longest axis first
+    Pose3d S = Pose3d::Identity();
+    S.linear() = Eigen::AngleAxisd(M_PI, eig.eigenvectors().col(k).normalized()).toRotationMatrix();
+    S.translation() = c - S.linear() * c;
+    if (detect_internal::IsSymmetricTurn(model, S.linear(), min_angle)) continue;
+    bool repeated = false;  // the same reading up to a symmetry (a disc's two flips)
+    for (const Pose3d& o : out)
+      repeated |= detect_internal::IsSymmetricTurn(model, o.linear().transpose() * S.linear(), min_angle);
+    if (repeated || SelfOverlap(model, index, S) < min_overlap) continue;
+    out.push_back(S);
+  }
+  return out;
+}
+
+std::vector<DepthAgreement> MeasureDepthAgreement(const OrganizedScene& scene, const PartModel& model,
+                                                  const std::vector<Pose3d>& poses, double tolerance_mm) {
+  std::vector<DepthAgreement> out(poses.size());
+  if (model.mesh.vertices.empty() || model.mesh.faces.empty()) return out;
+  const CameraIntrinsics& K = scene.K;
+  int u0 = K.width, v0 = K.height, u1 = -1, v1 = -1;
+  for (const Pose3d& T : poses) {
+    int a0, b0, a1, b1;
+    if (!ProjectedBox(model.mesh, T, K, a0, b0, a1, b1)) continue;
+    u0 = std::min(u0, a0), v0 = std::min(v0, b0), u1 = std::max(u1, a1), v1 = std::max(v1, b1);
+  }
+  if (u1 < u0 || v1 < v0) return out;
+  RenderConfig rc;
+  rc.window = {u0, v0, u1 - u0 + 1, v1 - v0 + 1};
+  for (std::size_t k = 0; k < poses.size(); ++k) {
+    const RenderOutput r = RenderDepth({RenderInstance{&model.mesh, poses[k]}}, K, rc);
+    DepthAgreement& a = out[k];
+    const int W = r.depth.width, H = r.depth.height;
+    for (int v = 0; v < H; ++v)
+      for (int u = 0; u < W; ++u) {
+        const float zm = r.depth.at(u, v);
+        if (!(zm > 0)) continue;
+        // Only pixels inside the rendered surface: at its outline and at its
+        // own depth steps the sensor mixes or shadows the depths on both sides.
+        const double jump = tolerance_mm + 3.0 * double(zm) / K.fx;
+        bool inner = u > 0 && v > 0 && u + 1 < W && v + 1 < H;
+        for (int n = 0; n < 4 && inner; ++n) {
+          const float zn = r.depth.at(u + kNeighbours[n][0], v + kNeighbours[n][1]);
+          inner = zn > 0 && std::abs(double(zn) - double(zm)) <= jump;
+        }
+        if (!inner) continue;
+        ++a.silhouette;
+        const float zs = scene.depth.at(u + u0, v + v0);
+        if (!(zs > 0)) continue;
+        const double d = double(zs) - double(zm);
+        if (std::abs(d) <= tolerance_mm) ++a.explained;
+        else if (d > tolerance_mm) ++a.violated;
+      }
+  }
+  return out;
+}
+
+double DepthAgreement::Net(double free_space_weight) const { return double(explained) - free_space_weight * double(violated); }
+
+bool ResolveNearSymmetries(const OrganizedScene& scene, const PartModel& model, const std::vector<Pose3d>& near,
+                           Detection& d, const DetectConfig& config) {
+  if (near.empty()) return false;
+  // The readings: the pose and its half-turn readings, refined.
+  std::vector<Pose3d> poses = {d.T_camera_object};
+  std::vector<double> rms = {d.icp_rms_mm};
+  for (const Pose3d& S : near) {
+    const IcpResult icp = RefineIcpOrganized(scene, model, d.T_camera_object * S, config);
+    if (icp.rms_mm < 0) continue;
+    poses.push_back(icp.T_camera_object);
+    rms.push_back(icp.rms_mm);
+  }
+  const double fine = config.depth_agreement_max_tolerance_rel * model.sampling_step;
+  const double tol = d.icp_rms_mm > 0 ? std::clamp(config.depth_agreement_rms_factor * d.icp_rms_mm, 0.5, fine) : fine;
+  const std::vector<DepthAgreement> agree = MeasureDepthAgreement(scene, model, poses, tol);
+  const double fsw = config.depth_agreement_free_space_weight;
+  std::size_t best = 0;
+  for (std::size_t k = 1; k < poses.size(); ++k)
+    if (agree[k].Net(fsw) > agree[best].Net(fsw)) best = k;
+  const double margin = std::max(3.0, config.depth_agreement_margin * double(agree[0].silhouette));
+  if (best == 0 || agree[best].Net(fsw) < agree[0].Net(fsw) + margin)
+    return false;
+  // The better reading must pass verification on its own.
+  const VerifyResult v = VerifyOrganized(scene, model, poses[best], config);
+  if (v.score < config.min_score) return false;
+  const Pose3d previous = d.T_camera_object;
+  d.T_camera_object = poses[best];
+  d.icp_rms_mm = rms[best];
+  d.score = v.score;
+  d.visible_fraction = v.visible_fraction;
+  d.free_space_violation = v.free_space_violation;
+  d.occluded_fraction = v.occluded_fraction;
+  // The reading it replaces stays an alternative (pick planning clears both).
+  std::erase_if(d.alternatives, [&](const Pose3d& a) {
+    return RotationAngle(a.linear(), d.T_camera_object.linear()) <= config.cluster_rotation_deg * M_PI / 180.0;
+  });
+  if (RotationAngle(previous.linear(), d.T_camera_object.linear()) > config.cluster_rotation_deg * M_PI / 180.0)
+    d.alternatives.insert(d.alternatives.begin(), previous);
+  return true;
+}
+
+namespace detect_internal {
+
+bool IsSymmetricTurn(const PartModel& model, const Mat3d& R_rel, double min_angle) {
+  std::vector<Mat3d> candidates = {R_rel};
+  for (const Pose3d& S : model.symmetries.discrete) candidates.push_back(R_rel * S.linear().transpose());
+  for (const Mat3d& R : candidates) {
+    if (RotationAngle(R, Mat3d::Identity()) <= min_angle) return true;
+    for (const ContinuousSymmetry& c : model.symmetries.continuous)
+      if (std::acos(std::clamp((R * c.axis).dot(c.axis), -1.0, 1.0)) <= min_angle) return true;
+  }
+  return false;
+}
+
+}  // namespace detect_internal
+}  // namespace binpick
