@@ -9,7 +9,7 @@
 // BINPICK_BENCH_STRIDE, _PAIR_REL, _SPREAD, _SCENE_REL, _TOL, _HYPS, _KEYCAP, _PEAKS,
 // _COVERAGE, _FSW (free_space_weight), _MIN_SCORE, _TRAIN_REL; _DETECTED_SYM (the
 // symmetries detected from the mesh, not the part's declared ones); _NEARSYM=0
-// (resolve_near_symmetries off), _AGREE_FACTOR, _AGREE_MARGIN, _AGREE_MAXTOL
+// (resolve_near_symmetries off), _AGREE_FACTOR, _AGREE_MARGIN, _AGREE_MAXTOL, _AGREE_FSW
 // (depth_agreement_*). _FLIPS also prints the rendered-depth agreement.
 // Diagnostics: BINPICK_BENCH_DEBUG (per-instance scores before/after ICP),
 // _NMS (instances lost in overlap suppression and who took their points),
@@ -96,6 +96,7 @@ int main(int argc, char** argv) {
   if (const char* e = std::getenv("BINPICK_BENCH_AGREE_FACTOR")) config.depth_agreement_rms_factor = std::atof(e);
   if (const char* e = std::getenv("BINPICK_BENCH_AGREE_MARGIN")) config.depth_agreement_margin = std::atof(e);
   if (const char* e = std::getenv("BINPICK_BENCH_AGREE_MAXTOL")) config.depth_agreement_max_tolerance_rel = std::atof(e);
+  if (const char* e = std::getenv("BINPICK_BENCH_AGREE_FSW")) config.depth_agreement_free_space_weight = std::atof(e);
   // Totals over every part and seed: recall (found / gt), precision, voting CPU.
   std::size_t total_gt = 0, total_found = 0, total_det = 0, total_false = 0;
   double total_vote_cpu = 0, total_ms = 0;
@@ -234,9 +235,12 @@ int main(int argc, char** argv) {
               const IcpResult ni = RefineIcpOrganized(*prep.organized, model, best_det->T_camera_object * S, config);
               const auto an = MeasureDepthAgreement(*prep.organized, model, {ni.T_camera_object}, tol);
               const Eigen::AngleAxisd aa(S.linear());
-              std::printf("    near-symmetry about (%.2f %.2f %.2f): symADD %.1f, agreement %d/%d (%d behind), rms %.2f\n", aa.axis().x(),
+              const Pose3d D = T.inverse() * ni.T_camera_object;
+              const Eigen::AngleAxisd da(D.linear());
+              std::printf("    near-symmetry about (%.2f %.2f %.2f): symADD %.1f, agreement %d/%d (%d behind, net %.0f), rms %.2f; in the GT frame %.0f deg about (%.2f %.2f %.2f), t (%.1f %.1f %.1f)\n", aa.axis().x(),
                           aa.axis().y(), aa.axis().z(), SymAdd(model, pts, ni.T_camera_object, T), an[0].explained, an[0].silhouette,
-                          an[0].violated, ni.rms_mm);
+                          an[0].violated, an[0].Net(config.depth_agreement_free_space_weight), ni.rms_mm, da.angle() * 180 / M_PI, da.axis().x(), da.axis().y(), da.axis().z(),
+                          D.translation().x(), D.translation().y(), D.translation().z());
             }
             for (const Pose3d& a : best_det->alternatives) {
               const auto an = MeasureDepthAgreement(*prep.organized, model, {a}, tol);

@@ -233,14 +233,14 @@ struct DetectConfig {
   // half turns about the model's principal axes that map at least
   // near_symmetry_min_overlap of its samples onto its surface without being
   // symmetries (a rod end for end, a disc face down), each refined by ICP
-  // (ResolveNearSymmetries). The reading whose
-  // rendered depth agrees with the measured depth at more pixels (explained
-  // within depth_agreement_rms_factor x the instance's ICP RMS, at most
-  // depth_agreement_max_tolerance_rel steps, less
-  // depth_agreement_free_space_weight x those seen behind it; the outline and
-  // the pose's own depth steps, where sensors mix depths, not counted)
-  // replaces it when it leads by depth_agreement_margin of the instance's
-  // counted pixels (at least 3) and passes verification. On the simulated
+  // (ResolveNearSymmetries). The reading whose rendered depth agrees better
+  // with the measured depth (DepthAgreement: pixels explained within
+  // depth_agreement_rms_factor x the instance's ICP RMS, at most
+  // depth_agreement_max_tolerance_rel steps, each weighted by its residual,
+  // less depth_agreement_free_space_weight x those seen behind it; the
+  // outline and the pose's own depth steps, where sensors mix depths, not
+  // counted) replaces it when it leads by depth_agreement_margin of the
+  // instance's counted pixels (at least 3) and passes verification. On the simulated
   // 30-part bins (SEEDS=4) this takes the rod's symmetric-ADD p90 from 64 to
   // 14 mm (end-for-end flips) and the disc's from 31 to 8 mm (face down);
   // the tolerance matters: at 2.5 x RMS, capped at 0.75 steps, quantised
@@ -519,11 +519,14 @@ std::vector<Pose3d> NearSymmetries(const PartModel& model, double min_overlap);
 // How a pose's rendered depth (the model mesh) agrees with the measured depth
 // inside its silhouette (pixels whose four neighbours are rendered at about
 // the same depth: not the outline, not the pose's own depth steps): pixels
-// with a measurement within the tolerance (explained) and farther than it
-// (violated: the scene seen through the part).
+// with a measurement within the tolerance (explained), each weighted by how
+// close (fit: 1 - (residual / tolerance)^2, summed), and farther than it
+// (violated: the scene seen through the part). The weights make a step
+// smaller than the tolerance count: a rod's 4 mm collar at a 4.5 mm tolerance.
 struct DepthAgreement {
   int silhouette = 0, explained = 0, violated = 0;  // silhouette: the pixels counted (inside the outline)
-  double Net(double free_space_weight) const;  // explained - free_space_weight * violated
+  double fit = 0;
+  double Net(double free_space_weight) const;  // fit - free_space_weight * violated
 };
 // For each pose; all zero for a model without a mesh.
 std::vector<DepthAgreement> MeasureDepthAgreement(const OrganizedScene& scene, const PartModel& model,

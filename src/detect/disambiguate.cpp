@@ -116,14 +116,18 @@ std::vector<DepthAgreement> MeasureDepthAgreement(const OrganizedScene& scene, c
         const float zs = scene.depth.at(u + u0, v + v0);
         if (!(zs > 0)) continue;
         const double d = double(zs) - double(zm);
-        if (std::abs(d) <= tolerance_mm) ++a.explained;
-        else if (d > tolerance_mm) ++a.violated;
+        if (std::abs(d) <= tolerance_mm) {
+          ++a.explained;
+          a.fit += 1.0 - (d / tolerance_mm) * (d / tolerance_mm);
+        } else if (d > tolerance_mm) {
+          ++a.violated;
+        }
       }
   }
   return out;
 }
 
-double DepthAgreement::Net(double free_space_weight) const { return double(explained) - free_space_weight * double(violated); }
+double DepthAgreement::Net(double free_space_weight) const { return fit - free_space_weight * double(violated); }
 
 bool ResolveNearSymmetries(const OrganizedScene& scene, const PartModel& model, const std::vector<Pose3d>& near,
                            Detection& d, const DetectConfig& config) {
