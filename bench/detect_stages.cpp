@@ -10,7 +10,8 @@
 // _COVERAGE, _FSW (free_space_weight), _MIN_SCORE, _TRAIN_REL; _DETECTED_SYM (the
 // symmetries detected from the mesh, not the part's declared ones); _NEARSYM=0
 // (resolve_near_symmetries off), _AGREE_FACTOR, _AGREE_MARGIN, _AGREE_MAXTOL, _AGREE_FSW
-// (depth_agreement_*). _FLIPS also prints the rendered-depth agreement.
+// (depth_agreement_*), _NEAR_SCORE (near_symmetry_min_score_fraction). _FLIPS
+// also prints the rendered-depth agreement.
 // Diagnostics: BINPICK_BENCH_DEBUG (per-instance scores before/after ICP),
 // _NMS (instances lost in overlap suppression and who took their points),
 // _FP (false detections against the nearest ground truth), _ALL (every detection).
@@ -97,6 +98,7 @@ int main(int argc, char** argv) {
   if (const char* e = std::getenv("BINPICK_BENCH_AGREE_MARGIN")) config.depth_agreement_margin = std::atof(e);
   if (const char* e = std::getenv("BINPICK_BENCH_AGREE_MAXTOL")) config.depth_agreement_max_tolerance_rel = std::atof(e);
   if (const char* e = std::getenv("BINPICK_BENCH_AGREE_FSW")) config.depth_agreement_free_space_weight = std::atof(e);
+  if (const char* e = std::getenv("BINPICK_BENCH_NEAR_SCORE")) config.near_symmetry_min_score_fraction = std::atof(e);
   // Totals over every part and seed: recall (found / gt), precision, voting CPU.
   std::size_t total_gt = 0, total_found = 0, total_det = 0, total_false = 0;
   double total_vote_cpu = 0, total_ms = 0;
@@ -231,7 +233,7 @@ int main(int argc, char** argv) {
             std::printf("  flip gt %d visib %.2f: depth agreement at %.2f mm (icp rms %.2f): det %d/%d (%d behind) | gt %d/%d (%d) | gt+icp %d/%d (%d), %zu alternatives\n", g,
                         bin.visib_fract[std::size_t(g)], tol, best_det->icp_rms_mm, ag[0].explained, ag[0].silhouette, ag[0].violated, ag[1].explained,
                         ag[1].silhouette, ag[1].violated, ag[2].explained, ag[2].silhouette, ag[2].violated, best_det->alternatives.size());
-            for (const Pose3d& S : NearSymmetries(model, config.near_symmetry_min_overlap)) {
+            for (const Pose3d& S : model.near_symmetries) {
               const IcpResult ni = RefineIcpOrganized(*prep.organized, model, best_det->T_camera_object * S, config);
               const auto an = MeasureDepthAgreement(*prep.organized, model, {ni.T_camera_object}, tol);
               const Eigen::AngleAxisd aa(S.linear());

@@ -236,6 +236,13 @@ nlohmann::json ModelSummaryJson(const PartModel& m, const std::string& path) {
   j["model_memory_bytes"] = ModelBytes(m);
   j["mesh_triangles"] = m.mesh.faces.size();
   j["symmetries"] = {{"discrete", m.symmetries.discrete.size()}, {"continuous", m.symmetries.continuous.size()}};
+  j["near_symmetries"] = nlohmann::json::array();
+  for (const Pose3d& S : m.near_symmetries) {
+    const Eigen::AngleAxisd aa(S.linear());
+    j["near_symmetries"].push_back({{"angle_deg", aa.angle() * 180 / M_PI},
+                                    {"axis", {aa.axis().x(), aa.axis().y(), aa.axis().z()}},
+                                    {"translation_mm", {S.translation().x(), S.translation().y(), S.translation().z()}}});
+  }
   j["grasps"] = {{"suction", m.grasps.suction.size()},
                  {"parallel", m.grasps.parallel.size()},
                  {"user_defined", m.grasps.user_defined}};
@@ -267,6 +274,18 @@ int PrintModelSummary(const PartModel& m, const std::string& path, bool json) {
   for (const auto& c : m.symmetries.continuous)
     s << "; axis (" << c.axis.x() << ", " << c.axis.y() << ", " << c.axis.z() << ") through (" << c.offset.x() << ", "
       << c.offset.y() << ", " << c.offset.z() << ")";
+  s << "\n";
+  // The turns that nearly map the part onto itself, which detection checks
+  // against the measured depth.
+  s << "near sym.   ";
+  if (m.near_symmetries.empty()) s << "none";
+  for (std::size_t i = 0; i < m.near_symmetries.size(); ++i) {
+    const Eigen::AngleAxisd aa(m.near_symmetries[i].linear());
+    char buf[80];
+    std::snprintf(buf, sizeof buf, "%s%.0f deg about (%.2f, %.2f, %.2f)", i ? "; " : "", aa.angle() * 180 / M_PI,
+                  aa.axis().x(), aa.axis().y(), aa.axis().z());
+    s << buf;
+  }
   s << "\n";
   s << "grasps      " << m.grasps.suction.size() << " suction, " << m.grasps.parallel.size() << " parallel-jaw"
     << (m.grasps.user_defined ? " (user file)" : " (generated)") << "\n";

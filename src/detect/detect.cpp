@@ -10,6 +10,7 @@
 #include "core/error.hpp"
 #include "core/parallel.hpp"
 #include "detect/internal.hpp"
+#include "model/symmetry.hpp"
 
 namespace binpick {
 namespace {
@@ -110,7 +111,7 @@ void KeepAsAlternative(const Candidate& c, Detection& winner, double winner_rank
 void PruneSymmetricAlternatives(Detection& d, const PartModel& model, const DetectConfig& config) {
   const double min_angle = config.cluster_rotation_deg * M_PI / 180.0;
   std::erase_if(d.alternatives, [&](const Pose3d& a) {
-    return detect_internal::IsSymmetricTurn(model, d.T_camera_object.linear().transpose() * a.linear(), min_angle);
+    return IsSymmetricRotation(model.symmetries, d.T_camera_object.linear().transpose() * a.linear(), min_angle);
   });
 }
 
@@ -308,12 +309,10 @@ DetectResult Detect(const DetectScene& scene, const std::vector<const PartModel*
   // 8. Near-symmetric readings, judged by the rendered depth.
   if (prepared.organized && config.resolve_near_symmetries) {
     t0 = Clock::now();
-    std::vector<std::vector<Pose3d>> near(models.size());
-    for (std::size_t i = 0; i < models.size(); ++i) near[i] = NearSymmetries(*models[i], config.near_symmetry_min_overlap);
     ParallelFor(result.instances.size(), config.threads, [&](std::size_t i) {
       Detection& d = result.instances[i];
       const PartModel& model = *models[std::size_t(d.model_index)];
-      if (!ResolveNearSymmetries(*prepared.organized, model, near[std::size_t(d.model_index)], d, config)) return;
+      if (!ResolveNearSymmetries(*prepared.organized, model, d, config)) return;
       PruneSymmetricAlternatives(d, model, config);
       if (int(d.alternatives.size()) > config.max_alternatives) d.alternatives.resize(std::size_t(config.max_alternatives));
     }, 1);

@@ -230,9 +230,8 @@ struct DetectConfig {
 
   // --- Near-symmetric readings (organized path, models with a mesh) ---
   // Each instance is compared pixel by pixel with its readings under the
-  // half turns about the model's principal axes that map at least
-  // near_symmetry_min_overlap of its samples onto its surface without being
-  // symmetries (a rod end for end, a disc face down), each refined by ICP
+  // model's near-symmetries (PartModel::near_symmetries: a rod end for end, a
+  // disc face down, a tee rolled about its run), each refined by ICP
   // (ResolveNearSymmetries). The reading whose rendered depth agrees better
   // with the measured depth (DepthAgreement: pixels explained within
   // depth_agreement_rms_factor x the instance's ICP RMS, at most
@@ -240,7 +239,10 @@ struct DetectConfig {
   // less depth_agreement_free_space_weight x those seen behind it; the
   // outline and the pose's own depth steps, where sensors mix depths, not
   // counted) replaces it when it leads by depth_agreement_margin of the
-  // instance's counted pixels (at least 3) and passes verification. On the simulated
+  // instance's counted pixels (at least 3). Only readings whose verification
+  // score reaches min_score and near_symmetry_min_score_fraction of the
+  // instance's are rendered (a tee rolled with its branch in empty space is
+  // not: its mesh is the most expensive to render). On the simulated
   // 30-part bins (SEEDS=4) this takes the rod's symmetric-ADD p90 from 64 to
   // 14 mm (end-for-end flips) and the disc's from 31 to 8 mm (face down);
   // the tolerance matters: at 2.5 x RMS, capped at 0.75 steps, quantised
@@ -248,7 +250,7 @@ struct DetectConfig {
   // the flips stay. Pixels seen behind weigh like the explained ones here
   // (2 kept more flips: the rims of holes and hubs).
   bool resolve_near_symmetries = true;
-  double near_symmetry_min_overlap = 0.6;
+  double near_symmetry_min_score_fraction = 0.7;
   double depth_agreement_rms_factor = 3.5;
   double depth_agreement_max_tolerance_rel = 1.0;
   double depth_agreement_free_space_weight = 1.0;
@@ -508,14 +510,6 @@ double NetExplained(const VerifyResult& v, const DetectConfig& config);
 // none when that is 0). Sorted by score, best first.
 std::vector<Detection> SuppressOverlaps(std::vector<Candidate> candidates, const DetectConfig& config);
 
-// Half turns T_object_object' about the model's principal axes (lines
-// through its surface centroid) that map at least `min_overlap` of its
-// samples within a sampling step of its surface (normals within 45 deg) but
-// are not among its symmetries; one per reading up to the symmetries,
-// longest axis first. The rod's end-for-end flip and its half roll, a disc's
-// flip face down; none for a part whose half turns all move it visibly.
-std::vector<Pose3d> NearSymmetries(const PartModel& model, double min_overlap);
-
 // How a pose's rendered depth (the model mesh) agrees with the measured depth
 // inside its silhouette (pixels whose four neighbours are rendered at about
 // the same depth: not the outline, not the pose's own depth steps): pixels
@@ -534,10 +528,9 @@ std::vector<DepthAgreement> MeasureDepthAgreement(const OrganizedScene& scene, c
 
 // Replaces d's pose by the reading that agrees best with the measured depth
 // (DetectConfig::resolve_near_symmetries) among d's pose and d's pose turned
-// by each of `near` (NearSymmetries), refined. The pose replaced becomes d's
+// by each of model.near_symmetries, refined. The pose replaced becomes d's
 // first alternative. Returns whether it changed.
-bool ResolveNearSymmetries(const OrganizedScene& scene, const PartModel& model, const std::vector<Pose3d>& near,
-                           Detection& d, const DetectConfig& config);
+bool ResolveNearSymmetries(const OrganizedScene& scene, const PartModel& model, Detection& d, const DetectConfig& config);
 
 // The full pipeline. Throws InputError for bad input (see PrepareScene) and
 // for a model whose size does not fit the scene (wrong units).

@@ -4,14 +4,12 @@
 // verification tolerance, so the voting, the score and the conflict rank
 // cannot tell them apart. The rendered depth can: the collar is a 4 mm step
 // over a hundred pixels. Each instance is compared, pixel by pixel, with its
-// refined half-turn readings at a tolerance taken from its own fit error
+// refined readings under the model's near-symmetries at a tolerance taken from its own fit error
 // (ResolveNearSymmetries). Not with its alternatives: a card's alternatives
 // are other cards' readings of the same plane, which the depth cannot judge.
 #include <algorithm>
 #include <cmath>
 #include <limits>
-
-#include <Eigen/Eigenvalues>
 
 #include "core/render.hpp"
 #include "detect/internal.hpp"
@@ -20,22 +18,6 @@ namespace binpick {
 namespace {
 
 constexpr int kNeighbours[4][2] = {{1, 0}, {-1, 0}, {0, 1}, {0, -1}};
-
-// Fraction of the samples that T maps within one sampling step of another
-// sample with a normal within 45 degrees.
-double SelfOverlap(const PartModel& model, const SceneKdTree& index, const Pose3d& T) {
-  const float tol2 = float(model.sampling_step * model.sampling_step);
-  const float cos_max = float(std::cos(45.0 * M_PI / 180.0));
-  const Pose3f Tf = T.cast<float>();
-  std::size_t hit = 0;
-  for (std::size_t i = 0; i < model.samples.size(); ++i) {
-    std::uint32_t j = 0;
-    float d2 = 0;
-    if (!index.Nearest(Tf * model.samples.positions[i], j, d2) || d2 > tol2) continue;
-    hit += (Tf.linear() * model.samples.normals[i]).dot(model.samples.normals[j]) >= cos_max;
-  }
-  return model.samples.size() ? double(hit) / double(model.samples.size()) : 0.0;
-}
 
 // Pixel rectangle [u0, u1] x [v0, v1] covering the mesh at T, clipped to the
 // image; false when it is empty or the mesh reaches behind the camera.
@@ -54,32 +36,6 @@ bool ProjectedBox(const TriangleMesh& mesh, const Pose3d& T, const CameraIntrins
 }
 
 }  // namespace
-
-std::vector<Pose3d> NearSymmetries(const PartModel& model, double min_overlap) {
-  std::vector<Pose3d> out;
-  if (model.samples.size() < 3 || !model.samples.HasNormals()) return out;
-  const Vec3d c = model.surface_centroid;
-  Mat3d cov = Mat3d::Zero();
-  for (const Vec3f& p : model.samples.positions) {
-    const Vec3d d = p.cast<double>() - c;
-    cov += d * d.transpose();
-  }
-  const Eigen::SelfAdjointEigenSolver<Mat3d> eig(cov);
-  const SceneKdTree index(model.samples.positions);
-  const double min_angle = 30.0 * M_PI / 180.0;
-  for (int k = 2; k >= 0; --k) {  // the longest axis first
-    Pose3d S = Pose3d::Identity();
-    S.linear() = Eigen::AngleAxisd(M_PI, eig.eigenvectors().col(k).normalized()).toRotationMatrix();
-    S.translation() = c - S.linear() * c;
-    if (detect_internal::IsSymmetricTurn(model, S.linear(), min_angle)) continue;
-    bool repeated = false;  // the same reading up to a symmetry (a disc's two flips)
-    for (const Pose3d& o : out)
-      repeated |= detect_internal::IsSymmetricTurn(model, o.linear().transpose() * S.linear(), min_angle);
-    if (repeated || SelfOverlap(model, index, S) < min_overlap) continue;
-    out.push_back(S);
-  }
-  return out;
-}
 
 std::vector<DepthAgreement> MeasureDepthAgreement(const OrganizedScene& scene, const PartModel& model,
                                                   const std::vector<Pose3d>& poses, double tolerance_mm) {
@@ -129,18 +85,25 @@ std::vector<DepthAgreement> MeasureDepthAgreement(const OrganizedScene& scene, c
 
 double DepthAgreement::Net(double free_space_weight) const { return fit - free_space_weight * double(violated); }
 
-bool ResolveNearSymmetries(const OrganizedScene& scene, const PartModel& model, const std::vector<Pose3d>& near,
-                           Detection& d, const DetectConfig& config) {
+bool ResolveNearSymmetries(const OrganizedScene& scene, const PartModel& model, Detection& d, const DetectConfig& config) {
+  const std::vector<Pose3d>& near = model.near_symmetries;
   if (near.empty()) return false;
   // The readings: the pose and its half-turn readings, refined.
+  // A reading whose samples verify clearly worse than the pose's (a tee's
+  // branch turned into empty space) is not rendered.
   std::vector<Pose3d> poses = {d.T_camera_object};
   std::vector<double> rms = {d.icp_rms_mm};
+  std::vector<VerifyResult> verified(1);
   for (const Pose3d& S : near) {
     const IcpResult icp = RefineIcpOrganized(scene, model, d.T_camera_object * S, config);
     if (icp.rms_mm < 0) continue;
+    VerifyResult v = VerifyOrganized(scene, model, icp.T_camera_object, config);
+    if (v.score < std::max(config.min_score, config.near_symmetry_min_score_fraction * d.score)) continue;
     poses.push_back(icp.T_camera_object);
     rms.push_back(icp.rms_mm);
+    verified.push_back(std::move(v));
   }
+  if (poses.size() == 1) return false;
   const double fine = config.depth_agreement_max_tolerance_rel * model.sampling_step;
   const double tol = d.icp_rms_mm > 0 ? std::clamp(config.depth_agreement_rms_factor * d.icp_rms_mm, 0.5, fine) : fine;
   const std::vector<DepthAgreement> agree = MeasureDepthAgreement(scene, model, poses, tol);
@@ -151,9 +114,7 @@ bool ResolveNearSymmetries(const OrganizedScene& scene, const PartModel& model, 
   const double margin = std::max(3.0, config.depth_agreement_margin * double(agree[0].silhouette));
   if (best == 0 || agree[best].Net(fsw) < agree[0].Net(fsw) + margin)
     return false;
-  // The better reading must pass verification on its own.
-  const VerifyResult v = VerifyOrganized(scene, model, poses[best], config);
-  if (v.score < config.min_score) return false;
+  const VerifyResult& v = verified[best];
   const Pose3d previous = d.T_camera_object;
   d.T_camera_object = poses[best];
   d.icp_rms_mm = rms[best];
@@ -170,18 +131,4 @@ bool ResolveNearSymmetries(const OrganizedScene& scene, const PartModel& model, 
   return true;
 }
 
-namespace detect_internal {
-
-bool IsSymmetricTurn(const PartModel& model, const Mat3d& R_rel, double min_angle) {
-  std::vector<Mat3d> candidates = {R_rel};
-  for (const Pose3d& S : model.symmetries.discrete) candidates.push_back(R_rel * S.linear().transpose());
-  for (const Mat3d& R : candidates) {
-    if (RotationAngle(R, Mat3d::Identity()) <= min_angle) return true;
-    for (const ContinuousSymmetry& c : model.symmetries.continuous)
-      if (std::acos(std::clamp((R * c.axis).dot(c.axis), -1.0, 1.0)) <= min_angle) return true;
-  }
-  return false;
-}
-
-}  // namespace detect_internal
 }  // namespace binpick

@@ -35,8 +35,4 @@ double PlanarOnlyFactor(const std::vector<Vec3f>& expected_normals, const std::v
 bool OutlineContinuesFlush(const OrganizedScene& scene, const PartModel& model, const Pose3d& T_camera_object,
                            const DetectConfig& config);
 
-// Is the rotation R_rel (object frame) one of the model's symmetries, up to
-// `min_angle` radians (a turn about a continuous axis up to min_angle counts)?
-bool IsSymmetricTurn(const PartModel& model, const Mat3d& R_rel, double min_angle);
-
 }  // namespace binpick::detect_internal

@@ -6,6 +6,7 @@
 
 #include "core/error.hpp"
 #include "io/atomic_file.hpp"
+#include "model/symmetry.hpp"
 
 namespace binpick {
 namespace {
@@ -20,7 +21,8 @@ constexpr std::uint32_t Tag(const char (&s)[5]) {
          std::uint32_t(std::uint8_t(s[2])) << 16 | std::uint32_t(std::uint8_t(s[3])) << 24;
 }
 constexpr std::uint32_t kInfo = Tag("INFO"), kConf = Tag("CONF"), kMesh = Tag("MESH"), kSamp = Tag("SAMP"),
-                        kPpft = Tag("PPFT"), kView = Tag("VIEW"), kSymm = Tag("SYMM"), kGrsp = Tag("GRSP");
+                        kPpft = Tag("PPFT"), kView = Tag("VIEW"), kSymm = Tag("SYMM"), kGrsp = Tag("GRSP"),
+                        kNsym = Tag("NSYM");
 
 class Writer {
  public:
@@ -207,6 +209,15 @@ void WriteSymmetries(Writer& w, const Symmetries& sym) {
   w.EndSection(s);
 }
 
+void WriteNearSymmetries(Writer& w, const std::vector<Pose3d>& near) {
+  const auto s = w.BeginSection(kNsym);
+  w.Put(std::uint32_t(near.size()));
+  for (const Pose3d& T : near)
+    for (int r = 0; r < 3; ++r)
+      for (int c = 0; c < 4; ++c) w.Put(T.matrix()(r, c));
+  w.EndSection(s);
+}
+
 void WriteGrasps(Writer& w, const Grasps& g) {
   const auto s = w.BeginSection(kGrsp);
   w.Put(std::uint8_t(g.user_defined));
@@ -309,16 +320,21 @@ void ReadViews(Reader& r, ViewSet& v, std::size_t samples) {
   }
 }
 
-void ReadSymmetries(Reader& r, Symmetries& sym) {
-  const std::uint32_t nd = r.Get<std::uint32_t>();
-  r.Check(nd <= r.remaining() / 96, "symmetry count exceeds the section");
-  for (std::uint32_t i = 0; i < nd; ++i) {
+// A u32 count and that many rigid transforms (3 x 4, row-major doubles).
+void ReadRigidTransforms(Reader& r, std::vector<Pose3d>& out, const std::string& what) {
+  const std::uint32_t n = r.Get<std::uint32_t>();
+  r.Check(n <= r.remaining() / 96, what + " count exceeds the section");
+  for (std::uint32_t i = 0; i < n; ++i) {
     Pose3d T = Pose3d::Identity();
     for (int row = 0; row < 3; ++row)
       for (int c = 0; c < 4; ++c) T.matrix()(row, c) = r.Get<double>();
-    r.Check(IsRotation(T.linear(), 1e-3) && T.translation().allFinite(), "discrete symmetry is not a rigid transform");
-    sym.discrete.push_back(T);
+    r.Check(IsRotation(T.linear(), 1e-3) && T.translation().allFinite(), what + " is not a rigid transform");
+    out.push_back(T);
   }
+}
+
+void ReadSymmetries(Reader& r, Symmetries& sym) {
+  ReadRigidTransforms(r, sym.discrete, "discrete symmetry");
   const std::uint32_t nc = r.Get<std::uint32_t>();
   r.Check(nc <= r.remaining() / 48, "symmetry count exceeds the section");
   for (std::uint32_t i = 0; i < nc; ++i) {
@@ -385,6 +401,7 @@ std::string SerializeModel(const PartModel& m) {
   WriteViews(w, m.views);
   WriteSymmetries(w, m.symmetries);
   WriteGrasps(w, m.grasps);
+  WriteNearSymmetries(w, m.near_symmetries);
   const std::string& payload = w.bytes();
   Writer h;
   h.PutArray(kMagic, 8);
@@ -442,12 +459,15 @@ PartModel ParseModel(std::string_view bytes, const std::string& source) {
       ReadViews(r, m.views, m.samples.size()), bit = 32;
     } else if (tag == kSymm) ReadSymmetries(r, m.symmetries), bit = 64;
     else if (tag == kGrsp) ReadGrasps(r, m.grasps), bit = 128;
+    else if (tag == kNsym) ReadRigidTransforms(r, m.near_symmetries, "near-symmetry"), bit = 256;
     else continue;  // unknown section from a compatible writer
     if (seen & bit) r.Fail("appears twice");
     if (r.remaining() != 0) r.Fail("has " + std::to_string(r.remaining()) + " bytes more than its contents");
     seen |= bit;
   }
-  if (seen != 255u) top.Fail("a required section is missing (file corrupt)");
+  if ((seen & 255u) != 255u) top.Fail("a required section is missing (file corrupt)");
+  // Files written before near-symmetries were stored (optional section).
+  if (!(seen & 256u)) m.near_symmetries = FindNearSymmetries(m);
   return m;
 }
 

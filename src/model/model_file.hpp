@@ -4,7 +4,9 @@
 //   header (32 bytes): magic "BPMODEL\0", u32 format version, u32 reserved (0),
 //                      u64 payload size, u64 FNV-1a 64 checksum of the payload
 //   payload: sections {u32 tag, u64 length, bytes}: INFO, CONF, MESH, SAMP,
-//            PPFT, VIEW, SYMM, GRSP (all required; unknown tags are skipped).
+//            PPFT, VIEW, SYMM, GRSP (all required), NSYM (near-symmetries;
+//            optional: computed on reading a file without it); unknown tags
+//            are skipped.
 //
 // Readers check the header, the checksum and then every count and index
 // against the bytes that remain, so a corrupt or foreign file is refused with a

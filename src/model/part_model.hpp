@@ -97,6 +97,11 @@ struct PartModel {
   PpfTable ppf;
   ViewSet views;
   Symmetries symmetries;
+  // Turns T_object_object' that map most of the surface onto itself without
+  // being symmetries: a rod end for end, a disc face down, a tee rolled about
+  // its run (FindNearSymmetries). Detection compares an instance's readings
+  // under them against the rendered depth.
+  std::vector<Pose3d> near_symmetries;
   Grasps grasps;
   Vec3d surface_centroid = Vec3d::Zero();  // mm, area-weighted; every rotational symmetry fixes it
   // Problems found while training (inward or inconsistent winding, implausible

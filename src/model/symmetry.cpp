@@ -262,4 +262,122 @@ Symmetries DetectSymmetries(const SymmetrySurface& s, const SymmetryConfig& conf
   return out;
 }
 
+bool IsSymmetricRotation(const Symmetries& symmetries, const Mat3d& R_rel, double min_angle) {
+  std::vector<Mat3d> candidates = {R_rel};
+  for (const Pose3d& S : symmetries.discrete) candidates.push_back(R_rel * S.linear().transpose());
+  for (const Mat3d& R : candidates) {
+    if (RotationAngle(R, Mat3d::Identity()) <= min_angle) return true;
+    for (const ContinuousSymmetry& c : symmetries.continuous)
+      if (std::acos(std::clamp((R * c.axis).dot(c.axis), -1.0, 1.0)) <= min_angle) return true;
+  }
+  return false;
+}
+
+namespace {
+
+// Fraction of every `stride`-th sample that T maps within one sampling step
+// of another sample with a normal within 45 degrees.
+double SelfOverlap(const PartModel& model, const PointIndex& index, const Pose3d& T, std::size_t stride = 1) {
+  const float tol2 = float(model.sampling_step * model.sampling_step);
+  const float cos_max = float(std::cos(45.0 * M_PI / 180.0));
+  const Pose3f Tf = T.cast<float>();
+  std::size_t hit = 0, total = 0;
+  for (std::size_t i = 0; i < model.samples.size(); i += stride) {
+    ++total;
+    std::uint32_t j = 0;
+    float d2 = 0;
+    if (!index.Nearest(Tf * model.samples.positions[i], j, d2) || d2 > tol2) continue;
+    hit += (Tf.linear() * model.samples.normals[i]).dot(model.samples.normals[j]) >= cos_max;
+  }
+  return total ? double(hit) / double(total) : 0.0;
+}
+
+// S refined by point-to-plane ICP of the samples onto themselves.
+Pose3d SelfAlign(const PartModel& model, const PointIndex& index, Pose3d S) {
+  using Vec6d = Eigen::Matrix<double, 6, 1>;
+  using Mat6d = Eigen::Matrix<double, 6, 6>;
+  const double step = model.sampling_step;
+  const float cos_max = float(std::cos(45.0 * M_PI / 180.0));
+  for (int it = 0; it < 10; ++it) {
+    const Pose3f Sf = S.cast<float>();
+    const Vec3d centre = S * model.surface_centroid;
+    Mat6d A = Mat6d::Zero();
+    Vec6d b = Vec6d::Zero();
+    int used = 0;
+    for (std::size_t i = 0; i < model.samples.size(); ++i) {
+      const Vec3f p = Sf * model.samples.positions[i];
+      std::uint32_t j = 0;
+      float d2 = 0;
+      if (!index.Nearest(p, j, d2) || d2 > float(4 * step * step)) continue;
+      const Vec3f& nq = model.samples.normals[j];
+      if ((Sf.linear() * model.samples.normals[i]).dot(nq) < cos_max) continue;
+      const Vec3d pd = p.cast<double>(), n = nq.cast<double>();
+      const double r = n.dot(pd - model.samples.positions[j].cast<double>());
+      if (std::abs(r) > step) continue;
+      Vec6d J;
+      J.head<3>() = (pd - centre).cross(n);
+      J.tail<3>() = n;
+      A += J * J.transpose();
+      b -= J * r;
+      ++used;
+    }
+    if (used < 6) break;
+    const Vec6d x = A.ldlt().solve(b);
+    if (!x.allFinite()) break;
+    Pose3d dT = Pose3d::Identity();
+    const double angle = x.head<3>().norm();
+    if (angle > 1e-12) dT.linear() = Eigen::AngleAxisd(angle, x.head<3>() / angle).toRotationMatrix();
+    dT.translation() = centre - dT.linear() * centre + x.tail<3>();
+    S = OrthonormalizePose(dT * S);
+    if (angle < 1e-5 && x.tail<3>().norm() < 1e-3) break;
+  }
+  return S;
+}
+
+}  // namespace
+
+std::vector<Pose3d> FindNearSymmetries(const PartModel& model, double min_overlap) {
+  std::vector<Pose3d> out;
+  if (model.samples.size() < 3 || !model.samples.HasNormals() || !(model.sampling_step > 0)) return out;
+  const Vec3d c = model.surface_centroid;
+  Mat3d cov = Mat3d::Zero();
+  for (const Vec3f& p : model.samples.positions) {
+    const Vec3d d = p.cast<double>() - c;
+    cov += d * d.transpose();
+  }
+  const Eigen::SelfAdjointEigenSolver<Mat3d> eig(cov);
+  const PointIndex index(model.samples.positions);
+  const double min_angle = 30.0 * M_PI / 180.0;
+  const double step = model.sampling_step;
+  // The grid of lines: offsets across the axis up to 0.15 d, one step apart,
+  // judged on about 200 samples.
+  const int n = int(std::ceil(0.15 * model.diameter / step));
+  const std::size_t stride = std::max<std::size_t>(1, model.samples.size() / 200);
+  for (const double angle : {M_PI, M_PI / 2, -M_PI / 2})
+    for (int k = 2; k >= 0; --k) {  // the longest axis first
+      const Vec3d a = eig.eigenvectors().col(k).normalized();
+      Pose3d S = RotationAboutLine(a, c, angle);
+      if (IsSymmetricRotation(model.symmetries, S.linear(), min_angle)) continue;
+      double overlap = SelfOverlap(model, index, S);
+      if (overlap < min_overlap) {
+        const Vec3d e1 = a.unitOrthogonal(), e2 = a.cross(e1);
+        double best = -1;
+        for (int i = -n; i <= n; ++i)
+          for (int j = -n; j <= n; ++j) {
+            const Pose3d T = RotationAboutLine(a, c + step * (double(i) * e1 + double(j) * e2), angle);
+            const double f = SelfOverlap(model, index, T, stride);
+            if (f > best) best = f, S = T;
+          }
+        S = SelfAlign(model, index, S);
+        if (IsSymmetricRotation(model.symmetries, S.linear(), min_angle)) continue;  // collapsed onto one
+        overlap = SelfOverlap(model, index, S);
+      }
+      if (overlap < min_overlap) continue;
+      bool repeated = false;  // the same reading up to a symmetry (a disc's two flips)
+      for (const Pose3d& o : out) repeated |= IsSymmetricRotation(model.symmetries, o.linear().transpose() * S.linear(), min_angle);
+      if (!repeated) out.push_back(S);
+    }
+  return out;
+}
+
 }  // namespace binpick

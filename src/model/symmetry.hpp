@@ -51,6 +51,23 @@ Symmetries DetectSymmetries(const SymmetrySurface& surface, const SymmetryConfig
 Symmetries DeclaredSymmetries(const std::vector<Pose3d>& discrete,
                               const std::vector<io::BopContinuousSymmetry>& continuous);
 
+// Is the rotation R_rel (object frame) one of the symmetries, up to
+// `min_angle` radians? A turn about a continuous axis up to min_angle counts.
+bool IsSymmetricRotation(const Symmetries& symmetries, const Mat3d& R_rel, double min_angle);
+
+// The model's near-symmetries: the half and quarter turns about the
+// principal axes of its samples that map at least `min_overlap` of them
+// within a sampling step of another sample (normals within 45 deg) and are
+// not symmetries (nor within 30 deg of one, nor the same reading as one found
+// already, up to the symmetries). Each turn is about the line through the
+// surface centroid when that line passes; else about the best of a grid of
+// parallel lines (a tee's run, off its centroid), refined by aligning the
+// samples to themselves. Longest axis and half turns first. Deterministic.
+// The default overlap keeps the rod's flips and rolls, the disc's flip and
+// the tee's rolls about its run, and leaves out the bracket's half turns
+// (0.54: they cost found brackets on the simulated bins, BENCHMARKS.md).
+std::vector<Pose3d> FindNearSymmetries(const PartModel& model, double min_overlap = 0.55);
+
 // Rotation by `angle` radians about the line through `point` along unit `axis`.
 Pose3d RotationAboutLine(const Vec3d& axis, const Vec3d& point, double angle);
 

@@ -146,6 +146,7 @@ void BuildDescriptors(PartModel& m, const std::vector<Vec3f>& dense_positions, c
   } else {
     m.symmetries = DetectSymmetries(surface, sym);
   }
+  m.near_symmetries = FindNearSymmetries(m);
 
   Report(progress, 0.85, "grasps");
   GraspSurface gs;

@@ -456,10 +456,10 @@ TEST(DetectStages, AFlatPartFillingTheViewIsNoSupportPlane) {
 }
 
 
-TEST(DetectStages, NearSymmetriesAreTheHalfTurnsThatNearlyMapThePartOntoItself) {
-  // The rod: end for end (its axis z reversed) and the half roll about the
-  // axis, both off only at the collar and the 2 mm flat.
-  const std::vector<Pose3d> rod = NearSymmetries(Model("rod"), 0.6);
+TEST(DetectStages, NearSymmetriesAreTheTurnsThatNearlyMapThePartOntoItself) {
+  // The rod: end for end (its axis z reversed) and the rolls about the axis,
+  // all off only at the collar and the 2 mm flat.
+  const std::vector<Pose3d>& rod = Model("rod").near_symmetries;
   bool flip = false, roll = false;
   for (const Pose3d& S : rod) {
     const double z = (S.linear() * Vec3d::UnitZ()).z();
@@ -472,12 +472,24 @@ TEST(DetectStages, NearSymmetriesAreTheHalfTurnsThatNearlyMapThePartOntoItself) 
   EXPECT_TRUE(roll);
   // The disc: face down, once (any in-plane axis is the same reading under
   // its axial symmetry).
-  const std::vector<Pose3d> disc = NearSymmetries(Model("disc"), 0.6);
+  const std::vector<Pose3d>& disc = Model("disc").near_symmetries;
   ASSERT_EQ(disc.size(), 1u);
   EXPECT_LT((disc[0].linear() * Vec3d::UnitZ()).z(), -0.99);
-  // Every half turn of the ring and the card is a symmetry: nothing to tell apart.
-  EXPECT_TRUE(NearSymmetries(Model("ring"), 0.6).empty());
-  EXPECT_TRUE(NearSymmetries(Model("card"), 0.6).empty());
+  // The tee (run along x, branch along +z, the half turn about z declared):
+  // rolls about its run, whose axis the branch moves off the centroid. Each
+  // keeps the run's axis in place.
+  const PartModel& tee = Model("tee");
+  ASSERT_FALSE(tee.near_symmetries.empty());
+  for (const Pose3d& S : tee.near_symmetries) {
+    EXPECT_GT(std::abs((S.linear() * Vec3d::UnitX()).x()), 0.99);
+    const Vec3d on_axis = S * Vec3d::Zero();
+    EXPECT_LT(std::hypot(on_axis.y(), on_axis.z()), tee.sampling_step) << on_axis.transpose();
+  }
+  // Every half and quarter turn of the ring and the card is a symmetry or
+  // moves most of it; none of the bracket's comes close enough.
+  EXPECT_TRUE(Model("ring").near_symmetries.empty());
+  EXPECT_TRUE(Model("card").near_symmetries.empty());
+  EXPECT_TRUE(Model("bracket").near_symmetries.empty());
 }
 
 TEST(DetectStages, ARodReadEndForEndIsTurnedBackByItsRenderedDepth) {
@@ -500,8 +512,7 @@ TEST(DetectStages, ARodReadEndForEndIsTurnedBackByItsRenderedDepth) {
   ASSERT_GT((d.T_camera_object * collar - T_true * collar).norm(), 40.0);  // the collar at the other end
   EXPECT_GT(VerifyOrganized(*prep.organized, model, d.T_camera_object, config).score, config.min_score);  // and it passes
   const Pose3d read_flipped = d.T_camera_object;
-  const std::vector<Pose3d> near = NearSymmetries(model, config.near_symmetry_min_overlap);
-  ASSERT_TRUE(ResolveNearSymmetries(*prep.organized, model, near, d, config));
+  ASSERT_TRUE(ResolveNearSymmetries(*prep.organized, model, d, config));
   EXPECT_LT((d.T_camera_object * collar - T_true * collar).norm(), 3.0);
   EXPECT_GT((d.T_camera_object.linear() * Vec3d::UnitZ()).dot(T_true.linear() * Vec3d::UnitZ()), 0.99);
   ASSERT_FALSE(d.alternatives.empty());  // the reading it replaced, for pick planning
@@ -514,7 +525,7 @@ TEST(DetectStages, ARodReadEndForEndIsTurnedBackByItsRenderedDepth) {
   Detection right;
   right.T_camera_object = T_true;
   right.icp_rms_mm = 0.5;
-  EXPECT_FALSE(ResolveNearSymmetries(*prep.organized, model, near, right, config));
+  EXPECT_FALSE(ResolveNearSymmetries(*prep.organized, model, right, config));
   // The whole pipeline puts the collar at its end.
   const DetectResult r = Detect(scene, {&model}, config);
   ASSERT_EQ(r.instances.size(), 1u);

@@ -64,6 +64,9 @@ void ExpectSameModel(const PartModel& a, const PartModel& b) {
   EXPECT_EQ(0, std::memcmp(a.ppf.entries.data(), b.ppf.entries.data(), a.ppf.entries.size() * sizeof(PpfEntry)));
   EXPECT_EQ(a.views.view_dirs, b.views.view_dirs);
   EXPECT_EQ(a.views.visible, b.views.visible);
+  ASSERT_EQ(a.near_symmetries.size(), b.near_symmetries.size());
+  for (std::size_t i = 0; i < a.near_symmetries.size(); ++i)
+    EXPECT_TRUE(a.near_symmetries[i].matrix() == b.near_symmetries[i].matrix());
   ASSERT_EQ(a.symmetries.discrete.size(), b.symmetries.discrete.size());
   for (std::size_t i = 0; i < a.symmetries.discrete.size(); ++i)
     EXPECT_TRUE(a.symmetries.discrete[i].matrix() == b.symmetries.discrete[i].matrix());
@@ -84,6 +87,27 @@ TEST(ModelFile, RoundTripKeepsEverything) {
   ExpectSameModel(m, back);
   EXPECT_EQ(SerializeModel(back), bytes);
   EXPECT_EQ(back.train_seconds, 0.0);
+}
+
+TEST(ModelFile, NearSymmetriesAreStoredAndComputedForOlderFiles) {
+  // A bar with a bump on top at one end: end for end and upside down it is
+  // the same bar but for the bump.
+  TrainConfig c;
+  c.sampling_rel = 0.06;
+  c.view_count = 42;
+  const PartModel m = TrainFromMesh(Voxels(8, 2, 3, 8.f, [](int i, int, int k) { return k < 2 || i == 0; }), c, "bar");
+  ASSERT_FALSE(m.near_symmetries.empty());
+  for (const Pose3d& S : m.near_symmetries) EXPECT_TRUE(IsRotation(S.linear(), 1e-9));
+  const std::string bytes = SerializeModel(m);
+  ExpectSameModel(m, ParseModel(bytes, "bar.bpm"));
+  // A file from before the NSYM section (the last one): they are computed on reading.
+  const std::size_t at = bytes.find("NSYM");
+  ASSERT_NE(at, std::string::npos);
+  std::string old = bytes.substr(0, at);
+  const std::uint64_t size = old.size() - kModelHeaderBytes, sum = Fnv1a64(std::string_view(old).substr(kModelHeaderBytes));
+  std::memcpy(old.data() + 16, &size, 8);
+  std::memcpy(old.data() + 24, &sum, 8);
+  ExpectSameModel(m, ParseModel(old, "old.bpm"));
 }
 
 TEST(ModelFile, WritesAtomicallyAndReadsBack) {
