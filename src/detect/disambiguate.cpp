@@ -4,9 +4,10 @@
 // verification tolerance, so the voting, the score and the conflict rank
 // cannot tell them apart. The rendered depth can: the collar is a 4 mm step
 // over a hundred pixels. Each instance is compared, pixel by pixel, with its
-// refined readings under the model's near-symmetries at a tolerance taken from its own fit error
-// (ResolveNearSymmetries). Not with its alternatives: a card's alternatives
-// are other cards' readings of the same plane, which the depth cannot judge.
+// refined readings under the model's near-symmetries, at a tolerance taken
+// from its own fit error (ResolveNearSymmetries). Not with its alternatives:
+// a card's alternatives are other cards' readings of the same plane, which
+// the depth cannot judge.
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -88,9 +89,9 @@ double DepthAgreement::Net(double free_space_weight) const { return fit - free_s
 bool ResolveNearSymmetries(const OrganizedScene& scene, const PartModel& model, Detection& d, const DetectConfig& config) {
   const std::vector<Pose3d>& near = model.near_symmetries;
   if (near.empty()) return false;
-  // The readings: the pose and its half-turn readings, refined.
-  // A reading whose samples verify clearly worse than the pose's (a tee's
-  // branch turned into empty space) is not rendered.
+  // The readings: the pose, and the pose turned by each near-symmetry and
+  // refined. A reading whose samples verify clearly worse than the pose's (a
+  // tee's branch turned into empty space) is not rendered.
   std::vector<Pose3d> poses = {d.T_camera_object};
   std::vector<double> rms = {d.icp_rms_mm};
   std::vector<VerifyResult> verified(1);
