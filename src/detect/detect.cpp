@@ -107,12 +107,15 @@ void KeepAsAlternative(const Candidate& c, Detection& winner, double winner_rank
 }
 
 // Drops the alternatives that are the same pose under one of the model's
-// symmetries (a tee's half turn, any turn of a ring about its axis).
+// symmetries (a tee's half turn, any turn of a ring about its axis), then
+// keeps config.max_alternatives.
 void PruneSymmetricAlternatives(Detection& d, const PartModel& model, const DetectConfig& config) {
   const double min_angle = config.cluster_rotation_deg * M_PI / 180.0;
   std::erase_if(d.alternatives, [&](const Pose3d& a) {
     return IsSymmetricRotation(model.symmetries, d.T_camera_object.linear().transpose() * a.linear(), min_angle);
   });
+  const std::size_t keep = std::size_t(std::max(0, config.max_alternatives));  // 0 or less: none
+  if (d.alternatives.size() > keep) d.alternatives.resize(keep);
 }
 
 }  // namespace
@@ -303,7 +306,6 @@ DetectResult Detect(const DetectScene& scene, const std::vector<const PartModel*
   result.instances = SuppressOverlaps(std::move(candidates), config);
   for (Detection& d : result.instances) {
     PruneSymmetricAlternatives(d, *models[std::size_t(d.model_index)], config);
-    if (int(d.alternatives.size()) > config.max_alternatives) d.alternatives.resize(std::size_t(config.max_alternatives));
   }
   result.timings.verification_ms += MsSince(t0);
   // 8. Near-symmetric readings, judged by the rendered depth.
@@ -314,7 +316,6 @@ DetectResult Detect(const DetectScene& scene, const std::vector<const PartModel*
       const PartModel& model = *models[std::size_t(d.model_index)];
       if (!ResolveNearSymmetries(*prepared.organized, model, d, config)) return;
       PruneSymmetricAlternatives(d, model, config);
-      if (int(d.alternatives.size()) > config.max_alternatives) d.alternatives.resize(std::size_t(config.max_alternatives));
     }, 1);
     std::stable_sort(result.instances.begin(), result.instances.end(),
                      [](const Detection& a, const Detection& b) { return a.score > b.score; });

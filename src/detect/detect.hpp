@@ -529,7 +529,8 @@ std::vector<DepthAgreement> MeasureDepthAgreement(const OrganizedScene& scene, c
 // Replaces d's pose by the reading that agrees best with the measured depth
 // (DetectConfig::resolve_near_symmetries) among d's pose and d's pose turned
 // by each of model.near_symmetries, refined. The pose replaced becomes d's
-// first alternative. Returns whether it changed.
+// first alternative (none when config.max_alternatives is 0 or less; at most
+// that many in all). Returns whether it changed.
 bool ResolveNearSymmetries(const OrganizedScene& scene, const PartModel& model, Detection& d, const DetectConfig& config);
 
 // The full pipeline. Throws InputError for bad input (see PrepareScene) and

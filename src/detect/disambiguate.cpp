@@ -127,8 +127,11 @@ bool ResolveNearSymmetries(const OrganizedScene& scene, const PartModel& model, 
   std::erase_if(d.alternatives, [&](const Pose3d& a) {
     return RotationAngle(a.linear(), d.T_camera_object.linear()) <= config.cluster_rotation_deg * M_PI / 180.0;
   });
-  if (RotationAngle(previous.linear(), d.T_camera_object.linear()) > config.cluster_rotation_deg * M_PI / 180.0)
+  if (config.max_alternatives > 0 &&
+      RotationAngle(previous.linear(), d.T_camera_object.linear()) > config.cluster_rotation_deg * M_PI / 180.0)
     d.alternatives.insert(d.alternatives.begin(), previous);
+  if (int(d.alternatives.size()) > std::max(0, config.max_alternatives))
+    d.alternatives.resize(std::size_t(std::max(0, config.max_alternatives)));
   return true;
 }
 

@@ -530,6 +530,17 @@ TEST(DetectStages, ARodReadEndForEndIsTurnedBackByItsRenderedDepth) {
   const DetectResult r = Detect(scene, {&model}, config);
   ASSERT_EQ(r.instances.size(), 1u);
   EXPECT_LT((r.instances[0].T_camera_object * collar - T_true * collar).norm(), 4.0);
+  // No alternatives asked for (0, or a negative count): the replaced pose is not kept either.
+  for (const int none : {0, -1}) {
+    DetectConfig no_alternatives = config;
+    no_alternatives.max_alternatives = none;
+    Detection flipped;
+    flipped.T_camera_object = read_flipped;
+    flipped.icp_rms_mm = 0.5;
+    ASSERT_TRUE(ResolveNearSymmetries(*prep.organized, model, flipped, no_alternatives));
+    EXPECT_TRUE(flipped.alternatives.empty());
+    for (const Detection& det : Detect(scene, {&model}, no_alternatives).instances) EXPECT_TRUE(det.alternatives.empty());
+  }
 }
 
 }  // namespace
