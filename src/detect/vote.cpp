@@ -12,10 +12,12 @@
 // densely so that their offsets and duplicate masks stay cache-resident,
 // angles use polynomial acos/atan2 (errors < 1e-4 rad against 12 deg bins),
 // the table is re-expressed once per call in accumulator units (row start,
-// alpha in bins), the alpha bin wraps with two compares instead of a modulo,
-// and the accumulator holds 16-bit saturating counts in per-thread scratch,
-// searched for peaks block by block and cleared with one fill. Optionally the paired points
-// come from a coarser voxel subsample (DetectConfig::pair_sampling_rel).
+// alpha in fixed-point bins, so that a vote's bin is an integer difference
+// and a shift), the alpha bin wraps with two compares instead of a modulo,
+// and the accumulator holds 32-bit counts (no saturation test per vote) in
+// per-thread scratch, searched for peaks block by block and cleared with one
+// fill. Optionally the paired points come from a coarser voxel subsample
+// (DetectConfig::pair_sampling_rel).
 #include <algorithm>
 #include <bit>
 #include <cmath>
@@ -123,9 +125,16 @@ struct Peak {
   std::uint32_t votes;
 };
 
+// Alpha in accumulator bins as fixed point: the vote's bin is an integer
+// difference and a shift (the argument is positive, so the shift floors),
+// not a float difference and a conversion per vote. 2^-16 of a bin is far
+// below the bin's 12 degrees.
+constexpr int kAlphaFixedBits = 16;
+constexpr float kAlphaFixed = float(1 << kAlphaFixedBits);
+
 struct ScaledEntry {
   std::uint32_t cell_base;  // model_point * alpha_bins
-  float alpha_scaled;       // alpha_model * alpha_bins / (2 pi)
+  std::int32_t alpha_fixed; // alpha_model * alpha_bins / (2 pi), fixed point (kAlphaFixed)
 };
 
 // acos on [-1, 1] (clamped), Abramowitz & Stegun 4.4.45: |error| <= 6.7e-5
@@ -231,11 +240,17 @@ BINPICK_VOTE_CLONES __attribute__((noinline)) void PairFeatures(std::size_t n, P
   }
 }
 
+// Vote counts: 32 bits, so that no count saturates (a reference casts far
+// fewer than 2^32 votes). On the simulated bins 16-bit saturating counts
+// (half the scratch) made voting about 12 % slower: the saturation test per
+// vote costs more than the larger, still L2-resident, accumulator.
+using AccCount = std::uint32_t;
+
 // Per-thread voting state (see the invariant in VotePairs).
 struct VoteScratch {
-  std::vector<std::uint16_t> acc;        // model_points x alpha_bins vote counts (saturating)
-  std::vector<std::uint16_t> block_max;  // per kAccBlock cells of acc: the largest count
-  std::vector<std::uint64_t> seen;       // per occupied key: bitmask over scene alpha bins
+  std::vector<AccCount> acc;        // model_points x alpha_bins vote counts
+  std::vector<AccCount> block_max;  // per kAccBlock cells of acc: the largest count
+  std::vector<std::uint64_t> seen;  // per occupied key: bitmask over scene alpha bins
   std::vector<std::uint32_t> touched_keys;
   std::vector<Peak> peaks;
   PairBuffer pairs;
@@ -309,7 +324,7 @@ BINPICK_VOTE_CLONES VoteStats VoteChunk(const VoteSetup& vs, VoteScratch& sc, st
   const int n_alpha = vs.pq.n_alpha, n_dist = vs.pq.n_dist, n_ang = vs.pq.n_ang;
   const float max_dist2 = vs.max_dist2, spread = vs.spread, alpha_scale = vs.pq.alpha_scale,
               planar_skip = vs.planar_skip, cos_planar = vs.cos_planar, sin_planar2 = vs.sin_planar2;
-  std::uint16_t* const acc = sc.acc.data();
+  AccCount* const acc = sc.acc.data();
   std::uint64_t* const seen = vs.suppress_duplicates ? sc.seen.data() : nullptr;
   std::vector<std::uint32_t>& touched = sc.touched_keys;
   std::vector<Peak>& peaks = sc.peaks;
@@ -382,7 +397,7 @@ BINPICK_VOTE_CLONES VoteStats VoteChunk(const VoteSetup& vs, VoteScratch& sc, st
     ++n_refs;
     PairFeatures(n_nb, pb, nr, Rs.row(1).transpose(), Rs.row(2).transpose(), vs.pq);
     // One table key: duplicate suppression, then the votes of its entries.
-    auto vote_key = [&](std::uint32_t key, std::uint64_t bit, float a_scene) {
+    auto vote_key = [&](std::uint32_t key, std::uint64_t bit, std::int32_t a_scene) {
       const std::uint32_t slot = keys.Slot(key);
       if (slot == UINT32_MAX) return;
       if (seen) {
@@ -402,18 +417,16 @@ BINPICK_VOTE_CLONES VoteStats VoteChunk(const VoteSetup& vs, VoteScratch& sc, st
       for (std::uint32_t t = e0 + (s > 1 ? pair_count % s : 0); t < e1; t += s) {
         const ScaledEntry& en = entries[t];
         // Rotation about x from the model's aligned frame to the scene's.
-        std::uint32_t ab = std::uint32_t(int(a_scene - en.alpha_scaled));
+        std::uint32_t ab = std::uint32_t((a_scene - en.alpha_fixed) >> kAlphaFixedBits);
         if (ab >= n_alpha_u) ab -= n_alpha_u;
         if (ab >= n_alpha_u) ab -= n_alpha_u;
-        std::uint16_t& cell = acc[en.cell_base + ab];
-        const std::uint32_t v = std::uint32_t(cell) + s;
-        cell = std::uint16_t(v > 0xFFFFu ? 0xFFFFu : v);  // saturating
+        acc[en.cell_base + ab] += s;
       }
     };
     for (std::size_t j = 0; j < n_nb; ++j) {
       ++pair_count;
       const std::uint64_t bit = std::uint64_t(1) << pb.alpha_bin[j];
-      const float a_scene = pb.alpha_acc[j];
+      const std::int32_t a_scene = std::int32_t(std::lround(pb.alpha_acc[j] * kAlphaFixed));
       if (spread <= 0) {
         vote_key(pb.key[j], bit, a_scene);
         continue;
@@ -443,36 +456,36 @@ BINPICK_VOTE_CLONES VoteStats VoteChunk(const VoteSetup& vs, VoteScratch& sc, st
     // The whole accumulator is searched (a reference casts more votes than
     // it has cells), in blocks whose maxima skip the quiet ones; the order
     // (votes, then cell) is total, so the search order does not matter.
-    std::uint16_t* const block_max = sc.block_max.data();
+    AccCount* const block_max = sc.block_max.data();
     const std::size_t n_blocks = sc.block_max.size();
-    std::uint16_t best = 0;
+    AccCount best = 0;
     for (std::size_t k = 0; k < n_blocks; ++k) {
       const std::size_t c0 = k * kAccBlock, c1 = std::min(n_cells, c0 + kAccBlock);
-      std::uint16_t m = 0;
+      AccCount m = 0;
       for (std::size_t i = c0; i < c1; ++i) m = std::max(m, acc[i]);
       block_max[k] = m;
       best = std::max(best, m);
     }
     peaks.clear();
     if (best >= 3) {
-      const std::uint16_t thr =
-          std::uint16_t(std::max<std::uint32_t>(3, std::uint32_t(std::ceil(vs.peak_ratio * float(best)))));
+      const AccCount thr =
+          AccCount(std::max<std::uint32_t>(3, std::uint32_t(std::ceil(vs.peak_ratio * float(best)))));
       for (std::size_t k = 0; k < n_blocks; ++k) {
         if (block_max[k] < thr) continue;
         const std::size_t c0 = k * kAccBlock, c1 = std::min(n_cells, c0 + kAccBlock);
         for (std::size_t cell = c0; cell < c1; ++cell) {
-          const std::uint16_t v = acc[cell];
+          const AccCount v = acc[cell];
           if (v < thr) continue;
           const std::size_t m = cell / n_alpha_u;
           const std::size_t a = cell - m * n_alpha_u;
-          const std::uint16_t* row = acc + m * n_alpha_u;
-          const std::uint16_t left = row[(a + n_alpha_u - 1) % n_alpha_u], right = row[(a + 1) % n_alpha_u];
+          const AccCount* row = acc + m * n_alpha_u;
+          const AccCount left = row[(a + n_alpha_u - 1) % n_alpha_u], right = row[(a + 1) % n_alpha_u];
           if (v < left || v <= right) continue;
           peaks.push_back({std::uint32_t(cell), v});
         }
       }
     }
-    std::fill(acc, acc + n_cells, std::uint16_t(0));
+    std::fill(acc, acc + n_cells, AccCount(0));
     if (peaks.empty()) continue;
     const std::size_t keep = std::min<std::size_t>(peaks.size(), std::size_t(vs.peaks_wanted));
     std::partial_sort(peaks.begin(), peaks.begin() + keep, peaks.end(), [](const Peak& x, const Peak& y) {
@@ -556,8 +569,8 @@ std::vector<PoseHypothesis> VotePairs(const ScenePoints& scene, const PartModel&
   // Alpha bin of a vote: floor((alpha_scene - alpha_model) * alpha_scale) + n_alpha / 2
   // taken modulo n_alpha. Both angles lie in [-pi, pi], so the argument is in
   // [-n_alpha, n_alpha]; adding alpha_offset = 1.5 n_alpha keeps it in
-  // [0.5 n_alpha, 2.5 n_alpha] (int() truncation is then the floor), and two
-  // conditional subtractions wrap it into [0, n_alpha).
+  // [0.5 n_alpha, 2.5 n_alpha] (positive, so the fixed-point shift is the
+  // floor), and two conditional subtractions wrap it into [0, n_alpha).
   vs.pq.alpha_offset = float(n_alpha + n_alpha / 2);
   // The table in voting units: accumulator row start and alpha_model in bins
   // (one pass over the entries, saves a multiply-add per vote).
@@ -565,7 +578,8 @@ std::vector<PoseHypothesis> VotePairs(const ScenePoints& scene, const PartModel&
   for (std::size_t t = 0; t < scaled.size(); ++t) {
     const PpfEntry& en = table.entries[t];
     if (en.model_point >= n_model) return out;  // corrupt table: never index out of bounds
-    scaled[t] = {en.model_point * std::uint32_t(n_alpha), en.alpha_model * vs.pq.alpha_scale};
+    scaled[t] = {en.model_point * std::uint32_t(n_alpha),
+                 std::int32_t(std::lround(en.alpha_model * vs.pq.alpha_scale * kAlphaFixed))};
   }
 
   // The occupied keys, numbered densely (see OccupiedKeys).
