@@ -13,7 +13,7 @@
 // angles use polynomial acos/atan2 (errors < 1e-4 rad against 12 deg bins),
 // the table is re-expressed once per call in accumulator units (row start,
 // alpha in fixed-point bins, so that a vote's bin is an integer difference
-// and a shift), the alpha bin wraps with two compares instead of a modulo,
+// and a shift), the alpha bin wraps by a table lookup instead of a modulo,
 // and the accumulator holds 32-bit counts (no saturation test per vote) in
 // per-thread scratch, searched for peaks block by block and cleared with one
 // fill. Optionally the paired points come from a coarser voxel subsample
@@ -310,6 +310,10 @@ struct VoteSetup {
   float planar_skip = 1, cos_planar = 1, sin_planar2 = 0, peak_ratio = 0;
   int peaks_wanted = 1;
   bool suppress_duplicates = true;
+  // wrap[x] = x mod n_alpha for the vote's unwrapped bin x in [0, 3 n_alpha]
+  // (VotePairs): a load instead of compares whose outcome is a coin toss
+  // per vote (a mispredicted branch each).
+  const std::uint32_t* wrap = nullptr;
 };
 
 // The votes of references refs[b, e): per reference, gather its pairs, vote,
@@ -321,6 +325,8 @@ BINPICK_VOTE_CLONES VoteStats VoteChunk(const VoteSetup& vs, VoteScratch& sc, st
   const OccupiedKeys& keys = *vs.keys;
   const std::size_t n_cells = vs.n_cells;
   const std::uint32_t n_alpha_u = std::uint32_t(vs.pq.n_alpha), key_cap = vs.key_cap;
+  const std::uint32_t* const wrap = vs.wrap;
+  const float a_lo = float(vs.pq.n_alpha), a_hi = 2.0f * float(vs.pq.n_alpha);
   const int n_alpha = vs.pq.n_alpha, n_dist = vs.pq.n_dist, n_ang = vs.pq.n_ang;
   const float max_dist2 = vs.max_dist2, spread = vs.spread, alpha_scale = vs.pq.alpha_scale,
               planar_skip = vs.planar_skip, cos_planar = vs.cos_planar, sin_planar2 = vs.sin_planar2;
@@ -417,16 +423,19 @@ BINPICK_VOTE_CLONES VoteStats VoteChunk(const VoteSetup& vs, VoteScratch& sc, st
       for (std::uint32_t t = e0 + (s > 1 ? pair_count % s : 0); t < e1; t += s) {
         const ScaledEntry& en = entries[t];
         // Rotation about x from the model's aligned frame to the scene's.
-        std::uint32_t ab = std::uint32_t((a_scene - en.alpha_fixed) >> kAlphaFixedBits);
-        if (ab >= n_alpha_u) ab -= n_alpha_u;
-        if (ab >= n_alpha_u) ab -= n_alpha_u;
+        const std::uint32_t ab = wrap[(a_scene - en.alpha_fixed) >> kAlphaFixedBits];
         acc[en.cell_base + ab] += s;
       }
     };
     for (std::size_t j = 0; j < n_nb; ++j) {
       ++pair_count;
       const std::uint64_t bit = std::uint64_t(1) << pb.alpha_bin[j];
-      const std::int32_t a_scene = std::int32_t(std::lround(pb.alpha_acc[j] * kAlphaFixed));
+      // alpha_scene + alpha_offset lies in [n_alpha, 2 n_alpha]; the bounds
+      // (written so that NaN takes the lower one) keep every vote inside wrap.
+      float a_acc = pb.alpha_acc[j];
+      if (!(a_acc >= a_lo)) a_acc = a_lo;
+      if (!(a_acc <= a_hi)) a_acc = a_hi;
+      const std::int32_t a_scene = std::int32_t(std::lround(a_acc * kAlphaFixed));
       if (spread <= 0) {
         vote_key(pb.key[j], bit, a_scene);
         continue;
@@ -570,16 +579,22 @@ std::vector<PoseHypothesis> VotePairs(const ScenePoints& scene, const PartModel&
   // taken modulo n_alpha. Both angles lie in [-pi, pi], so the argument is in
   // [-n_alpha, n_alpha]; adding alpha_offset = 1.5 n_alpha keeps it in
   // [0.5 n_alpha, 2.5 n_alpha] (positive, so the fixed-point shift is the
-  // floor), and two conditional subtractions wrap it into [0, n_alpha).
+  // floor), and a table (VoteSetup::wrap) wraps it into [0, n_alpha).
   vs.pq.alpha_offset = float(n_alpha + n_alpha / 2);
+  std::vector<std::uint32_t> wrap(3 * std::size_t(n_alpha) + 1);
+  for (std::size_t x = 0; x < wrap.size(); ++x) wrap[x] = std::uint32_t(x % std::size_t(n_alpha));
+  vs.wrap = wrap.data();
   // The table in voting units: accumulator row start and alpha_model in bins
   // (one pass over the entries, saves a multiply-add per vote).
   std::vector<ScaledEntry> scaled(table.entries.size());
   for (std::size_t t = 0; t < scaled.size(); ++t) {
     const PpfEntry& en = table.entries[t];
     if (en.model_point >= n_model) return out;  // corrupt table: never index out of bounds
-    scaled[t] = {en.model_point * std::uint32_t(n_alpha),
-                 std::int32_t(std::lround(en.alpha_model * vs.pq.alpha_scale * kAlphaFixed))};
+    // Clamped to [-pi, pi] in bins (NaN to 0): a corrupt angle must not index
+    // past VoteSetup::wrap.
+    const float half = 0.5f * float(n_alpha), a = en.alpha_model * vs.pq.alpha_scale;
+    const float a_model = std::isfinite(a) ? std::clamp(a, -half, half) : 0.0f;
+    scaled[t] = {en.model_point * std::uint32_t(n_alpha), std::int32_t(std::lround(a_model * kAlphaFixed))};
   }
 
   // The occupied keys, numbered densely (see OccupiedKeys).
