@@ -6,6 +6,7 @@
 // measured surface (a free-space violation); where it is nearer, the point is
 // occluded and neutral.
 #include <algorithm>
+#include <bit>
 #include <cmath>
 #include <limits>
 #include <numeric>
@@ -13,6 +14,33 @@
 #include "detect/internal.hpp"
 
 namespace binpick {
+namespace {
+
+// Sorts `v` and drops repeats, as std::sort + std::unique do. The claimed
+// cells of one pose lie in a small window of the image, and every explained
+// model point pushes its cell (several per cell): a bitmap over the window
+// replaces the sort, which took 5 % of a bin's detection.
+void SortUniqueCells(std::vector<std::uint32_t>& v) {
+  if (v.size() < 2) return;
+  const auto [lo_it, hi_it] = std::minmax_element(v.begin(), v.end());
+  const std::uint32_t lo = *lo_it;
+  const std::size_t range = std::size_t(*hi_it - lo) + 1;
+  if (range > 256 * v.size()) {  // sparse: the sort is cheaper
+    std::sort(v.begin(), v.end());
+    v.erase(std::unique(v.begin(), v.end()), v.end());
+    return;
+  }
+  thread_local std::vector<std::uint64_t> bits;
+  bits.assign((range + 63) / 64, 0);
+  for (std::uint32_t x : v) bits[(x - lo) >> 6] |= std::uint64_t(1) << ((x - lo) & 63);
+  v.clear();
+  for (std::size_t w = 0; w < bits.size(); ++w)
+    for (std::uint64_t word = bits[w]; word; word &= word - 1)
+      v.push_back(lo + std::uint32_t(w * 64 + std::size_t(std::countr_zero(word))));
+}
+
+}  // namespace
+
 namespace detect_internal {
 
 Vec3f ModelCentre(const PartModel& model) {
@@ -326,8 +354,7 @@ VerifyResult VerifyOrganized(const OrganizedScene& scene, const PartModel& model
     r.score = 0;
     r.outline_flush = true;
   }
-  std::sort(r.claimed.begin(), r.claimed.end());
-  r.claimed.erase(std::unique(r.claimed.begin(), r.claimed.end()), r.claimed.end());
+  SortUniqueCells(r.claimed);
   return r;
 }
 
@@ -365,8 +392,7 @@ VerifyResult VerifyCloud(const ScenePoints& scene, const SceneKdTree& tree, cons
   }
   r.visible_fraction = double(r.explained) / r.expected;
   r.score = r.visible_fraction * PlanarOnlyFactor(expected_normals, explained_normals);
-  std::sort(r.claimed.begin(), r.claimed.end());
-  r.claimed.erase(std::unique(r.claimed.begin(), r.claimed.end()), r.claimed.end());
+  SortUniqueCells(r.claimed);
   return r;
 }
 
