@@ -10,7 +10,8 @@
 // _COVERAGE, _FSW (free_space_weight), _MIN_SCORE, _TRAIN_REL; _DETECTED_SYM (the
 // symmetries detected from the mesh, not the part's declared ones); _NEARSYM=0
 // (resolve_near_symmetries off), _AGREE_FACTOR, _AGREE_MARGIN, _AGREE_MAXTOL, _AGREE_FSW
-// (depth_agreement_*), _NEAR_SCORE (near_symmetry_min_score_fraction). _FLIPS
+// (depth_agreement_*), _NEAR_SCORE (near_symmetry_min_score_fraction), _ICP_ITERS,
+// _ICP_MAXD, _ICP_FINALD, _ICP_TUKEY (icp_iterations, icp_*_rel). _FLIPS
 // also prints the rendered-depth agreement.
 // Diagnostics: BINPICK_BENCH_DEBUG (per-instance scores before/after ICP),
 // _NMS (instances lost in overlap suppression and who took their points),
@@ -99,6 +100,10 @@ int main(int argc, char** argv) {
   if (const char* e = std::getenv("BINPICK_BENCH_AGREE_MAXTOL")) config.depth_agreement_max_tolerance_rel = std::atof(e);
   if (const char* e = std::getenv("BINPICK_BENCH_AGREE_FSW")) config.depth_agreement_free_space_weight = std::atof(e);
   if (const char* e = std::getenv("BINPICK_BENCH_NEAR_SCORE")) config.near_symmetry_min_score_fraction = std::atof(e);
+  if (const char* e = std::getenv("BINPICK_BENCH_ICP_ITERS")) config.icp_iterations = std::atoi(e);
+  if (const char* e = std::getenv("BINPICK_BENCH_ICP_MAXD")) config.icp_max_distance_rel = std::atof(e);
+  if (const char* e = std::getenv("BINPICK_BENCH_ICP_FINALD")) config.icp_final_distance_rel = std::atof(e);
+  if (const char* e = std::getenv("BINPICK_BENCH_ICP_TUKEY")) config.icp_tukey_rel = std::atof(e);
   // Totals over every part and seed: recall (found / gt), precision, voting CPU.
   std::size_t total_gt = 0, total_found = 0, total_det = 0, total_false = 0;
   double total_vote_cpu = 0, total_ms = 0;

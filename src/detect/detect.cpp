@@ -198,6 +198,11 @@ DetectResult Detect(const DetectScene& scene, const std::vector<const PartModel*
   auto t0 = Clock::now();
   PreparedScene prepared = PrepareScene(scene, roi, step, config);
   for (std::size_t i = 0; i < models.size(); ++i) CheckUnits(*models[i], i, prepared);
+  // Claims of all models in cells of one size (the smallest step's): a
+  // larger part's cells would otherwise number other pixels than a smaller
+  // one's, and overlaps across part types would be counted between
+  // unrelated cells.
+  if (prepared.organized) prepared.organized->claim_cell_px = detect_internal::ClaimCellPixels(*prepared.organized, step);
   result.warnings = prepared.warnings;
   result.scene_points = prepared.samples.size();
   std::optional<SceneKdTree> tree;

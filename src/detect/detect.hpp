@@ -329,6 +329,11 @@ struct OrganizedScene {
   // estimated inside it.
   Mask in_box;
   double median_depth_mm = 0;  // over the ROI
+  // Pixel size of the cells verification claims (VerifyResult::claimed). One
+  // size for all the models of a Detect call (their smallest sampling step),
+  // so that the claims of different parts index the same cells in the
+  // overlap suppression; 0 = from the verified model's own sampling step.
+  int claim_cell_px = 0;
 };
 struct PreparedScene {
   ScenePoints samples;

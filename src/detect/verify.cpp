@@ -270,7 +270,7 @@ VerifyResult VerifyOrganized(const OrganizedScene& scene, const PartModel& model
   const float cos_incidence = float(std::cos(config.verify_max_incidence_deg * M_PI / 180.0));
   const float fx = float(scene.K.fx), fy = float(scene.K.fy), cx = float(scene.K.cx), cy = float(scene.K.cy);
   const int W = scene.depth.width, H = scene.depth.height;
-  const int cell = ClaimCellPixels(scene, model.sampling_step);
+  const int cell = scene.claim_cell_px > 0 ? scene.claim_cell_px : ClaimCellPixels(scene, model.sampling_step);
   const int cells_w = (W + cell - 1) / cell;
   const int radius = std::clamp(config.verify_pixel_radius, 0, 3);
   int violations = 0, occluded = 0, facing = 0;

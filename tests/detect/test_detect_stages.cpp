@@ -253,6 +253,36 @@ TEST(DetectPipeline, TwoModelsInOneCallEachFindTheirOwnPart) {
   EXPECT_NE(r.instances[0].model_index, r.instances[1].model_index);
 }
 
+// Two models of one part trained at different sampling steps claim the same
+// pixels: the overlap suppression must see that (claims in cells of one size
+// for the whole call) and keep one instance, not one per model.
+TEST(DetectPipeline, ModelsOfDifferentSamplingStepsClaimTheSamePixels) {
+  const PartModel& fine = Model("ring");
+  static const PartModel coarse = [] {
+    TrainConfig tc;
+    tc.threads = 2;
+    tc.sampling_rel = 0.07;
+    const sim::PartSymmetries known = sim::BuiltinSymmetries("ring");
+    return TrainFromMesh(sim::MakeBuiltinPart("ring"), tc, "ring-coarse", {},
+                         DeclaredSymmetries(known.discrete, known.continuous));
+  }();
+  ASSERT_GT(coarse.sampling_step, 1.5 * fine.sampling_step);
+  const CameraIntrinsics K = TestCamera();
+  const TriangleMesh mesh = sim::MakeBuiltinPart("ring");
+  const Pose3d T = MakePose(0.4, 0.3, 0.2, Vec3d(10, 5, 470));
+  const DetectScene scene = DepthScene({{&mesh, T}}, K, 0.5);
+  // Each model alone finds the ring.
+  for (const PartModel* m : {&fine, &coarse}) {
+    const DetectResult alone = Detect(scene, {m}, DetectConfig{}, AboveFloor());
+    ASSERT_EQ(alone.instances.size(), 1u) << m->name;
+    EXPECT_LT(test::Adi(*m, alone.instances[0].T_camera_object, T), 0.05 * m->diameter) << m->name;
+  }
+  const DetectResult both = Detect(scene, {&fine, &coarse}, DetectConfig{}, AboveFloor());
+  ASSERT_EQ(both.instances.size(), 1u) << "the same ring reported by both models";
+  const PartModel& m = both.instances[0].model_index == 0 ? fine : coarse;
+  EXPECT_LT(test::Adi(m, both.instances[0].T_camera_object, T), 0.05 * m.diameter);
+}
+
 TEST(DetectPipeline, CloudInputFindsThePart) {
   const PartModel& model = Model("bracket");
   const CameraIntrinsics K = TestCamera();
