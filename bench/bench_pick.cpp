@@ -15,7 +15,7 @@
 // BINPICK_BENCH_HOLE_WINDOW (clearance_hole_window_px), BINPICK_BENCH_REAIM=0
 // (reaim_parallel_grasps off), BINPICK_BENCH_SELF_CLEARANCE (self_clearance_mm),
 // BINPICK_BENCH_JAW_SHIFT (max_jaw_shift_mm); DetectConfig: BINPICK_BENCH_NEARSYM=0
-// (resolve_near_symmetries off).
+// (resolve_near_symmetries off), BINPICK_BENCH_SECOND=0 (second_pass off).
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -222,6 +222,7 @@ int Run(int argc, char** argv) {
       if (const char* e = std::getenv("BINPICK_BENCH_HOLE_WINDOW")) cfg.clearance_hole_window_px = std::atoi(e);
       DetectConfig dc;
       if (const char* e = std::getenv("BINPICK_BENCH_NEARSYM")) dc.resolve_near_symmetries = std::atoi(e) != 0;
+      if (const char* e = std::getenv("BINPICK_BENCH_SECOND")) dc.second_pass = std::atoi(e) != 0;
       const PickResult full = FullSearch(c.Scene(), {&model}, dc, cfg);
       const PickResult r = LayeredSearch(c.Scene(), {&model}, dc, cfg);
       full_ms.push_back(full.timings.total_ms);

@@ -3,12 +3,14 @@
 // candidate within ADI <= 0.1 d survives (voting, clustering rank, coarse
 // verification, ICP + final score, overlap suppression), plus stage timings.
 //
-//   detect_stages [part ...]   env: BINPICK_BENCH_PARTS (30), BINPICK_BENCH_SEEDS (2)
+//   detect_stages [part ...]   env: BINPICK_BENCH_PARTS (30), BINPICK_BENCH_SEEDS (2),
+//   BINPICK_BENCH_FIRST_SEED (1)
 //
 // Overrides of DetectConfig / TrainConfig defaults for experiments:
 // BINPICK_BENCH_STRIDE, _PAIR_REL, _SPREAD, _SCENE_REL, _TOL, _HYPS, _KEYCAP, _PEAKS,
 // _COVERAGE, _FSW (free_space_weight), _MIN_SCORE, _TRAIN_REL; _DETECTED_SYM (the
-// symmetries detected from the mesh, not the part's declared ones); _NEARSYM=0
+// symmetries detected from the mesh, not the part's declared ones); _SECOND=0
+// (second_pass off); _NEARSYM=0
 // (resolve_near_symmetries off), _AGREE_FACTOR, _AGREE_MARGIN, _AGREE_MAXTOL, _AGREE_FSW
 // (depth_agreement_*), _NEAR_SCORE (near_symmetry_min_score_fraction), _ICP_ITERS,
 // _ICP_MAXD, _ICP_FINALD, _ICP_TUKEY (icp_iterations, icp_*_rel). _FLIPS
@@ -81,6 +83,8 @@ int main(int argc, char** argv) {
   if (parts.empty()) parts = {"bracket", "tee", "ring", "disc", "rod", "card"};
   const int count = std::getenv("BINPICK_BENCH_PARTS") ? std::atoi(std::getenv("BINPICK_BENCH_PARTS")) : 30;
   const int seeds = std::getenv("BINPICK_BENCH_SEEDS") ? std::atoi(std::getenv("BINPICK_BENCH_SEEDS")) : 2;
+  // BINPICK_BENCH_FIRST_SEED: the first bin's seed (held-out bins for a check of what seeds 1.. were tuned on).
+  const int first_seed = std::getenv("BINPICK_BENCH_FIRST_SEED") ? std::atoi(std::getenv("BINPICK_BENCH_FIRST_SEED")) : 1;
   DetectConfig config;
   config.threads = 2;
   if (const char* e = std::getenv("BINPICK_BENCH_STRIDE")) config.reference_stride = std::atoi(e);
@@ -95,6 +99,7 @@ int main(int argc, char** argv) {
   if (const char* e = std::getenv("BINPICK_BENCH_FSW")) config.free_space_weight = std::atof(e);
   if (const char* e = std::getenv("BINPICK_BENCH_MIN_SCORE")) config.min_score = std::atof(e);
   if (const char* e = std::getenv("BINPICK_BENCH_NEARSYM")) config.resolve_near_symmetries = std::atoi(e) != 0;
+  if (const char* e = std::getenv("BINPICK_BENCH_SECOND")) config.second_pass = std::atoi(e) != 0;
   if (const char* e = std::getenv("BINPICK_BENCH_AGREE_FACTOR")) config.depth_agreement_rms_factor = std::atof(e);
   if (const char* e = std::getenv("BINPICK_BENCH_AGREE_MARGIN")) config.depth_agreement_margin = std::atof(e);
   if (const char* e = std::getenv("BINPICK_BENCH_AGREE_MAXTOL")) config.depth_agreement_max_tolerance_rel = std::atof(e);
@@ -127,7 +132,7 @@ int main(int argc, char** argv) {
     const double thr = 0.1 * model.diameter;
     std::vector<double> part_adi;  // symmetric ADD of the found instances, mm (pose accuracy)
     std::vector<double> part_adi_from_gt;  // BINPICK_BENCH_ICPGT: symmetric ADD after ICP started at the ground truth
-    for (int seed = 1; seed <= seeds; ++seed) {
+    for (int seed = first_seed; seed < first_seed + seeds; ++seed) {
       const bench::SimBinScene bin = bench::MakeSimBinScene(part, count, std::uint64_t(seed));
       const DetectScene& scene = bin.scene;
       const DetectRoi& roi = bin.roi;

@@ -331,6 +331,9 @@ const Registrar kDetect{
                      "outline (a face laid into the floor; 1 = off)")
           ->check(CLI::Range(0.0, 1.0))
           ->capture_default_str();
+      app.add_option("--second-pass", o->config.second_pass,
+                     "Search again in the scene points the found instances leave unexplained (true/false)")
+          ->capture_default_str();
       app.add_option("--support-plane-fraction", o->config.support_plane_min_fraction,
                      "Without a --bin box: the scene's dominant plane (a table, a bin floor) holding at least this "
                      "fraction of the scene points neither votes nor claims points (0 = off)")

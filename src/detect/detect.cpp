@@ -124,6 +124,164 @@ double NetExplained(const VerifyResult& v, const DetectConfig& config) {
   return double(v.explained) - config.free_space_weight * v.free_space_violation * double(v.expected);
 }
 
+namespace {
+
+// Stages 3-6 for one model: voting on `voting_base` (resampled at the
+// model's own step when that is coarser), clustering, refinement and
+// verification of the best max_hypotheses clusters, and the conflict rank.
+std::vector<Candidate> ModelCandidates(const PreparedScene& prepared, const std::optional<SceneKdTree>& tree,
+                                       const PartModel& model, std::size_t mi, const ScenePoints& voting_base,
+                                       double step, int max_hypotheses, const DetectRoi& roi,
+                                       const DetectConfig& config, DetectTimings& timings) {
+  // 3. Voting, on the scene resampled at this model's own step when it is
+  // coarser than the common one (a large part among small ones: the pairs
+  // grow with the fourth power of the sampling density).
+  auto t0 = Clock::now();
+  ScenePoints coarser;
+  const double model_step = config.scene_sampling_rel * model.sampling_step;
+  if (model_step > 1.25 * config.scene_sampling_rel * step)
+    coarser = VoxelSubsample(voting_base.positions, voting_base.normals, voting_base.edge, model_step,
+                             config.voxel_normal_split_deg);
+  const ScenePoints& voting_scene = coarser.size() >= 2 ? coarser : voting_base;
+  const std::vector<PoseHypothesis> hyps = VotePairs(voting_scene, model, config);
+  timings.voting_ms += MsSince(t0);
+  // 4. Clustering.
+  t0 = Clock::now();
+  std::vector<PoseCluster> clusters = ClusterPoses(hyps, model, config);
+  if (int(clusters.size()) > max_hypotheses) clusters.resize(std::size_t(std::max(0, max_hypotheses)));
+  timings.clustering_ms += MsSince(t0);
+
+  auto verify = [&](const Pose3d& T) {
+    return prepared.organized ? VerifyOrganized(*prepared.organized, model, T, config)
+                              : VerifyCloud(prepared.samples, *tree, model, T, config);
+  };
+  // 5-6. Refinement of every clustered pose, then verification; an ICP
+  // result that lowers the score is discarded for the clustered pose.
+  t0 = Clock::now();
+  std::vector<Candidate> refined(clusters.size());
+  const std::optional<Floor> floor = config.max_floor_penetration_rel > 0 ? RoiFloor(roi) : std::nullopt;
+  const double max_penetration = config.max_floor_penetration_rel * model.diameter;
+  ParallelFor(clusters.size(), config.threads, [&](std::size_t i) {
+    const Pose3d& T_coarse = clusters[i].T_camera_object;
+    const IcpResult icp = prepared.organized ? RefineIcpOrganized(*prepared.organized, model, T_coarse, config)
+                                             : RefineIcpCloud(prepared.samples, *tree, model, T_coarse, config);
+    VerifyResult v = verify(icp.T_camera_object);
+    Detection d;
+    d.model_index = int(mi);
+    d.part = model.name;
+    d.vote_score = clusters[i].votes;
+    d.T_camera_object = icp.T_camera_object;
+    d.icp_rms_mm = icp.rms_mm;
+    d.icp_improved = icp.rms_mm >= 0;
+    {
+      VerifyResult at_coarse = verify(T_coarse);
+      if (icp.rms_mm < 0 || at_coarse.score > v.score + config.icp_score_tolerance) {
+        v = std::move(at_coarse);
+        d.T_camera_object = T_coarse;
+        d.icp_improved = false;
+        DetectConfig no_iter = config;
+        no_iter.icp_iterations = 0;
+        const IcpResult fit = prepared.organized ? RefineIcpOrganized(*prepared.organized, model, T_coarse, no_iter)
+                                                 : RefineIcpCloud(prepared.samples, *tree, model, T_coarse, no_iter);
+        d.icp_rms_mm = fit.rms_mm;
+      }
+    }
+    if (floor && FloorPenetration(model, d.T_camera_object, *floor) > max_penetration) v.score = 0;
+    d.score = v.score;
+    d.visible_fraction = v.visible_fraction;
+    d.free_space_violation = v.free_space_violation;
+    d.occluded_fraction = v.occluded_fraction;
+    d.inlier_count = v.explained;
+    refined[i].detection = std::move(d);
+    refined[i].claimed = std::move(v.claimed);
+  }, 1);
+  timings.icp_ms += MsSince(t0);
+  // Conflict order: the model points the pose explains at half the
+  // tolerance and without the pixel neighbourhood, less its free-space
+  // violations (NetExplained).
+  DetectConfig fine = config;
+  fine.verify_tolerance_rel *= 0.5;
+  fine.verify_pixel_radius = 0;
+  ParallelFor(refined.size(), config.threads, [&](std::size_t i) {
+    Candidate& c = refined[i];
+    if (c.detection.score < config.min_score) return;
+    const VerifyResult vf = prepared.organized ? VerifyOrganized(*prepared.organized, model, c.detection.T_camera_object, fine)
+                                               : VerifyCloud(prepared.samples, *tree, model, c.detection.T_camera_object, fine);
+    c.rank = NetExplained(vf, fine);
+  }, 4);
+  std::vector<Candidate> out;
+  for (Candidate& c : refined)
+    if (c.detection.score >= config.min_score) out.push_back(std::move(c));
+  return out;
+}
+
+// Thinner than two sampling steps (a card): its references look like a
+// floor's, and it fits any flat patch.
+bool IsPlateLike(const PartModel& model) {
+  return model.bbox_size.minCoeff() < 2.0f * float(model.sampling_step);
+}
+
+}  // namespace
+
+// Defined below; the second pass runs it on the first pass's candidates.
+std::vector<Detection> SuppressOverlaps(std::vector<Candidate> candidates, const DetectConfig& config);
+
+namespace {
+
+// The scene samples that no instance explains, the support plane's left out
+// as for the voting: on depth images those outside the cells the instances
+// claim (VerifyOrganized), grown by second_pass_grow_cells (a part's rim
+// explains less than its faces); on clouds those the instances do not claim.
+ScenePoints UnexplainedSamples(const PreparedScene& prepared, const std::optional<SceneKdTree>& tree,
+                               const std::optional<SupportPlane>& plane, const std::vector<Detection>& instances,
+                               const std::vector<const PartModel*>& models, const DetectConfig& config) {
+  const ScenePoints& samples = prepared.samples;
+  std::vector<std::uint8_t> drop(samples.size(), 0);
+  if (plane)
+    for (std::size_t i = 0; i < samples.size() && i < plane->on_plane.size(); ++i) drop[i] = plane->on_plane[i];
+  if (prepared.organized) {
+    const OrganizedScene& o = *prepared.organized;
+    const int cell = o.claim_cell_px > 0 ? o.claim_cell_px : 1;
+    const int cells_w = (o.depth.width + cell - 1) / cell, cells_h = (o.depth.height + cell - 1) / cell;
+    std::vector<std::uint8_t> taken(std::size_t(cells_w) * std::size_t(cells_h), 0);
+    for (const Detection& d : instances)
+      for (std::uint32_t c : VerifyOrganized(o, *models[std::size_t(d.model_index)], d.T_camera_object, config).claimed)
+        if (c < taken.size()) taken[c] = 1;
+    const int grow = std::clamp(config.second_pass_grow_cells, 0, 8);
+    std::vector<std::uint8_t> grown(taken.size(), 0);
+    for (int gy = 0; gy < cells_h; ++gy)
+      for (int gx = 0; gx < cells_w; ++gx) {
+        if (!taken[std::size_t(gy) * std::size_t(cells_w) + std::size_t(gx)]) continue;
+        for (int y = std::max(0, gy - grow); y <= std::min(cells_h - 1, gy + grow); ++y)
+          for (int x = std::max(0, gx - grow); x <= std::min(cells_w - 1, gx + grow); ++x)
+            grown[std::size_t(y) * std::size_t(cells_w) + std::size_t(x)] = 1;
+      }
+    const float fx = float(o.K.fx), fy = float(o.K.fy), cx = float(o.K.cx), cy = float(o.K.cy);
+    for (std::size_t i = 0; i < samples.size(); ++i) {
+      const Vec3f& p = samples.positions[i];
+      if (!(p.z() > 0)) continue;
+      const long u = std::lround(fx * p.x() / p.z() + cx), v = std::lround(fy * p.y() / p.z() + cy);
+      if (u < 0 || v < 0 || u >= o.depth.width || v >= o.depth.height) continue;
+      drop[i] |= grown[std::size_t(v / cell) * std::size_t(cells_w) + std::size_t(u / cell)];
+    }
+  } else if (tree) {
+    for (const Detection& d : instances)
+      for (std::uint32_t j : VerifyCloud(samples, *tree, *models[std::size_t(d.model_index)], d.T_camera_object, config).claimed)
+        if (j < drop.size()) drop[j] = 1;
+  }
+  ScenePoints rest;
+  rest.towards_sensor = samples.towards_sensor;
+  for (std::size_t i = 0; i < samples.size(); ++i) {
+    if (drop[i]) continue;
+    rest.positions.push_back(samples.positions[i]);
+    rest.normals.push_back(samples.normals[i]);
+    if (!samples.edge.empty()) rest.edge.push_back(samples.edge[i]);
+  }
+  return rest;
+}
+
+}  // namespace
+
 std::vector<Detection> SuppressOverlaps(std::vector<Candidate> candidates, const DetectConfig& config) {
   // Conflicts go to the higher-ranked hypothesis (Candidate::rank, else the
   // score); equal ranks to the one explaining more scene points.
@@ -225,85 +383,23 @@ DetectResult Detect(const DetectScene& scene, const std::vector<const PartModel*
 
   std::vector<Candidate> candidates;
   for (std::size_t mi = 0; mi < models.size(); ++mi) {
-    const PartModel& model = *models[mi];
-    // 3. Voting, on the scene resampled at this model's own step when it is
-    // coarser than the common one (a large part among small ones: the pairs
-    // grow with the fourth power of the sampling density).
-    t0 = Clock::now();
-    ScenePoints coarser;
-    const double model_step = config.scene_sampling_rel * model.sampling_step;
-    if (model_step > 1.25 * config.scene_sampling_rel * step)
-      coarser = VoxelSubsample(voting_base.positions, voting_base.normals, voting_base.edge, model_step,
-                               config.voxel_normal_split_deg);
-    const ScenePoints& voting_scene = coarser.size() >= 2 ? coarser : voting_base;
-    const std::vector<PoseHypothesis> hyps = VotePairs(voting_scene, model, config);
-    result.timings.voting_ms += MsSince(t0);
-    // 4. Clustering.
-    t0 = Clock::now();
-    std::vector<PoseCluster> clusters = ClusterPoses(hyps, model, config);
-    if (int(clusters.size()) > config.max_hypotheses) clusters.resize(std::size_t(std::max(0, config.max_hypotheses)));
-    result.timings.clustering_ms += MsSince(t0);
-
-    auto verify = [&](const Pose3d& T) {
-      return prepared.organized ? VerifyOrganized(*prepared.organized, model, T, config)
-                                : VerifyCloud(prepared.samples, *tree, model, T, config);
-    };
-    // 5-6. Refinement of every clustered pose, then verification; an ICP
-    // result that lowers the score is discarded for the clustered pose.
-    t0 = Clock::now();
-    std::vector<Candidate> refined(clusters.size());
-    const std::optional<Floor> floor = config.max_floor_penetration_rel > 0 ? RoiFloor(roi) : std::nullopt;
-    const double max_penetration = config.max_floor_penetration_rel * model.diameter;
-    ParallelFor(clusters.size(), config.threads, [&](std::size_t i) {
-      const Pose3d& T_coarse = clusters[i].T_camera_object;
-      const IcpResult icp = prepared.organized ? RefineIcpOrganized(*prepared.organized, model, T_coarse, config)
-                                               : RefineIcpCloud(prepared.samples, *tree, model, T_coarse, config);
-      VerifyResult v = verify(icp.T_camera_object);
-      Detection d;
-      d.model_index = int(mi);
-      d.part = model.name;
-      d.vote_score = clusters[i].votes;
-      d.T_camera_object = icp.T_camera_object;
-      d.icp_rms_mm = icp.rms_mm;
-      d.icp_improved = icp.rms_mm >= 0;
-      {
-        VerifyResult at_coarse = verify(T_coarse);
-        if (icp.rms_mm < 0 || at_coarse.score > v.score + config.icp_score_tolerance) {
-          v = std::move(at_coarse);
-          d.T_camera_object = T_coarse;
-          d.icp_improved = false;
-          DetectConfig no_iter = config;
-          no_iter.icp_iterations = 0;
-          const IcpResult fit = prepared.organized ? RefineIcpOrganized(*prepared.organized, model, T_coarse, no_iter)
-                                                   : RefineIcpCloud(prepared.samples, *tree, model, T_coarse, no_iter);
-          d.icp_rms_mm = fit.rms_mm;
-        }
+    std::vector<Candidate> found = ModelCandidates(prepared, tree, *models[mi], mi, voting_base, step,
+                                                   config.max_hypotheses, roi, config, result.timings);
+    std::move(found.begin(), found.end(), std::back_inserter(candidates));
+  }
+  // 6b. Second pass: the scene samples the instances found so far explain
+  // are removed and the rest is searched again (not for plate-like parts:
+  // a plate fits any flat patch the first pass left).
+  if (config.second_pass && !candidates.empty()) {
+    const std::vector<Detection> first = SuppressOverlaps(candidates, config);
+    const ScenePoints rest = UnexplainedSamples(prepared, tree, result.support_plane, first, models, config);
+    if (rest.size() >= 2 && rest.size() < voting_base.size())
+      for (std::size_t mi = 0; mi < models.size(); ++mi) {
+        if (IsPlateLike(*models[mi])) continue;
+        std::vector<Candidate> found = ModelCandidates(prepared, tree, *models[mi], mi, rest, step,
+                                                       config.second_pass_max_hypotheses, roi, config, result.timings);
+        std::move(found.begin(), found.end(), std::back_inserter(candidates));
       }
-      if (floor && FloorPenetration(model, d.T_camera_object, *floor) > max_penetration) v.score = 0;
-      d.score = v.score;
-      d.visible_fraction = v.visible_fraction;
-      d.free_space_violation = v.free_space_violation;
-      d.occluded_fraction = v.occluded_fraction;
-      d.inlier_count = v.explained;
-      refined[i].detection = std::move(d);
-      refined[i].claimed = std::move(v.claimed);
-    }, 1);
-    result.timings.icp_ms += MsSince(t0);
-    // Conflict order: the model points the pose explains at half the
-    // tolerance and without the pixel neighbourhood, less its free-space
-    // violations (NetExplained).
-    DetectConfig fine = config;
-    fine.verify_tolerance_rel *= 0.5;
-    fine.verify_pixel_radius = 0;
-    ParallelFor(refined.size(), config.threads, [&](std::size_t i) {
-      Candidate& c = refined[i];
-      if (c.detection.score < config.min_score) return;
-      const VerifyResult vf = prepared.organized ? VerifyOrganized(*prepared.organized, model, c.detection.T_camera_object, fine)
-                                                 : VerifyCloud(prepared.samples, *tree, model, c.detection.T_camera_object, fine);
-      c.rank = NetExplained(vf, fine);
-    }, 4);
-    for (Candidate& c : refined)
-      if (c.detection.score >= config.min_score) candidates.push_back(std::move(c));
   }
 
   // 7. Multiple instances and part types: NMS by claimed scene points.

@@ -6,6 +6,7 @@
 //   Detect(scene, models, config):
 //     SelectRoi -> SampleScene (normals, voxel subsampling) -> per model:
 //     VotePairs -> ClusterPoses -> Verify -> RefineIcp -> Verify
+//     -> [second pass: the same on the samples no instance explains]
 //     -> SuppressOverlaps (across models) -> ResolveNearSymmetries
 //
 // Frames: the scene is in the camera frame (x right, y down, z forward, mm);
@@ -227,6 +228,24 @@ struct DetectConfig {
   // fraction of the instance's; at most max_alternatives (0 = none).
   double alternative_rank_fraction = 0.8;
   int max_alternatives = 3;
+
+  // --- Second pass (detect, remove what is explained, detect again) ---
+  // After the overlap suppression, the scene samples the instances found
+  // explain (their claimed cells, grown by second_pass_grow_cells cells) are
+  // removed and the rest is voted, clustered and refined again, the best
+  // second_pass_max_hypotheses clusters per model; then all candidates of
+  // both passes go through the overlap suppression together. In a full bin a
+  // partly covered part's clusters rank behind those of its well-visible
+  // neighbours and fall past max_hypotheses; without their pairs its own
+  // votes stand out. On the simulated 30-part bins recall goes from 0.925 to
+  // 0.953 (seeds 1-4) and from 0.927 to 0.961 (held-out seeds 5-8), with as
+  // many false detections (+0 and +1) and a few percent more time
+  // (BENCHMARKS.md). Plate-like parts (thinner than two sampling steps, a
+  // card) are not searched again: a plate fits any flat patch the first pass
+  // left, and the card bins got 7 false detections more and no instance.
+  bool second_pass = true;
+  int second_pass_max_hypotheses = 300;
+  int second_pass_grow_cells = 1;
 
   // --- Near-symmetric readings (organized path, models with a mesh) ---
   // Each instance is compared pixel by pixel with its readings under the

@@ -283,6 +283,40 @@ TEST(DetectPipeline, ModelsOfDifferentSamplingStepsClaimTheSamePixels) {
   EXPECT_LT(test::Adi(m, both.instances[0].T_camera_object, T), 0.05 * m.diameter);
 }
 
+// The second pass searches what the first pass's instances leave: with one
+// cluster refined per pass, the first finds one part and the second another.
+TEST(DetectPipeline, TheSecondPassFindsAPartTheFirstLeft) {
+  const PartModel& model = Model("tee");
+  const CameraIntrinsics K = TestCamera();
+  const TriangleMesh mesh = sim::MakeBuiltinPart("tee");
+  const std::vector<Pose3d> T = {MakePose(0.3, 0.2, 0.1, Vec3d(-70, -20, 450)), MakePose(1.2, 0.5, 0.4, Vec3d(60, 30, 460)),
+                                 MakePose(2.1, 0.1, 1.0, Vec3d(0, 70, 470))};
+  const DetectScene scene = DepthScene({{&mesh, T[0]}, {&mesh, T[1]}, {&mesh, T[2]}}, K, 0.5);
+  DetectConfig config;
+  config.max_hypotheses = 1;
+  config.second_pass_max_hypotheses = 1;
+  config.second_pass = false;
+  const DetectResult one = Detect(scene, {&model}, config, AboveFloor());
+  ASSERT_EQ(one.instances.size(), 1u);
+  config.second_pass = true;
+  const DetectResult two = Detect(scene, {&model}, config, AboveFloor());
+  ASSERT_EQ(two.instances.size(), 2u);
+  std::set<std::size_t> matched;
+  for (const Detection& d : two.instances) {
+    std::size_t best = 0;
+    for (std::size_t k = 1; k < T.size(); ++k)
+      if (test::Adi(model, d.T_camera_object, T[k]) < test::Adi(model, d.T_camera_object, T[best])) best = k;
+    EXPECT_LT(test::Adi(model, d.T_camera_object, T[best]), 0.05 * model.diameter);
+    matched.insert(best);
+  }
+  EXPECT_EQ(matched.size(), 2u) << "both passes found the same part";
+  // The first pass's instance is still there, at the same pose.
+  bool kept = false;
+  for (const Detection& d : two.instances)
+    kept |= d.T_camera_object.isApprox(one.instances[0].T_camera_object, 1e-9);
+  EXPECT_TRUE(kept);
+}
+
 TEST(DetectPipeline, CloudInputFindsThePart) {
   const PartModel& model = Model("bracket");
   const CameraIntrinsics K = TestCamera();
