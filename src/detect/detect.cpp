@@ -283,15 +283,19 @@ ScenePoints UnexplainedSamples(const PreparedScene& prepared, const std::optiona
 }  // namespace
 
 std::vector<Detection> SuppressOverlaps(std::vector<Candidate> candidates, const DetectConfig& config) {
-  // Conflicts go to the higher-ranked hypothesis (Candidate::rank, else the
-  // score); equal ranks to the one explaining more scene points.
+  // Conflicts go to the earlier search pass (Candidate::pass), then to the
+  // higher-ranked hypothesis (Candidate::rank, else the score); equal ranks
+  // to the one explaining more scene points.
   auto evidence = [&](std::uint32_t i) {
     const Candidate& c = candidates[i];
     return (c.rank >= 0 ? c.rank : c.detection.score) + 1e-6 * double(c.claimed.size());
   };
   std::vector<std::uint32_t> order(candidates.size());
   std::iota(order.begin(), order.end(), 0u);
-  std::stable_sort(order.begin(), order.end(), [&](std::uint32_t a, std::uint32_t b) { return evidence(a) > evidence(b); });
+  std::stable_sort(order.begin(), order.end(), [&](std::uint32_t a, std::uint32_t b) {
+    if (candidates[a].pass != candidates[b].pass) return candidates[a].pass < candidates[b].pass;
+    return evidence(a) > evidence(b);
+  });
   std::uint32_t max_index = 0;
   for (const Candidate& c : candidates)
     for (std::uint32_t i : c.claimed) max_index = std::max(max_index, i);
@@ -398,6 +402,7 @@ DetectResult Detect(const DetectScene& scene, const std::vector<const PartModel*
         if (IsPlateLike(*models[mi])) continue;
         std::vector<Candidate> found = ModelCandidates(prepared, tree, *models[mi], mi, rest, step,
                                                        config.second_pass_max_hypotheses, roi, config, result.timings);
+        for (Candidate& c : found) c.pass = 1;
         std::move(found.begin(), found.end(), std::back_inserter(candidates));
       }
   }

@@ -234,13 +234,13 @@ struct DetectConfig {
   // explain (their claimed cells, grown by second_pass_grow_cells cells) are
   // removed and the rest is voted, clustered and refined again, the best
   // second_pass_max_hypotheses clusters per model; then all candidates of
-  // both passes go through the overlap suppression together. In a full bin a
-  // partly covered part's clusters rank behind those of its well-visible
-  // neighbours and fall past max_hypotheses; without their pairs its own
-  // votes stand out. On the simulated 30-part bins recall goes from 0.925 to
-  // 0.953 (seeds 1-4) and from 0.927 to 0.961 (held-out seeds 5-8), with as
-  // many false detections (+0 and +1) and a few percent more time
-  // (BENCHMARKS.md). Plate-like parts (thinner than two sampling steps, a
+  // both passes go through the overlap suppression together, the first
+  // pass's first (Candidate::pass). In a full bin a partly covered part's
+  // clusters rank behind those of its well-visible neighbours and fall past
+  // max_hypotheses; without their pairs its own votes stand out. On the
+  // simulated 30-part bins recall goes from 0.925 to 0.954 (seeds 1-4) and
+  // from 0.927 to 0.959 (held-out seeds 5-8), with 1 and 2 false detections
+  // more and about 3 % more time (BENCHMARKS.md). Plate-like parts (thinner than two sampling steps, a
   // card) are not searched again: a plate fits any flat patch the first pass
   // left, and the card bins got 7 false detections more and no instance.
   bool second_pass = true;
@@ -513,6 +513,11 @@ struct Candidate {
   // from a near-miss (e.g. a plate-like part flipped over) that the coarse
   // score ties.
   double rank = -1;
+  // Search pass that produced it (DetectConfig::second_pass). The conflicts
+  // go to the earlier pass first: the second pass adds instances where the
+  // first found none and does not trade one of its instances for another
+  // reading of the same points (a rod end for end ranks about equal).
+  int pass = 0;
 };
 // The conflict rank of a verified pose: the model points it explains less
 // config.free_space_weight times those behind which the scene is seen. Unlike
