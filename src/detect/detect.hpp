@@ -240,7 +240,10 @@ struct DetectConfig {
   // max_hypotheses; without their pairs its own votes stand out. On the
   // simulated 30-part bins recall goes from 0.925 to 0.954 (seeds 1-4) and
   // from 0.927 to 0.959 (held-out seeds 5-8), with 1 and 2 false detections
-  // more and about 3 % more time (BENCHMARKS.md). Plate-like parts (thinner than two sampling steps, a
+  // more and about 3 % more time (BENCHMARKS.md). It runs only for the
+  // models whose first pass had more clusters than max_hypotheses: when all
+  // were refined, searching again mostly repeats the work (one parasaurolophus
+  // in the UWA scan, 279 clusters: twice the time, the same result). Plate-like parts (thinner than two sampling steps, a
   // card) are not searched again: a plate fits any flat patch the first pass
   // left, and the card bins got 7 false detections more and no instance.
   bool second_pass = true;
