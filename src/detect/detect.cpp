@@ -129,11 +129,10 @@ namespace {
 // Stages 3-6 for one model: voting on `voting_base` (resampled at the
 // model's own step when that is coarser), clustering, refinement and
 // verification of the best max_hypotheses clusters, and the conflict rank.
-// `truncated` (optional) tells whether clusters were left unrefined.
 std::vector<Candidate> ModelCandidates(const PreparedScene& prepared, const std::optional<SceneKdTree>& tree,
                                        const PartModel& model, std::size_t mi, const ScenePoints& voting_base,
                                        double step, int max_hypotheses, const DetectRoi& roi,
-                                       const DetectConfig& config, DetectTimings& timings, bool* truncated = nullptr) {
+                                       const DetectConfig& config, DetectTimings& timings) {
   // 3. Voting, on the scene resampled at this model's own step when it is
   // coarser than the common one (a large part among small ones: the pairs
   // grow with the fourth power of the sampling density).
@@ -149,7 +148,6 @@ std::vector<Candidate> ModelCandidates(const PreparedScene& prepared, const std:
   // 4. Clustering.
   t0 = Clock::now();
   std::vector<PoseCluster> clusters = ClusterPoses(hyps, model, config);
-  if (truncated) *truncated = int(clusters.size()) > max_hypotheses;
   if (int(clusters.size()) > max_hypotheses) clusters.resize(std::size_t(std::max(0, max_hypotheses)));
   timings.clustering_ms += MsSince(t0);
 
@@ -388,26 +386,22 @@ DetectResult Detect(const DetectScene& scene, const std::vector<const PartModel*
   result.timings.preprocess_ms = MsSince(t0);
 
   std::vector<Candidate> candidates;
-  std::vector<std::uint8_t> truncated(models.size(), 0);
   for (std::size_t mi = 0; mi < models.size(); ++mi) {
-    bool cut = false;
     std::vector<Candidate> found = ModelCandidates(prepared, tree, *models[mi], mi, voting_base, step,
-                                                   config.max_hypotheses, roi, config, result.timings, &cut);
-    truncated[mi] = cut;
+                                                   config.max_hypotheses, roi, config, result.timings);
     std::move(found.begin(), found.end(), std::back_inserter(candidates));
   }
   // 6b. Second pass: the scene samples the instances found so far explain
-  // are removed and the rest is searched again, for the models whose first
-  // pass left clusters unrefined (otherwise it refined them all, and a second
-  // search mostly repeats it), and not for plate-like parts (a plate fits any
-  // flat patch the first pass left).
-  const bool any_truncated = std::find(truncated.begin(), truncated.end(), 1) != truncated.end();
-  if (config.second_pass && !candidates.empty() && any_truncated) {
+  // are removed and the rest is searched again, when the first pass
+  // explained most of the scene (a bin, not one part found in a cluttered
+  // scan: searching that again repeats the first pass at its full cost), and
+  // not for plate-like parts (a plate fits any flat patch the first pass left).
+  if (config.second_pass && !candidates.empty()) {
     const std::vector<Detection> first = SuppressOverlaps(candidates, config);
     const ScenePoints rest = UnexplainedSamples(prepared, tree, result.support_plane, first, models, config);
-    if (rest.size() >= 2 && rest.size() < voting_base.size())
+    if (rest.size() >= 2 && double(rest.size()) <= config.second_pass_max_rest_fraction * double(voting_base.size()))
       for (std::size_t mi = 0; mi < models.size(); ++mi) {
-        if (!truncated[mi] || IsPlateLike(*models[mi])) continue;
+        if (IsPlateLike(*models[mi])) continue;
         std::vector<Candidate> found = ModelCandidates(prepared, tree, *models[mi], mi, rest, step,
                                                        config.second_pass_max_hypotheses, roi, config, result.timings);
         for (Candidate& c : found) c.pass = 1;

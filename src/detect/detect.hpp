@@ -240,15 +240,17 @@ struct DetectConfig {
   // max_hypotheses; without their pairs its own votes stand out. On the
   // simulated 30-part bins recall goes from 0.925 to 0.954 (seeds 1-4) and
   // from 0.927 to 0.959 (held-out seeds 5-8), with 1 and 2 false detections
-  // more and about 3 % more time (BENCHMARKS.md). It runs only for the
-  // models whose first pass had more clusters than max_hypotheses: when all
-  // were refined, searching again mostly repeats the work (one parasaurolophus
-  // in the UWA scan, 279 clusters: twice the time, the same result). Plate-like parts (thinner than two sampling steps, a
+  // more and about 3 % more time (BENCHMARKS.md). It runs when the samples
+  // left are at most second_pass_max_rest_fraction of those voted: the
+  // simulated bins leave 5-14 %, the LM-O frame 18 %. One parasaurolophus
+  // found in the UWA scan leaves 94 %, and searching that again doubled the
+  // time for the same result. Plate-like parts (thinner than two sampling steps, a
   // card) are not searched again: a plate fits any flat patch the first pass
   // left, and the card bins got 7 false detections more and no instance.
   bool second_pass = true;
   int second_pass_max_hypotheses = 300;
   int second_pass_grow_cells = 1;
+  double second_pass_max_rest_fraction = 0.5;
 
   // --- Near-symmetric readings (organized path, models with a mesh) ---
   // Each instance is compared pixel by pixel with its readings under the

@@ -299,6 +299,10 @@ TEST(DetectPipeline, TheSecondPassFindsAPartTheFirstLeft) {
   const DetectResult one = Detect(scene, {&model}, config, AboveFloor());
   ASSERT_EQ(one.instances.size(), 1u);
   config.second_pass = true;
+  // One tee of three explains a third of the scene: by default that is too
+  // little for a second search (it would repeat the first at its full cost).
+  EXPECT_EQ(Detect(scene, {&model}, config, AboveFloor()).instances.size(), 1u);
+  config.second_pass_max_rest_fraction = 1.0;
   const DetectResult two = Detect(scene, {&model}, config, AboveFloor());
   ASSERT_EQ(two.instances.size(), 2u);
   std::set<std::size_t> matched;
