@@ -221,13 +221,6 @@ bool IsPlateLike(const PartModel& model) {
   return model.bbox_size.minCoeff() < 2.0f * float(model.sampling_step);
 }
 
-}  // namespace
-
-// Defined below; the second pass runs it on the first pass's candidates.
-std::vector<Detection> SuppressOverlaps(std::vector<Candidate> candidates, const DetectConfig& config);
-
-namespace {
-
 // The scene samples that no instance explains, the support plane's left out
 // as for the voting: on depth images those outside the cells the instances
 // claim (VerifyOrganized), grown by second_pass_grow_cells (a part's rim
