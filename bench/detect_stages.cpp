@@ -347,6 +347,10 @@ int main(int argc, char** argv) {
             const Eigen::AngleAxisd aa(D.linear());
             std::printf(" rot %.0f about (%.2f %.2f %.2f) t (%.1f %.1f %.1f)", aa.angle() * 180 / M_PI, aa.axis().x(),
                         aa.axis().y(), aa.axis().z(), D.translation().x(), D.translation().y(), D.translation().z());
+            // A duplicate of a found instance, or a wrong reading in its place?
+            bool found = false;
+            for (const Detection& o : full.instances) found |= Adi(pts, o.T_camera_object, gt[std::size_t(match)]) <= thr;
+            std::printf(" | that gt %s", found ? "found by another detection" : "not found");
           }
           if (match >= 0) {
             const VerifyResult vg = VerifyOrganized(*prep.organized, model, gt[std::size_t(match)], config);

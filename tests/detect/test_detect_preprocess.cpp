@@ -189,27 +189,50 @@ TEST(DetectPreprocess, BadInputIsAnInputError) {
   EXPECT_GT(ok.samples.size(), 0u);
 }
 
+Candidate ScoredCandidate(double score, std::vector<std::uint32_t> claimed) {
+  Candidate c;
+  c.detection.score = score;
+  c.claimed = std::move(claimed);
+  return c;
+}
+
 TEST(DetectPreprocess, SuppressOverlapsKeepsTheExactNonConflictingSet) {
   DetectConfig config;
   config.max_overlap = 0.3;
-  auto cand = [](double score, std::vector<std::uint32_t> claimed) {
-    Candidate c;
-    c.detection.score = score;
-    c.claimed = std::move(claimed);
-    return c;
-  };
   std::vector<Candidate> c;
-  c.push_back(cand(0.9, {0, 1, 2, 3, 4, 5, 6, 7, 8, 9}));
-  c.push_back(cand(0.8, {5, 6, 7, 8, 9, 10, 11, 12, 13, 14}));  // 50 % overlap: dropped
-  c.push_back(cand(0.7, {9, 20, 21, 22, 23, 24, 25, 26, 27, 28}));  // 10 %: kept, claims 9 new
-  c.push_back(cand(0.95, {40, 41}));
-  c.push_back(cand(0.5, {}));  // explains nothing: dropped
+  c.push_back(ScoredCandidate(0.9, {0, 1, 2, 3, 4, 5, 6, 7, 8, 9}));
+  c.push_back(ScoredCandidate(0.8, {5, 6, 7, 8, 9, 10, 11, 12, 13, 14}));  // 50 % overlap: dropped
+  c.push_back(ScoredCandidate(0.7, {9, 20, 21, 22, 23, 24, 25, 26, 27, 28}));  // 10 %: kept, claims 9 new
+  c.push_back(ScoredCandidate(0.95, {40, 41}));
+  c.push_back(ScoredCandidate(0.5, {}));  // explains nothing: dropped
   const std::vector<Detection> kept = SuppressOverlaps(c, config);
   ASSERT_EQ(kept.size(), 3u);
   EXPECT_DOUBLE_EQ(kept[0].score, 0.95);
   EXPECT_DOUBLE_EQ(kept[1].score, 0.9);
   EXPECT_DOUBLE_EQ(kept[2].score, 0.7);
   EXPECT_EQ(kept[2].inlier_count, 9);
+}
+
+// A reading straddling accepted instances must reach min_score on the points
+// they leave it (score x fresh fraction), not only on all of its own: a
+// bracket turned in its plane explains the true part's base plate and a
+// neighbour's rim.
+TEST(DetectPreprocess, SuppressOverlapsWantsTheScoreOnTheFreshPoints) {
+  std::vector<Candidate> c;
+  c.push_back(ScoredCandidate(0.95, {0, 1, 2, 3, 4, 5, 6, 7, 8, 9}));
+  c.push_back(ScoredCandidate(0.9, {20, 21, 22, 23, 24, 25, 26, 27, 28, 29}));
+  // 2 of its points are the first instance's, 2 the second's (20 % of each:
+  // under max_overlap); 0.75 x 0.6 fresh = 0.45.
+  c.push_back(ScoredCandidate(0.75, {0, 1, 20, 21, 40, 41, 42, 43, 44, 45}));
+  DetectConfig config;
+  config.max_overlap = 0.3;
+  config.min_score = 0.6;
+  EXPECT_EQ(SuppressOverlaps(c, config).size(), 2u);
+  config.min_score = 0.4;  // 0.45 on its fresh points: enough
+  const std::vector<Detection> kept = SuppressOverlaps(c, config);
+  ASSERT_EQ(kept.size(), 3u);
+  EXPECT_EQ(kept[2].inlier_count, 6);
+  EXPECT_GE(DetectConfig{}.min_score, 0.6);  // the default measured in bench/detect_stages
 }
 
 // A candidate dropped for an instance is kept as one of its alternatives when

@@ -571,6 +571,9 @@ TEST(DetectStages, ARodReadEndForEndIsTurnedBackByItsRenderedDepth) {
   const DetectScene scene = DepthScene({{&mesh, T_true}}, K, 0.5);
   DetectConfig config;
   config.threads = 2;
+  // The end-for-end reading of this clean rod scores 0.57, under the default
+  // min_score; in a pile its neighbours' points carry such readings higher.
+  config.min_score = 0.5;
   const PreparedScene prep = PrepareScene(scene, {}, model.sampling_step, config);
   const Pose3d flip = RotationAboutLine(Vec3d::UnitX(), model.surface_centroid, M_PI);
   const Vec3d collar(0, 0, 24);
