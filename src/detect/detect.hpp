@@ -160,7 +160,7 @@ struct DetectConfig {
   // on 3 x 24 simulated bins of 30 parts (bench/detect_stages, 2026-12-21):
   // 0.5 left 14 / 16 / 23 false detections, 0.6 leaves 6 / 11 / 18 for 2 / 0
   // / 5 fewer instances found; most false ones are wrong readings (a bracket
-  // turned in its plane) that score 0.6-0.8 where the true pose scores 0.95+.
+  // turned in its plane) that score 0.6-0.86 where the true pose scores 0.95+.
   double min_score = 0.6;
   // A model point is compared with the measured depth of its pixel and of the
   // pixels within this radius (explained when any agrees; free space only when

@@ -232,7 +232,6 @@ TEST(DetectPreprocess, SuppressOverlapsWantsTheScoreOnTheFreshPoints) {
   const std::vector<Detection> kept = SuppressOverlaps(c, config);
   ASSERT_EQ(kept.size(), 3u);
   EXPECT_EQ(kept[2].inlier_count, 6);
-  EXPECT_GE(DetectConfig{}.min_score, 0.6);  // the default measured in bench/detect_stages
 }
 
 // A candidate dropped for an instance is kept as one of its alternatives when

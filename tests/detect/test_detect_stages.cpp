@@ -572,7 +572,7 @@ TEST(DetectStages, ARodReadEndForEndIsTurnedBackByItsRenderedDepth) {
   DetectConfig config;
   config.threads = 2;
   // The end-for-end reading of this clean rod scores 0.57, under the default
-  // min_score; in a pile its neighbours' points carry such readings higher.
+  // min_score; the test is about such a reading once it passes.
   config.min_score = 0.5;
   const PreparedScene prep = PrepareScene(scene, {}, model.sampling_step, config);
   const Pose3d flip = RotationAboutLine(Vec3d::UnitX(), model.surface_centroid, M_PI);
