@@ -91,7 +91,10 @@ GripperModel TwoFingerGripperPreset() {
   g.cup_radius_mm = 0;
   g.max_opening_mm = 80;
   g.finger_width_mm = 20;
-  g.opening_clearance_mm = 4;
+  // 6 mm beyond the part on each side: the estimated pose is 1.5-3 mm off
+  // (ADI), and at 4 mm a finger still landed on a rod read 4 mm along its
+  // axis (bench_pick, 100 bins each of tee, ring and rod: 7 -> 4 wrong picks).
+  g.opening_clearance_mm = 6;
   g.approach_distance_mm = 80;
   const double t = 8, w = 20, len = 30, tip = 5;  // finger thickness (x), width (y), length (z), reach below the centre
   // Fingers: inner face at x = 0 at zero opening, spanning z in [tip - len, tip].

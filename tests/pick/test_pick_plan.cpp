@@ -279,6 +279,7 @@ TEST(PlanPicks, OpenJawsAreCentredWhereTheyClearThePart) {
   SampleMeshSurface(part, 1.0);
   PickConfig cfg;
   cfg.gripper = TwoFingerGripperPreset();
+  cfg.gripper.opening_clearance_mm = 4;  // the geometry above
   const double opening = JawOpening(cfg.gripper, 10);
   ASSERT_DOUBLE_EQ(opening, 18);
   SceneGrasp g;
