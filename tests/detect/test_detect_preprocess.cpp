@@ -221,7 +221,7 @@ TEST(DetectPreprocess, SuppressOverlapsWantsTheScoreOnTheFreshPoints) {
   std::vector<Candidate> c;
   c.push_back(ScoredCandidate(0.95, {0, 1, 2, 3, 4, 5, 6, 7, 8, 9}));
   c.push_back(ScoredCandidate(0.9, {20, 21, 22, 23, 24, 25, 26, 27, 28, 29}));
-  // 2 of its points are the first instance's, 2 the second's (20 % of each:
+  // 2 of its 10 points are the first instance's, 2 the second's (20 % from each:
   // under max_overlap); 0.75 x 0.6 fresh = 0.45.
   c.push_back(ScoredCandidate(0.75, {0, 1, 20, 21, 40, 41, 42, 43, 44, 45}));
   DetectConfig config;
