@@ -191,6 +191,8 @@ int Run(int argc, char** argv) {
     }
   const int bins = argc > 1 ? std::atoi(argv[1]) : 50;
   const int count = argc > 2 ? std::atoi(argv[2]) : 12;
+  const char* ds = std::getenv("BINPICK_BENCH_DOWNSCALE");
+  const int downscale = ds ? std::max(1, std::atoi(ds)) : 2;
   std::vector<std::string> parts;
   for (int i = 3; i < argc; ++i) parts.push_back(argv[i]);
   if (parts.empty())
@@ -206,7 +208,7 @@ int Run(int argc, char** argv) {
     int detect_calls = 0, layers_searched = 0;
     for (int b = 0; b < bins; ++b) {
       if (!only.empty() && std::find(only.begin(), only.end(), 1000 + b) == only.end()) continue;
-      const SimCase c = MakeSimCase(part, count, std::uint64_t(1000 + b));
+      const SimCase c = MakeSimCase(part, count, std::uint64_t(1000 + b), downscale);
       PickConfig cfg;
       cfg.bin = c.bin_model;
       cfg.depth_noise_mm = c.noise_sigma_mm;

@@ -11,7 +11,7 @@
 // _COVERAGE, _FSW (free_space_weight), _MIN_SCORE, _TRAIN_REL; _DETECTED_SYM (the
 // symmetries detected from the mesh, not the part's declared ones); _SECOND=0
 // (second_pass off); _NEARSYM=0
-// (resolve_near_symmetries off), _AGREE_FACTOR, _AGREE_MARGIN, _AGREE_MAXTOL, _AGREE_FSW
+// (resolve_near_symmetries off), _AGREE_FACTOR, _AGREE_MARGIN, _AGREE_MAXTOL, _AGREE_FSW, _AGREE_SIGMAS
 // (depth_agreement_*), _NEAR_SCORE (near_symmetry_min_score_fraction), _ICP_ITERS,
 // _ICP_MAXD, _ICP_FINALD, _ICP_TUKEY (icp_iterations, icp_*_rel). _FLIPS
 // also prints the rendered-depth agreement.
@@ -104,6 +104,7 @@ int main(int argc, char** argv) {
   if (const char* e = std::getenv("BINPICK_BENCH_AGREE_MARGIN")) config.depth_agreement_margin = std::atof(e);
   if (const char* e = std::getenv("BINPICK_BENCH_AGREE_MAXTOL")) config.depth_agreement_max_tolerance_rel = std::atof(e);
   if (const char* e = std::getenv("BINPICK_BENCH_AGREE_FSW")) config.depth_agreement_free_space_weight = std::atof(e);
+  if (const char* e = std::getenv("BINPICK_BENCH_AGREE_SIGMAS")) config.depth_agreement_violation_sigmas = std::atof(e);
   if (const char* e = std::getenv("BINPICK_BENCH_NEAR_SCORE")) config.near_symmetry_min_score_fraction = std::atof(e);
   if (const char* e = std::getenv("BINPICK_BENCH_ICP_ITERS")) config.icp_iterations = std::atoi(e);
   if (const char* e = std::getenv("BINPICK_BENCH_ICP_MAXD")) config.icp_max_distance_rel = std::atof(e);
@@ -239,7 +240,8 @@ int main(int argc, char** argv) {
             const double fine_tol = config.depth_agreement_max_tolerance_rel * model.sampling_step;
             const double tol = best_det->icp_rms_mm > 0 ? std::clamp(config.depth_agreement_rms_factor * best_det->icp_rms_mm, 0.5, fine_tol) : fine_tol;
             const IcpResult gicp = RefineIcpOrganized(*prep.organized, model, T, config);
-            const auto ag = MeasureDepthAgreement(*prep.organized, model, {best_det->T_camera_object, T, gicp.T_camera_object}, tol);
+            const auto ag = MeasureDepthAgreement(*prep.organized, model, {best_det->T_camera_object, T, gicp.T_camera_object}, tol,
+                                                  config.depth_agreement_violation_sigmas);
             std::printf("  flip gt %d visib %.2f: depth agreement at %.2f mm (icp rms %.2f): det %d/%d (%d behind) | gt %d/%d (%d) | gt+icp %d/%d (%d), %zu alternatives\n", g,
                         bin.visib_fract[std::size_t(g)], tol, best_det->icp_rms_mm, ag[0].explained, ag[0].silhouette, ag[0].violated, ag[1].explained,
                         ag[1].silhouette, ag[1].violated, ag[2].explained, ag[2].silhouette, ag[2].violated, best_det->alternatives.size());

@@ -285,6 +285,13 @@ struct DetectConfig {
   double depth_agreement_max_tolerance_rel = 1.0;
   double depth_agreement_free_space_weight = 1.0;
   double depth_agreement_margin = 0.02;
+  // Pixels count as seen behind a reading only beyond this many times the
+  // per-pixel noise (DepthAgreement::noise_mm) when that exceeds the
+  // tolerance: the tolerance comes from the fit of voxel-averaged samples,
+  // while single pixels of a Kinect-like sensor at 1 m scatter by about 2 mm
+  // around a 1 mm bias, which put a quarter of a true tee's pixels "behind"
+  // it and let readings with their branch hidden win.
+  double depth_agreement_violation_sigmas = 3.0;
 
   int threads = 0;  // 0 = all cores; results do not depend on it
 };
@@ -560,11 +567,17 @@ std::vector<Detection> SuppressOverlaps(std::vector<Candidate> candidates, const
 struct DepthAgreement {
   int silhouette = 0, explained = 0, violated = 0;  // silhouette: the pixels counted (inside the outline)
   double fit = 0;
+  double noise_mm = 0;  // first pose only: robust per-pixel spread of its residuals (1.4826 MAD)
   double Net(double free_space_weight) const;  // fit - free_space_weight * violated
 };
 // For each pose; all zero for a model without a mesh.
+// A pixel counts as violated when the scene lies farther than
+// max(tolerance_mm, violation_sigmas x the first pose's noise_mm) behind the
+// surface (violation_sigmas <= 0: tolerance_mm), so that sensor noise alone
+// does not put a pose's pixels "behind" it.
 std::vector<DepthAgreement> MeasureDepthAgreement(const OrganizedScene& scene, const PartModel& model,
-                                                  const std::vector<Pose3d>& poses, double tolerance_mm);
+                                                  const std::vector<Pose3d>& poses, double tolerance_mm,
+                                                  double violation_sigmas = 0);
 
 // Replaces d's pose by the reading that agrees best with the measured depth
 // (DetectConfig::resolve_near_symmetries) among d's pose and d's pose turned

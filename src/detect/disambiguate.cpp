@@ -39,7 +39,8 @@ bool ProjectedBox(const TriangleMesh& mesh, const Pose3d& T, const CameraIntrins
 }  // namespace
 
 std::vector<DepthAgreement> MeasureDepthAgreement(const OrganizedScene& scene, const PartModel& model,
-                                                  const std::vector<Pose3d>& poses, double tolerance_mm) {
+                                                  const std::vector<Pose3d>& poses, double tolerance_mm,
+                                                  double violation_sigmas) {
   std::vector<DepthAgreement> out(poses.size());
   if (model.mesh.vertices.empty() || model.mesh.faces.empty()) return out;
   const CameraIntrinsics& K = scene.K;
@@ -52,10 +53,14 @@ std::vector<DepthAgreement> MeasureDepthAgreement(const OrganizedScene& scene, c
   if (u1 < u0 || v1 < v0) return out;
   RenderConfig rc;
   rc.window = {u0, v0, u1 - u0 + 1, v1 - v0 + 1};
+  double violation_mm = tolerance_mm;
+  std::vector<double> residuals;
   for (std::size_t k = 0; k < poses.size(); ++k) {
     const RenderOutput r = RenderDepth({RenderInstance{&model.mesh, poses[k]}}, K, rc);
     DepthAgreement& a = out[k];
     const int W = r.depth.width, H = r.depth.height;
+    // Scene minus rendered depth at the counted pixels that have a measurement.
+    residuals.clear();
     for (int v = 0; v < H; ++v)
       for (int u = 0; u < W; ++u) {
         const float zm = r.depth.at(u, v);
@@ -71,15 +76,33 @@ std::vector<DepthAgreement> MeasureDepthAgreement(const OrganizedScene& scene, c
         if (!inner) continue;
         ++a.silhouette;
         const float zs = scene.depth.at(u + u0, v + v0);
-        if (!(zs > 0)) continue;
-        const double d = double(zs) - double(zm);
-        if (std::abs(d) <= tolerance_mm) {
-          ++a.explained;
-          a.fit += 1.0 - (d / tolerance_mm) * (d / tolerance_mm);
-        } else if (d > tolerance_mm) {
-          ++a.violated;
-        }
+        if (zs > 0) residuals.push_back(double(zs) - double(zm));
       }
+    if (k == 0) {
+      // The sensor's per-pixel noise at this instance: the robust spread of
+      // the first pose's residuals near its surface (occluders and the
+      // background farther than 3 tolerances left out).
+      std::vector<double> near;
+      for (const double d : residuals)
+        if (std::abs(d) <= 3.0 * tolerance_mm) near.push_back(d);
+      if (near.size() >= 10) {
+        auto mid = near.begin() + std::ptrdiff_t(near.size() / 2);
+        std::nth_element(near.begin(), mid, near.end());
+        const double median = *mid;
+        for (double& d : near) d = std::abs(d - median);
+        std::nth_element(near.begin(), mid, near.end());
+        a.noise_mm = 1.4826 * *mid;
+      }
+      if (violation_sigmas > 0) violation_mm = std::max(tolerance_mm, violation_sigmas * a.noise_mm);
+    }
+    for (const double d : residuals) {
+      if (std::abs(d) <= tolerance_mm) {
+        ++a.explained;
+        a.fit += 1.0 - (d / tolerance_mm) * (d / tolerance_mm);
+      } else if (d > violation_mm) {
+        ++a.violated;
+      }
+    }
   }
   return out;
 }
@@ -107,7 +130,8 @@ bool ResolveNearSymmetries(const OrganizedScene& scene, const PartModel& model, 
   if (poses.size() == 1) return false;
   const double fine = config.depth_agreement_max_tolerance_rel * model.sampling_step;
   const double tol = d.icp_rms_mm > 0 ? std::clamp(config.depth_agreement_rms_factor * d.icp_rms_mm, 0.5, fine) : fine;
-  const std::vector<DepthAgreement> agree = MeasureDepthAgreement(scene, model, poses, tol);
+  const std::vector<DepthAgreement> agree =
+      MeasureDepthAgreement(scene, model, poses, tol, config.depth_agreement_violation_sigmas);
   const double fsw = config.depth_agreement_free_space_weight;
   std::size_t best = 0;
   for (std::size_t k = 1; k < poses.size(); ++k)

@@ -614,5 +614,36 @@ TEST(DetectStages, ARodReadEndForEndIsTurnedBackByItsRenderedDepth) {
   }
 }
 
+TEST(DetectStages, SensorNoiseAloneDoesNotPutAPosesPixelsBehindIt) {
+  // A tee at its true pose in depth with 2 mm of per-pixel noise, judged at
+  // a 1.5 mm tolerance (what the fit of voxel-averaged samples gives): at the
+  // tolerance a tenth or more of its pixels lie "behind" it by noise alone.
+  // Counted beyond 3 x the noise its pixels measure, nearly none do, while
+  // a pose 10 mm in front of the part still has the part seen behind it.
+  const PartModel& model = Model("tee");
+  const CameraIntrinsics K = TestCamera(640, 480, 600);
+  const TriangleMesh mesh = sim::MakeBuiltinPart("tee");
+  const Pose3d T_true = MakePose(0.5, 0.4, 0.3, Vec3d(5, 10, 520));
+  const DetectScene scene = DepthScene({{&mesh, T_true}}, K, 2.0);
+  DetectConfig config;
+  config.threads = 2;
+  const PreparedScene prep = PrepareScene(scene, {}, model.sampling_step, config);
+  Pose3d in_front = T_true;
+  in_front.translation() -= 10.0 * T_true.translation().normalized();
+  const auto plain = MeasureDepthAgreement(*prep.organized, model, {T_true, in_front}, 1.5);
+  const auto noise_aware = MeasureDepthAgreement(*prep.organized, model, {T_true, in_front}, 1.5, 3.0);
+  ASSERT_GT(plain[0].silhouette, 300);
+  EXPECT_GT(plain[0].violated, plain[0].silhouette / 10);
+  EXPECT_GT(noise_aware[0].noise_mm, 1.5);
+  EXPECT_LT(noise_aware[0].noise_mm, 2.6);
+  EXPECT_LT(noise_aware[0].violated, noise_aware[0].silhouette / 50) << noise_aware[0].violated << "/" << noise_aware[0].silhouette;
+  // The explained pixels do not depend on how violations are counted.
+  EXPECT_EQ(noise_aware[0].explained, plain[0].explained);
+  EXPECT_DOUBLE_EQ(noise_aware[0].fit, plain[0].fit);
+  // 10 mm in front: most of its pixels see the part behind it either way.
+  EXPECT_GT(noise_aware[1].violated, noise_aware[1].silhouette / 2);
+  EXPECT_GT(noise_aware[0].Net(1.0), noise_aware[1].Net(1.0) + 100);
+}
+
 }  // namespace
 }  // namespace binpick

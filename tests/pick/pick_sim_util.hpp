@@ -36,15 +36,15 @@ struct SimCase {
   }
 };
 
-inline SimCase MakeSimCase(const std::string& part, int count, std::uint64_t seed) {
+inline SimCase MakeSimCase(const std::string& part, int count, std::uint64_t seed, int downscale = 2) {
   SimCase c;
   sim::SimConfig cfg;
   cfg.parts.push_back({sim::BuiltinSimPart(part), count});
   cfg.seed = seed;
   c.bin = sim::SimulateBin(cfg);
   const sim::CameraPreset preset = sim::FindCameraPreset("kinect-640x480");
-  // Half resolution keeps detection fast enough for a unit test.
-  c.K = preset.K.Scaled(preset.K.width / 2, preset.K.height / 2);
+  // Half resolution (downscale 2) keeps detection fast enough for a unit test.
+  c.K = preset.K.Scaled(preset.K.width / downscale, preset.K.height / downscale);
   std::mt19937_64 rng(seed);
   c.T_camera_world = sim::TopDownCameraPose(preset.mounting_distance_mm, 0, rng);
   sim::SceneImageConfig ic;
