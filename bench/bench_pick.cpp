@@ -15,7 +15,10 @@
 // BINPICK_BENCH_HOLE_WINDOW (clearance_hole_window_px), BINPICK_BENCH_REAIM=0
 // (reaim_parallel_grasps off), BINPICK_BENCH_SELF_CLEARANCE (self_clearance_mm),
 // BINPICK_BENCH_JAW_SHIFT (max_jaw_shift_mm); DetectConfig: BINPICK_BENCH_NEARSYM=0
-// (resolve_near_symmetries off), BINPICK_BENCH_SECOND=0 (second_pass off).
+// (resolve_near_symmetries off), BINPICK_BENCH_SECOND=0 (second_pass off),
+// BINPICK_BENCH_AGREE_SIGMAS (depth_agreement_violation_sigmas).
+// BINPICK_BENCH_DOWNSCALE=1 renders the bins at the camera's full 640x480
+// instead of half of it (the default 2, as in the unit tests).
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -225,6 +228,7 @@ int Run(int argc, char** argv) {
       DetectConfig dc;
       if (const char* e = std::getenv("BINPICK_BENCH_NEARSYM")) dc.resolve_near_symmetries = std::atoi(e) != 0;
       if (const char* e = std::getenv("BINPICK_BENCH_SECOND")) dc.second_pass = std::atoi(e) != 0;
+      if (const char* e = std::getenv("BINPICK_BENCH_AGREE_SIGMAS")) dc.depth_agreement_violation_sigmas = std::atof(e);
       const PickResult full = FullSearch(c.Scene(), {&model}, dc, cfg);
       const PickResult r = LayeredSearch(c.Scene(), {&model}, dc, cfg);
       full_ms.push_back(full.timings.total_ms);
