@@ -7,7 +7,7 @@
 //   BINPICK_BENCH_FIRST_SEED (1)
 //
 // Overrides of DetectConfig / TrainConfig defaults for experiments:
-// BINPICK_BENCH_STRIDE, _PAIR_REL, _SPREAD, _SCENE_REL, _TOL, _HYPS, _KEYCAP, _PEAKS,
+// BINPICK_BENCH_STRIDE, _PAIR_REL, _SPREAD, _ALPHA (alpha_bins), _SCENE_REL, _TOL, _HYPS, _KEYCAP, _PEAKS,
 // _COVERAGE, _FSW (free_space_weight), _MIN_SCORE, _TRAIN_REL; _DETECTED_SYM (the
 // symmetries detected from the mesh, not the part's declared ones); _SECOND=0
 // (second_pass off); _NEARSYM=0
@@ -90,6 +90,7 @@ int main(int argc, char** argv) {
   if (const char* e = std::getenv("BINPICK_BENCH_STRIDE")) config.reference_stride = std::atoi(e);
   if (const char* e = std::getenv("BINPICK_BENCH_PAIR_REL")) config.pair_sampling_rel = std::atof(e);
   if (const char* e = std::getenv("BINPICK_BENCH_SPREAD")) config.spread_fraction = std::atof(e);
+  if (const char* e = std::getenv("BINPICK_BENCH_ALPHA")) config.alpha_bins = std::atoi(e);
   if (const char* e = std::getenv("BINPICK_BENCH_SCENE_REL")) config.scene_sampling_rel = std::atof(e);
   if (const char* e = std::getenv("BINPICK_BENCH_TOL")) config.verify_tolerance_rel = std::atof(e);
   if (const char* e = std::getenv("BINPICK_BENCH_HYPS")) config.max_hypotheses = std::atoi(e);
