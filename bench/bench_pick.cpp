@@ -12,7 +12,8 @@
 // estimate's "behind" fraction of each top pick. PickConfig overrides:
 // BINPICK_BENCH_MIN_POINTS (min_collision_points), BINPICK_BENCH_DEPTH_SIGMAS
 // (clearance_depth_sigmas), BINPICK_BENCH_FOOTPRINT (clearance_footprint_fraction),
-// BINPICK_BENCH_HOLE_WINDOW (clearance_hole_window_px), BINPICK_BENCH_REAIM=0
+// BINPICK_BENCH_HOLE_WINDOW (clearance_hole_window_px), BINPICK_BENCH_OCCLUDER_SIGMAS
+// (occluder_in_front_sigmas), BINPICK_BENCH_REAIM=0
 // (reaim_parallel_grasps off), BINPICK_BENCH_SELF_CLEARANCE (self_clearance_mm),
 // BINPICK_BENCH_JAW_SHIFT (max_jaw_shift_mm); DetectConfig: BINPICK_BENCH_NEARSYM=0
 // (resolve_near_symmetries off), BINPICK_BENCH_SECOND=0 (second_pass off),
@@ -225,6 +226,7 @@ int Run(int argc, char** argv) {
       if (const char* e = std::getenv("BINPICK_BENCH_DEPTH_SIGMAS")) cfg.clearance_depth_sigmas = std::atof(e);
       if (const char* e = std::getenv("BINPICK_BENCH_FOOTPRINT")) cfg.clearance_footprint_fraction = std::atof(e);
       if (const char* e = std::getenv("BINPICK_BENCH_HOLE_WINDOW")) cfg.clearance_hole_window_px = std::atoi(e);
+      if (const char* e = std::getenv("BINPICK_BENCH_OCCLUDER_SIGMAS")) cfg.occluder_in_front_sigmas = std::atof(e);
       DetectConfig dc;
       if (const char* e = std::getenv("BINPICK_BENCH_NEARSYM")) dc.resolve_near_symmetries = std::atoi(e) != 0;
       if (const char* e = std::getenv("BINPICK_BENCH_SECOND")) dc.second_pass = std::atoi(e) != 0;

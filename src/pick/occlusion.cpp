@@ -23,9 +23,10 @@ OcclusionEstimate EstimateOcclusion(const PickScene& scene, const std::vector<In
   const float own_tol = float(std::max(config.own_point_tolerance_mm, config.occlusion_tolerance_mm) + 2 * config.depth_noise_mm);
   const int e = std::max(0, config.occlusion_edge_erosion_px);
   // A detected part counts as lying on the target only when its rendered
-  // surface is in front by more than the depth noise (and at least 1 mm):
-  // touching neighbours meet the target at the same depth along its rim.
-  const float in_front = float(std::max(1.0, 2 * config.depth_noise_mm));
+  // surface is in front by more than occluder_in_front_sigmas x the depth
+  // noise (and at least 1 mm): touching neighbours meet the target at the
+  // same depth along its rim.
+  const float in_front = float(std::max(1.0, std::max(0.0, config.occluder_in_front_sigmas) * config.depth_noise_mm));
   // Other renders whose crops overlap the target's.
   std::vector<int> others;
   for (std::size_t j = 0; j < renders.size(); ++j) {

@@ -75,6 +75,13 @@ struct PickConfig {
   double depth_noise_mm = 0;
   double occlusion_tolerance_mm = 3;      // observed nearer than the model surface by more = occluded
   int occlusion_edge_erosion_px = 1;      // silhouette rim ignored (pose error, mixed pixels)
+  // A detected part level with the target's surface (within the tolerance)
+  // covers it where its rendered surface lies in front of the target's by
+  // more than this many depth_noise_mm (at least 1 mm) and explains the
+  // measurement better. Both surfaces are renders, so the margin is for the
+  // poses' errors, not the pixels' noise: at 2 sigma a disc lying 2.5 mm
+  // over the target's rim went unseen (bench_pick at 640 x 480).
+  double occluder_in_front_sigmas = 1.0;
   double own_point_tolerance_mm = 4;      // scene points within this of the target's surface are the target's own
   // Suction support (the disc of radius cup_radius under the cup).
   double min_support_fraction = 0.9;      // of the cup disc covered by flat, valid data

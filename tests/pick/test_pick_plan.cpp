@@ -96,6 +96,33 @@ TEST(PlanPicks, AThinPartLyingOnTheTargetOccludesIt) {
   EXPECT_NEAR(rej->occluded_fraction, 0.5, 0.06);
 }
 
+// The same 2 mm plate on the target, seen by a sensor with 1.86 mm of depth
+// noise (the Kinect preset at 1 m): the plate's render is 2 mm in front of the
+// target's, more than 1 sigma, so it still covers the target. Both surfaces
+// are renders, so a margin of 2 sigma (3.7 mm) would be for noise they do not
+// have, and misses the plate.
+TEST(PlanPicks, AThinPartOnTheTargetOccludesItThroughTheSensorNoise) {
+  PartModel plate = BoxPart(Vec3f(60, 40, 2));
+  TestScene ts;
+  ts.models = {&plate};
+  const int a = ts.Add(0, Vec3d(0, 0, 1));
+  const int b = ts.Add(0, Vec3d(20, 0, 3), RotZ(90));
+  PickConfig cfg = ts.Config();
+  cfg.depth_noise_mm = 1.86;
+  const PickResult r = PlanPicks(ts.Scene(), ts.models, ts.Detections(), cfg);
+  ASSERT_NE(FindPick(r, b), nullptr);
+  const Rejection* rej = FindRejection(r, a);
+  ASSERT_NE(rej, nullptr);
+  EXPECT_EQ(rej->code, RejectCode::kOccluded);
+  EXPECT_NEAR(rej->occluded_fraction, 0.5, 0.06);
+  PickConfig wide = cfg;
+  wide.occluder_in_front_sigmas = 2;
+  const PickResult rw = PlanPicks(ts.Scene(), ts.models, ts.Detections(), wide);
+  const Rejection* rw_rej = FindRejection(rw, a);
+  ASSERT_NE(rw_rej, nullptr);  // the gripper still meets the plate lying on it
+  EXPECT_NE(rw_rej->code, RejectCode::kOccluded) << rw_rej->reason;
+}
+
 TEST(PlanPicks, UndetectedOccluderIsReportedAsUnexplained) {
   Fixture f;
   const int a = f.ts.Add(0, Vec3d(0, 0, 10));
