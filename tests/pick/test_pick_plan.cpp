@@ -78,12 +78,21 @@ TEST(PlanPicks, OccludedPartIsRejectedAndTheOccluderNamed) {
 // inside the depth tolerance, so the depth alone reads A as free; B's rendered
 // surface in front of A's explains those pixels (the stacked-disc failures of
 // the bin-clearing runs).
-TEST(PlanPicks, AThinPartLyingOnTheTargetOccludesIt) {
+struct ThinPlateOnPlate {
   PartModel plate = BoxPart(Vec3f(60, 40, 2));
   TestScene ts;
-  ts.models = {&plate};
-  const int a = ts.Add(0, Vec3d(0, 0, 1));
-  const int b = ts.Add(0, Vec3d(20, 0, 3), RotZ(90));
+  int a = -1, b = -1;
+  ThinPlateOnPlate() {
+    ts.models = {&plate};
+    a = ts.Add(0, Vec3d(0, 0, 1));
+    b = ts.Add(0, Vec3d(20, 0, 3), RotZ(90));
+  }
+  ThinPlateOnPlate(const ThinPlateOnPlate&) = delete;  // ts.models points at plate
+};
+TEST(PlanPicks, AThinPartLyingOnTheTargetOccludesIt) {
+  const ThinPlateOnPlate s;
+  const TestScene& ts = s.ts;
+  const int a = s.a, b = s.b;
   PickConfig cfg = ts.Config();
   ASSERT_GT(cfg.occlusion_tolerance_mm + 2 * cfg.depth_noise_mm, 2.0);  // level within the tolerance
   const PickResult r = PlanPicks(ts.Scene(), ts.models, ts.Detections(), cfg);
@@ -102,11 +111,9 @@ TEST(PlanPicks, AThinPartLyingOnTheTargetOccludesIt) {
 // are renders, so a margin of 2 sigma (3.7 mm) would be for noise they do not
 // have, and misses the plate.
 TEST(PlanPicks, AThinPartOnTheTargetOccludesItThroughTheSensorNoise) {
-  PartModel plate = BoxPart(Vec3f(60, 40, 2));
-  TestScene ts;
-  ts.models = {&plate};
-  const int a = ts.Add(0, Vec3d(0, 0, 1));
-  const int b = ts.Add(0, Vec3d(20, 0, 3), RotZ(90));
+  const ThinPlateOnPlate s;
+  const TestScene& ts = s.ts;
+  const int a = s.a, b = s.b;
   PickConfig cfg = ts.Config();
   cfg.depth_noise_mm = 1.86;
   const PickResult r = PlanPicks(ts.Scene(), ts.models, ts.Detections(), cfg);
