@@ -135,12 +135,16 @@ std::vector<ParallelGrasp> ParallelGrasps(const GraspSurface& s, const GraspConf
   std::vector<ParallelGrasp> kept;
   const float step = float(s.sampling_step);
   const float reach = float(0.25 * s.diameter);
+  const float region = float(c.parallel_region_rel * s.diameter);
   for (const ParallelGrasp& g : all) {
     if (kept.size() >= c.max_parallel) break;
     if (std::any_of(kept.begin(), kept.end(), [&](const ParallelGrasp& k) {
           return (k.center - g.center).norm() < 2.0f * step && std::abs(k.closing_axis.dot(g.closing_axis)) > cos_anti;
         }))
       continue;
+    const auto nearby = std::count_if(kept.begin(), kept.end(),
+                                      [&](const ParallelGrasp& k) { return (k.center - g.center).norm() < region; });
+    if (std::size_t(nearby) >= c.max_parallel_per_region) continue;
     const Vec3f pi = g.center - 0.5f * g.width_mm * g.closing_axis, pj = g.center + 0.5f * g.width_mm * g.closing_axis;
     if (!RayFree(samples, pi - step * g.closing_axis, -g.closing_axis, reach, 0.9f * step) ||
         !RayFree(samples, pj + step * g.closing_axis, g.closing_axis, reach, 0.9f * step))

@@ -22,6 +22,12 @@ struct GraspConfig {
   double min_jaw_width_mm = 1.0;
   double antipodal_angle_deg = 15.0;   // each contact normal within this of the closing axis
   std::size_t max_parallel = 32;
+  // Spread over the part: at most this many parallel grasps are kept with
+  // centres within parallel_region_rel x diameter of each other. Ranked by
+  // quality alone, the list filled up with turns of one pinch near the centre
+  // of mass (the tee: 32 grasps at its junction, none on the run).
+  std::size_t max_parallel_per_region = 4;
+  double parallel_region_rel = 0.15;
 };
 
 // The surface the grasps are planned on: `dense` (mean spacing `dense_spacing`,
@@ -46,7 +52,8 @@ struct GraspSurface {
 // radius apart. Parallel: antipodal sample pairs whose outward normals are
 // within antipodal_angle of -/+ the closing axis, with room for a finger
 // outside each contact, ranked by alignment, narrowness and closeness to the
-// centre of mass. Both lists best first; deterministic for any thread count.
+// centre of mass, at most max_parallel_per_region of them around any one
+// place. Both lists best first; deterministic for any thread count.
 Grasps GenerateGrasps(const GraspSurface& surface, const GraspConfig& config, int threads);
 
 // User grasp file (JSON; YAML is not supported):

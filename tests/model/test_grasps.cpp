@@ -89,6 +89,31 @@ TEST(Grasps, NoSuctionOnANarrowCylinder) {
   EXPECT_GT(across, 0u);
 }
 
+// A 12 mm bar 120 mm long: each spot along it has a dozen closing directions
+// 15 deg apart, all of them distinct grasps. At most 4 are kept within 0.15 x
+// the diameter of each other, and together they still cover the bar from end
+// to end. (The tee, where ranking by quality alone left the run without a
+// grasp, is in test_pick_sim.)
+TEST(Grasps, ParallelGraspsAreSpreadOverThePart) {
+  const TriangleMesh m = Cylinder(6, 120, 64);
+  const auto p = Prepare(m, 10.0);
+  GraspConfig c;
+  const Grasps g = GenerateGrasps(p->surface, c, 2);
+  ASSERT_GE(g.parallel.size(), 16u);  // about 6 spots of 4 along the bar
+  ASSERT_LE(g.parallel.size(), c.max_parallel);
+  const float region = float(c.parallel_region_rel * p->surface.diameter);
+  float lo = 0, hi = 0;
+  for (std::size_t i = 0; i < g.parallel.size(); ++i) {
+    const ParallelGrasp& q = g.parallel[i];
+    if (std::abs(q.closing_axis.z()) < 0.27f) lo = std::min(lo, q.center.z()), hi = std::max(hi, q.center.z());
+    std::size_t better_nearby = 0;
+    for (std::size_t j = 0; j < i; ++j) better_nearby += (g.parallel[j].center - q.center).norm() < region;
+    EXPECT_LT(better_nearby, c.max_parallel_per_region) << "grasp " << i;
+  }
+  EXPECT_LT(lo, -40.0f);
+  EXPECT_GT(hi, 40.0f);
+}
+
 TEST(Grasps, ParallelJawsRespectTheMaximumWidth) {
   const TriangleMesh m = Box(100, 60, 20);
   const auto p = Prepare(m, 10.0);
