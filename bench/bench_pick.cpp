@@ -1,6 +1,6 @@
 // Pick-planning targets over simulated bins (not a unit test):
 //   top-1 pick correctness (ADI <= 0.1 d, GT visib_fract >= 0.95, no GT part in
-//   the gripper sweep or above the cup, the picked part itself not in a parallel
+//   the gripper sweep or above the contact within its footprint, the picked part itself not in a parallel
 //   gripper's sweep, no bin contact), and the latency of the
 //   layer search (seed 000 Algorithm 1) against the whole-bin search.
 // Usage: bench_pick [bins_per_part=50] [parts_per_bin=12] [part ...]
@@ -15,7 +15,8 @@
 // BINPICK_BENCH_HOLE_WINDOW (clearance_hole_window_px), BINPICK_BENCH_OCCLUDER_SIGMAS
 // (occluder_in_front_sigmas), BINPICK_BENCH_REAIM=0
 // (reaim_parallel_grasps off), BINPICK_BENCH_SELF_CLEARANCE (self_clearance_mm),
-// BINPICK_BENCH_JAW_SHIFT (max_jaw_shift_mm); DetectConfig: BINPICK_BENCH_NEARSYM=0
+// BINPICK_BENCH_JAW_SHIFT (max_jaw_shift_mm), BINPICK_BENCH_NEIGHBOUR_SAMPLES
+// (min_neighbour_samples; a large number turns CheckJawsCloseOnNeighbours off); DetectConfig: BINPICK_BENCH_NEARSYM=0
 // (resolve_near_symmetries off), BINPICK_BENCH_SECOND=0 (second_pass off),
 // BINPICK_BENCH_AGREE_SIGMAS (depth_agreement_violation_sigmas).
 // BINPICK_BENCH_DOWNSCALE=1 renders the bins at the camera's full 640x480
@@ -67,6 +68,35 @@ void ExplainWrongPick(const SimCase& c, const PartModel& model, const PickResult
     for (std::size_t d = 0; d < r.detections.size(); ++d)
       if ((r.detections[d].T_camera_object.translation() - T_camera_obj.translation()).norm() < 0.1 * model.diameter)
         detected = int(d);
+    {
+      // Above the grasp centre inside the gripper's footprint (the GT check's "a part above it").
+      const double footprint = cfg.gripper.type == GripperType::kSuction ? cfg.gripper.cup_radius_mm : 0.5 * opening;
+      const GripperFootprint fp = FootprintOf(cfg.gripper, opening);
+      int above = 0, in_jaws = 0;
+      double top_z = 0, nearest = 1e9;
+      for (const Vec3d& p : SurfacePoints(c.bin.types[inst.type].mesh)) {
+        const Vec3d q = T_grasp_camera * (T_camera_obj * p);
+        if (q.z() < -1.0 && q.head<2>().norm() <= footprint) {
+          ++above, top_z = std::min(top_z, q.z());
+          nearest = std::min(nearest, q.head<2>().norm());
+          const bool jaws = fp.Contains(q);
+          in_jaws += jaws;
+          if (jaws && std::getenv("BINPICK_BENCH_PIXELS")) {
+            const Vec3d pc = T_camera_obj * p;
+            const int u = int(std::lround(c.K.fx * pc.x() / pc.z() + c.K.cx)), v = int(std::lround(c.K.fy * pc.y() / pc.z() + c.K.cy));
+            if (u >= 0 && v >= 0 && u < c.K.width && v < c.K.height)
+              std::fprintf(stderr, "      jaw px (%d,%d) q (%.1f %.1f %.1f) GT z %.1f clean %.1f noisy %.1f who %d\n", u, v, q.x(), q.y(), q.z(), pc.z(),
+                           c.image.depth.at(u, v), c.depth.at(u, v), c.image.instance.at(u, v));
+          }
+        }
+      }
+      int det_near = -1;
+      for (std::size_t d = 0; d < r.detections.size(); ++d)
+        if ((r.detections[d].T_camera_object.translation() - T_camera_obj.translation()).norm() < 0.1 * model.diameter) det_near = int(d);
+      if (above)
+        std::fprintf(stderr, "    GT %zu (visib %.2f, detection %d): %d surface points above the grasp centre within the %.0f mm footprint, up to %.1f mm above, nearest %.1f mm off the axis, %d between the jaws\n",
+                     i, c.image.gt[i].visib_fract, det_near, above, footprint, -top_z, nearest, in_jaws);
+    }
     for (const Vec3d& p : SurfacePoints(c.bin.types[inst.type].mesh)) {
       const Vec3d pc = T_camera_obj * p;
       const Vec3d q = T_grasp_camera * pc;
@@ -204,7 +234,7 @@ int Run(int argc, char** argv) {
   std::printf("| part | bins | with a pick | top-1 correct | full ms (median) | layered ms (median) | speedup |\n|---|---|---|---|---|---|---|\n");
   for (const std::string& part : parts) {
     const PartModel& model = TrainedModel(part);
-    int picked = 0, correct = 0, no_pick_bins = 0, tight = 0, tight_correct = 0;
+    int picked = 0, correct = 0, correct_disc = 0, no_pick_bins = 0, tight = 0, tight_correct = 0;
     std::size_t detections_without_pick = 0;
     std::map<std::string, int> reasons;  // rejection codes in the bins without a pick
     std::map<std::string, int> wrong;    // failed criteria of the wrong top-1 picks
@@ -227,6 +257,7 @@ int Run(int argc, char** argv) {
       if (const char* e = std::getenv("BINPICK_BENCH_FOOTPRINT")) cfg.clearance_footprint_fraction = std::atof(e);
       if (const char* e = std::getenv("BINPICK_BENCH_HOLE_WINDOW")) cfg.clearance_hole_window_px = std::atoi(e);
       if (const char* e = std::getenv("BINPICK_BENCH_OCCLUDER_SIGMAS")) cfg.occluder_in_front_sigmas = std::atof(e);
+      if (const char* e = std::getenv("BINPICK_BENCH_NEIGHBOUR_SAMPLES")) cfg.min_neighbour_samples = std::atoi(e);
       DetectConfig dc;
       if (const char* e = std::getenv("BINPICK_BENCH_NEARSYM")) dc.resolve_near_symmetries = std::atoi(e) != 0;
       if (const char* e = std::getenv("BINPICK_BENCH_SECOND")) dc.second_pass = std::atoi(e) != 0;
@@ -264,6 +295,21 @@ int Run(int argc, char** argv) {
                  clear = g.points_in_sweep == 0 && g.points_above_cup == 0, no_bin = g.bin == detail::BinContact::kNone,
                  self_clear = g.target_points_in_sweep == 0;
       correct += pose_ok && free && clear && no_bin && self_clear;
+      {
+        // The footprint before FootprintOf: a disc of half the jaw opening.
+        int disc_above = 0;
+        if (top.grasp.kind == GripperType::kParallel)
+          for (std::size_t k = 0; k < c.bin.instances.size(); ++k) {
+            if (int(k) == gt) continue;
+            const Pose3d T = top.T_camera_grasp.inverse() * c.T_camera_world * c.bin.instances[k].T_world_object;
+            for (const Vec3d& p : SurfacePoints(c.bin.types[c.bin.instances[k].type].mesh)) {
+              const Vec3d q = T * p;
+              disc_above += q.z() < -1.0 && q.head<2>().norm() <= 0.5 * opening;
+            }
+          }
+        correct_disc += pose_ok && free && g.points_in_sweep == 0 && (top.grasp.kind == GripperType::kParallel ? disc_above == 0 : g.points_above_cup == 0) &&
+                        no_bin && self_clear;
+      }
       tight += top.tight_clearance;
       if (std::getenv("BINPICK_BENCH_BEHIND")) {
         const PickScene ps = MakePickScene(c.Scene());
@@ -300,6 +346,9 @@ int Run(int argc, char** argv) {
       std::fprintf(stderr, "%s: detect ms (median) full %.0f, layered %.0f over %.2f layers and %.2f detect calls per bin\n",
                    part.c_str(), median(full_detect_ms), median(layered_detect_ms), double(layers_searched) / layered_ms.size(),
                    double(detect_calls) / layered_ms.size());
+    if (correct_disc != correct)
+      std::fprintf(stderr, "%s: top-1 correct %.1f %% with a disc of half the opening as the jaws' footprint\n", part.c_str(),
+                   picked ? 100.0 * correct_disc / picked : 0.0);
     if (tight > 0) std::fprintf(stderr, "%s: %d top picks with tight clearance, %d of them correct\n", part.c_str(), tight, tight_correct);
     if (!wrong.empty()) {
       std::string why;

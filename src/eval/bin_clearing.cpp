@@ -142,7 +142,7 @@ GtGraspCheck CheckGraspAgainstGt(const ClearingGt& gt, int target, const Pose3d&
   std::vector<detail::SweptPrimitive> prims;
   for (const GripperPrimitive& p : gripper.primitives)
     prims.push_back(detail::PrepareSwept(p, opening_mm, 0.0, gripper.approach_distance_mm));
-  const double footprint = gripper.type == GripperType::kSuction ? gripper.cup_radius_mm : 0.5 * opening_mm;
+  const GripperFootprint footprint = FootprintOf(gripper, opening_mm);
   const Pose3d T_grasp_camera = T_camera_grasp.inverse();
   for (std::size_t i = 0; i < gt.bin->instances.size(); ++i) {
     const sim::SimInstance& inst = gt.bin->instances[i];
@@ -162,7 +162,7 @@ GtGraspCheck CheckGraspAgainstGt(const ClearingGt& gt, int target, const Pose3d&
           break;
         }
       // Grasp +z points into the part: "above" the contact is z < 0.
-      if (q.z() < -above_tolerance_mm && q.head<2>().norm() <= footprint) ++r.points_above;
+      if (q.z() < -above_tolerance_mm && footprint.Contains(q)) ++r.points_above;
     }
   }
   for (const detail::SweptPrimitive& sp : prims) {

@@ -15,8 +15,8 @@
 //      (ADI is symmetry-aware by construction; Hinterstoisser et al. 2012);
 //   2. the part is truly unoccluded: its GT visible fraction in the clean
 //      render is >= min_visib_fract, and no other GT part lies above the
-//      contact within the gripper's footprint (the suction cup's radius, or
-//      half the jaw opening);
+//      contact within the gripper's footprint (FootprintOf: the suction cup's
+//      disc, or the rectangle between the open jaws as deep as the fingers);
 //   3. the grasp is collision-free against the GT geometry: no surface point
 //      of another GT part inside the gripper swept from the pre-grasp to the
 //      grasp pose, and the sweep clear of the bin's walls and floor.

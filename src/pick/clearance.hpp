@@ -31,6 +31,10 @@ PixelPolicy MakePixelPolicy(const PickScene& scene, const Image<std::int32_t>& o
 // their depth range +/- depth_mm (hole_window_px > 0), else skipped.
 PixelTest ClassifyPixel(const PixelPolicy& policy, std::size_t index);
 
+// The owner (AssignPixels; -1 = unexplained) of most of the hit pixels, and
+// how many of them it owns; the lowest such owner on a tie.
+int MainOwner(const std::vector<std::size_t>& hits, const Image<std::int32_t>& owner, int* count = nullptr);
+
 // The gripper's primitives (or only its fingers) prepared for a sweep test.
 std::vector<SweptPrimitive> PrepareAll(const GripperModel& gripper, bool fingers_only, double opening_mm, double margin_mm);
 

@@ -60,6 +60,16 @@ PixelTest ClassifyPixel(const PixelPolicy& policy, std::size_t index) {
   return {PixelTest::kRay, std::max(1.0, zmin - u.depth_mm), zmax + u.depth_mm};
 }
 
+int MainOwner(const std::vector<std::size_t>& hits, const Image<std::int32_t>& owner, int* count) {
+  std::map<int, int> by_owner;
+  for (std::size_t idx : hits) ++by_owner[owner.data[idx]];
+  int who = -1, most = 0;
+  for (const auto& [o, n] : by_owner)
+    if (n > most) who = o, most = n;
+  if (count) *count = most;
+  return who;
+}
+
 std::vector<SweptPrimitive> PrepareAll(const GripperModel& g, bool fingers_only, double opening_mm, double margin_mm) {
   std::vector<SweptPrimitive> prims;
   for (const GripperPrimitive& p : g.primitives)
@@ -101,11 +111,8 @@ CheckOutcome CheckCollisions(const PickScene& scene, const Image<std::int32_t>& 
   const auto hits = detail::SweptSceneHits(scene.cloud, scene.K, T_camera_grasp, prims, wide,
                                            [&](std::size_t idx) { return detail::ClassifyPixel(policy, idx); });
   if (int(hits.size()) < config.min_collision_points) return {true, RejectCode::kHitsScene, "", double(hits.size())};
-  std::map<int, int> by_owner;
-  for (std::size_t idx : hits) ++by_owner[owner.data[idx]];
-  int who = -1, most = -1;
-  for (const auto& [o, n] : by_owner)
-    if (n > most) who = o, most = n;
+  int most = 0;
+  const int who = detail::MainOwner(hits, owner, &most);
   char buf[160];
   if (who >= 0) {
     std::snprintf(buf, sizeof buf, "gripper hits instance %d (%d of %zu colliding points)", who, most, hits.size());
@@ -208,6 +215,51 @@ CheckOutcome CheckGripperClearsPart(const PartModel& model, const Pose3d& T_came
   std::snprintf(buf, sizeof buf, "gripper would hit the part itself (%s, %d surface points)", first->primitive->name.c_str(),
                 hits);
   return {false, RejectCode::kJawBlocked, buf, double(hits)};
+}
+
+CheckOutcome CheckJawsCloseOnNeighbours(const std::vector<const PartModel*>& models, const std::vector<Detection>& detections,
+                                        int target, const SceneGrasp& grasp, double opening_mm, const PickConfig& config) {
+  if (config.gripper.type != GripperType::kParallel) return {true, RejectCode::kJawBlocked, "", 0};
+  const std::vector<GripperPrimitive> paths =
+      ClosingPathPrimitives(config.gripper, opening_mm, grasp.width_mm, config.self_clearance_mm);
+  std::vector<detail::SweptPrimitive> closing;
+  double reach = 0;  // bounding radius of the closing boxes about the grasp origin
+  for (const GripperPrimitive& p : paths) {
+    closing.push_back(detail::PrepareSwept(p, opening_mm, 0, 0));
+    reach = std::max(reach, p.T_grasp_primitive.translation().norm() + 0.5 * p.size_mm.norm());
+  }
+  const std::optional<GripperPrimitive> above = AboveContactsPrimitive(config.gripper, opening_mm, 1.0);
+  std::optional<detail::SweptPrimitive> above_sp;
+  if (above) {
+    above_sp = detail::PrepareSwept(*above, opening_mm, 0, 0);
+    reach = std::max(reach, above->T_grasp_primitive.translation().norm() + 0.5 * above->size_mm.norm());
+  }
+  const Pose3d T_grasp_camera = grasp.T_camera_grasp.inverse();
+  for (std::size_t d = 0; d < detections.size(); ++d) {
+    if (int(d) == target || detections[d].score < config.min_score) continue;
+    const PartModel& m = *models[std::size_t(detections[d].model_index)];
+    const Pose3d T_grasp_object = T_grasp_camera * detections[d].T_camera_object;
+    const Vec3d centre = T_grasp_object * (m.bbox_min + 0.5 * m.bbox_size).cast<double>();
+    if (centre.norm() > reach + 0.5 * double(m.bbox_size.norm())) continue;
+    int squeezed = 0, on_top = 0;
+    for (const Vec3f& p : m.samples.positions) {
+      const Vec3d q = T_grasp_object * p.cast<double>();
+      if (std::any_of(closing.begin(), closing.end(), [&](const detail::SweptPrimitive& sp) { return detail::SweptHits(sp, q); }))
+        ++squeezed;
+      else if (above_sp && detail::SweptHits(*above_sp, q))
+        ++on_top;
+    }
+    char buf[160];
+    if (squeezed >= config.min_neighbour_samples) {
+      std::snprintf(buf, sizeof buf, "instance %zu between the jaws (%d of its model points where the fingers close)", d, squeezed);
+      return {false, RejectCode::kJawBlocked, buf, double(squeezed)};
+    }
+    if (squeezed + on_top >= config.min_neighbour_samples) {
+      std::snprintf(buf, sizeof buf, "instance %zu lies on the part between the jaws (%d of its model points)", d, squeezed + on_top);
+      return {false, RejectCode::kJawBlocked, buf, double(squeezed + on_top)};
+    }
+  }
+  return {true, RejectCode::kJawBlocked, "", 0};
 }
 
 }  // namespace binpick

@@ -226,12 +226,22 @@ CheckOutcome CheckJawClearance(const PickScene& scene, const SceneGrasp& grasp, 
   const detail::PixelPolicy policy = detail::MakePixelPolicy(scene, owner, target, true, bin, config, uncertainty);
   const auto hits = detail::SweptSceneHits(scene.cloud, scene.K, grasp.T_camera_grasp, fingers, wide,
                                            [&](std::size_t idx) { return detail::ClassifyPixel(policy, idx); });
-  if (int(hits.size()) < config.min_collision_points) return {true, RejectCode::kJawBlocked, "", double(hits.size())};
-  std::map<int, int> by_owner;
-  for (std::size_t idx : hits) ++by_owner[owner.data[idx]];
-  int who = -1, most = -1;
-  for (const auto& [o, n] : by_owner)
-    if (n > most) who = o, most = n;
+  if (int(hits.size()) < config.min_collision_points) {
+    // Closing: another part between an open finger and the target would be
+    // squeezed with it. Measured points only; the target's own are skipped.
+    const std::vector<GripperPrimitive> paths = ClosingPathPrimitives(g, opening, grasp.width_mm, config.self_clearance_mm);
+    std::vector<detail::SweptPrimitive> closing;
+    for (const GripperPrimitive& p : paths) closing.push_back(detail::PrepareSwept(p, opening, 0, 0));
+    const detail::PixelPolicy others = detail::MakePixelPolicy(scene, owner, target, false, bin, config, {});
+    const auto squeezed = detail::SweptSceneHits(scene.cloud, scene.K, grasp.T_camera_grasp, closing, closing,
+                                                 [&](std::size_t idx) { return detail::ClassifyPixel(others, idx); });
+    if (int(squeezed.size()) < config.min_collision_points) return {true, RejectCode::kJawBlocked, "", double(hits.size())};
+    const int who = detail::MainOwner(squeezed, owner);
+    const std::string whose = who >= 0 ? "instance " + std::to_string(who) : "scene points";
+    std::snprintf(buf, sizeof buf, "%s between the jaws (%zu points where the fingers close)", whose.c_str(), squeezed.size());
+    return {false, RejectCode::kJawBlocked, buf, double(squeezed.size())};
+  }
+  const int who = detail::MainOwner(hits, owner);
   std::string whose = who == target ? "the part itself" : who >= 0 ? "instance " + std::to_string(who) : "scene points";
   std::snprintf(buf, sizeof buf, "jaw path blocked by %s (%zu points where the open fingers go down)", whose.c_str(),
                 hits.size());

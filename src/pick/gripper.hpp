@@ -10,6 +10,8 @@
 //   +x      = the closing axis of a parallel gripper (jaws move along +/- x);
 //             for a suction cup, the tool's reference axis chosen by the yaw rule.
 // The gripper body therefore lies mostly at z < 0 (above the part).
+#include <cmath>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -67,5 +69,32 @@ GripperModel GripperPreset(const std::string& name);
 // Triangle-free description helpers for overlays: the 8 corners of the
 // primitive's bounding box in the grasp frame at `opening_mm`.
 std::vector<Vec3d> PrimitiveCorners(const GripperPrimitive& p, double opening_mm);
+
+// Parallel: the space each finger closes through at the grasp pose, from the
+// opening to the contacts at width_mm: one box per jaw finger (grasp frame,
+// role kFinger, jaw 0), around the finger at both openings, its inner face at
+// least inner_margin_mm outside the contacts. Anything there is squeezed with
+// the part.
+std::vector<GripperPrimitive> ClosingPathPrimitives(const GripperModel& gripper, double opening_mm, double width_mm,
+                                                    double inner_margin_mm);
+// What the gripper covers seen along its approach (grasp x-y): the cup's disc,
+// or the rectangle between the open jaws' inner faces, as deep along grasp y
+// as the fingers reach. A part above the contact inside it lies on the target.
+struct GripperFootprint {
+  bool disc = true;
+  double radius_mm = 0;                // disc
+  double half_x_mm = 0, half_y_mm = 0;  // jaws
+  bool Contains(const Vec3d& q_grasp) const {
+    return disc ? q_grasp.head<2>().norm() <= radius_mm
+                : std::abs(q_grasp.x()) <= half_x_mm && std::abs(q_grasp.y()) <= half_y_mm;
+  }
+};
+GripperFootprint FootprintOf(const GripperModel& gripper, double opening_mm);
+
+// Parallel: the space between the open jaws above the contacts, from the
+// fingers' top down to margin_mm above the grasp centre, as wide as the
+// opening and as deep (grasp y) as the fingers reach: a part lying there rests
+// on the target inside the gripper's footprint. nullopt without jaw fingers.
+std::optional<GripperPrimitive> AboveContactsPrimitive(const GripperModel& gripper, double opening_mm, double margin_mm);
 
 }  // namespace binpick

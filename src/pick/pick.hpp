@@ -5,6 +5,7 @@
 //     ResolveBin -> for each instance: score gate -> EstimateOcclusion
 //     -> TransformGrasps (tilt limit, yaw 001 §4.1; jaw grasps beyond it turned towards the vertical)
 //     -> CheckSuctionSupport | LiftGraspOffFloor + CentreJawsOnPart + CheckJawClearance + CheckGripperClearsPart
+//        + CheckJawsCloseOnNeighbours
 //     -> CheckCollisions (scene cloud minus the target, bin walls and floor) -> RankPicks
 //
 //   LayeredSearch(scene, models, detector, config): seed 000 Algorithm 1, detect
@@ -107,6 +108,9 @@ struct PickConfig {
   // midpoint) for no measured gain on rod and tee (BENCHMARKS.md).
   double self_clearance_mm = 1;
   int min_collision_points = 3;           // fewer colliding points are treated as noise
+  // Model samples of a detected neighbour where the jaws close (CheckJawsCloseOnNeighbours)
+  // that reject the grasp: the samples are a sampling step apart, 1 is a graze.
+  int min_neighbour_samples = 2;
   // A pose whose model reaches further than this into the bin's floor or walls
   // is physically impossible (typically a part matched into the floor plane).
   double max_bin_penetration_mm = 5;
@@ -310,8 +314,11 @@ struct ClearanceUncertainty {
 // The uncertainty of PickConfig::clearance_* for a grasp at T_camera_grasp.
 ClearanceUncertainty MeasurementUncertainty(const PickConfig& config, const CameraIntrinsics& K, const Pose3d& T_camera_grasp);
 
-// Parallel: width within the stroke, and the finger paths free of scene points
-// (the target's own included: a finger must not land on the part).
+// Parallel: width within the stroke, the finger paths free of scene points
+// (the target's own included: a finger must not land on the part), and no
+// other part's measured points where the fingers close onto the contacts (the
+// box around each finger at the opening and at the width, from self_clearance_mm
+// outside the contacts): a neighbour there would be squeezed with the target.
 // `owner` from AssignPixels (names the blocker); `bin` points are left to CheckCollisions.
 // `uncertainty` applies to the points of other parts, never to the target's own.
 CheckOutcome CheckJawClearance(const PickScene& scene, const SceneGrasp& grasp, const Image<std::int32_t>& owner,
@@ -342,6 +349,15 @@ SceneGrasp LiftGraspOffFloor(const SceneGrasp& grasp, double opening_mm, const B
 // at the midpoint or no shift does better).
 SceneGrasp CentreJawsOnPart(const PartModel& model, const Pose3d& T_camera_object, const SceneGrasp& grasp,
                             double opening_mm, const PickConfig& config);
+
+// Parallel: no other detection (score >= min_score) with min_neighbour_samples
+// or more of its model samples at its estimated pose, hidden sides included,
+// where the fingers close (ClosingPathPrimitives) or between the jaws above the
+// contacts (AboveContactsPrimitive). A neighbour lying against the target's
+// flank shows a pixel or two there, too few for CheckJawClearance.
+// Rejects as jaw_blocked, naming the instance.
+CheckOutcome CheckJawsCloseOnNeighbours(const std::vector<const PartModel*>& models, const std::vector<Detection>& detections,
+                                        int target, const SceneGrasp& grasp, double opening_mm, const PickConfig& config);
 
 // Parallel: the gripper swept from the pre-grasp pose to the grasp pose at
 // `opening_mm`, inflated by self_clearance_mm, must not enter the target's own

@@ -176,6 +176,7 @@ Outcome EvaluateInstance(const Context& cx, int i, int layer) {
       contact = CheckJawClearance(cx.scene, g, cx.owner, i, cx.bin, cfg);
       opening = JawOpening(cfg.gripper, g.width_mm);
       if (contact.ok) contact = CheckGripperClearsPart(model, det.T_camera_object, g.T_camera_grasp, opening, cfg);
+      if (contact.ok) contact = CheckJawsCloseOnNeighbours(cx.models, cx.detections, i, g, opening, cfg);
       // The other readings of the same points (a rod end for end): the fingers
       // must clear the part under each of them too.
       for (std::size_t k = 0; k < det.alternatives.size() && contact.ok; ++k) {

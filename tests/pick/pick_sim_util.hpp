@@ -105,7 +105,7 @@ inline std::vector<Vec3d> SurfacePoints(const TriangleMesh& m, double step = 2.0
 struct GtGraspCheck {
   int points_in_sweep = 0;     // GT surface points of other parts inside the swept gripper
   int target_points_in_sweep = 0;  // parallel: GT points of the picked part itself inside it
-  int points_above_cup = 0;    // GT points of other parts above the contact within the cup footprint
+  int points_above_cup = 0;    // GT points of other parts above the contact within the gripper's footprint (FootprintOf)
   detail::BinContact bin = detail::BinContact::kNone;
 };
 inline GtGraspCheck CheckGraspAgainstGt(const SimCase& c, int target, const Pose3d& T_camera_grasp, const PickConfig& cfg,
@@ -115,7 +115,7 @@ inline GtGraspCheck CheckGraspAgainstGt(const SimCase& c, int target, const Pose
   for (const GripperPrimitive& p : cfg.gripper.primitives)
     prims.push_back(detail::PrepareSwept(p, opening_mm, 0, cfg.gripper.approach_distance_mm));
   const Pose3d T_grasp_camera = T_camera_grasp.inverse();
-  const double footprint = cfg.gripper.type == GripperType::kSuction ? cfg.gripper.cup_radius_mm : 0.5 * opening_mm;
+  const GripperFootprint footprint = FootprintOf(cfg.gripper, opening_mm);
   for (std::size_t i = 0; i < c.bin.instances.size(); ++i) {
     const auto& inst = c.bin.instances[i];
     const Pose3d T = T_grasp_camera * c.T_camera_world * inst.T_world_object;
@@ -133,7 +133,7 @@ inline GtGraspCheck CheckGraspAgainstGt(const SimCase& c, int target, const Pose
           ++r.points_in_sweep;
           break;
         }
-      r.points_above_cup += q.z() < -1.0 && q.head<2>().norm() <= footprint;
+      r.points_above_cup += q.z() < -1.0 && footprint.Contains(q);
     }
   }
   for (const auto& sp : prims) {

@@ -243,6 +243,71 @@ TEST(PlanPicks, ParallelGripperClearanceWidthAndNeighbours) {
   EXPECT_EQ(r.rejected[0].reason, "grasp width 90 mm > usable jaw opening 78 mm");
 }
 
+// A 120 x 16 x 16 mm bar lying flat, grasped from above across y: opening
+// 16 + 2 x 6 = 28, fingers at |y| in [14, 22], tips 5 mm below the centre
+// (bin z = 3). A 3 x 6 mm strip lying against its +y flank (y in [9, 12], top
+// at z = 6) is outside the open fingers' path but where the +y finger closes:
+// it would be squeezed with the bar. 20 mm further out it is clear of both.
+TEST(PlanPicks, APartWhereTheJawsCloseIsSqueezedWithTheTarget) {
+  PartModel bar = BoxPart(Vec3f(120, 16, 16), "bar");
+  PartModel strip = BoxPart(Vec3f(80, 3, 6), "strip");
+  SampleMeshSurface(bar);
+  SampleMeshSurface(strip);
+  TestScene ts;
+  ts.models = {&bar, &strip};
+  const int target = ts.Add(0, Vec3d(0, 0, 8));
+  ts.Add(1, Vec3d(0, 10.5, 3));
+  PickConfig cfg = ts.Config();
+  cfg.gripper = TwoFingerGripperPreset();
+  {
+    const PickResult r = PlanPicks(ts.Scene(), ts.models, ts.Detections(), cfg);
+    const Rejection* rej = FindRejection(r, target);
+    ASSERT_NE(rej, nullptr);
+    EXPECT_EQ(rej->code, RejectCode::kJawBlocked) << rej->reason;
+    EXPECT_NE(rej->reason.find("instance 1 between the jaws"), std::string::npos) << rej->reason;
+  }
+  ts.parts[1].T_bin_object.translation().y() = 30.5;
+  const PickResult r = PlanPicks(ts.Scene(), ts.models, ts.Detections(), cfg);
+  EXPECT_NE(FindPick(r, target), nullptr) << (FindRejection(r, target) ? FindRejection(r, target)->reason : "");
+}
+
+// The same grasp against detected neighbours' model surfaces, hidden sides
+// included (CheckJawsCloseOnNeighbours): the strip against the flank is
+// squeezed; a 10 x 10 x 2 plate on the bar's top between the fingers lies on
+// it; the plate 30 mm along the bar (beyond the 20 mm wide fingers), or a
+// detection under the score gate, does not count.
+TEST(PlanPicks, DetectedNeighboursBetweenTheJawsBlockTheGrasp) {
+  PartModel bar = BoxPart(Vec3f(120, 16, 16), "bar");
+  PartModel strip = BoxPart(Vec3f(80, 3, 6), "strip");
+  PartModel plate = BoxPart(Vec3f(10, 10, 2), "plate");
+  for (PartModel* m : {&bar, &strip, &plate}) SampleMeshSurface(*m, 1.0);
+  TestScene ts;
+  ts.models = {&bar, &strip, &plate};
+  ts.Add(0, Vec3d(0, 0, 8));
+  PickConfig cfg = ts.Config();
+  cfg.gripper = TwoFingerGripperPreset();
+  const PickResult alone = PlanPicks(ts.Scene(), ts.models, ts.Detections(), cfg);
+  ASSERT_EQ(alone.picks.size(), 1u) << (alone.rejected.empty() ? "" : alone.rejected[0].reason);
+  const SceneGrasp g = alone.picks[0].grasp;
+  const double opening = JawOpening(cfg.gripper, g.width_mm);
+  ASSERT_DOUBLE_EQ(opening, 28);
+  const auto check = [&](int model, const Vec3d& p_bin, double score) {
+    TestScene two = ts;
+    two.Add(model, p_bin, Mat3d::Identity(), true, score);
+    return CheckJawsCloseOnNeighbours(two.models, two.Detections().instances, 0, g, opening, cfg);
+  };
+  EXPECT_TRUE(check(1, Vec3d(0, 30.5, 3), 0.9).ok);
+  const CheckOutcome squeezed = check(1, Vec3d(0, 10.5, 3), 0.9);
+  EXPECT_FALSE(squeezed.ok);
+  EXPECT_EQ(squeezed.code, RejectCode::kJawBlocked);
+  EXPECT_EQ(squeezed.reason.rfind("instance 1 between the jaws (", 0), 0u) << squeezed.reason;
+  EXPECT_TRUE(check(1, Vec3d(0, 10.5, 3), 0.5 * cfg.min_score).ok);
+  const CheckOutcome on_top = check(2, Vec3d(0, 0, 17), 0.9);
+  EXPECT_FALSE(on_top.ok);
+  EXPECT_EQ(on_top.reason.rfind("instance 1 lies on the part between the jaws (", 0), 0u) << on_top.reason;
+  EXPECT_TRUE(check(2, Vec3d(30, 0, 17), 0.9).ok);
+}
+
 // A 120 x 16 x 16 mm bar lying flat on the floor, with one jaw grasp across
 // its middle whose model approach runs along the bar (as the generated rod
 // grasps do): taken as defined it is 90 deg from the vertical, beyond the

@@ -58,6 +58,28 @@ TEST(PickSim, TopPickIsCorrectUnoccludedAndCollisionFree) {
   }
 }
 
+// The tee's jaw grasps: ranked by quality alone, all 32 sat at the junction
+// (|x| <= 12 mm), whose every approach meets the branch or a neighbour, and 14
+// of bench_pick's 50 tee bins had no pick. Spread over the part, the run (60 mm
+// along x, OD 24) is pinched beyond the branch (OD 24, so |x| > 12) on both
+// sides. In bin 1032 every tee was rejected before (the fingers on the part
+// itself); now the top pick is sound.
+TEST(PickSim, TheTeeCanBeTakenByItsRun) {
+  const PartModel& model = TrainedModel("tee");
+  int left = 0, right = 0;
+  for (const ParallelGrasp& g : model.grasps.parallel) {
+    if (std::abs(g.closing_axis.x()) > 0.26f || std::abs(g.width_mm - 24.0f) > 1.0f) continue;  // across the run
+    left += g.center.x() < -15, right += g.center.x() > 15;
+  }
+  EXPECT_GT(left, 0);
+  EXPECT_GT(right, 0);
+  const SimCase c = MakeSimCase("tee", 12, 1032);
+  PickConfig cfg = SimPickConfig(c);
+  cfg.gripper = TwoFingerGripperPreset();
+  const PickResult r = LayeredSearch(c.Scene(), {&model}, SimDetectConfig(), cfg);
+  ExpectTopPickIsSound(c, model, r, cfg, "tee seed 1032");
+}
+
 TEST(PickSim, LayerSearchAgreesWithTheFullSearchWhenTheTopIsClear) {
   const PartModel& model = TrainedModel("bracket");
   const SimCase c = MakeSimCase("bracket", 16, 11);
