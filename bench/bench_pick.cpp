@@ -6,7 +6,8 @@
 // Usage: bench_pick [bins_per_part=50] [parts_per_bin=12] [part ...]
 // Reproduce: cmake -DBINPICK_BUILD_BENCH=ON ... && build/bin/bench_pick 50 12
 // Debugging (environment): BINPICK_BENCH_VERBOSE=1 explains every wrong top-1
-// pick against the ground truth (BINPICK_BENCH_PIXELS=1: pixel by pixel);
+// pick against the ground truth (BINPICK_BENCH_PIXELS=1: pixel by pixel;
+// BINPICK_BENCH_VERIFY=1: the estimate and the GT pose scored on the whole bin);
 // BINPICK_BENCH_SEEDS=1003,1017 runs only those bins; BINPICK_BENCH_LAYERS=1
 // prints the layer search's bands; BINPICK_BENCH_BEHIND=1 the occlusion
 // estimate's "behind" fraction of each top pick. PickConfig overrides:
@@ -56,6 +57,25 @@ void ExplainWrongPick(const SimCase& c, const PartModel& model, const PickResult
     std::fprintf(stderr, "    estimate in the GT frame: turned %.1f deg about (%.2f %.2f %.2f), moved (%.1f %.1f %.1f) mm\n",
                  aa.angle() * 180 / M_PI, aa.axis().x(), aa.axis().y(), aa.axis().z(), D.translation().x(),
                  D.translation().y(), D.translation().z());
+  }
+  if (std::getenv("BINPICK_BENCH_VERIFY")) {
+    DetectConfig dc;
+    const PreparedScene ps = PrepareScene(c.Scene(), BinRoi(c.bin_model, 50, 0), model.sampling_step, dc);
+    const Pose3d T_gt = c.T_camera_world * c.bin.instances[std::size_t(gt)].T_world_object;
+    for (const Pose3d& T : {top.T_camera_object, T_gt}) {
+      const VerifyResult v = VerifyOrganized(*ps.organized, model, T, dc);
+      const auto a = MeasureDepthAgreement(*ps.organized, model, {T, T_gt}, model.sampling_step, 3);
+      std::fprintf(stderr, "    verify: score %.3f vis %.3f fsv %.3f occ %.3f exp %d expl %d | agree sil %d expl %d viol %d fit %.1f noise %.2f\n", v.score, v.visible_fraction,
+                   v.free_space_violation, v.occluded_fraction, v.expected, v.explained, a[0].silhouette, a[0].explained, a[0].violated, a[0].fit, a[0].noise_mm);
+    }
+    double zmin = 1e9, zmax = -1e9;
+    for (const Vec3f& v : model.mesh.vertices) {
+      const double z = (T_gt * v.cast<double>()).z();
+      zmin = std::min(zmin, z), zmax = std::max(zmax, z);
+    }
+    std::fprintf(stderr, "    the GT part spans camera depths %.0f-%.0f mm\n", zmin, zmax);
+    const Detection& dd = r.detections[std::size_t(top.instance)];
+    std::fprintf(stderr, "    the detection: score %.3f vis %.3f fsv %.3f icp %.2f\n", dd.score, dd.visible_fraction, dd.free_space_violation, dd.icp_rms_mm);
   }
   const double opening = top.grasp.kind == GripperType::kParallel ? JawOpening(cfg.gripper, top.grasp.width_mm) : 0;
   const Pose3d T_grasp_camera = top.T_camera_grasp.inverse();

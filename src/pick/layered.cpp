@@ -4,7 +4,9 @@
 // Delta on both sides while nothing scores above S_min, and step down one layer
 // when the current one gives nothing to pick. C: camera-to-floor distance,
 // H: bin height, L: the part's largest extent (every part in the top layer lies
-// within L of the pile's top).
+// within L of the pile's top). Layer 1 also reaches up to the nearest surface in
+// the bin: nothing lies above the top layer, and a part standing out of the pile
+// must not be cut.
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -33,6 +35,7 @@ struct DepthFrame {
   double rim_z = 0;    // C - H
   double floor_z = 0;  // C
   double pile_top_z = 0;
+  double nearest_z = 0;  // the top_layer_pixels-th nearest in-bin pixel on a surface
 };
 
 constexpr double kSurfaceStepMm = 5;  // neighbouring pixels of one surface differ by less than this in depth
@@ -79,6 +82,11 @@ DepthFrame MeasureDepthFrame(const PickScene& scene, const std::optional<BinMode
     return double(*k);
   };
   f.pile_top_z = at(lc.pile_top_percentile);
+  {
+    const auto k = zs.begin() + std::ptrdiff_t(std::min(zs.size() - 1, std::size_t(std::max(1, lc.top_layer_pixels) - 1)));
+    std::nth_element(zs.begin(), k, zs.end());
+    f.nearest_z = double(*k);
+  }
   if (bin) {
     // The floor centre's depth and the rim's, along the optical axis.
     f.floor_z = bin->T_camera_bin.translation().z();
@@ -125,7 +133,8 @@ PickResult LayeredSearch(const DetectScene& scene, const std::vector<const PartM
   for (int k = 1; k <= n_layers; ++k) {
     LayerStats st;
     st.layer = k;
-    const double lo = start + (k - 1) * L, hi = start + k * L;
+    // Nothing lies above the top layer: its band reaches up to the nearest surface.
+    const double lo = k == 1 ? std::min(start, f.nearest_z) : start + (k - 1) * L, hi = start + k * L;
     DetectResult found;
     for (int w = 0;; ++w) {
       DetectRoi roi = roi_base;

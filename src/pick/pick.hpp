@@ -61,6 +61,11 @@ struct LayerSearchConfig {
   // bin) instead of at the rim (C - H) when that is lower. Same result, fewer empty bands.
   bool start_at_pile_top = true;
   double pile_top_percentile = 0.002;  // fraction of in-bin points allowed above the pile top (noise)
+  // Band 1's near edge is the depth of this many-th nearest in-bin pixel on a
+  // surface when that is nearer than the band's start: a part standing out of
+  // the pile (fewer pixels than the percentile, or above the rim) is not cut,
+  // and the bands' far edges stay where Algorithm 1 puts them.
+  int top_layer_pixels = 5;
   bool stop_at_first_pick = true;  // stop after the first layer that yields a feasible pick with clear clearance
   double floor_margin_mm = 5;      // the detection ROI starts this far (+ 2 sigma noise) above the floor (BinRoi)
 };

@@ -56,14 +56,19 @@ struct Pile {
     ts.Add(0, Vec3d(-110, -70, 10));
     ts.Add(0, Vec3d(-100, -60, 30), RotZ(45));
   }
+  // Bands of 25 mm; S_min 0.6.
+  PickConfig Config() const {
+    PickConfig c = ts.Config();
+    c.layers.layer_height_mm = 25;
+    c.layers.s_min = 0.6;
+    return c;
+  }
 };
 
 TEST(LayeredSearch, TopLayerGivesTheSamePickAsTheFullSearch) {
   Pile p;
   const DetectScene scene = p.ts.Scene();
-  PickConfig cfg = p.ts.Config();
-  cfg.layers.layer_height_mm = 25;
-  cfg.layers.s_min = 0.6;
+  const PickConfig cfg = p.Config();
   BandDetector det(p.ts);
   const PickResult layered = LayeredSearch(scene, p.ts.models, std::ref(det), cfg);
   const PickResult full = FullSearch(scene, p.ts.models, std::ref(det), cfg);
@@ -80,6 +85,32 @@ TEST(LayeredSearch, TopLayerGivesTheSamePickAsTheFullSearch) {
   EXPECT_LT(layered.detections.size(), full.detections.size());
 }
 
+// A shallow bin (40 mm) heaped above its rim, with a 12 x 12 x 8 block on the top
+// part: the pile's top is the block's top (bin z = 68, camera z = 932), 28 mm
+// above the rim (camera z = 960). Band 1 starts there: from the rim it would
+// cut the top part and the block away, and with the pile top at the 0.2 %
+// nearest pixels (about 95 here; the block shows 25 on its surface) it would cut the block.
+TEST(LayeredSearch, WhatStandsAboveTheRimOrThePileIsNotCutByTheFirstBand) {
+  Pile p;
+  PartModel cube = BoxPart(Vec3f(12, 12, 8), "cube");
+  p.ts.models.push_back(&cube);
+  const int top = p.ts.Add(1, Vec3d(0, 0, 64));
+  p.ts.bin.inner_size_mm.z() = 40;
+  const DetectScene scene = p.ts.Scene();
+  const PickConfig cfg = p.Config();
+  BandDetector det(p.ts);
+  const PickResult r = LayeredSearch(scene, p.ts.models, std::ref(det), cfg);
+  ASSERT_FALSE(r.layers.empty());
+  EXPECT_NEAR(r.layers[0].min_depth_mm, 932, 1.0);
+  bool cube_found = false, box_found = false;
+  for (const Detection& d : r.detections) {
+    cube_found |= d.T_camera_object.isApprox(p.ts.T_camera_object(top), 1e-12) && d.score > 0.85;
+    box_found |= d.T_camera_object.isApprox(p.ts.T_camera_object(2), 1e-12) && d.score > 0.85;
+  }
+  EXPECT_TRUE(cube_found);
+  EXPECT_TRUE(box_found);
+}
+
 // Isolated outliers (speckle, mixed pixels along the rim) 120 mm above the pile
 // on 1 % of the pixels do not move the pile top: only pixels on a surface count.
 TEST(LayeredSearch, PileTopIgnoresIsolatedOutliers) {
@@ -92,9 +123,7 @@ TEST(LayeredSearch, PileTopIgnoresIsolatedOutliers) {
       ++injected;
     }
   ASSERT_GT(injected, 900);
-  PickConfig cfg = p.ts.Config();
-  cfg.layers.layer_height_mm = 25;
-  cfg.layers.s_min = 0.6;
+  const PickConfig cfg = p.Config();
   BandDetector det(p.ts);
   const PickResult r = LayeredSearch(scene, p.ts.models, std::ref(det), cfg);
   // Band 1 starts at the pile top (camera z = 940), not at the outliers (the
@@ -109,9 +138,7 @@ TEST(LayeredSearch, StepsDownWhenTheTopLayerHasNothingPickable) {
   // The highest part leans towards the wall: unreachable (004), so layer 1 yields nothing.
   const int w = p.ts.Add(0, Vec3d(150, 0, 80), RotY(30));
   const DetectScene scene = p.ts.Scene();
-  PickConfig cfg = p.ts.Config();
-  cfg.layers.layer_height_mm = 25;
-  cfg.layers.s_min = 0.6;
+  const PickConfig cfg = p.Config();
   BandDetector det(p.ts);
   const PickResult r = LayeredSearch(scene, p.ts.models, std::ref(det), cfg);
   ASSERT_FALSE(r.picks.empty());
