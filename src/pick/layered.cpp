@@ -5,8 +5,8 @@
 // when the current one gives nothing to pick. C: camera-to-floor distance,
 // H: bin height, L: the part's largest extent (every part in the top layer lies
 // within L of the pile's top). Layer 1 also reaches up to the nearest surface in
-// the bin: nothing lies above the top layer, and a part standing out of the pile
-// must not be cut.
+// the bin, less 3 sigma of depth noise: nothing lies above the top layer, and a
+// part standing out of the pile must not be cut.
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -133,8 +133,10 @@ PickResult LayeredSearch(const DetectScene& scene, const std::vector<const PartM
   for (int k = 1; k <= n_layers; ++k) {
     LayerStats st;
     st.layer = k;
-    // Nothing lies above the top layer: its band reaches up to the nearest surface.
-    const double lo = k == 1 ? std::min(start, f.nearest_z) : start + (k - 1) * L, hi = start + k * L;
+    // Nothing lies above the top layer: its band reaches up to the nearest
+    // surface, and beyond it by the noise that scatters that surface's pixels.
+    const double top = std::min(start, f.nearest_z) - std::max(0.0, lc.top_edge_noise_sigmas) * std::max(0.0, config.depth_noise_mm);
+    const double lo = k == 1 ? top : start + (k - 1) * L, hi = start + k * L;
     DetectResult found;
     for (int w = 0;; ++w) {
       DetectRoi roi = roi_base;

@@ -66,6 +66,10 @@ struct LayerSearchConfig {
   // the pile (fewer pixels than the percentile, or above the rim) is not cut,
   // and the bands' far edges stay where Algorithm 1 puts them.
   int top_layer_pixels = 5;
+  // ... less this many times PickConfig::depth_noise_mm: a top surface's pixels
+  // scatter by the noise, and a band edge 2 mm above a tee's top cut enough of
+  // them (Kinect, sigma 1.9 mm) for it to be read rolled 25 deg about its run.
+  double top_edge_noise_sigmas = 3;
   bool stop_at_first_pick = true;  // stop after the first layer that yields a feasible pick with clear clearance
   double floor_margin_mm = 5;      // the detection ROI starts this far (+ 2 sigma noise) above the floor (BinRoi)
 };

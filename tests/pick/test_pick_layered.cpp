@@ -90,6 +90,7 @@ TEST(LayeredSearch, TopLayerGivesTheSamePickAsTheFullSearch) {
 // above the rim (camera z = 960). Band 1 starts there: from the rim it would
 // cut the top part and the block away, and with the pile top at the 0.2 %
 // nearest pixels (about 95 here; the block shows 25 on its surface) it would cut the block.
+// Noisy pixels of the top surface scatter above it: the edge keeps 3 sigma clear.
 TEST(LayeredSearch, WhatStandsAboveTheRimOrThePileIsNotCutByTheFirstBand) {
   Pile p;
   PartModel cube = BoxPart(Vec3f(12, 12, 8), "cube");
@@ -109,6 +110,12 @@ TEST(LayeredSearch, WhatStandsAboveTheRimOrThePileIsNotCutByTheFirstBand) {
   }
   EXPECT_TRUE(cube_found);
   EXPECT_TRUE(box_found);
+  // With 2 mm of sensor noise the edge lies 3 sigma above that surface.
+  PickConfig noisy = cfg;
+  noisy.depth_noise_mm = 2;
+  const PickResult n = LayeredSearch(scene, p.ts.models, std::ref(det), noisy);
+  ASSERT_FALSE(n.layers.empty());
+  EXPECT_NEAR(n.layers[0].min_depth_mm, 926, 1.0);
 }
 
 // Isolated outliers (speckle, mixed pixels along the rim) 120 mm above the pile
