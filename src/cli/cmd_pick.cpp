@@ -1,6 +1,6 @@
 // `binpick pick`: what to pick next and how (pick/pick.hpp).
 //   binpick pick --model part.bpm [--model other.bpm] --depth d.png --K fx,fy,cx,cy [--depth-scale s]
-//                [--gripper suction|two-finger|gripper.json] [--bin bin.json] [--hand-eye he.json]
+//                [--gripper suction|two-finger|gripper.json] [--bin bin.json | --no-bin] [--hand-eye he.json]
 //                [--strategy highest,occlusion-free[:weight],...] [--full-search]
 //                --out picks.json [--overlay picks.png]
 //   binpick pick --bop DIR [--split test] [--gripper ...] --out picks.json
@@ -8,7 +8,7 @@
 // one whole-bin detection, then PlanPicks), files out.
 //
 // he.json: {"T_base_camera": {"R": [9 numbers, row-major], "t": [x, y, z]}} (mm).
-// bin.json: see pick/pick_json.hpp. Without --bin the bin is detected from the depth image.
+// bin.json: see pick/pick_json.hpp. Without --bin the bin is detected from the depth image (--no-bin: none).
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -185,7 +185,10 @@ const Registrar kPick{
       auto o = std::make_shared<PickOptions>();
       AddModelAndDepthOptions(app, o->models, o->depth, o->K, o->depth_scale);
       app.add_option("--gripper", o->gripper, "Gripper preset (suction, two-finger) or gripper JSON file")->capture_default_str();
-      app.add_option("--bin", o->bin, "Bin JSON (T_camera_bin, inner_size_mm); detected from the depth image when absent");
+      auto* bin = app.add_option("--bin", o->bin, "Bin JSON (T_camera_bin, inner_size_mm); detected from the depth image when absent");
+      app.add_flag("!--no-bin", o->config.detect_bin,
+                   "No bin: parts on a table, a pallet or heaped above a low box's rim; none is detected and no walls are checked")
+          ->excludes(bin);
       app.add_option("--hand-eye", o->hand_eye, "JSON with T_base_camera (robot base <- camera, mm) for T_base_grasp");
       app.add_option("--strategy", o->strategy, "Ranking terms, comma-separated, optional :weight (highest, occlusion-free, score, centre)")
           ->capture_default_str();

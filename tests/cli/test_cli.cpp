@@ -37,6 +37,13 @@ TEST(Cli, UsageErrorsExitTwo) {
   EXPECT_NE(r.err.find("bracket"), std::string::npos) << "the known parts should be listed: " << r.err;
 }
 
+// A given bin and no bin exclude each other; --no-bin is listed.
+TEST(Cli, PickTakesABinOrNone) {
+  EXPECT_EQ(RunCli("pick --bin b.json --no-bin --model m.bpm --depth d.png --K 1,1,1,1 --out p.json").exit_code, 2);
+  const auto h = RunCli("pick --help");
+  EXPECT_NE(h.out.find("--no-bin"), std::string::npos) << h.out;
+}
+
 TEST(Cli, BadInputExitsThreeAndNamesTheFile) {
   TempDir tmp;
   const auto missing = RunCli("info " + tmp / "missing.ply");
