@@ -132,6 +132,21 @@ std::vector<Vec3d> PrimitiveCorners(const GripperPrimitive& p, double opening_mm
   return out;
 }
 
+namespace {
+
+// A box primitive spanning [lo, hi] in the grasp frame, fixed to the hand.
+GripperPrimitive GraspFrameBox(const std::string& name, const Vec3d& lo, const Vec3d& hi) {
+  GripperPrimitive box;
+  box.name = name;
+  box.shape = PrimitiveShape::kBox;
+  box.role = PrimitiveRole::kFinger;
+  box.size_mm = hi - lo;
+  box.T_grasp_primitive = Pose3d(Eigen::Translation3d(0.5 * (lo + hi)));
+  return box;
+}
+
+}  // namespace
+
 std::vector<GripperPrimitive> ClosingPathPrimitives(const GripperModel& g, double opening_mm, double width_mm, double inner_margin_mm) {
   std::vector<GripperPrimitive> out;
   for (const GripperPrimitive& p : g.primitives) {
@@ -144,35 +159,9 @@ std::vector<GripperPrimitive> ClosingPathPrimitives(const GripperModel& g, doubl
     // Never inside the contacts, whatever the finger's shape.
     if (p.jaw > 0) lo.x() = std::max(lo.x(), 0.5 * width_mm + inner_margin_mm);
     else hi.x() = std::min(hi.x(), -0.5 * width_mm - inner_margin_mm);
-    if (!(hi.x() > lo.x())) continue;
-    GripperPrimitive box;
-    box.name = p.name + " closing";
-    box.shape = PrimitiveShape::kBox;
-    box.role = PrimitiveRole::kFinger;
-    box.size_mm = hi - lo;
-    box.T_grasp_primitive = Pose3d(Eigen::Translation3d(0.5 * (lo + hi)));
-    out.push_back(box);
+    if (hi.x() > lo.x()) out.push_back(GraspFrameBox(p.name + " closing", lo, hi));
   }
   return out;
-}
-
-std::optional<GripperPrimitive> AboveContactsPrimitive(const GripperModel& g, double opening_mm, double margin_mm) {
-  bool any = false;
-  double top = 0, half_y = 0;  // the fingers' highest z (most negative) and their reach along y
-  for (const GripperPrimitive& p : g.primitives) {
-    if (p.role != PrimitiveRole::kFinger || p.jaw == 0) continue;
-    for (const Vec3d& c : PrimitiveCorners(p, opening_mm)) top = std::min(top, c.z()), half_y = std::max(half_y, std::abs(c.y()));
-    any = true;
-  }
-  const double bottom = -margin_mm;
-  if (!any || !(bottom > top) || !(half_y > 0) || !(opening_mm > 0)) return std::nullopt;
-  GripperPrimitive box;
-  box.name = "between the jaws";
-  box.shape = PrimitiveShape::kBox;
-  box.role = PrimitiveRole::kFinger;
-  box.size_mm = Vec3d(opening_mm, 2 * half_y, bottom - top);
-  box.T_grasp_primitive = Pose3d(Eigen::Translation3d(0, 0, 0.5 * (top + bottom)));
-  return box;
 }
 
 GripperFootprint FootprintOf(const GripperModel& g, double opening_mm) {
@@ -187,6 +176,17 @@ GripperFootprint FootprintOf(const GripperModel& g, double opening_mm) {
     if (p.role == PrimitiveRole::kFinger && p.jaw != 0)
       for (const Vec3d& c : PrimitiveCorners(p, opening_mm)) f.half_y_mm = std::max(f.half_y_mm, std::abs(c.y()));
   return f;
+}
+
+std::optional<GripperPrimitive> AboveContactsPrimitive(const GripperModel& g, double opening_mm, double margin_mm) {
+  double top = 0;  // the fingers' highest z (grasp z points into the part)
+  for (const GripperPrimitive& p : g.primitives)
+    if (p.role == PrimitiveRole::kFinger && p.jaw != 0)
+      for (const Vec3d& c : PrimitiveCorners(p, opening_mm)) top = std::min(top, c.z());
+  const GripperFootprint f = FootprintOf(g, opening_mm);
+  const double bottom = -margin_mm;
+  if (f.disc || !(bottom > top) || !(f.half_y_mm > 0) || !(opening_mm > 0)) return std::nullopt;
+  return GraspFrameBox("between the jaws", Vec3d(-f.half_x_mm, -f.half_y_mm, top), Vec3d(f.half_x_mm, f.half_y_mm, bottom));
 }
 
 }  // namespace binpick
