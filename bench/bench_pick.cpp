@@ -17,7 +17,7 @@
 // (occluder_in_front_sigmas), BINPICK_BENCH_REAIM=0
 // (reaim_parallel_grasps off), BINPICK_BENCH_SELF_CLEARANCE (self_clearance_mm),
 // BINPICK_BENCH_JAW_SHIFT (max_jaw_shift_mm), BINPICK_BENCH_NEIGHBOUR_SAMPLES
-// (min_neighbour_samples; a large number turns CheckJawsCloseOnNeighbours off); DetectConfig: BINPICK_BENCH_NEARSYM=0
+// (min_neighbour_samples; a large number turns CheckGripperClearsNeighbours off); DetectConfig: BINPICK_BENCH_NEARSYM=0
 // (resolve_near_symmetries off), BINPICK_BENCH_SECOND=0 (second_pass off),
 // BINPICK_BENCH_AGREE_SIGMAS (depth_agreement_violation_sigmas).
 // BINPICK_BENCH_DOWNSCALE=1 renders the bins at the camera's full 640x480
@@ -208,8 +208,25 @@ void ExplainWrongPick(const SimCase& c, const PartModel& model, const PickResult
         const float d = rt.At(u, v), z = c.depth.data[k];
         if (d > 0) ++cover_rendered[who];
         if (d > 0 && !(z > 0)) ++cover_missing[who];
-        if (d > 0 && z > 0 && std::getenv("BINPICK_BENCH_PIXELS"))
-          std::fprintf(stderr, "      covered px (%d,%d) by GT %d: rendered target %.1f, measured %.1f, clean %.1f, GT target %.1f\n", u, v, who, d, z, c.image.depth.data[k], rgt.At(u, v));
+        if (d > 0 && z > 0 && std::getenv("BINPICK_BENCH_PIXELS")) {
+          std::string others;
+          for (std::size_t j = 0; j < renders.size(); ++j)
+            if (int(j) != top.instance && renders[j].At(u, v) > 0)
+              others += " " + std::to_string(j) + ":" + std::to_string(int(std::lround(10 * renders[j].At(u, v))) / 10.0).substr(0, 5);
+          std::fprintf(stderr, "      covered px (%d,%d) by GT %d: rendered target %.1f, measured %.1f, clean %.1f, GT target %.1f; other renders%s\n", u, v, who, d, z, c.image.depth.data[k], rgt.At(u, v), others.empty() ? " none" : others.c_str());
+        }
+      }
+      if (std::getenv("BINPICK_BENCH_RESID")) {
+        // Residual of the target's render against the scene, on the uncovered and the covered silhouette.
+        double su = 0, sc = 0, sg = 0; int nu = 0, nc = 0, ng = 0;
+        for (std::size_t k = 0; k < c.image.gt[gt].mask.data.size(); ++k) {
+          const int u = int(k % std::size_t(c.K.width)), v = int(k / std::size_t(c.K.width));
+          const float d = rt.At(u, v), z = c.depth.data[k];
+          if (!(d > 0 && z > 0) || !c.image.gt[gt].mask.data[k]) continue;
+          if (c.image.gt[gt].mask_visib.data[k]) su += z - d, ++nu; else sc += z - d, ++nc;
+          if (rgt.At(u, v) > 0) sg += d - rgt.At(u, v), ++ng;
+        }
+        std::fprintf(stderr, "    residual scene - render: uncovered %.2f (%d px), covered %.2f (%d px); render - GT %.2f\n", su / std::max(1, nu), nu, sc / std::max(1, nc), nc, sg / std::max(1, ng));
       }
       for (const auto& [who, n] : cover) {
         int det = -1;

@@ -217,7 +217,7 @@ CheckOutcome CheckGripperClearsPart(const PartModel& model, const Pose3d& T_came
   return {false, RejectCode::kJawBlocked, buf, double(hits)};
 }
 
-CheckOutcome CheckJawsCloseOnNeighbours(const std::vector<const PartModel*>& models, const std::vector<Detection>& detections,
+CheckOutcome CheckGripperClearsNeighbours(const std::vector<const PartModel*>& models, const std::vector<Detection>& detections,
                                         int target, const SceneGrasp& grasp, double opening_mm, const PickConfig& config) {
   if (config.gripper.type != GripperType::kParallel) return {true, RejectCode::kJawBlocked, "", 0};
   const std::vector<GripperPrimitive> paths =
@@ -234,6 +234,12 @@ CheckOutcome CheckJawsCloseOnNeighbours(const std::vector<const PartModel*>& mod
     above_sp = detail::PrepareSwept(*above, opening_mm, 0, 0);
     reach = std::max(reach, above->T_grasp_primitive.translation().norm() + 0.5 * above->size_mm.norm());
   }
+  // The open gripper's descent from the pre-grasp pose, inflated by the sweep margin.
+  const std::vector<detail::SweptPrimitive> descent =
+      detail::PrepareAll(config.gripper, false, opening_mm, config.sweep_margin_mm);
+  for (const GripperPrimitive& p : config.gripper.primitives)
+    reach = std::max(reach, p.T_grasp_primitive.translation().norm() + 0.5 * p.size_mm.norm() + opening_mm +
+                                config.gripper.approach_distance_mm + config.sweep_margin_mm);
   const Pose3d T_grasp_camera = grasp.T_camera_grasp.inverse();
   for (std::size_t d = 0; d < detections.size(); ++d) {
     if (int(d) == target || detections[d].score < config.min_score) continue;
@@ -241,15 +247,25 @@ CheckOutcome CheckJawsCloseOnNeighbours(const std::vector<const PartModel*>& mod
     const Pose3d T_grasp_object = T_grasp_camera * detections[d].T_camera_object;
     const Vec3d centre = T_grasp_object * (m.bbox_min + 0.5 * m.bbox_size).cast<double>();
     if (centre.norm() > reach + 0.5 * double(m.bbox_size.norm())) continue;
-    int squeezed = 0, on_top = 0;
+    int hit = 0, squeezed = 0, on_top = 0;
+    const detail::SweptPrimitive* first = nullptr;
     for (const Vec3f& p : m.samples.positions) {
       const Vec3d q = T_grasp_object * p.cast<double>();
-      if (std::any_of(closing.begin(), closing.end(), [&](const detail::SweptPrimitive& sp) { return detail::SweptHits(sp, q); }))
+      const auto in = [&](const detail::SweptPrimitive& sp) { return detail::SweptHits(sp, q); };
+      if (const auto it = std::find_if(descent.begin(), descent.end(), in); it != descent.end()) {
+        if (!first) first = &*it;
+        ++hit;
+      } else if (std::any_of(closing.begin(), closing.end(), in)) {
         ++squeezed;
-      else if (above_sp && detail::SweptHits(*above_sp, q))
+      } else if (above_sp && in(*above_sp)) {
         ++on_top;
+      }
     }
     char buf[160];
+    if (hit >= config.min_neighbour_samples) {
+      std::snprintf(buf, sizeof buf, "gripper hits instance %zu (%s, %d of its model points)", d, first->primitive->name.c_str(), hit);
+      return {false, RejectCode::kHitsInstance, buf, double(hit)};
+    }
     if (squeezed >= config.min_neighbour_samples) {
       std::snprintf(buf, sizeof buf, "instance %zu between the jaws (%d of its model points where the fingers close)", d, squeezed);
       return {false, RejectCode::kJawBlocked, buf, double(squeezed)};

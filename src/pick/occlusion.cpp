@@ -13,6 +13,36 @@
 
 namespace binpick {
 
+namespace {
+
+// A detected part lies in front of the target only by more than
+// occluder_in_front_sigmas x the depth noise (and at least 1 mm): touching
+// neighbours meet the target at the same depth along its rim.
+float InFrontMargin(const PickConfig& config) {
+  return float(std::max(1.0, std::max(0.0, config.occluder_in_front_sigmas) * config.depth_noise_mm));
+}
+
+// Other renders whose crops overlap the target's.
+std::vector<int> OverlappingRenders(const std::vector<InstanceRender>& renders, int target) {
+  const InstanceRender& rt = renders[target];
+  std::vector<int> others;
+  for (std::size_t j = 0; j < renders.size(); ++j) {
+    const InstanceRender& r = renders[j];
+    if (int(j) == target || r.empty()) continue;
+    if (r.u0 > rt.u0 + rt.depth.width - 1 || rt.u0 > r.u0 + r.depth.width - 1) continue;
+    if (r.v0 > rt.v0 + rt.depth.height - 1 || rt.v0 > r.v0 + r.depth.height - 1) continue;
+    others.push_back(int(j));
+  }
+  return others;
+}
+
+// The silhouette's rim (pose error, mixed pixels) is left out.
+bool InsideEroded(const InstanceRender& r, int u, int v, int e) {
+  return e <= 0 || (r.At(u - e, v) > 0 && r.At(u + e, v) > 0 && r.At(u, v - e) > 0 && r.At(u, v + e) > 0);
+}
+
+}  // namespace
+
 OcclusionEstimate EstimateOcclusion(const PickScene& scene, const std::vector<InstanceRender>& renders, int target,
                                     const PickConfig& config) {
   OcclusionEstimate occ;
@@ -22,27 +52,15 @@ OcclusionEstimate EstimateOcclusion(const PickScene& scene, const std::vector<In
   const float tol = float(config.occlusion_tolerance_mm + 2 * config.depth_noise_mm);
   const float own_tol = float(std::max(config.own_point_tolerance_mm, config.occlusion_tolerance_mm) + 2 * config.depth_noise_mm);
   const int e = std::max(0, config.occlusion_edge_erosion_px);
-  // A detected part counts as lying on the target only when its rendered
-  // surface is in front by more than occluder_in_front_sigmas x the depth
-  // noise (and at least 1 mm): touching neighbours meet the target at the
-  // same depth along its rim.
-  const float in_front = float(std::max(1.0, std::max(0.0, config.occluder_in_front_sigmas) * config.depth_noise_mm));
-  // Other renders whose crops overlap the target's.
-  std::vector<int> others;
-  for (std::size_t j = 0; j < renders.size(); ++j) {
-    const InstanceRender& r = renders[j];
-    if (int(j) == target || r.empty()) continue;
-    if (r.u0 > rt.u0 + rt.depth.width - 1 || rt.u0 > r.u0 + r.depth.width - 1) continue;
-    if (r.v0 > rt.v0 + rt.depth.height - 1 || rt.v0 > r.v0 + r.depth.height - 1) continue;
-    others.push_back(int(j));
-  }
+  const float in_front = InFrontMargin(config);
+  const std::vector<int> others = OverlappingRenders(renders, target);
   std::map<int, int> by_occluder;
   for (int y = 0; y < rt.depth.height; ++y) {
     for (int x = 0; x < rt.depth.width; ++x) {
       const float d = rt.depth.at(x, y);
       if (!(d > 0)) continue;
       const int u = x + rt.u0, v = y + rt.v0;
-      if (e > 0 && !(rt.At(u - e, v) > 0 && rt.At(u + e, v) > 0 && rt.At(u, v - e) > 0 && rt.At(u, v + e) > 0)) continue;
+      if (!InsideEroded(rt, u, v, e)) continue;
       const float z = scene.depth.at(u, v);
       if (!(z > 0)) {
         ++occ.missing_pixels;
@@ -104,6 +122,32 @@ std::string DescribeOcclusion(const OcclusionEstimate& occ) {
   else if (occ.occluded_pixels > 0)
     s += " by unexplained scene points";
   return s;
+}
+
+PoseConflict MeasurePoseConflict(const std::vector<InstanceRender>& renders, int target, const PickConfig& config) {
+  PoseConflict conflict;
+  if (target < 0 || std::size_t(target) >= renders.size() || renders[target].empty()) return conflict;
+  const InstanceRender& rt = renders[target];
+  const float margin = InFrontMargin(config);
+  const int e = std::max(0, config.occlusion_edge_erosion_px);
+  const std::vector<int> others = OverlappingRenders(renders, target);
+  std::map<int, int> coincide;
+  int silhouette = 0;
+  for (int y = 0; y < rt.depth.height; ++y)
+    for (int x = 0; x < rt.depth.width; ++x) {
+      const float d = rt.depth.at(x, y);
+      const int u = x + rt.u0, v = y + rt.v0;
+      if (!(d > 0) || !InsideEroded(rt, u, v, e)) continue;
+      ++silhouette;
+      for (int j : others) {
+        const float dj = renders[j].At(u, v);
+        if (dj > 0 && std::abs(dj - d) <= margin) ++coincide[j];
+      }
+    }
+  for (const auto& [j, n] : coincide)
+    if (n > conflict.pixels) conflict.instance = j, conflict.pixels = n;
+  if (silhouette > 0) conflict.fraction = double(conflict.pixels) / silhouette;
+  return conflict;
 }
 
 }  // namespace binpick

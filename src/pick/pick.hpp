@@ -2,10 +2,10 @@
 // Pick planning: which detected part to take now, and how (seeds 000, 001, 003, 004).
 //
 //   PlanPicks(scene, models, detections, config):
-//     ResolveBin -> for each instance: score gate -> EstimateOcclusion
+//     ResolveBin -> for each instance: score gate -> MeasurePoseConflict -> EstimateOcclusion
 //     -> TransformGrasps (tilt limit, yaw 001 §4.1; jaw grasps beyond it turned towards the vertical)
 //     -> CheckSuctionSupport | LiftGraspOffFloor + CentreJawsOnPart + CheckJawClearance + CheckGripperClearsPart
-//        + CheckJawsCloseOnNeighbours
+//        + CheckGripperClearsNeighbours
 //     -> CheckCollisions (scene cloud minus the target, bin walls and floor) -> RankPicks
 //
 //   LayeredSearch(scene, models, detector, config): seed 000 Algorithm 1, detect
@@ -92,6 +92,12 @@ struct PickConfig {
   // poses' errors, not the pixels' noise: at 2 sigma a disc lying 2.5 mm
   // over the target's rim went unseen (bench_pick at 640 x 480).
   double occluder_in_front_sigmas = 1.0;
+  // Two detections whose rendered surfaces coincide (within the occluder's
+  // in-front margin) over more than this fraction of the target's silhouette
+  // interpenetrate: at least one pose is wrong (a disc lying on another's rim,
+  // estimated sunk into it), and which lies on top cannot be told. The
+  // target is rejected (kPoseConflict). 1 turns the check off.
+  double max_pose_conflict = 0.1;
   double own_point_tolerance_mm = 4;      // scene points within this of the target's surface are the target's own
   // Suction support (the disc of radius cup_radius under the cup).
   double min_support_fraction = 0.9;      // of the cup disc covered by flat, valid data
@@ -117,7 +123,7 @@ struct PickConfig {
   // midpoint) for no measured gain on rod and tee (BENCHMARKS.md).
   double self_clearance_mm = 1;
   int min_collision_points = 3;           // fewer colliding points are treated as noise
-  // Model samples of a detected neighbour where the jaws close (CheckJawsCloseOnNeighbours)
+  // Model samples of a detected neighbour in the gripper's way (CheckGripperClearsNeighbours)
   // that reject the grasp: the samples are a sampling step apart, 1 is a graze.
   int min_neighbour_samples = 2;
   // A pose whose model reaches further than this into the bin's floor or walls
@@ -164,6 +170,7 @@ struct PickConfig {
 enum class RejectCode {
   kLowScore, kOccluded, kNoGrasps, kTilt, kSuctionSupport, kSuctionFlatness, kJawWidth, kJawBlocked,
   kHitsBinWall, kHitsBinFloor, kHitsInstance, kHitsScene, kOutsideImage, kOutsideBin,
+  kPoseConflict,
 };
 std::string ToString(RejectCode c);  // "low_score", "occluded", ...
 
@@ -299,6 +306,16 @@ OcclusionEstimate EstimateOcclusion(const PickScene& scene, const std::vector<In
 // "occluded 35 % by instance 7" / "... by unexplained scene points".
 std::string DescribeOcclusion(const OcclusionEstimate& occ);
 
+// The other detection whose rendered surface coincides with `target`'s over
+// the most of its (eroded) silhouette: within the occluder's in-front margin
+// either way, so neither lies on the other there.
+struct PoseConflict {
+  int instance = -1;           // -1 = none overlaps at the same depth
+  int pixels = 0;              // silhouette pixels where the two surfaces coincide
+  double fraction = 0;         // of the target's silhouette
+};
+PoseConflict MeasurePoseConflict(const std::vector<InstanceRender>& renders, int target, const PickConfig& config);
+
 // The model's grasps of the gripper's type in the camera frame, with tilt and
 // yaw (001 §4.1) filled in. `down_camera` = the unit direction the gripper
 // should move along (minus the bin's up axis).
@@ -361,11 +378,13 @@ SceneGrasp CentreJawsOnPart(const PartModel& model, const Pose3d& T_camera_objec
 
 // Parallel: no other detection (score >= min_score) with min_neighbour_samples
 // or more of its model samples at its estimated pose, hidden sides included,
+// in the open gripper's descent (inflated by sweep_margin_mm; hits_instance),
 // where the fingers close (ClosingPathPrimitives) or between the jaws above the
-// contacts (AboveContactsPrimitive). A neighbour lying against the target's
-// flank shows a pixel or two there, too few for CheckJawClearance.
-// Rejects as jaw_blocked, naming the instance.
-CheckOutcome CheckJawsCloseOnNeighbours(const std::vector<const PartModel*>& models, const std::vector<Detection>& detections,
+// contacts (AboveContactsPrimitive; both jaw_blocked). A neighbour lying
+// against the target's flank shows a pixel or two there, too few for
+// CheckJawClearance, and one whose measured points lie within
+// bin_point_margin_mm of the floor or a wall counts as the bin's for CheckCollisions.
+CheckOutcome CheckGripperClearsNeighbours(const std::vector<const PartModel*>& models, const std::vector<Detection>& detections,
                                         int target, const SceneGrasp& grasp, double opening_mm, const PickConfig& config);
 
 // Parallel: the gripper swept from the pre-grasp pose to the grasp pose at

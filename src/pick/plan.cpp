@@ -29,6 +29,7 @@ std::string ToString(RejectCode c) {
     case RejectCode::kHitsScene: return "hits_scene";
     case RejectCode::kOutsideImage: return "outside_image";
     case RejectCode::kOutsideBin: return "outside_bin";
+    case RejectCode::kPoseConflict: return "pose_conflict";
   }
   return "?";
 }
@@ -111,6 +112,13 @@ Outcome EvaluateInstance(const Context& cx, int i, int layer) {
       return out;
     }
   }
+  // 1c. Does another detection claim the same space (one of the two poses is wrong)?
+  if (const PoseConflict conflict = MeasurePoseConflict(cx.renders, i, cfg); conflict.fraction > cfg.max_pose_conflict) {
+    std::snprintf(buf, sizeof buf, "pose overlaps instance %d at the same depth over %.0f %% of the part: one of them is wrong",
+                  conflict.instance, 100.0 * conflict.fraction);
+    rej.code = RejectCode::kPoseConflict, rej.reason = buf;
+    return out;
+  }
   // 2. Is the part free (nothing between it and the camera)?
   auto t0 = Clock::now();
   const OcclusionEstimate occ = EstimateOcclusion(cx.scene, cx.renders, i, cfg);
@@ -176,7 +184,7 @@ Outcome EvaluateInstance(const Context& cx, int i, int layer) {
       contact = CheckJawClearance(cx.scene, g, cx.owner, i, cx.bin, cfg);
       opening = JawOpening(cfg.gripper, g.width_mm);
       if (contact.ok) contact = CheckGripperClearsPart(model, det.T_camera_object, g.T_camera_grasp, opening, cfg);
-      if (contact.ok) contact = CheckJawsCloseOnNeighbours(cx.models, cx.detections, i, g, opening, cfg);
+      if (contact.ok) contact = CheckGripperClearsNeighbours(cx.models, cx.detections, i, g, opening, cfg);
       // The other readings of the same points (a rod end for end): the fingers
       // must clear the part under each of them too.
       for (std::size_t k = 0; k < det.alternatives.size() && contact.ok; ++k) {

@@ -272,10 +272,13 @@ TEST(PlanPicks, APartWhereTheJawsCloseIsSqueezedWithTheTarget) {
 }
 
 // The same grasp against detected neighbours' model surfaces, hidden sides
-// included (CheckJawsCloseOnNeighbours): the strip against the flank is
+// included (CheckGripperClearsNeighbours): the strip against the flank is
 // squeezed; a 10 x 10 x 2 plate on the bar's top between the fingers lies on
-// it; the plate 30 mm along the bar (beyond the 20 mm wide fingers), or a
-// detection under the score gate, does not count.
+// it; the plate on the floor under the +y finger (y in [13, 23], z in [3, 5],
+// the finger tip at z = 3 comes down to 2 with the margin) is hit on the way
+// down, where its measured points would be the bin floor's; the plate 30 mm
+// along the bar (beyond the 20 mm wide fingers), or 40 mm out on the floor
+// (below the palm), or a detection under the score gate, does not count.
 TEST(PlanPicks, DetectedNeighboursBetweenTheJawsBlockTheGrasp) {
   PartModel bar = BoxPart(Vec3f(120, 16, 16), "bar");
   PartModel strip = BoxPart(Vec3f(80, 3, 6), "strip");
@@ -294,7 +297,7 @@ TEST(PlanPicks, DetectedNeighboursBetweenTheJawsBlockTheGrasp) {
   const auto check = [&](int model, const Vec3d& p_bin, double score) {
     TestScene two = ts;
     two.Add(model, p_bin, Mat3d::Identity(), true, score);
-    return CheckJawsCloseOnNeighbours(two.models, two.Detections().instances, 0, g, opening, cfg);
+    return CheckGripperClearsNeighbours(two.models, two.Detections().instances, 0, g, opening, cfg);
   };
   EXPECT_TRUE(check(1, Vec3d(0, 30.5, 3), 0.9).ok);
   const CheckOutcome squeezed = check(1, Vec3d(0, 10.5, 3), 0.9);
@@ -306,6 +309,51 @@ TEST(PlanPicks, DetectedNeighboursBetweenTheJawsBlockTheGrasp) {
   EXPECT_FALSE(on_top.ok);
   EXPECT_EQ(on_top.reason.rfind("instance 1 lies on the part between the jaws (", 0), 0u) << on_top.reason;
   EXPECT_TRUE(check(2, Vec3d(30, 0, 17), 0.9).ok);
+  const CheckOutcome descent = check(2, Vec3d(0, 18, 4), 0.9);
+  EXPECT_FALSE(descent.ok);
+  EXPECT_EQ(descent.code, RejectCode::kHitsInstance);
+  EXPECT_EQ(descent.reason.rfind("gripper hits instance 1 (finger_", 0), 0u) << descent.reason;
+  EXPECT_TRUE(check(2, Vec3d(0, 40, 4), 0.9).ok);
+}
+
+// Plate B (60 x 40 x 4) lies across A's +x third (x in [10, 30] of [-30, 30]),
+// 4 mm above it, but is detected sunk to A's depth (the pose error of a disc
+// on another's rim): the two renders coincide over a third of each part,
+// neither lies in front, and which is on top cannot be told, so neither is
+// picked. Detected where it lies, B is in front: A is occluded and B picked.
+// Neighbours side by side whose estimates overlap by a millimetre (under a
+// pixel) are not in conflict.
+TEST(PlanPicks, TwoDetectionsInTheSameSpaceAreNotPicked) {
+  PartModel plate = BoxPart(Vec3f(60, 40, 4), "plate");
+  TestScene ts;
+  ts.models = {&plate};
+  const int a = ts.Add(0, Vec3d(0, 0, 2));
+  const int b = ts.Add(0, Vec3d(40, 0, 6));
+  const PickConfig cfg = ts.Config();
+  DetectResult sunk = ts.Detections();
+  sunk.instances[std::size_t(b)].T_camera_object = ts.bin.T_camera_bin * Pose3d(Eigen::Translation3d(40, 0, 2));
+  const PickResult r = PlanPicks(ts.Scene(), ts.models, sunk, cfg);
+  EXPECT_TRUE(r.picks.empty());
+  for (const auto& [who, other] : {std::pair{a, b}, std::pair{b, a}}) {
+    const Rejection* rej = FindRejection(r, who);
+    ASSERT_NE(rej, nullptr);
+    EXPECT_EQ(rej->code, RejectCode::kPoseConflict) << rej->reason;
+    EXPECT_NE(rej->reason.find("instance " + std::to_string(other)), std::string::npos) << rej->reason;
+  }
+  std::vector<InstanceRender> renders;
+  for (const Detection& d : sunk.instances) renders.push_back(RenderDetection(plate, d.T_camera_object, ts.K));
+  const PoseConflict conflict = MeasurePoseConflict(renders, a, cfg);
+  EXPECT_EQ(conflict.instance, b);
+  EXPECT_NEAR(conflict.fraction, 1.0 / 3, 0.03);  // 20 of 60 mm, the eroded rim aside
+  const PickResult on_top = PlanPicks(ts.Scene(), ts.models, ts.Detections(), cfg);
+  EXPECT_NE(FindPick(on_top, b), nullptr);
+  ASSERT_NE(FindRejection(on_top, a), nullptr);
+  EXPECT_EQ(FindRejection(on_top, a)->code, RejectCode::kOccluded);
+  ts.parts[std::size_t(b)].T_bin_object.translation() = Vec3d(60.5, 0, 2);
+  DetectResult beside = ts.Detections();
+  beside.instances[std::size_t(b)].T_camera_object = ts.bin.T_camera_bin * Pose3d(Eigen::Translation3d(59, 0, 2));
+  const PickResult r_beside = PlanPicks(ts.Scene(), ts.models, beside, cfg);
+  EXPECT_EQ(r_beside.picks.size(), 2u) << (r_beside.rejected.empty() ? "" : r_beside.rejected[0].reason);
 }
 
 // A 120 x 16 x 16 mm bar lying flat on the floor, with one jaw grasp across
