@@ -17,7 +17,8 @@
 // (occluder_in_front_sigmas), BINPICK_BENCH_REAIM=0
 // (reaim_parallel_grasps off), BINPICK_BENCH_SELF_CLEARANCE (self_clearance_mm),
 // BINPICK_BENCH_JAW_SHIFT (max_jaw_shift_mm), BINPICK_BENCH_NEIGHBOUR_SAMPLES
-// (min_neighbour_samples; a large number turns CheckGripperClearsNeighbours off); DetectConfig: BINPICK_BENCH_NEARSYM=0
+// (min_neighbour_samples; a large number turns CheckGripperClearsNeighbours off),
+// BINPICK_BENCH_MAX_CONFLICT (max_pose_conflict), BINPICK_BENCH_OWN_HALO (own_point_halo_mm); DetectConfig: BINPICK_BENCH_NEARSYM=0
 // (resolve_near_symmetries off), BINPICK_BENCH_SECOND=0 (second_pass off),
 // BINPICK_BENCH_AGREE_SIGMAS (depth_agreement_violation_sigmas).
 // BINPICK_BENCH_DOWNSCALE=1 renders the bins at the camera's full 640x480
@@ -84,6 +85,10 @@ void ExplainWrongPick(const SimCase& c, const PartModel& model, const PickResult
     const auto& inst = c.bin.instances[i];
     const Pose3d T_camera_obj = c.T_camera_world * inst.T_world_object;
     std::map<std::string, int> hits;  // primitive / seen-or-hidden -> count
+    const PickScene ps = MakePickScene(c.Scene());
+    std::vector<InstanceRender> renders;
+    for (const Detection& d : r.detections) renders.push_back(RenderDetection(model, d.T_camera_object, c.K));
+    const Image<std::int32_t> owner = AssignPixels(ps, renders, cfg);
     int detected = -1;
     for (std::size_t d = 0; d < r.detections.size(); ++d)
       if ((r.detections[d].T_camera_object.translation() - T_camera_obj.translation()).norm() < 0.1 * model.diameter)
@@ -137,6 +142,8 @@ void ExplainWrongPick(const SimCase& c, const PartModel& model, const PickResult
             for (const GripperPrimitive& gq : cfg.gripper.primitives)
               in_sweep |= detail::SweptHits(detail::PrepareSwept(gq, opening, cfg.sweep_margin_mm, cfg.gripper.approach_distance_mm), T_grasp_camera * pn);
             how += in_sweep ? " (measured in sweep)" : " (measured outside)";
+            const int o = owner.at(u, v);
+            if (in_sweep) how += o == top.instance ? (renders[std::size_t(top.instance)].At(u, v) > 0 ? " (owned by the target, on its render)" : " (owned by the target, beside its render)") : o >= 0 ? " (owned by " + std::to_string(o) + ")" : "";
           }
         }
         ++hits[gp.name + " " + how];
@@ -154,8 +161,16 @@ void ExplainWrongPick(const SimCase& c, const PartModel& model, const PickResult
     if (hits.empty()) continue;
     std::string s;
     for (const auto& [k, n] : hits) s += (s.empty() ? "" : ", ") + k + " " + std::to_string(n);
-    std::fprintf(stderr, "    GT %zu (visib %.2f, %s): %s\n", i, c.image.gt[i].visib_fract,
-                 detected >= 0 ? ("detected as " + std::to_string(detected)).c_str() : "not detected", s.c_str());
+    std::string as = "not detected";
+    if (detected >= 0) {
+      const Detection& dd = r.detections[std::size_t(detected)];
+      const Pose3d D = T_camera_obj.inverse() * dd.T_camera_object;
+      char buf[160];
+      std::snprintf(buf, sizeof buf, "detected as %d, score %.2f, turned %.1f deg, moved %.1f mm, %zu alternative poses", detected, dd.score,
+                    Eigen::AngleAxisd(D.linear()).angle() * 180 / M_PI, D.translation().norm(), dd.alternatives.size());
+      as = buf;
+    }
+    std::fprintf(stderr, "    GT %zu (visib %.2f, %s): %s\n", i, c.image.gt[i].visib_fract, as.c_str(), s.c_str());
   }
   if (top.grasp.kind == GripperType::kParallel) {
     // The picked part itself: its GT surface in the sweep, against what the
@@ -295,6 +310,8 @@ int Run(int argc, char** argv) {
       if (const char* e = std::getenv("BINPICK_BENCH_HOLE_WINDOW")) cfg.clearance_hole_window_px = std::atoi(e);
       if (const char* e = std::getenv("BINPICK_BENCH_OCCLUDER_SIGMAS")) cfg.occluder_in_front_sigmas = std::atof(e);
       if (const char* e = std::getenv("BINPICK_BENCH_NEIGHBOUR_SAMPLES")) cfg.min_neighbour_samples = std::atoi(e);
+      if (const char* e = std::getenv("BINPICK_BENCH_MAX_CONFLICT")) cfg.max_pose_conflict = std::atof(e);
+      if (const char* e = std::getenv("BINPICK_BENCH_OWN_HALO")) cfg.own_point_halo_mm = std::atof(e);
       DetectConfig dc;
       if (const char* e = std::getenv("BINPICK_BENCH_NEARSYM")) dc.resolve_near_symmetries = std::atoi(e) != 0;
       if (const char* e = std::getenv("BINPICK_BENCH_SECOND")) dc.second_pass = std::atoi(e) != 0;

@@ -194,6 +194,9 @@ const Registrar kPick{
           ->capture_default_str();
       app.add_option("--max-tilt-deg", o->config.max_tilt_deg, "Largest approach tilt from the bin's vertical")->capture_default_str();
       app.add_option("--max-occlusion", o->config.max_occlusion, "Largest occluded fraction of a pickable part")->capture_default_str();
+      app.add_option("--max-pose-conflict", o->config.max_pose_conflict,
+                     "Largest fraction of a part where another detection's surface coincides with it (1 = off)")
+          ->capture_default_str();
       app.add_option("--min-score", o->config.min_score, "Reject instances scoring below this")->capture_default_str();
       app.add_option("--self-clearance-mm", o->config.self_clearance_mm,
                      "Parallel jaws: clearance of the gripper from the picked part's own surface")

@@ -3,6 +3,8 @@
 #include <cstdio>
 #include <limits>
 #include <map>
+#include <optional>
+#include <string>
 
 #include "pick/clearance.hpp"
 #include "pick/pick.hpp"
@@ -218,7 +220,7 @@ CheckOutcome CheckGripperClearsPart(const PartModel& model, const Pose3d& T_came
 }
 
 CheckOutcome CheckGripperClearsNeighbours(const std::vector<const PartModel*>& models, const std::vector<Detection>& detections,
-                                        int target, const SceneGrasp& grasp, double opening_mm, const PickConfig& config) {
+                                          int target, const SceneGrasp& grasp, double opening_mm, const PickConfig& config) {
   if (config.gripper.type != GripperType::kParallel) return {true, RejectCode::kJawBlocked, "", 0};
   const std::vector<GripperPrimitive> paths =
       ClosingPathPrimitives(config.gripper, opening_mm, grasp.width_mm, config.self_clearance_mm);
@@ -241,12 +243,13 @@ CheckOutcome CheckGripperClearsNeighbours(const std::vector<const PartModel*>& m
     reach = std::max(reach, p.T_grasp_primitive.translation().norm() + 0.5 * p.size_mm.norm() + opening_mm +
                                 config.gripper.approach_distance_mm + config.sweep_margin_mm);
   const Pose3d T_grasp_camera = grasp.T_camera_grasp.inverse();
-  for (std::size_t d = 0; d < detections.size(); ++d) {
-    if (int(d) == target || detections[d].score < config.min_score) continue;
-    const PartModel& m = *models[std::size_t(detections[d].model_index)];
-    const Pose3d T_grasp_object = T_grasp_camera * detections[d].T_camera_object;
+  // A neighbour's samples at one of its readings: in the descent, where the
+  // fingers close, or on the part between the jaws.
+  const auto judge = [&](std::size_t d, const PartModel& m, const Pose3d& T_camera_object,
+                         const std::string& reading) -> std::optional<CheckOutcome> {
+    const Pose3d T_grasp_object = T_grasp_camera * T_camera_object;
     const Vec3d centre = T_grasp_object * (m.bbox_min + 0.5 * m.bbox_size).cast<double>();
-    if (centre.norm() > reach + 0.5 * double(m.bbox_size.norm())) continue;
+    if (centre.norm() > reach + 0.5 * double(m.bbox_size.norm())) return std::nullopt;
     int hit = 0, squeezed = 0, on_top = 0;
     const detail::SweptPrimitive* first = nullptr;
     for (const Vec3f& p : m.samples.positions) {
@@ -261,19 +264,33 @@ CheckOutcome CheckGripperClearsNeighbours(const std::vector<const PartModel*>& m
         ++on_top;
       }
     }
-    char buf[160];
+    char buf[200];
     if (hit >= config.min_neighbour_samples) {
-      std::snprintf(buf, sizeof buf, "gripper hits instance %zu (%s, %d of its model points)", d, first->primitive->name.c_str(), hit);
-      return {false, RejectCode::kHitsInstance, buf, double(hit)};
+      std::snprintf(buf, sizeof buf, "gripper hits instance %zu (%s, %d of its model points%s)", d, first->primitive->name.c_str(),
+                    hit, reading.c_str());
+      return CheckOutcome{false, RejectCode::kHitsInstance, buf, double(hit)};
     }
     if (squeezed >= config.min_neighbour_samples) {
-      std::snprintf(buf, sizeof buf, "instance %zu between the jaws (%d of its model points where the fingers close)", d, squeezed);
-      return {false, RejectCode::kJawBlocked, buf, double(squeezed)};
+      std::snprintf(buf, sizeof buf, "instance %zu between the jaws (%d of its model points where the fingers close%s)", d,
+                    squeezed, reading.c_str());
+      return CheckOutcome{false, RejectCode::kJawBlocked, buf, double(squeezed)};
     }
     if (squeezed + on_top >= config.min_neighbour_samples) {
-      std::snprintf(buf, sizeof buf, "instance %zu lies on the part between the jaws (%d of its model points)", d, squeezed + on_top);
-      return {false, RejectCode::kJawBlocked, buf, double(squeezed + on_top)};
+      std::snprintf(buf, sizeof buf, "instance %zu lies on the part between the jaws (%d of its model points%s)", d,
+                    squeezed + on_top, reading.c_str());
+      return CheckOutcome{false, RejectCode::kJawBlocked, buf, double(squeezed + on_top)};
     }
+    return std::nullopt;
+  };
+  for (std::size_t d = 0; d < detections.size(); ++d) {
+    const Detection& det = detections[d];
+    if (int(d) == target || det.score < config.min_score) continue;
+    const PartModel& m = *models[std::size_t(det.model_index)];
+    // Its other readings of the same points (a rod end for end) may put its
+    // hidden shape elsewhere: the gripper must clear every one of them.
+    if (auto fail = judge(d, m, det.T_camera_object, "")) return *fail;
+    for (std::size_t k = 0; k < det.alternatives.size(); ++k)
+      if (auto fail = judge(d, m, det.alternatives[k], ", under its alternative pose " + std::to_string(k + 1))) return *fail;
   }
   return {true, RejectCode::kJawBlocked, "", 0};
 }

@@ -96,9 +96,17 @@ struct PickConfig {
   // in-front margin) over more than this fraction of the target's silhouette
   // interpenetrate: at least one pose is wrong (a disc lying on another's rim,
   // estimated sunk into it), and which lies on top cannot be told. The
-  // target is rejected (kPoseConflict). 1 turns the check off.
-  double max_pose_conflict = 0.1;
+  // target is rejected (kPoseConflict), like an occlusion over max_occlusion:
+  // at 0.1 a ring read 7 mm too high, level with the ring lying on it over
+  // 9.6 % of its silhouette, was picked. 1 turns the check off.
+  double max_pose_conflict = 0.05;
   double own_point_tolerance_mm = 4;      // scene points within this of the target's surface are the target's own
+  // ... in depth, on its rendered silhouette or up to this far beside it (the
+  // pose's lateral error and mixed pixels), in whole pixels at the part's
+  // depth and at least one. A fixed 2 px was 7.6 mm at half the Kinect's
+  // resolution: an undetected ring flush against the target, where the open
+  // finger goes down 6 mm out, was taken for the target's own surface.
+  double own_point_halo_mm = 3;
   // Suction support (the disc of radius cup_radius under the cup).
   double min_support_fraction = 0.9;      // of the cup disc covered by flat, valid data
   double max_flatness_mm = 1.5;           // 95th-percentile deviation from the fitted plane
@@ -354,7 +362,8 @@ CheckOutcome CheckJawClearance(const PickScene& scene, const SceneGrasp& grasp, 
 double JawOpening(const GripperModel& gripper, double width_mm);
 
 // Which scene pixels are whose: -1 = nobody's, else the detection index whose
-// rendered surface is within own_point_tolerance of the observed point (nearest wins).
+// rendered surface, on the pixel or within own_point_halo_mm of it, is within
+// own_point_tolerance of the observed depth (nearest wins).
 Image<std::int32_t> AssignPixels(const PickScene& scene, const std::vector<InstanceRender>& renders,
                                  const PickConfig& config);
 
@@ -377,15 +386,16 @@ SceneGrasp CentreJawsOnPart(const PartModel& model, const Pose3d& T_camera_objec
                             double opening_mm, const PickConfig& config);
 
 // Parallel: no other detection (score >= min_score) with min_neighbour_samples
-// or more of its model samples at its estimated pose, hidden sides included,
-// in the open gripper's descent (inflated by sweep_margin_mm; hits_instance),
-// where the fingers close (ClosingPathPrimitives) or between the jaws above the
-// contacts (AboveContactsPrimitive; both jaw_blocked). A neighbour lying
-// against the target's flank shows a pixel or two there, too few for
-// CheckJawClearance, and one whose measured points lie within
-// bin_point_margin_mm of the floor or a wall counts as the bin's for CheckCollisions.
+// or more of its model samples at its estimated pose or any of its alternative
+// readings, hidden sides included: in the open
+// gripper's descent (inflated by sweep_margin_mm; hits_instance), where the
+// fingers close (ClosingPathPrimitives) or between the jaws above the contacts
+// (AboveContactsPrimitive; both jaw_blocked). A neighbour lying against the
+// target's flank shows a pixel or two there, too few for CheckJawClearance,
+// and one whose measured points lie within bin_point_margin_mm of the floor or
+// a wall counts as the bin's for CheckCollisions.
 CheckOutcome CheckGripperClearsNeighbours(const std::vector<const PartModel*>& models, const std::vector<Detection>& detections,
-                                        int target, const SceneGrasp& grasp, double opening_mm, const PickConfig& config);
+                                          int target, const SceneGrasp& grasp, double opening_mm, const PickConfig& config);
 
 // Parallel: the gripper swept from the pre-grasp pose to the grasp pose at
 // `opening_mm`, inflated by self_clearance_mm, must not enter the target's own

@@ -108,12 +108,20 @@ Image<std::int32_t> AssignPixels(const PickScene& scene, const std::vector<Insta
   Image<std::int32_t> owner(W, H, -1);
   Image<float> best(W, H, std::numeric_limits<float>::infinity());
   const float tol = float(config.own_point_tolerance_mm + 2 * config.depth_noise_mm);
-  constexpr int kWindow = 2;  // pose error at the silhouette: compare with rendered depth up to 2 px away
   for (std::size_t j = 0; j < renders.size(); ++j) {
     const InstanceRender& r = renders[j];
     if (r.empty()) continue;
-    const int ua = std::max(0, r.u0 - kWindow), ub = std::min(W - 1, r.u0 + r.depth.width - 1 + kWindow);
-    const int va = std::max(0, r.v0 - kWindow), vb = std::min(H - 1, r.v0 + r.depth.height - 1 + kWindow);
+    // The pose's error at the silhouette: the rendered depth is compared up to
+    // own_point_halo_mm away, in pixels at the render's mean depth.
+    double zsum = 0;
+    int zn = 0;
+    for (const float d : r.depth.data)
+      if (d > 0) zsum += d, ++zn;
+    if (zn == 0) continue;
+    const double px_per_mm = std::min(scene.K.fx, scene.K.fy) * zn / zsum;
+    const int window = std::max(1, int(std::ceil(std::max(0.0, config.own_point_halo_mm) * px_per_mm - 1e-9)));
+    const int ua = std::max(0, r.u0 - window), ub = std::min(W - 1, r.u0 + r.depth.width - 1 + window);
+    const int va = std::max(0, r.v0 - window), vb = std::min(H - 1, r.v0 + r.depth.height - 1 + window);
     for (int v = va; v <= vb; ++v) {
       for (int u = ua; u <= ub; ++u) {
         const float z = scene.depth.at(u, v);
@@ -123,8 +131,8 @@ Image<std::int32_t> AssignPixels(const PickScene& scene, const std::vector<Insta
         if (centre > 0) {
           diff = std::abs(z - centre);
         } else {
-          for (int dy = -kWindow; dy <= kWindow; ++dy)
-            for (int dx = -kWindow; dx <= kWindow; ++dx) {
+          for (int dy = -window; dy <= window; ++dy)
+            for (int dx = -window; dx <= window; ++dx) {
               const float d = r.At(u + dx, v + dy);
               if (d > 0) diff = std::min(diff, std::abs(z - d));
             }

@@ -2,6 +2,8 @@
 // geometric truth worked out from the placement (see the comments per case).
 #include <gtest/gtest.h>
 
+#include <cmath>
+
 #include "core/error.hpp"
 #include "core/render.hpp"
 #include "pick/pick.hpp"
@@ -241,6 +243,46 @@ TEST(PlanPicks, ParallelGripperClearanceWidthAndNeighbours) {
   ASSERT_EQ(r.rejected.size(), 1u);
   EXPECT_EQ(r.rejected[0].code, RejectCode::kJawWidth);
   EXPECT_EQ(r.rejected[0].reason, "grasp width 90 mm > usable jaw opening 78 mm");
+}
+
+// Which measured points are the target's own (AssignPixels): beside its
+// rendered silhouette only within own_point_halo_mm (3), in whole pixels at
+// its depth and at least one. Box B lies level with A, 4 mm beside A's +y
+// face, undetected. At half the test camera's resolution (3.3 mm a pixel at
+// 990 mm) the halo is one pixel, and none of B's points is A's: a fixed two
+// pixels (6.6 mm) took B's nearest row, two pixels from A's last, for A's,
+// and that is where an open finger goes down. At full resolution (1.65 mm a
+// pixel) the halo is two pixels and B's nearest row four pixels off.
+TEST(PlanPicks, PointsBesideTheTargetAreItsOwnOnlyWithinThePoseError) {
+  PartModel box = BoxPart(Vec3f(60, 40, 20));
+  for (const double scale : {0.5, 1.0}) {
+    TestScene ts;
+    ts.models = {&box};
+    ts.K.fx = ts.K.fy = 600 * scale;
+    ts.K.cx = 320 * scale - 0.5, ts.K.cy = 240 * scale - 0.5;
+    ts.K.width = int(640 * scale), ts.K.height = int(480 * scale);
+    const int a = ts.Add(0, Vec3d(0, 0, 10));
+    ts.Add(0, Vec3d(0, 44, 10), Mat3d::Identity(), /*detected=*/false);
+    const PickScene scene = MakePickScene(ts.Scene());
+    const PickConfig cfg = ts.Config();
+    const Image<std::int32_t> owner = AssignPixels(scene, {RenderDetection(box, ts.T_camera_object(a), ts.K)}, cfg);
+    const double mm_per_px = 990 / ts.K.fx;
+    const int halo_px = std::max(1, int(std::ceil(cfg.own_point_halo_mm / mm_per_px)));
+    EXPECT_EQ(halo_px, scale < 1 ? 1 : 2);
+    const Pose3d T_bin_camera = ts.bin.T_camera_bin.inverse();
+    int own = 0, of_b = 0;
+    double farthest = 0;  // beyond A's +y face, mm
+    for (std::size_t k = 0; k < owner.data.size(); ++k) {
+      if (owner.data[k] != 0) continue;
+      const Vec3d p = T_bin_camera * scene.cloud.positions[k].cast<double>();
+      ++own;
+      of_b += p.y() > 23.9;
+      farthest = std::max(farthest, p.y() - 20);
+    }
+    EXPECT_GT(own, 0);
+    EXPECT_EQ(of_b, 0) << "scale " << scale;
+    EXPECT_LE(farthest, halo_px * mm_per_px * std::sqrt(2.0) + 0.1) << "scale " << scale;
+  }
 }
 
 // A 120 x 16 x 16 mm bar lying flat, grasped from above across y: opening
