@@ -162,7 +162,7 @@ int RunBop(const PickOptions& o, const GlobalOptions& g) {
       for (const Pick& p : r.picks)
         picks.push_back({{"scene_id", scene_id}, {"im_id", im}, {"obj_id", obj_ids[std::size_t(p.model_index)]},
                          {"score", p.score}, {"layer", p.layer}, {"occluded_fraction", p.occluded_fraction},
-                         {"tight_clearance", p.tight_clearance}, {"T_camera_object", PoseToJson(p.T_camera_object)}, {"T_camera_grasp", PoseToJson(p.T_camera_grasp)},
+                         {"tight_clearance", p.tight_clearance}, {"conflicting_instance", p.conflicting_instance}, {"T_camera_object", PoseToJson(p.T_camera_object)}, {"T_camera_grasp", PoseToJson(p.T_camera_grasp)},
                          {"T_base_grasp", PoseToJson(p.T_base_grasp)}});
       for (const Rejection& x : r.rejected)
         rejected.push_back({{"scene_id", scene_id}, {"im_id", im}, {"obj_id", obj_ids[std::size_t(x.model_index)]},
@@ -195,7 +195,7 @@ const Registrar kPick{
       app.add_option("--max-tilt-deg", o->config.max_tilt_deg, "Largest approach tilt from the bin's vertical")->capture_default_str();
       app.add_option("--max-occlusion", o->config.max_occlusion, "Largest occluded fraction of a pickable part")->capture_default_str();
       app.add_option("--max-pose-conflict", o->config.max_pose_conflict,
-                     "Largest fraction of a part where another detection's surface coincides with it (1 = off)")
+                     "Largest fraction of a part where another detection's surface coincides with it; beyond it the pick ranks last (1 = off)")
           ->capture_default_str();
       app.add_option("--min-score", o->config.min_score, "Reject instances scoring below this")->capture_default_str();
       app.add_option("--self-clearance-mm", o->config.self_clearance_mm,

@@ -5,6 +5,7 @@
 #include <array>
 #include <cmath>
 #include <cstdio>
+#include <string>
 
 #include "io/image_io.hpp"
 
@@ -83,10 +84,15 @@ void PrintPickTable(const PickResult& r) {
   for (std::size_t k = 0; k < r.picks.size(); ++k) {
     const Pick& p = r.picks[k];
     const Vec3d t = p.T_camera_grasp.translation();
-    // "tight": clear of the measured scene but not of its uncertainty (ranked after every clear pick).
+    // "tight": clear of the measured scene but not of its uncertainty (ranked after every clear pick);
+    // a pose conflict ranks after those.
+    std::string note = p.tight_clearance ? "  tight clearance" : "";
+    if (p.conflicting_instance >= 0)
+      note += "  pose conflicts with instance " + std::to_string(p.conflicting_instance) + " (" +
+              std::to_string(int(std::lround(100 * p.pose_conflict))) + " %)";
     std::printf("%4zu %8d %-14s %6.3f %6.1f %5d %6.1f° %5.0f°  (%.1f, %.1f, %.1f)%s\n", k + 1, p.instance, p.part.c_str(), p.score,
                 100 * p.occluded_fraction, p.layer, p.grasp.tilt_rad * 180 / M_PI, p.grasp.yaw_rad * 180 / M_PI, t.x(), t.y(), t.z(),
-                p.tight_clearance ? "  tight clearance" : "");
+                note.c_str());
   }
   for (const Rejection& x : r.rejected)
     std::printf("   - %8d %-14s %6.3f %6.1f %5d  rejected: %s\n", x.instance, x.part.c_str(), x.score, 100 * x.occluded_fraction,

@@ -173,7 +173,7 @@ PickResult LayeredSearch(const DetectScene& scene, const std::vector<const PartM
     stats.push_back(st);
     // A layer whose picks are all tight (PickConfig::clearance_*) does not stop
     // the search: a clear pick further down ranks before them.
-    const bool clear_pick = std::any_of(result.picks.begin(), result.picks.end(), [](const Pick& p) { return !p.tight_clearance; });
+    const bool clear_pick = std::any_of(result.picks.begin(), result.picks.end(), [](const Pick& p) { return !p.tight_clearance && p.conflicting_instance < 0; });
     if (clear_pick && lc.stop_at_first_pick) break;
   }
   if (!lc.stop_at_first_pick || result.detections.size() != all.instances.size())

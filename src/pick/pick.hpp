@@ -2,7 +2,7 @@
 // Pick planning: which detected part to take now, and how (seeds 000, 001, 003, 004).
 //
 //   PlanPicks(scene, models, detections, config):
-//     ResolveBin -> for each instance: score gate -> MeasurePoseConflict -> EstimateOcclusion
+//     ResolveBin -> for each instance: score gate -> EstimateOcclusion (+ MeasurePoseConflict)
 //     -> TransformGrasps (tilt limit, yaw 001 §4.1; jaw grasps beyond it turned towards the vertical)
 //     -> CheckSuctionSupport | LiftGraspOffFloor + CentreJawsOnPart + CheckJawClearance + CheckGripperClearsPart
 //        + CheckGripperClearsNeighbours
@@ -96,9 +96,10 @@ struct PickConfig {
   // in-front margin) over more than this fraction of the target's silhouette
   // interpenetrate: at least one pose is wrong (a disc lying on another's rim,
   // estimated sunk into it), and which lies on top cannot be told. The
-  // target is rejected (kPoseConflict), like an occlusion over max_occlusion:
-  // at 0.1 a ring read 7 mm too high, level with the ring lying on it over
-  // 9.6 % of its silhouette, was picked. 1 turns the check off.
+  // target ranks after every pick without a conflict (Pick::conflicting_instance),
+  // so that the bin is not left with two parts neither of which is offered.
+  // Like max_occlusion: at 0.1 a ring read 7 mm too high, level with the ring
+  // lying on it over 9.6 % of its silhouette, was the top pick. 1 turns the check off.
   double max_pose_conflict = 0.05;
   double own_point_tolerance_mm = 4;      // scene points within this of the target's surface are the target's own
   // ... in depth, on its rendered silhouette or up to this far beside it (the
@@ -178,7 +179,6 @@ struct PickConfig {
 enum class RejectCode {
   kLowScore, kOccluded, kNoGrasps, kTilt, kSuctionSupport, kSuctionFlatness, kJawWidth, kJawBlocked,
   kHitsBinWall, kHitsBinFloor, kHitsInstance, kHitsScene, kOutsideImage, kOutsideBin,
-  kPoseConflict,
 };
 std::string ToString(RejectCode c);  // "low_score", "occluded", ...
 
@@ -240,6 +240,11 @@ struct Pick {
   // The sweep clears the measured scene, but not with the measurement's
   // uncertainty (PickConfig::clearance_*): contact with a neighbour cannot be ruled out.
   bool tight_clearance = false;
+  // Another detection's rendered surface coincides with this one's over more
+  // than PickConfig::max_pose_conflict of its silhouette: one of the two poses
+  // is wrong and which lies on top cannot be told. -1 = none.
+  int conflicting_instance = -1;
+  double pose_conflict = 0;           // that fraction of the silhouette
   double rank_value = 0;              // the combined ranking value, higher first
 };
 
@@ -413,7 +418,8 @@ BinPenetration MeasureBinPenetration(const PartModel& model, const Pose3d& T_cam
 
 // Orders picks by the weighted, normalised terms (higher rank_value first;
 // ties by instance index) and fills rank_value; picks with tight_clearance go
-// after every clear one (in the same order among themselves).
+// after every clear one, and picks in a pose conflict after those (in the same
+// order among themselves).
 void RankPicks(std::vector<Pick>& picks, const std::vector<RankTerm>& terms);
 
 // ---- Orchestrators -------------------------------------------------------
@@ -425,7 +431,7 @@ PickResult PlanPicks(const DetectScene& scene, const std::vector<const PartModel
 // Detection in a region; LayeredSearch calls it once per band.
 using DetectFn = std::function<DetectResult(const DetectRoi& roi)>;
 // Seed 000 Algorithm 1 (top-down). Returns the picks of the first layer that
-// yields a clear one (Pick::tight_clearance false; or of all layers when none
+// yields a clear one (Pick::tight_clearance false and no pose conflict; or of all layers when none
 // does, or stop_at_first_pick = false), with per-layer stats.
 PickResult LayeredSearch(const DetectScene& scene, const std::vector<const PartModel*>& models, const DetectFn& detect,
                          const PickConfig& config);

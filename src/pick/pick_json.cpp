@@ -235,6 +235,8 @@ json PickResultToJson(const PickResult& r) {
             {"centre_distance_mm", p.centre_distance_mm},
             {"rank_value", p.rank_value},
             {"tight_clearance", p.tight_clearance},
+            {"pose_conflict", p.conflicting_instance >= 0 ? nlohmann::json{{"instance", p.conflicting_instance}, {"fraction", p.pose_conflict}}
+                                                          : nlohmann::json(nullptr)},
             {"T_camera_object", PoseToJson(p.T_camera_object)},
             {"T_camera_grasp", PoseToJson(p.T_camera_grasp)},
             {"T_camera_pregrasp", PoseToJson(p.T_camera_pregrasp)},

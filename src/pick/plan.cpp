@@ -29,7 +29,6 @@ std::string ToString(RejectCode c) {
     case RejectCode::kHitsScene: return "hits_scene";
     case RejectCode::kOutsideImage: return "outside_image";
     case RejectCode::kOutsideBin: return "outside_bin";
-    case RejectCode::kPoseConflict: return "pose_conflict";
   }
   return "?";
 }
@@ -112,13 +111,6 @@ Outcome EvaluateInstance(const Context& cx, int i, int layer) {
       return out;
     }
   }
-  // 1c. Does another detection claim the same space (one of the two poses is wrong)?
-  if (const PoseConflict conflict = MeasurePoseConflict(cx.renders, i, cfg); conflict.fraction > cfg.max_pose_conflict) {
-    std::snprintf(buf, sizeof buf, "pose overlaps instance %d at the same depth over %.0f %% of the part: one of them is wrong",
-                  conflict.instance, 100.0 * conflict.fraction);
-    rej.code = RejectCode::kPoseConflict, rej.reason = buf;
-    return out;
-  }
   // 2. Is the part free (nothing between it and the camera)?
   auto t0 = Clock::now();
   const OcclusionEstimate occ = EstimateOcclusion(cx.scene, cx.renders, i, cfg);
@@ -132,6 +124,9 @@ Outcome EvaluateInstance(const Context& cx, int i, int layer) {
     rej.code = RejectCode::kOccluded, rej.reason = DescribeOcclusion(occ);
     return out;
   }
+  // 2b. Does another detection claim the same space (one of the two poses is wrong)?
+  PoseConflict conflict = MeasurePoseConflict(cx.renders, i, cfg);
+  if (!(conflict.fraction > cfg.max_pose_conflict)) conflict = PoseConflict{};
   // 3. Grasps in the scene, within the tilt limit, best quality first.
   t0 = Clock::now();
   const double max_tilt = cfg.max_tilt_deg * M_PI / 180.0;
@@ -220,6 +215,7 @@ Outcome EvaluateInstance(const Context& cx, int i, int layer) {
     p.T_base_grasp = cfg.T_base_camera * g.T_camera_grasp;
     p.support_fraction = support, p.flatness_mm = flat;
     p.tight_clearance = !clear;
+    p.conflicting_instance = conflict.instance, p.pose_conflict = conflict.fraction;
     const Vec3d centre = det.T_camera_object * (model.bbox_min + 0.5 * model.bbox_size).cast<double>();
     if (cx.bin) {
       const Vec3d c_bin = cx.bin->T_camera_bin.inverse() * centre;

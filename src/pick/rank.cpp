@@ -60,6 +60,8 @@ void RankPicks(std::vector<Pick>& picks, const std::vector<RankTerm>& terms) {
     for (Pick& p : picks) p.rank_value += t.weight * (range > 1e-12 ? (Key(p, t.strategy) - lo) / range : 1.0);
   }
   std::stable_sort(picks.begin(), picks.end(), [](const Pick& a, const Pick& b) {
+    const bool ca = a.conflicting_instance >= 0, cb = b.conflicting_instance >= 0;
+    if (ca != cb) return cb;
     if (a.tight_clearance != b.tight_clearance) return b.tight_clearance;
     if (a.rank_value != b.rank_value) return a.rank_value > b.rank_value;
     return a.instance < b.instance;

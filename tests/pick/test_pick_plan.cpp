@@ -361,41 +361,54 @@ TEST(PlanPicks, DetectedNeighboursBetweenTheJawsBlockTheGrasp) {
 // Plate B (60 x 40 x 4) lies across A's +x third (x in [10, 30] of [-30, 30]),
 // 4 mm above it, but is detected sunk to A's depth (the pose error of a disc
 // on another's rim): the two renders coincide over a third of each part,
-// neither lies in front, and which is on top cannot be told, so neither is
-// picked. Detected where it lies, B is in front: A is occluded and B picked.
+// neither lies in front, and which is on top cannot be told. With a depth
+// tolerance that reads the 4 mm step as level, A is otherwise pickable: it is
+// offered after plate C, level with it and clear of both, naming B (B's cup
+// meets the points of its true top, 4 mm above its estimate). Detected where
+// it lies, B is in front: A is occluded and B picked without a conflict.
 // Neighbours side by side whose estimates overlap by a millimetre (under a
 // pixel) are not in conflict.
-TEST(PlanPicks, TwoDetectionsInTheSameSpaceAreNotPicked) {
+TEST(PlanPicks, TwoDetectionsInTheSameSpaceRankLast) {
   PartModel plate = BoxPart(Vec3f(60, 40, 4), "plate");
   TestScene ts;
   ts.models = {&plate};
   const int a = ts.Add(0, Vec3d(0, 0, 2));
   const int b = ts.Add(0, Vec3d(40, 0, 6));
-  const PickConfig cfg = ts.Config();
+  const int c = ts.Add(0, Vec3d(-100, 80, 2));
+  PickConfig cfg = ts.Config();
+  cfg.occlusion_tolerance_mm = 5;
   DetectResult sunk = ts.Detections();
   sunk.instances[std::size_t(b)].T_camera_object = ts.bin.T_camera_bin * Pose3d(Eigen::Translation3d(40, 0, 2));
   const PickResult r = PlanPicks(ts.Scene(), ts.models, sunk, cfg);
-  EXPECT_TRUE(r.picks.empty());
-  for (const auto& [who, other] : {std::pair{a, b}, std::pair{b, a}}) {
-    const Rejection* rej = FindRejection(r, who);
-    ASSERT_NE(rej, nullptr);
-    EXPECT_EQ(rej->code, RejectCode::kPoseConflict) << rej->reason;
-    EXPECT_NE(rej->reason.find("instance " + std::to_string(other)), std::string::npos) << rej->reason;
-  }
+  ASSERT_EQ(r.picks.size(), 2u) << (r.rejected.empty() ? "" : r.rejected[0].reason);
+  EXPECT_EQ(r.picks[0].instance, c);
+  EXPECT_EQ(r.picks[0].conflicting_instance, -1);
+  EXPECT_EQ(r.picks[1].instance, a);
+  EXPECT_EQ(r.picks[1].conflicting_instance, b);
+  EXPECT_NEAR(r.picks[1].pose_conflict, 1.0 / 3, 0.03);  // 20 of 60 mm, the eroded rim aside
+  // Without the check A and C are alike (same height, score and occlusion): the instance order puts A first.
+  PickConfig off = cfg;
+  off.max_pose_conflict = 1;
+  const PickResult r_off = PlanPicks(ts.Scene(), ts.models, sunk, off);
+  ASSERT_EQ(r_off.picks.size(), 2u);
+  EXPECT_EQ(r_off.picks[0].instance, a);
+  EXPECT_EQ(r_off.picks[0].conflicting_instance, -1);
   std::vector<InstanceRender> renders;
   for (const Detection& d : sunk.instances) renders.push_back(RenderDetection(plate, d.T_camera_object, ts.K));
   const PoseConflict conflict = MeasurePoseConflict(renders, a, cfg);
   EXPECT_EQ(conflict.instance, b);
-  EXPECT_NEAR(conflict.fraction, 1.0 / 3, 0.03);  // 20 of 60 mm, the eroded rim aside
-  const PickResult on_top = PlanPicks(ts.Scene(), ts.models, ts.Detections(), cfg);
-  EXPECT_NE(FindPick(on_top, b), nullptr);
+  EXPECT_NEAR(conflict.fraction, r.picks[1].pose_conflict, 1e-12);
+  const PickResult on_top = PlanPicks(ts.Scene(), ts.models, ts.Detections(), ts.Config());
+  ASSERT_NE(FindPick(on_top, b), nullptr);
+  EXPECT_EQ(FindPick(on_top, b)->conflicting_instance, -1);
   ASSERT_NE(FindRejection(on_top, a), nullptr);
   EXPECT_EQ(FindRejection(on_top, a)->code, RejectCode::kOccluded);
   ts.parts[std::size_t(b)].T_bin_object.translation() = Vec3d(60.5, 0, 2);
   DetectResult beside = ts.Detections();
   beside.instances[std::size_t(b)].T_camera_object = ts.bin.T_camera_bin * Pose3d(Eigen::Translation3d(59, 0, 2));
-  const PickResult r_beside = PlanPicks(ts.Scene(), ts.models, beside, cfg);
-  EXPECT_EQ(r_beside.picks.size(), 2u) << (r_beside.rejected.empty() ? "" : r_beside.rejected[0].reason);
+  const PickResult r_beside = PlanPicks(ts.Scene(), ts.models, beside, ts.Config());
+  ASSERT_EQ(r_beside.picks.size(), 3u) << (r_beside.rejected.empty() ? "" : r_beside.rejected[0].reason);
+  for (const Pick& p : r_beside.picks) EXPECT_EQ(p.conflicting_instance, -1);
 }
 
 // A 120 x 16 x 16 mm bar lying flat on the floor, with one jaw grasp across
