@@ -126,11 +126,12 @@ struct PickConfig {
   // Collisions.
   double sweep_margin_mm = 1;             // primitives inflated by this
   // Parallel: the gripper must clear the target's own model surface by this
-  // (CheckGripperClearsPart). The pose is known only to a few mm, but before
-  // the jaw centring (max_jaw_shift_mm) 2-3 mm rejected most ring rim grasps
-  // (the finger in the ring's hole clears its wall by 2.1 mm at the contacts'
-  // midpoint) for no measured gain on rod and tee (BENCHMARKS.md).
-  double self_clearance_mm = 1;
+  // (CheckGripperClearsPart). The pose is known only to a few mm. Before the
+  // jaw centring (max_jaw_shift_mm) 2-3 mm rejected most ring rim grasps (the
+  // finger in the ring's hole clears its wall by 2.1 mm at the contacts'
+  // midpoint); with it, 2 mm loses no pick on bench_pick and a tee read 1.7 mm
+  // off no longer has a finger on its own branch (BENCHMARKS.md).
+  double self_clearance_mm = 2;
   int min_collision_points = 3;           // fewer colliding points are treated as noise
   // Model samples of a detected neighbour in the gripper's way (CheckGripperClearsNeighbours)
   // that reject the grasp: the samples are a sampling step apart, 1 is a graze.
