@@ -58,6 +58,20 @@ void ExplainWrongPick(const SimCase& c, const PartModel& model, const PickResult
     std::fprintf(stderr, "    estimate in the GT frame: turned %.1f deg about (%.2f %.2f %.2f), moved (%.1f %.1f %.1f) mm\n",
                  aa.angle() * 180 / M_PI, aa.axis().x(), aa.axis().y(), aa.axis().z(), D.translation().x(),
                  D.translation().y(), D.translation().z());
+    if (std::getenv("BINPICK_BENCH_GT_POSES"))
+      for (std::size_t i = 0; i < c.bin.instances.size(); ++i) {
+        const Pose3d& T = c.bin.instances[i].T_world_object;
+        std::fprintf(stderr, "    GT %zu: world (%.1f %.1f %.2f), z axis (%.3f %.3f %.3f), visib %.3f\n", i, T.translation().x(),
+                     T.translation().y(), T.translation().z(), T.linear()(0, 2), T.linear()(1, 2), T.linear()(2, 2),
+                     c.image.gt[i].visib_fract);
+      }
+    if (std::getenv("BINPICK_BENCH_GT_POSES"))
+      for (std::size_t i = 0; i < r.detections.size(); ++i) {
+        const Pose3d T = c.T_camera_world.inverse() * r.detections[i].T_camera_object;
+        std::fprintf(stderr, "    detection %zu: world (%.1f %.1f %.2f), z axis (%.3f %.3f %.3f), score %.3f\n", i, T.translation().x(),
+                     T.translation().y(), T.translation().z(), T.linear()(0, 2), T.linear()(1, 2), T.linear()(2, 2),
+                     r.detections[i].score);
+      }
   }
   if (std::getenv("BINPICK_BENCH_VERIFY")) {
     DetectConfig dc;

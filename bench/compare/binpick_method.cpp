@@ -48,7 +48,7 @@ class BinpickMethod final : public Method {
     const DetectTimings& t = found.timings;
     out.stage_ms = {{"preprocess", t.preprocess_ms}, {"voting", t.voting_ms},     {"clustering", t.clustering_ms},
                     {"verification", t.verification_ms}, {"icp", t.icp_ms},
-                    {"near_symmetry", t.near_symmetry_ms}, {"total", t.total_ms}};
+                    {"near_symmetry", t.near_symmetry_ms}, {"plates", t.plates_ms}, {"total", t.total_ms}};
     if (scene.input.depth) {
       PickConfig pc;
       pc.bin = scene.bin;

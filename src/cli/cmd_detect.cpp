@@ -129,6 +129,7 @@ nlohmann::json ResultJson(const DetectResult& r) {
             {"verification", t.verification_ms},
             {"icp", t.icp_ms},
             {"near_symmetry", t.near_symmetry_ms},
+            {"plates", t.plates_ms},
             {"total", t.total_ms}}}};
 }
 
@@ -333,6 +334,10 @@ const Registrar kDetect{
           ->capture_default_str();
       app.add_option("--second-pass", o->config.second_pass,
                      "Search again in the scene points the found instances leave unexplained (true/false)")
+          ->capture_default_str();
+      app.add_option("--plates-on-support", o->config.plates_on_support,
+                     "Search plate-like parts (thinner than two sampling steps, a card) lying flat on the bin floor or "
+                     "the support plane by their footprints (true/false)")
           ->capture_default_str();
       app.add_option("--support-plane-fraction", o->config.support_plane_min_fraction,
                      "Without a --bin box: the scene's dominant plane (a table, a bin floor) holding at least this "

@@ -6,6 +6,7 @@ add_library(binpick_detect
   verify.cpp
   refine.cpp
   disambiguate.cpp
+  plate.cpp
   detect.cpp)
 add_library(binpick::detect ALIAS binpick_detect)
 target_link_libraries(binpick_detect PUBLIC binpick::core binpick::model PRIVATE nanoflann::nanoflann binpick::warnings)

@@ -64,27 +64,8 @@ void CheckUnits(const PartModel& m, std::size_t index, const PreparedScene& prep
   }
 }
 
-// The ROI box's floor: the face farthest from the camera (unit normal `up`
-// pointing into the box, towards the camera, and the plane offset).
-struct Floor {
-  Vec3d up = Vec3d::Zero();
-  double offset = 0;  // up . x = offset on the floor
-};
-std::optional<Floor> RoiFloor(const DetectRoi& roi) {
-  if (!roi.T_camera_box) return std::nullopt;
-  const Mat3d R = roi.T_camera_box->linear();
-  int axis = 0;
-  for (int k = 1; k < 3; ++k)
-    if (std::abs(R.col(k).z()) > std::abs(R.col(axis).z())) axis = k;
-  Floor f;
-  f.up = R.col(axis).z() < 0 ? Vec3d(R.col(axis)) : Vec3d(-R.col(axis));  // towards the camera (-z)
-  const Vec3d floor_point = roi.T_camera_box->translation() - f.up * (0.5 * roi.box_size[axis]);
-  f.offset = f.up.dot(floor_point);
-  return f;
-}
-
 // How far (mm) the model's surface reaches below the floor at this pose.
-double FloorPenetration(const PartModel& model, const Pose3d& T_camera_object, const Floor& floor) {
+double FloorPenetration(const PartModel& model, const Pose3d& T_camera_object, const Floor3d& floor) {
   double deepest = 0;
   for (const Vec3f& p : model.samples.positions)
     deepest = std::max(deepest, floor.offset - floor.up.dot(T_camera_object * p.cast<double>()));
@@ -159,7 +140,7 @@ std::vector<Candidate> ModelCandidates(const PreparedScene& prepared, const std:
   // result that lowers the score is discarded for the clustered pose.
   t0 = Clock::now();
   std::vector<Candidate> refined(clusters.size());
-  const std::optional<Floor> floor = config.max_floor_penetration_rel > 0 ? RoiFloor(roi) : std::nullopt;
+  const std::optional<Floor3d> floor = config.max_floor_penetration_rel > 0 ? RoiSupport(roi) : std::nullopt;
   const double max_penetration = config.max_floor_penetration_rel * model.diameter;
   ParallelFor(clusters.size(), config.threads, [&](std::size_t i) {
     const Pose3d& T_coarse = clusters[i].T_camera_object;
@@ -271,6 +252,43 @@ ScenePoints UnexplainedSamples(const PreparedScene& prepared, const std::optiona
     if (!samples.edge.empty()) rest.edge.push_back(samples.edge[i]);
   }
   return rest;
+}
+
+// The support plate-like parts lie on: the ROI box's floor, lowered by
+// DetectRoi::support_below_box_mm, with the box's extents; else the support
+// plane found without a box, unbounded.
+std::optional<PlateSupport> SupportOf(const DetectRoi& roi, const std::optional<SupportPlane>& plane,
+                                      const ScenePoints& samples) {
+  PlateSupport s;
+  Vec3d up, x_axis, origin;
+  if (const std::optional<Floor3d> f = RoiSupport(roi)) {
+    up = f->up;
+    const double offset = f->offset - std::max(0.0, roi.support_below_box_mm);
+    const Vec3d c = roi.T_camera_box->translation();
+    origin = c - up * (up.dot(c) - offset);
+    const int ax = (f->axis + 1) % 3, ay = (f->axis + 2) % 3;
+    x_axis = roi.T_camera_box->linear().col(ax);
+    s.half_extent_mm = Eigen::Vector2d(0.5 * roi.box_size[ax], 0.5 * roi.box_size[ay]);
+  } else if (plane && plane->points > 0) {
+    up = plane->normal.normalized();
+    Vec3d mean = Vec3d::Zero();
+    std::size_t n = 0;
+    for (std::size_t i = 0; i < samples.size() && i < plane->on_plane.size(); ++i)
+      if (plane->on_plane[i]) mean += samples.positions[i].cast<double>(), ++n;
+    if (n == 0) return std::nullopt;
+    mean /= double(n);
+    origin = mean - up * (up.dot(mean) - plane->offset);
+    x_axis = Vec3d::UnitX() - up * up.x();
+    if (x_axis.norm() < 1e-6) x_axis = Vec3d::UnitY() - up * up.y();
+  } else {
+    return std::nullopt;
+  }
+  x_axis = (x_axis - up * up.dot(x_axis)).normalized();
+  s.T_camera_support.linear().col(0) = x_axis;
+  s.T_camera_support.linear().col(1) = up.cross(x_axis);
+  s.T_camera_support.linear().col(2) = up;
+  s.T_camera_support.translation() = origin;
+  return s;
 }
 
 }  // namespace
@@ -421,6 +439,31 @@ DetectResult Detect(const DetectScene& scene, const std::vector<const PartModel*
     std::stable_sort(result.instances.begin(), result.instances.end(),
                      [](const Detection& a, const Detection& b) { return a.score > b.score; });
     result.timings.near_symmetry_ms = MsSince(t0);
+  }
+  // 9. Plate-like parts lying flat on the support, where the voting cannot
+  // tell them from it. A plate the voting found already is not added twice.
+  if (prepared.organized && config.plates_on_support) {
+    t0 = Clock::now();
+    const std::optional<PlateSupport> support = SupportOf(roi, result.support_plane, prepared.samples);
+    for (std::size_t mi = 0; support && mi < models.size(); ++mi) {
+      if (!IsPlateLike(*models[mi])) continue;
+      const PartModel& model = *models[mi];
+      // A plate the voting found too (a corner of it above the box's floor)
+      // is one instance: the reading with the better score stays.
+      for (Detection& d : SearchPlatesOnSupport(*prepared.organized, model, int(mi), *support, roi, config)) {
+        const auto known = std::find_if(result.instances.begin(), result.instances.end(), [&](const Detection& e) {
+          return e.model_index == int(mi) &&
+                 (e.T_camera_object.translation() - d.T_camera_object.translation()).norm() < 0.25 * model.diameter;
+        });
+        if (known == result.instances.end()) result.instances.push_back(std::move(d));
+        else if (d.score > known->score) *known = std::move(d);
+      }
+    }
+    std::stable_sort(result.instances.begin(), result.instances.end(),
+                     [](const Detection& a, const Detection& b) { return a.score > b.score; });
+    if (config.max_instances > 0 && int(result.instances.size()) > config.max_instances)
+      result.instances.resize(std::size_t(config.max_instances));
+    result.timings.plates_ms = MsSince(t0);
   }
   result.timings.total_ms = MsSince(t_total);
   return result;

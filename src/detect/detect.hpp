@@ -41,6 +41,12 @@ struct DetectRoi {
   Vec3d box_size = Vec3d::Zero();      // mm, full extents along the box axes
   double min_depth_mm = 0;             // z band, camera frame; 0 = no limit
   double max_depth_mm = 0;
+  // The support the parts lie on (the bin floor) is this far below the
+  // box's face farthest from the camera: a box lifted off the floor by a
+  // margin keeps the floor's pixels out of voting, while plate-like parts
+  // lying on the floor inside that margin are searched on it
+  // (DetectConfig::plates_on_support). 0 = the box's face is the support.
+  double support_below_box_mm = 0;
 };
 
 // All detection parameters. Defaults live here and nowhere else. Lengths
@@ -293,6 +299,33 @@ struct DetectConfig {
   // it and let readings with their branch hidden win.
   double depth_agreement_violation_sigmas = 3.0;
 
+  // --- Plates lying on the support (a card on the bin floor) ---
+  // A plate-like part (thinner than two sampling steps) lying flat on the
+  // support is within the sensor's noise of it pixel by pixel: its samples
+  // vote like the floor's and verification cannot tell it from the floor.
+  // Its footprint can: over a few hundred pixels the mean height above the
+  // support steps up by the plate's thickness inside the outline and back
+  // down just outside it. With a support known (the ROI box's floor, see
+  // DetectRoi::support_below_box_mm, or the support plane found without a
+  // box), SearchPlatesOnSupport matches the footprint of each flat reading
+  // over the heights above it. Organized (depth image) input only.
+  bool plates_on_support = true;
+  // Heights more than the plate's thickness plus this many sampling steps
+  // above the support are something else lying on it (an occluder).
+  double plate_tall_rel = 1.5;
+  // Pixels more than this many steps below the support are not its surface
+  // (a hole, a gap at a wall) and are not used.
+  double plate_below_support_rel = 1.0;
+  // Points within this many pixels (at the support's depth) of the outline
+  // are not judged, inside or on the ring: the outline's own pixels. The
+  // pixels next to it are where the pose is told: at 1 px on the bench's half
+  // resolution bins, cards were placed 3-10 deg off in yaw.
+  double plate_outline_margin_px = 0.5;
+  // Coarse peaks refined: those reaching this fraction of min_score, at most
+  // plate_max_seeds of them, best first.
+  double plate_seed_fraction = 0.5;
+  int plate_max_seeds = 200;
+
   int threads = 0;  // 0 = all cores; results do not depend on it
 };
 
@@ -320,6 +353,7 @@ struct Detection {
 struct DetectTimings {
   double preprocess_ms = 0, voting_ms = 0, clustering_ms = 0, verification_ms = 0, icp_ms = 0, total_ms = 0;
   double near_symmetry_ms = 0;  // ResolveNearSymmetries over all instances (part of total_ms)
+  double plates_ms = 0;         // SearchPlatesOnSupport over the plate-like models (part of total_ms)
 };
 
 // The scene's dominant plane (camera frame): normal . x = offset, the
@@ -585,6 +619,45 @@ std::vector<DepthAgreement> MeasureDepthAgreement(const OrganizedScene& scene, c
 // first alternative (none when config.max_alternatives is 0 or less; at most
 // that many in all). Returns whether it changed.
 bool ResolveNearSymmetries(const OrganizedScene& scene, const PartModel& model, Detection& d, const DetectConfig& config);
+
+// The ROI box's floor, the box face farthest from the camera: the unit
+// normal `up` towards the camera (into the box), up . x = offset on it, and
+// the box axis it is normal to.
+struct Floor3d {
+  Vec3d up = Vec3d::Zero();
+  double offset = 0;
+  int axis = 2;
+};
+std::optional<Floor3d> RoiSupport(const DetectRoi& roi);
+// The ROI with its box reaching down to the support
+// (DetectRoi::support_below_box_mm); the ROI itself when that is 0.
+DetectRoi SupportBandRoi(const DetectRoi& roi);
+
+// A plane parts lie on: the support frame's z is its normal towards the
+// camera, its origin on it; parts are searched within half_extent_mm of
+// the origin along x and y (0: wherever the plane is measured).
+struct PlateSupport {
+  Pose3d T_camera_support = Pose3d::Identity();
+  Eigen::Vector2d half_extent_mm = Eigen::Vector2d::Zero();
+};
+// Plate-like parts lying flat on the support (DetectConfig::plates_on_support):
+// the footprint of the model lying on its largest face (face up, and face
+// down unless the footprint is the same) is matched over the measured
+// heights above the support, in the ROI's depth band: coarsely over cells of
+// an eighth of the plate's width and every yaw, then by a pattern search over
+// (x, y, yaw) with the footprint's points projected into the depth image.
+// score = min(1, fit) x coverage: fit is the mean height inside the eroded
+// outline less the mean on a ring just outside it, in thicknesses (1 for a
+// plate alone on the support, 0 for the bare support or a larger flat
+// surface at the plate's level), and coverage the fraction of the inside
+// points measured and not under something taller (occluded_fraction, those
+// under it). A fifth of the ring must be seen. Instances reach
+// config.min_score and overlap an accepted footprint by at most
+// config.max_overlap; best first. visible_fraction is the coverage,
+// icp_rms_mm the RMS of the inside heights about the thickness, vote_score 0.
+std::vector<Detection> SearchPlatesOnSupport(const OrganizedScene& scene, const PartModel& model, int model_index,
+                                             const PlateSupport& support, const DetectRoi& roi,
+                                             const DetectConfig& config);
 
 // The full pipeline. Throws InputError for bad input (see PrepareScene) and
 // for a model whose size does not fit the scene (wrong units).

@@ -327,6 +327,13 @@ PreparedScene PrepareScene(const DetectScene& scene, const DetectRoi& roi, doubl
         if (z > 0 && std::isfinite(z)) org.points.at(u, v) = K.Unproject(u, v, z);
         if (org.roi.at(u, v)) roi_depths.push_back(z);
       }
+    if (roi_depths.empty() && roi.support_below_box_mm > 0) {
+      // Nothing above the box's floor, but plates may lie on the support
+      // below it (DetectConfig::plates_on_support): the scene is that band.
+      const Mask band = SelectRoi(depth, K, SupportBandRoi(roi));
+      for (std::size_t i = 0; i < band.data.size(); ++i)
+        if (band.data[i]) roi_depths.push_back(depth.data[i]);
+    }
     if (roi_depths.empty())
       throw InputError("depth", "no valid depth inside the region of interest (check the depth scale, the bin box or the depth band)");
     std::nth_element(roi_depths.begin(), roi_depths.begin() + roi_depths.size() / 2, roi_depths.end());

@@ -145,7 +145,7 @@ PickResult LayeredSearch(const DetectScene& scene, const std::vector<const PartM
       st.min_depth_mm = roi.min_depth_mm, st.max_depth_mm = roi.max_depth_mm, st.widenings = w;
       t0 = Clock::now();
       // A band without a single measured pixel is an empty layer, not an error.
-      const Mask band = SelectRoi(ps.depth, ps.K, roi);
+      const Mask band = SelectRoi(ps.depth, ps.K, SupportBandRoi(roi));  // plates on the floor count
       const bool empty_band = std::none_of(band.data.begin(), band.data.end(), [](std::uint8_t m) { return m != 0; });
       found = empty_band ? DetectResult{} : detect(roi);
       st.detect_ms += Ms(t0, Clock::now());

@@ -451,7 +451,8 @@ std::optional<BinModel> ResolveBin(const PickScene& scene, const PickConfig& con
                                    std::vector<std::string>* warnings = nullptr);
 // The ROI box of the bin's inner volume (for Detect), from `above_floor_mm` over
 // the floor (the floor plane itself only feeds false matches of flat faces) to
-// `above_rim_mm` over the rim.
+// `above_rim_mm` over the rim. The floor is its support
+// (DetectRoi::support_below_box_mm): plates lying on it are searched there.
 DetectRoi BinRoi(const BinModel& bin, double above_rim_mm = 0, double above_floor_mm = 5);
 
 }  // namespace binpick

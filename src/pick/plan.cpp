@@ -52,6 +52,7 @@ DetectRoi BinRoi(const BinModel& bin, double above_rim_mm, double above_floor_mm
   const double h = bin.inner_size_mm.z() + above_rim_mm - above_floor_mm;
   roi.T_camera_box = bin.T_camera_bin * Pose3d(Eigen::Translation3d(0, 0, above_floor_mm + 0.5 * h));
   roi.box_size = Vec3d(bin.inner_size_mm.x(), bin.inner_size_mm.y(), h);
+  roi.support_below_box_mm = above_floor_mm;
   return roi;
 }
 

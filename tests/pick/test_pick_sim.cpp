@@ -48,8 +48,10 @@ DetectConfig SimDetectConfig() {
   return d;
 }
 
+// The card: 12 cards in a bin settle flat on the floor, most in pairs, and
+// are found by their footprints (DetectConfig::plates_on_support).
 TEST(PickSim, TopPickIsCorrectUnoccludedAndCollisionFree) {
-  for (const auto& [part, seed] : std::vector<std::pair<std::string, int>>{{"bracket", 3}, {"disc", 5}}) {
+  for (const auto& [part, seed] : std::vector<std::pair<std::string, int>>{{"bracket", 3}, {"disc", 5}, {"card", 1001}}) {
     const PartModel& model = TrainedModel(part);
     const SimCase c = MakeSimCase(part, 12, std::uint64_t(seed));
     const PickConfig cfg = SimPickConfig(c);

@@ -1,0 +1,215 @@
+// Plates lying flat on the support (SearchPlatesOnSupport): 2 mm cards on a
+// bin floor, placed by hand (exact ground truth, no physics), seen by the
+// Kinect-like preset at half its resolution with its noise (sigma about 2 mm
+// and 2.9 mm depth steps at 1 m: each card is within the noise of the floor
+// pixel by pixel).
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <map>
+#include <random>
+
+#include "core/error.hpp"
+#include "detect_test_util.hpp"
+#include "detect/detect.hpp"
+#include "eval/pose_error.hpp"
+#include "model/symmetry.hpp"
+#include "model/train.hpp"
+#include "sim/camera_presets.hpp"
+#include "sim/noise.hpp"
+#include "sim/parts.hpp"
+#include "sim/physics.hpp"
+#include "sim/simulate.hpp"
+
+namespace binpick {
+namespace {
+
+using test::ComputePoseError;
+using test::PoseError;
+
+const PartModel& Model(const std::string& part) {
+  static std::map<std::string, PartModel> cache;
+  auto it = cache.find(part);
+  if (it == cache.end()) {
+    TrainConfig tc;
+    tc.threads = 2;
+    const sim::PartSymmetries known = sim::BuiltinSymmetries(part);
+    it = cache.emplace(part, TrainFromMesh(sim::MakeBuiltinPart(part), tc, part, {},
+                                           DeclaredSymmetries(known.discrete, known.continuous))).first;
+  }
+  return it->second;
+}
+
+// A part at (x, y) on the floor of the bin (world = floor centre, z up),
+// turned by yaw degrees about the vertical, its lowest point `z` mm up.
+struct Placed {
+  std::string part;
+  double x = 0, y = 0, yaw_deg = 0, z = 0;
+  bool face_down = false;
+};
+
+struct PlateCase {
+  sim::SimBin bin;
+  sim::SceneImage image;
+  Pose3d T_camera_world = Pose3d::Identity();
+  DetectScene scene;
+  DetectRoi roi;  // the bin's inside from 5 mm above the floor; the floor is its support
+};
+
+PlateCase MakeCase(const std::vector<Placed>& parts, std::uint64_t seed) {
+  PlateCase c;
+  c.bin.bin = sim::BinGeometry{};
+  c.bin.bin_mesh = sim::MakeBinMesh(c.bin.bin);
+  std::map<std::string, int> type_of;
+  for (const Placed& p : parts) {
+    if (!type_of.count(p.part)) {
+      type_of[p.part] = int(c.bin.types.size());
+      c.bin.types.push_back(sim::BuiltinSimPart(p.part));
+    }
+    const TriangleMesh& mesh = c.bin.types[std::size_t(type_of[p.part])].mesh;
+    sim::SimInstance inst;
+    inst.type = type_of[p.part];
+    Mat3d R = Eigen::AngleAxisd(p.yaw_deg * M_PI / 180, Vec3d::UnitZ()).toRotationMatrix();
+    if (p.face_down) R = R * Eigen::AngleAxisd(M_PI, Vec3d::UnitX()).toRotationMatrix();
+    double zmin = 1e30;
+    for (const Vec3f& v : mesh.vertices) zmin = std::min(zmin, (R * v.cast<double>()).z());
+    inst.T_world_object.linear() = R;
+    inst.T_world_object.translation() = Vec3d(p.x, p.y, p.z - zmin);
+    c.bin.instances.push_back(inst);
+  }
+  const sim::CameraPreset cam = sim::FindCameraPreset("kinect-640x480");
+  const CameraIntrinsics K = cam.K.Scaled(cam.K.width / 2, cam.K.height / 2);
+  std::mt19937_64 rng(seed);
+  c.T_camera_world = sim::TopDownCameraPose(cam.mounting_distance_mm, 0, rng);
+  sim::SceneImageConfig ic;
+  ic.want_gray = false;
+  c.image = sim::RenderSceneImage(c.bin, c.T_camera_world, K, ic);
+  c.scene.depth = sim::ApplySensorNoise(c.image.depth, c.image.normals, K, cam.noise, rng);
+  c.scene.K = K;
+  const Vec3d inner = c.bin.bin.inner_size_mm;
+  const double lift = 5;
+  Pose3d T_world_box = Pose3d::Identity();
+  T_world_box.translation() = Vec3d(0, 0, lift + 0.5 * (inner.z() - lift));
+  c.roi.T_camera_box = c.T_camera_world * T_world_box;
+  c.roi.box_size = Vec3d(inner.x(), inner.y(), inner.z() - lift);
+  c.roi.support_below_box_mm = lift;
+  return c;
+}
+
+Pose3d Gt(const PlateCase& c, std::size_t i) { return c.T_camera_world * c.bin.instances[i].T_world_object; }
+
+DetectConfig Config(int threads = 2) {
+  DetectConfig config;
+  config.threads = threads;
+  return config;
+}
+
+// Four cards apart on the floor, and a pair: one lying on the other, 12 mm
+// and 12 degrees off it.
+std::vector<Placed> Cards() {
+  return {{"card", -120, -80, 10},  {"card", 20, -90, 75, 0, true}, {"card", 130, -60, -30},
+          {"card", -110, 80, 95},   {"card", 60, 70, 20},           {"card", 68, 79, 32, 2.0}};
+}
+
+TEST(PlatesOnSupport, CardsFlatOnTheFloorAreFoundByTheirFootprints) {
+  const PartModel& card = Model("card");
+  ASSERT_LT(card.bbox_size.minCoeff(), 2 * card.sampling_step) << "the card is plate-like";
+  for (std::uint64_t seed : {1u, 2u}) {
+    const PlateCase c = MakeCase(Cards(), seed);
+    const DetectResult r = Detect(c.scene, {&card}, Config(), c.roi);
+    // Each card seen whole (GT visib >= 0.95) is found within 5 mm and 10
+    // degrees: its outline is all that places a 2 mm plate in its plane, and
+    // at half resolution (3.8 mm pixels) the yaw comes out 2-8 degrees off.
+    int found = 0, seen = 0;
+    for (std::size_t g = 0; g < c.bin.instances.size(); ++g) {
+      if (c.image.gt[g].visib_fract < 0.95) continue;
+      ++seen;
+      double best = 1e9;
+      for (const Detection& d : r.instances) {
+        const PoseError e = ComputePoseError(card, d.T_camera_object, Gt(c, g));
+        if (e.translation_mm < 5 && e.rotation_deg < 10) best = std::min(best, e.translation_mm);
+      }
+      found += best < 5;
+      EXPECT_LT(best, 5) << "seed " << seed << ": card " << g << " not found within 5 mm and 10 degrees";
+    }
+    EXPECT_EQ(seen, 5) << "the card under the pair is covered";
+    // Every detection is one of the cards, and the covered one ranks last.
+    for (const Detection& d : r.instances) {
+      double best_adi = 1e9;
+      for (std::size_t g = 0; g < c.bin.instances.size(); ++g)
+        best_adi = std::min(best_adi, eval::Adi(d.T_camera_object, Gt(c, g), card.samples.positions));
+      EXPECT_LE(best_adi, 0.1 * card.diameter) << "seed " << seed << ": a detection that is no card (score " << d.score << ")";
+      EXPECT_EQ(d.part, "card");
+      EXPECT_GT(d.score, 0.6);
+    }
+    ASSERT_FALSE(r.instances.empty());
+    // Of the pair, the card on top is the one read: no detection is nearer
+    // the covered card than the one lying on it.
+    for (const Detection& d : r.instances) {
+      const double to_covered = eval::Adi(d.T_camera_object, Gt(c, 4), card.samples.positions);
+      if (to_covered <= 0.1 * card.diameter)
+        EXPECT_LT(eval::Adi(d.T_camera_object, Gt(c, 5), card.samples.positions), to_covered)
+            << "seed " << seed << ": the covered card is read";
+    }
+    EXPECT_GE(r.timings.plates_ms, 0);
+    std::printf("[ info ] seed %d: %d of %d cards seen whole found, %zu detections\n", int(seed), found, seen,
+                r.instances.size());
+  }
+}
+
+TEST(PlatesOnSupport, TheSameWithOneAndTwoThreads) {
+  const PartModel& card = Model("card");
+  const PlateCase c = MakeCase(Cards(), 3);
+  const DetectResult a = Detect(c.scene, {&card}, Config(1), c.roi);
+  const DetectResult b = Detect(c.scene, {&card}, Config(2), c.roi);
+  ASSERT_EQ(a.instances.size(), b.instances.size());
+  for (std::size_t i = 0; i < a.instances.size(); ++i) {
+    EXPECT_EQ(a.instances[i].score, b.instances[i].score);
+    EXPECT_TRUE(a.instances[i].T_camera_object.isApprox(b.instances[i].T_camera_object, 0));
+  }
+}
+
+TEST(PlatesOnSupport, NoPlateOnABareFloorOrOnOtherParts) {
+  const PartModel& card = Model("card");
+  // A bare floor, and brackets, tees and rods lying on it: the card's
+  // rectangle fits none of their footprints. (A disc's 4 mm flange can pass
+  // for a card at this resolution: see SearchPlatesOnSupport.)
+  for (const auto& parts : {std::vector<Placed>{},
+                            std::vector<Placed>{{"bracket", -100, -60, 0}, {"tee", 80, 40, 20},
+                                                {"rod", 0, 90, 30}, {"rod", 120, -90, -60}}}) {
+    const PlateCase c = MakeCase(parts, 4);
+    const PlateSupport support = [&] {
+      PlateSupport s;
+      s.T_camera_support = c.T_camera_world;
+      s.half_extent_mm = 0.5 * c.bin.bin.inner_size_mm.head<2>();
+      return s;
+    }();
+    PreparedScene prepared = PrepareScene(c.scene, SupportBandRoi(c.roi), card.sampling_step, Config());
+    const std::vector<Detection> plates =
+        SearchPlatesOnSupport(*prepared.organized, card, 0, support, c.roi, Config());
+    EXPECT_TRUE(plates.empty()) << parts.size() << " parts: " << plates.size() << " plates, the best at score "
+                                << (plates.empty() ? 0.0 : plates[0].score);
+  }
+}
+
+TEST(PlatesOnSupport, NothingAboveTheBoxFloorIsNotAnErrorWhenPlatesMayLieBelowIt) {
+  const PartModel& card = Model("card");
+  const PlateCase c = MakeCase({{"card", 30, 20, 40}}, 5);
+  const DetectResult r = Detect(c.scene, {&card}, Config(), c.roi);
+  ASSERT_EQ(r.instances.size(), 1u);
+  EXPECT_LE(eval::Adi(r.instances[0].T_camera_object, Gt(c, 0), card.samples.positions), 0.05 * card.diameter);
+  // A box 30 mm off the floor without a support below it holds no depth at
+  // all: a clear error.
+  DetectRoi no_support = c.roi;
+  no_support.T_camera_box = c.T_camera_world * Pose3d(Eigen::Translation3d(0, 0, 30 + 0.5 * (c.bin.bin.inner_size_mm.z() - 30)));
+  no_support.box_size = c.bin.bin.inner_size_mm - Vec3d(20, 20, 30);
+  no_support.support_below_box_mm = 0;
+  EXPECT_THROW(Detect(c.scene, {&card}, Config(), no_support), InputError);
+  // Turned off, the card on the floor is not found.
+  DetectConfig off = Config();
+  off.plates_on_support = false;
+  EXPECT_TRUE(Detect(c.scene, {&card}, off, c.roi).instances.empty());
+}
+
+}  // namespace
+}  // namespace binpick
