@@ -74,7 +74,16 @@ DepthFrame MeasureDepthFrame(const PickScene& scene, const std::optional<BinMode
       zs.push_back(p.z());
     }
   }
-  if (zs.empty()) return f;
+  if (zs.empty()) {
+    // Nothing stands above the floor by the wall margin (plates lying on it,
+    // or an empty bin): the pile is the floor.
+    if (bin) {
+      f.floor_z = bin->T_camera_bin.translation().z();
+      f.rim_z = (bin->T_camera_bin * Vec3d(0, 0, bin->inner_size_mm.z())).z();
+      f.pile_top_z = f.nearest_z = f.floor_z;
+    }
+    return f;
+  }
   // Order statistics by selection (linear), not a full sort of the image.
   const auto at = [&](double q) {
     const auto k = zs.begin() + std::ptrdiff_t(std::min(zs.size() - 1, std::size_t(q * double(zs.size() - 1))));

@@ -66,6 +66,21 @@ TEST(PickSim, TopPickIsCorrectUnoccludedAndCollisionFree) {
 // along x, OD 24) is pinched beyond the branch (OD 24, so |x| > 12) on both
 // sides. In bin 1032 every tee was rejected before (the fingers on the part
 // itself); now the top pick is sound.
+// Nothing stands above the floor by more than a few mm: the layer search's
+// pile is the floor itself, and the card lying on it is searched and picked
+// (it was a bin with nothing to detect). Clean depth, so that no noisy pixel
+// stands in for a pile.
+TEST(PickSim, ALoneCardOnTheFloorIsPicked) {
+  const PartModel& model = TrainedModel("card");
+  SimCase c = MakeSimCase("card", 1, 7);
+  c.depth = c.image.depth;
+  const PickConfig cfg = SimPickConfig(c);
+  const PickResult r = LayeredSearch(c.Scene(), {&model}, SimDetectConfig(), cfg);
+  ExpectTopPickIsSound(c, model, r, cfg, "card alone");
+  ASSERT_FALSE(r.layers.empty());
+  EXPECT_EQ(r.layers.size(), 1u);
+}
+
 TEST(PickSim, TheTeeCanBeTakenByItsRun) {
   const PartModel& model = TrainedModel("tee");
   int left = 0, right = 0;
