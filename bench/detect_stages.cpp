@@ -101,6 +101,7 @@ int main(int argc, char** argv) {
   if (const char* e = std::getenv("BINPICK_BENCH_MIN_SCORE")) config.min_score = std::atof(e);
   if (const char* e = std::getenv("BINPICK_BENCH_NEARSYM")) config.resolve_near_symmetries = std::atoi(e) != 0;
   if (const char* e = std::getenv("BINPICK_BENCH_SECOND")) config.second_pass = std::atoi(e) != 0;
+  if (const char* e = std::getenv("BINPICK_BENCH_PLATES")) config.plates_on_support = std::atoi(e) != 0;
   if (const char* e = std::getenv("BINPICK_BENCH_AGREE_FACTOR")) config.depth_agreement_rms_factor = std::atof(e);
   if (const char* e = std::getenv("BINPICK_BENCH_AGREE_MARGIN")) config.depth_agreement_margin = std::atof(e);
   if (const char* e = std::getenv("BINPICK_BENCH_AGREE_MAXTOL")) config.depth_agreement_max_tolerance_rel = std::atof(e);

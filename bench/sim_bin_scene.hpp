@@ -41,6 +41,7 @@ inline SimBinScene MakeSimBinScene(const std::string& part, int count, std::uint
   T_world_box.translation() = Vec3d(0, 0, 3.0 + 0.5 * (inner.z() - 3.0));
   s.roi.T_camera_box = T_camera_world * T_world_box;
   s.roi.box_size = Vec3d(inner.x() - 2, inner.y() - 2, inner.z() - 3.0);
+  s.roi.support_below_box_mm = 3.0;  // the floor, where plates lying flat are searched
   for (std::size_t i = 0; i < bin.instances.size(); ++i) {
     s.T_camera_gt.push_back(T_camera_world * bin.instances[i].T_world_object);
     s.visib_fract.push_back(img.gt[i].visib_fract);

@@ -322,9 +322,12 @@ struct DetectConfig {
   // resolution bins, cards were placed 3-10 deg off in yaw.
   double plate_outline_margin_px = 0.5;
   // Coarse peaks refined: those reaching this fraction of min_score, at most
-  // plate_max_seeds of them, best first.
+  // plate_max_seeds of them, best first, in batches; a peak inside a plate
+  // found in an earlier batch is not refined. 200 seeds cost a 30-card bin
+  // at 640x480 about 110 ms, 64 about 33 ms, for the same bench_pick picks.
+
   double plate_seed_fraction = 0.5;
-  int plate_max_seeds = 200;
+  int plate_max_seeds = 64;
 
   int threads = 0;  // 0 = all cores; results do not depend on it
 };

@@ -3,16 +3,22 @@
 // floor pixel by pixel, but over its footprint the mean height above the
 // support steps up by the plate's thickness, and back down just outside it.
 //
-// 1. Each flat reading of the part (face up; face down unless its footprint
+// 1. Heights above the support, in the ROI's depth band; the support's level
+//    as the sensor reads it is measured (the median of the cells near it) and
+//    taken out, and the per-pixel noise measured.
+// 2. Each flat reading of the part (face up; face down unless its footprint
 //    is the same) gives a footprint on the support: a mask with the signed
-//    distance to its outline, and sample points inside it (eroded) and on a
-//    ring around it.
-// 2. Coarse search: the heights above the support are binned into cells of
-//    about an eighth of the plate's width, and every yaw of every reading is
-//    slid over them (the mean height inside less the mean on the ring).
-// 3. Each coarse peak is refined in the image by a pattern search over
-//    (x, y, yaw), projecting the footprint's points into the depth image.
-// 4. Greedy suppression by footprint overlap, best first.
+//    distance to its outline, and sample points inside it and on a ring
+//    around it, both half a pixel off the outline.
+// 3. Coarse search: the heights are binned into cells of about an eighth of
+//    the plate's width, and every yaw of every reading is slid over them (the
+//    mean height inside less the mean on the ring); local maxima in (x, y,
+//    yaw) are the seeds.
+// 4. Each seed is refined in the image by a pattern search over (x, y, yaw)
+//    on that contrast, projecting the footprint's points into the depth
+//    image, and scored: the step down at the outline in eight sectors, times
+//    the fraction of the footprint measured and on one plane.
+// 5. Greedy suppression by footprint overlap, best first.
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -201,8 +207,10 @@ struct HeightMap {
 
 // `surface` (when given) receives the inside points measured (footprint x,
 // y before the yaw, height) and `ring_heights` those of the ring.
+// `stride` > 1 judges every stride-th point only (a rough look while the
+// refinement's steps are large).
 PlateFit FitAt(const HeightMap& hm, const Footprint& f, double x, double y, double yaw, double thickness, double tall,
-               std::vector<Vec3d>* surface = nullptr, std::vector<double>* ring_heights = nullptr) {
+               std::vector<Vec3d>* surface = nullptr, std::vector<double>* ring_heights = nullptr, std::size_t stride = 1) {
   PlateFit r;
   const double c = std::cos(yaw), s = std::sin(yaw);
   const Mat3d R = hm.T_camera_support.linear();
@@ -223,7 +231,7 @@ PlateFit FitAt(const HeightMap& hm, const Footprint& f, double x, double y, doub
   std::array<double, kPlateSectors> sec_in{}, sec_ring{};
   std::array<int, kPlateSectors> sec_in_n{}, sec_ring_n{};
   bool m = false;
-  for (std::size_t k = 0; k < f.inside.size(); ++k) {
+  for (std::size_t k = 0; k < f.inside.size(); k += stride) {
     const Eigen::Vector2d& p = f.inside[k];
     const double hv = height(p, thickness, m);
     if (!m) continue;
@@ -236,7 +244,7 @@ PlateFit FitAt(const HeightMap& hm, const Footprint& f, double x, double y, doub
     if (f.inside_sector[k] != kNoSector) sec_in[f.inside_sector[k]] += hc, ++sec_in_n[f.inside_sector[k]];
     if (surface) surface->emplace_back(p.x(), p.y(), hc);
   }
-  for (std::size_t k = 0; k < f.ring.size(); ++k) {
+  for (std::size_t k = 0; k < f.ring.size(); k += stride) {
     const Eigen::Vector2d& p = f.ring[k];
     const double hv = height(p, 0.0, m);
     if (!m || hv > tall) continue;
@@ -244,12 +252,12 @@ PlateFit FitAt(const HeightMap& hm, const Footprint& f, double x, double y, doub
     sec_ring[f.ring_sector[k]] += std::max(hv, -thickness), ++sec_ring_n[f.ring_sector[k]];
     if (ring_heights) ring_heights->push_back(std::max(hv, -thickness));
   }
-  const double n_in = double(std::max<std::size_t>(1, f.inside.size()));
+  const double n_in = double(std::max<std::size_t>(1, (f.inside.size() + stride - 1) / stride));
   r.coverage = in_n / n_in;
   r.occluded = covered / n_in;
   r.inside_measured = in_n;
   // The step needs both sides seen: a fifth of the ring at least.
-  if (in_n == 0 || std::size_t(ring_n) < std::max<std::size_t>(4, f.ring.size() / 5)) return r;
+  if (in_n == 0 || std::size_t(ring_n) < std::max<std::size_t>(4, f.ring.size() / stride / 5)) return r;
   r.fit = (in_sum / in_n - ring_sum / ring_n) / thickness;
   r.rms_mm = std::sqrt(in_sq / in_n);
   // The step down at the outline, sector by sector: a reading laid across a
@@ -578,25 +586,36 @@ std::vector<Detection> SearchPlatesOnSupport(const OrganizedScene& scene, const 
   auto objective = [](const PlateFit& t) { return t.outline > 0 ? t.fit * t.coverage : -1.0; };
   std::vector<PlateFit> fits(seeds.size());
   std::vector<SurfaceFit> surfaces(seeds.size());
-  ParallelFor(seeds.size(), config.threads, [&](std::size_t i) {
+  const auto refine = [&](std::size_t i) {
     Pose2& p = seeds[i];
     const Footprint& f = readings[std::size_t(p.reading)];
-    PlateFit cur = FitAt(hm, f, p.x, p.y, p.yaw, thickness, tall);
+    // Every third point while the steps exceed a pixel.
+    const auto stride_at = [&](double dxy) { return dxy > px_mm ? std::size_t(3) : std::size_t(1); };
     double dxy = 0.5 * cell, dyaw = 0.5 * yaw_step;
-    for (int it = 0; it < 100 && dxy >= 0.25 * px_mm; ++it) {
+    PlateFit cur = FitAt(hm, f, p.x, p.y, p.yaw, thickness, tall, nullptr, nullptr, stride_at(dxy));
+    for (int it = 0; it < 60 && dxy >= 0.25 * px_mm; ++it) {
+      // Hopeless: a contrast under half the thickness after a few moves, or
+      // once the steps are fine.
+      if ((it >= 6 || dxy <= px_mm) && objective(cur) < 0.5) {
+        p.score = -1;
+        return;
+      }
+      const std::size_t stride = stride_at(dxy);
       double best_j = objective(cur);
       std::array<double, 3> best_move{0, 0, 0};
       for (const auto& [mx, my, mt] : {std::array{1, 0, 0}, std::array{-1, 0, 0}, std::array{0, 1, 0},
                                        std::array{0, -1, 0}, std::array{0, 0, 1}, std::array{0, 0, -1}}) {
-        const PlateFit t = FitAt(hm, f, p.x + mx * dxy, p.y + my * dxy, p.yaw + mt * dyaw, thickness, tall);
+        const PlateFit t = FitAt(hm, f, p.x + mx * dxy, p.y + my * dxy, p.yaw + mt * dyaw, thickness, tall, nullptr,
+                                 nullptr, stride);
         if (objective(t) > best_j + 1e-9) best_j = objective(t), best_move = {mx * dxy, my * dxy, mt * dyaw};
       }
       if (best_move == std::array<double, 3>{0, 0, 0}) {
         dxy *= 0.5, dyaw *= 0.5;
+        cur = FitAt(hm, f, p.x, p.y, p.yaw, thickness, tall, nullptr, nullptr, stride_at(dxy));
         continue;
       }
       p.x += best_move[0], p.y += best_move[1], p.yaw += best_move[2];
-      cur = FitAt(hm, f, p.x, p.y, p.yaw, thickness, tall);
+      cur = FitAt(hm, f, p.x, p.y, p.yaw, thickness, tall, nullptr, nullptr, stride);
     }
     // The top face: one plane over the footprint.
     std::vector<Vec3d> surface;
@@ -609,7 +628,30 @@ std::vector<Detection> SearchPlatesOnSupport(const OrganizedScene& scene, const 
     p.score = cur.score;
     fits[i] = cur;
     surfaces[i] = sf;
-  }, 1);
+  };
+  // In batches of a fixed size (the result does not depend on the threads),
+  // best coarse score first; a seed well inside a plate refined in an earlier
+  // batch is that plate again and is not refined (a full bin of cards has a
+  // few hundred seeds, and the refinement is the costly step).
+  constexpr std::size_t kBatch = 16;
+  std::vector<std::size_t> found;  // refined seeds reaching min_score
+  for (std::size_t b0 = 0; b0 < seeds.size(); b0 += kBatch) {
+    const std::size_t b1 = std::min(seeds.size(), b0 + kBatch);
+    std::vector<std::size_t> todo;
+    for (std::size_t i = b0; i < b1; ++i) {
+      const bool known = std::any_of(found.begin(), found.end(), [&](std::size_t a) {
+        const Pose2& q = seeds[a];
+        const double c = std::cos(q.yaw), s = std::sin(q.yaw);
+        const double x = seeds[i].x - q.x, y = seeds[i].y - q.y;
+        return readings[std::size_t(q.reading)].At(c * x + s * y, -s * x + c * y) > ring_to;
+      });
+      if (known) seeds[i].score = -1;
+      else todo.push_back(i);
+    }
+    ParallelFor(todo.size(), config.threads, [&](std::size_t k) { refine(todo[k]); }, 1);
+    for (std::size_t i : todo)
+      if (seeds[i].score >= config.min_score) found.push_back(i);
+  }
 
   // 4. Best first; a footprint mostly on an accepted one is the same plate.
   std::vector<std::size_t> order(seeds.size());

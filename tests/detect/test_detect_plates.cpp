@@ -147,9 +147,10 @@ TEST(PlatesOnSupport, CardsFlatOnTheFloorAreFoundByTheirFootprints) {
     // the covered card than the one lying on it.
     for (const Detection& d : r.instances) {
       const double to_covered = eval::Adi(d.T_camera_object, Gt(c, 4), card.samples.positions);
-      if (to_covered <= 0.1 * card.diameter)
+      if (to_covered <= 0.1 * card.diameter) {
         EXPECT_LT(eval::Adi(d.T_camera_object, Gt(c, 5), card.samples.positions), to_covered)
             << "seed " << seed << ": the covered card is read";
+      }
     }
     EXPECT_GE(r.timings.plates_ms, 0);
     std::printf("[ info ] seed %d: %d of %d cards seen whole found, %zu detections\n", int(seed), found, seen,
