@@ -415,7 +415,11 @@ std::vector<Detection> SearchPlatesOnSupport(const OrganizedScene& scene, const 
   const Mat3d R_down = Eigen::AngleAxisd(M_PI, Vec3d::UnitX()).toRotationMatrix() * R_up;
   const double ring_from = std::max(config.plate_outline_margin_px * px_mm, 0.5);
   const double ring_to = ring_from + std::max(2 * px_mm, model.sampling_step);
-  const double spacing = std::max(px_mm, 0.5);
+  // A pixel apart, and at most about 4000 points over the footprint (a large
+  // sheet at a fine resolution would otherwise cost millions per look).
+  const double area = double(model.bbox_size.maxCoeff()) *
+                      double(model.bbox_size.sum() - model.bbox_size.minCoeff() - model.bbox_size.maxCoeff());
+  const double spacing = std::max({px_mm, 0.5, std::sqrt(std::max(0.0, area) / 4000.0)});
   std::vector<Footprint> readings;
   readings.push_back(MakeFootprint(model, R_up, ring_from, ring_to, spacing));
   {
