@@ -206,11 +206,11 @@ struct HeightMap {
 };
 
 // `surface` (when given) receives the inside points measured (footprint x,
-// y before the yaw, height) and `ring_heights` those of the ring.
+// y before the yaw, height).
 // `stride` > 1 judges every stride-th point only (a rough look while the
 // refinement's steps are large).
 PlateFit FitAt(const HeightMap& hm, const Footprint& f, double x, double y, double yaw, double thickness, double tall,
-               std::vector<Vec3d>* surface = nullptr, std::vector<double>* ring_heights = nullptr, std::size_t stride = 1) {
+               std::vector<Vec3d>* surface = nullptr, std::size_t stride = 1) {
   PlateFit r;
   const double c = std::cos(yaw), s = std::sin(yaw);
   const Mat3d R = hm.T_camera_support.linear();
@@ -250,7 +250,6 @@ PlateFit FitAt(const HeightMap& hm, const Footprint& f, double x, double y, doub
     if (!m || hv > tall) continue;
     ring_sum += std::max(hv, -thickness), ++ring_n;
     sec_ring[f.ring_sector[k]] += std::max(hv, -thickness), ++sec_ring_n[f.ring_sector[k]];
-    if (ring_heights) ring_heights->push_back(std::max(hv, -thickness));
   }
   const double n_in = double(std::max<std::size_t>(1, (f.inside.size() + stride - 1) / stride));
   r.coverage = in_n / n_in;
@@ -596,7 +595,7 @@ std::vector<Detection> SearchPlatesOnSupport(const OrganizedScene& scene, const 
     // Every third point while the steps exceed a pixel.
     const auto stride_at = [&](double dxy) { return dxy > px_mm ? std::size_t(3) : std::size_t(1); };
     double dxy = 0.5 * cell, dyaw = 0.5 * yaw_step;
-    PlateFit cur = FitAt(hm, f, p.x, p.y, p.yaw, thickness, tall, nullptr, nullptr, stride_at(dxy));
+    PlateFit cur = FitAt(hm, f, p.x, p.y, p.yaw, thickness, tall, nullptr, stride_at(dxy));
     for (int it = 0; it < 60 && dxy >= 0.25 * px_mm; ++it) {
       // Hopeless: a contrast under half the thickness after a few moves, or
       // once the steps are fine.
@@ -609,22 +608,20 @@ std::vector<Detection> SearchPlatesOnSupport(const OrganizedScene& scene, const 
       std::array<double, 3> best_move{0, 0, 0};
       for (const auto& [mx, my, mt] : {std::array{1, 0, 0}, std::array{-1, 0, 0}, std::array{0, 1, 0},
                                        std::array{0, -1, 0}, std::array{0, 0, 1}, std::array{0, 0, -1}}) {
-        const PlateFit t = FitAt(hm, f, p.x + mx * dxy, p.y + my * dxy, p.yaw + mt * dyaw, thickness, tall, nullptr,
-                                 nullptr, stride);
+        const PlateFit t = FitAt(hm, f, p.x + mx * dxy, p.y + my * dxy, p.yaw + mt * dyaw, thickness, tall, nullptr, stride);
         if (objective(t) > best_j + 1e-9) best_j = objective(t), best_move = {mx * dxy, my * dxy, mt * dyaw};
       }
       if (best_move == std::array<double, 3>{0, 0, 0}) {
         dxy *= 0.5, dyaw *= 0.5;
-        cur = FitAt(hm, f, p.x, p.y, p.yaw, thickness, tall, nullptr, nullptr, stride_at(dxy));
+        cur = FitAt(hm, f, p.x, p.y, p.yaw, thickness, tall, nullptr, stride_at(dxy));
         continue;
       }
       p.x += best_move[0], p.y += best_move[1], p.yaw += best_move[2];
-      cur = FitAt(hm, f, p.x, p.y, p.yaw, thickness, tall, nullptr, nullptr, stride);
+      cur = FitAt(hm, f, p.x, p.y, p.yaw, thickness, tall, nullptr, stride);
     }
     // The top face: one plane over the footprint.
     std::vector<Vec3d> surface;
-    std::vector<double> ring;
-    cur = FitAt(hm, f, p.x, p.y, p.yaw, thickness, tall, &surface, &ring);
+    cur = FitAt(hm, f, p.x, p.y, p.yaw, thickness, tall, &surface);
     const SurfaceFit sf = FitPlateSurface(surface, sigma_px, f, std::max(f.width / 4, 3 * px_mm),
                                           std::pow(px_mm / spacing, 2), thickness);
     cur.score *= sf.inlier_fraction;
