@@ -450,7 +450,11 @@ DetectResult Detect(const DetectScene& scene, const std::vector<const PartModel*
       const PartModel& model = *models[mi];
       // A plate the voting found too (a corner of it above the box's floor)
       // is one instance: the reading with the better score stays.
-      for (Detection& d : SearchPlatesOnSupport(*prepared.organized, model, int(mi), *support, roi, config)) {
+      // The voting's well-verified plates are not searched again.
+      std::vector<Vec3d> known;
+      for (const Detection& e : result.instances)
+        if (e.model_index == int(mi) && e.score >= config.plate_known_score) known.push_back(e.T_camera_object.translation());
+      for (Detection& d : SearchPlatesOnSupport(*prepared.organized, model, int(mi), *support, roi, config, known)) {
         const auto known = std::find_if(result.instances.begin(), result.instances.end(), [&](const Detection& e) {
           return e.model_index == int(mi) &&
                  (e.T_camera_object.translation() - d.T_camera_object.translation()).norm() < 0.25 * model.diameter;

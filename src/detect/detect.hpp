@@ -328,6 +328,10 @@ struct DetectConfig {
 
   double plate_seed_fraction = 0.5;
   int plate_max_seeds = 64;
+  // The voting's instances of the part scoring at least this are not
+  // searched again on the support (a card in a pile, found by its faces);
+  // one scoring less may be replaced by a better plate reading.
+  double plate_known_score = 0.9;
 
   int threads = 0;  // 0 = all cores; results do not depend on it
 };
@@ -658,9 +662,11 @@ struct PlateSupport {
 // config.min_score and overlap an accepted footprint by at most
 // config.max_overlap; best first. visible_fraction is the coverage,
 // icp_rms_mm the RMS of the inside heights about the thickness, vote_score 0.
+// Seeds within a quarter of the diameter of a `known` position (camera
+// frame: instances found already, well verified) are not refined.
 std::vector<Detection> SearchPlatesOnSupport(const OrganizedScene& scene, const PartModel& model, int model_index,
                                              const PlateSupport& support, const DetectRoi& roi,
-                                             const DetectConfig& config);
+                                             const DetectConfig& config, const std::vector<Vec3d>& known = {});
 
 // The full pipeline. Throws InputError for bad input (see PrepareScene) and
 // for a model whose size does not fit the scene (wrong units).

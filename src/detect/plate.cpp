@@ -366,7 +366,7 @@ DetectRoi SupportBandRoi(const DetectRoi& roi) {
 
 std::vector<Detection> SearchPlatesOnSupport(const OrganizedScene& scene, const PartModel& model, int model_index,
                                              const PlateSupport& support, const DetectRoi& roi,
-                                             const DetectConfig& config) {
+                                             const DetectConfig& config, const std::vector<Vec3d>& known) {
   std::vector<Detection> out;
   const double thickness = double(model.bbox_size.minCoeff());
   if (!(thickness > 0) || scene.points.empty()) return out;
@@ -634,6 +634,8 @@ std::vector<Detection> SearchPlatesOnSupport(const OrganizedScene& scene, const 
   // best coarse score first; a seed well inside a plate refined in an earlier
   // batch is that plate again and is not refined (a full bin of cards has a
   // few hundred seeds, and the refinement is the costly step).
+  std::vector<Eigen::Vector2d> known_xy;
+  for (const Vec3d& k : known) known_xy.push_back((T_support_camera * k).head<2>());
   constexpr std::size_t kBatch = 16;
   std::vector<std::size_t> found;  // refined seeds reaching min_score
   for (std::size_t b0 = 0; b0 < seeds.size(); b0 += kBatch) {
@@ -646,7 +648,10 @@ std::vector<Detection> SearchPlatesOnSupport(const OrganizedScene& scene, const 
         const double x = seeds[i].x - q.x, y = seeds[i].y - q.y;
         return readings[std::size_t(q.reading)].At(c * x + s * y, -s * x + c * y) > ring_to;
       });
-      if (known) seeds[i].score = -1;
+      const bool found_before = std::any_of(known_xy.begin(), known_xy.end(), [&](const Eigen::Vector2d& k) {
+        return std::hypot(seeds[i].x - k.x(), seeds[i].y - k.y()) < 0.25 * model.diameter;
+      });
+      if (known || found_before) seeds[i].score = -1;
       else todo.push_back(i);
     }
     ParallelFor(todo.size(), config.threads, [&](std::size_t k) { refine(todo[k]); }, 1);
