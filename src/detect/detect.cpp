@@ -441,26 +441,26 @@ DetectResult Detect(const DetectScene& scene, const std::vector<const PartModel*
     result.timings.near_symmetry_ms = MsSince(t0);
   }
   // 9. Plate-like parts lying flat on the support, where the voting cannot
-  // tell them from it. A plate the voting found already is not added twice.
+  // tell them from it.
   if (prepared.organized && config.plates_on_support) {
     t0 = Clock::now();
     const std::optional<PlateSupport> support = SupportOf(roi, result.support_plane, prepared.samples);
     for (std::size_t mi = 0; support && mi < models.size(); ++mi) {
       if (!IsPlateLike(*models[mi])) continue;
       const PartModel& model = *models[mi];
+      // The voting's well-verified plates are not searched again.
+      std::vector<Vec3d> verified;
+      for (const Detection& e : result.instances)
+        if (e.model_index == int(mi) && e.score >= config.plate_known_score) verified.push_back(e.T_camera_object.translation());
       // A plate the voting found too (a corner of it above the box's floor)
       // is one instance: the reading with the better score stays.
-      // The voting's well-verified plates are not searched again.
-      std::vector<Vec3d> known;
-      for (const Detection& e : result.instances)
-        if (e.model_index == int(mi) && e.score >= config.plate_known_score) known.push_back(e.T_camera_object.translation());
-      for (Detection& d : SearchPlatesOnSupport(*prepared.organized, model, int(mi), *support, roi, config, known)) {
-        const auto known = std::find_if(result.instances.begin(), result.instances.end(), [&](const Detection& e) {
+      for (Detection& d : SearchPlatesOnSupport(*prepared.organized, model, int(mi), *support, roi, config, verified)) {
+        const auto same = std::find_if(result.instances.begin(), result.instances.end(), [&](const Detection& e) {
           return e.model_index == int(mi) &&
                  (e.T_camera_object.translation() - d.T_camera_object.translation()).norm() < 0.25 * model.diameter;
         });
-        if (known == result.instances.end()) result.instances.push_back(std::move(d));
-        else if (d.score > known->score) *known = std::move(d);
+        if (same == result.instances.end()) result.instances.push_back(std::move(d));
+        else if (d.score > same->score) *same = std::move(d);
       }
     }
     std::stable_sort(result.instances.begin(), result.instances.end(),
