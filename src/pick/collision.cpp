@@ -220,7 +220,8 @@ CheckOutcome CheckGripperClearsPart(const PartModel& model, const Pose3d& T_came
 }
 
 CheckOutcome CheckGripperClearsNeighbours(const std::vector<const PartModel*>& models, const std::vector<Detection>& detections,
-                                          int target, const SceneGrasp& grasp, double opening_mm, const PickConfig& config) {
+                                          int target, const SceneGrasp& grasp, double opening_mm, const PickConfig& config,
+                                          double extra_margin_mm) {
   if (config.gripper.type != GripperType::kParallel) return {true, RejectCode::kJawBlocked, "", 0};
   const std::vector<GripperPrimitive> paths =
       ClosingPathPrimitives(config.gripper, opening_mm, grasp.width_mm, config.self_clearance_mm);
@@ -237,11 +238,11 @@ CheckOutcome CheckGripperClearsNeighbours(const std::vector<const PartModel*>& m
     reach = std::max(reach, above->T_grasp_primitive.translation().norm() + 0.5 * above->size_mm.norm());
   }
   // The open gripper's descent from the pre-grasp pose, inflated by the sweep margin.
-  const std::vector<detail::SweptPrimitive> descent =
-      detail::PrepareAll(config.gripper, false, opening_mm, config.sweep_margin_mm);
+  const double margin = config.sweep_margin_mm + std::max(0.0, extra_margin_mm);
+  const std::vector<detail::SweptPrimitive> descent = detail::PrepareAll(config.gripper, false, opening_mm, margin);
   for (const GripperPrimitive& p : config.gripper.primitives)
     reach = std::max(reach, p.T_grasp_primitive.translation().norm() + 0.5 * p.size_mm.norm() + opening_mm +
-                                config.gripper.approach_distance_mm + config.sweep_margin_mm);
+                                config.gripper.approach_distance_mm + margin);
   const Pose3d T_grasp_camera = grasp.T_camera_grasp.inverse();
   // A neighbour's samples at one of its readings: in the descent, where the
   // fingers close, or on the part between the jaws.

@@ -148,9 +148,11 @@ struct PickConfig {
   // above), then with every point of another part (not the target's, not the
   // bin's) standing for its ray interval z +/- clearance_depth_sigmas sigma and
   // the primitives inflated by clearance_footprint_fraction of a pixel
-  // footprint at the grasp depth. A grasp that passes only the nominal check
-  // is "tight": used when the instance has no clear grasp, and such picks rank
-  // after every clear pick (RankPicks).
+  // footprint at the grasp depth; the other detections' model surfaces
+  // (CheckGripperClearsNeighbours) are cleared by that inflation too, their
+  // poses being known no better than the points. A grasp that passes only the
+  // nominal check is "tight": used when the instance has no clear grasp, and
+  // such picks rank after every clear pick (RankPicks).
   double clearance_depth_sigmas = 2;          // x depth_noise_mm, along the viewing ray (either way)
   double clearance_footprint_fraction = 0.5;  // x pixel footprint (mm per pixel at the grasp depth), across the ray
   // A pixel without depth within this many pixels of another part's measured
@@ -399,9 +401,12 @@ SceneGrasp CentreJawsOnPart(const PartModel& model, const Pose3d& T_camera_objec
 // (AboveContactsPrimitive; both jaw_blocked). A neighbour lying against the
 // target's flank shows a pixel or two there, too few for CheckJawClearance,
 // and one whose measured points lie within bin_point_margin_mm of the floor or
-// a wall counts as the bin's for CheckCollisions.
+// a wall counts as the bin's for CheckCollisions. `extra_margin_mm` widens the
+// descent's inflation (PlanPicks passes the measurement's lateral uncertainty,
+// as for the scene points: a neighbour's pose is known no better than them).
 CheckOutcome CheckGripperClearsNeighbours(const std::vector<const PartModel*>& models, const std::vector<Detection>& detections,
-                                          int target, const SceneGrasp& grasp, double opening_mm, const PickConfig& config);
+                                          int target, const SceneGrasp& grasp, double opening_mm, const PickConfig& config,
+                                          double extra_margin_mm = 0);
 
 // Parallel: the gripper swept from the pre-grasp pose to the grasp pose at
 // `opening_mm`, inflated by self_clearance_mm, must not enter the target's own

@@ -203,8 +203,12 @@ Outcome EvaluateInstance(const Context& cx, int i, int layer) {
     // With the uncertainty (the suction cup's support is not a clearance: unchanged).
     tc = Clock::now();
     const ClearanceUncertainty u = MeasurementUncertainty(cfg, cx.scene.K, g.T_camera_grasp);
-    const bool clear = u.nominal() || ((g.kind == GripperType::kSuction || CheckJawClearance(cx.scene, g, cx.owner, i, cx.bin, cfg, u).ok) &&
-                                       CheckCollisions(cx.scene, cx.owner, i, g.T_camera_grasp, opening, cx.bin, cfg, u).ok);
+    const bool clear =
+        u.nominal() ||
+        ((g.kind == GripperType::kSuction ||
+          (CheckJawClearance(cx.scene, g, cx.owner, i, cx.bin, cfg, u).ok &&
+           CheckGripperClearsNeighbours(cx.models, cx.detections, i, g, opening, cfg, u.lateral_mm).ok)) &&
+         CheckCollisions(cx.scene, cx.owner, i, g.T_camera_grasp, opening, cx.bin, cfg, u).ok);
     out.collision_ms += Ms(tc, Clock::now());
     if (!clear && tight) continue;
     Pick p;

@@ -4,7 +4,10 @@
 // search agrees with the whole-bin search where the top pick is well defined.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cmath>
 #include <cstdio>
+#include <vector>
 
 #include "pick_sim_util.hpp"
 
@@ -79,6 +82,23 @@ TEST(PickSim, ALoneCardOnTheFloorIsPicked) {
   ExpectTopPickIsSound(c, model, r, cfg, "card alone");
   ASSERT_FALSE(r.layers.empty());
   EXPECT_EQ(r.layers.size(), 1u);
+}
+
+// Bin 1036 of bench_pick's rods: a neighbour lying with its end 6 mm above the
+// floor beside the best-scoring rod is detected 2 mm off along its axis. With
+// the sweep margin alone (1 mm) a finger's corner passes the neighbour's model
+// samples and meets its real end cap; its measured points there are within the
+// floor margin (the bin's). Clearing the neighbours by the measurement's
+// lateral uncertainty too marks that grasp tight, and a clear pick comes first.
+TEST(PickSim, TheFingersClearANeighbourReadOffByThePoseUncertainty) {
+  const PartModel& model = TrainedModel("rod");
+  const SimCase c = MakeSimCase("rod", 12, 1036);
+  PickConfig cfg = SimPickConfig(c);
+  cfg.gripper = TwoFingerGripperPreset();
+  const PickResult r = LayeredSearch(c.Scene(), {&model}, SimDetectConfig(), cfg);
+  ExpectTopPickIsSound(c, model, r, cfg, "rod seed 1036");
+  ASSERT_FALSE(r.picks.empty());
+  EXPECT_FALSE(r.picks[0].tight_clearance);
 }
 
 TEST(PickSim, TheTeeCanBeTakenByItsRun) {
