@@ -271,6 +271,10 @@ void ExplainWrongPick(const SimCase& c, const PartModel& model, const PickResult
       }
     }
   }
+  for (const Pick& p : r.picks)
+    std::fprintf(stderr, "    pick %d (score %.2f, height %.1f mm, occluded %.3f, rank %.3f%s%s)\n", p.instance, p.score, p.height_mm,
+                 p.occluded_fraction, p.rank_value, p.tight_clearance ? ", tight" : "",
+                 p.conflicting_instance >= 0 ? (", pose conflict with " + std::to_string(p.conflicting_instance)).c_str() : "");
   for (const Rejection& rej : r.rejected)
     std::fprintf(stderr, "    rejected %d (score %.2f): %s\n", rej.instance, rej.score, rej.reason.c_str());
 }
@@ -326,6 +330,7 @@ int Run(int argc, char** argv) {
       if (const char* e = std::getenv("BINPICK_BENCH_NEIGHBOUR_SAMPLES")) cfg.min_neighbour_samples = std::atoi(e);
       if (const char* e = std::getenv("BINPICK_BENCH_MAX_CONFLICT")) cfg.max_pose_conflict = std::atof(e);
       if (const char* e = std::getenv("BINPICK_BENCH_OWN_HALO")) cfg.own_point_halo_mm = std::atof(e);
+      if (const char* e = std::getenv("BINPICK_BENCH_FLOOR_MARGIN")) cfg.layers.floor_margin_mm = std::atof(e);
       DetectConfig dc;
       if (const char* e = std::getenv("BINPICK_BENCH_NEARSYM")) dc.resolve_near_symmetries = std::atoi(e) != 0;
       if (const char* e = std::getenv("BINPICK_BENCH_SECOND")) dc.second_pass = std::atoi(e) != 0;
