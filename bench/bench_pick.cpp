@@ -18,7 +18,8 @@
 // (reaim_parallel_grasps off), BINPICK_BENCH_SELF_CLEARANCE (self_clearance_mm),
 // BINPICK_BENCH_JAW_SHIFT (max_jaw_shift_mm), BINPICK_BENCH_NEIGHBOUR_SAMPLES
 // (min_neighbour_samples; a large number turns CheckGripperClearsNeighbours off),
-// BINPICK_BENCH_MAX_CONFLICT (max_pose_conflict), BINPICK_BENCH_OWN_HALO (own_point_halo_mm); DetectConfig: BINPICK_BENCH_NEARSYM=0
+// BINPICK_BENCH_MAX_CONFLICT (max_pose_conflict), BINPICK_BENCH_OWN_HALO (own_point_halo_mm), BINPICK_BENCH_FLOOR_MARGIN
+// (layers.floor_margin_mm); DetectConfig: BINPICK_BENCH_NEARSYM=0
 // (resolve_near_symmetries off), BINPICK_BENCH_SECOND=0 (second_pass off),
 // BINPICK_BENCH_AGREE_SIGMAS (depth_agreement_violation_sigmas).
 // BINPICK_BENCH_DOWNSCALE=1 renders the bins at the camera's full 640x480

@@ -84,7 +84,7 @@ struct PickConfig {
   // plus sigma: a plane seen through the noise). 0 = an ideal sensor.
   double depth_noise_mm = 0;
   double occlusion_tolerance_mm = 3;      // observed nearer than the model surface by more = occluded
-  int occlusion_edge_erosion_px = 1;      // silhouette rim ignored (pose error, mixed pixels) unless another detection lies on it
+  int occlusion_edge_erosion_px = 1;      // silhouette rim: counted only where not seen behind the target (pose error, mixed pixels)
   // A detected part level with the target's surface (within the tolerance)
   // covers it where its rendered surface lies in front of the target's by
   // more than this many depth_noise_mm (at least 1 mm) and explains the
@@ -317,8 +317,8 @@ InstanceRender RenderDetection(const PartModel& model, const Pose3d& T_camera_ob
 // Occlusion of `target` from depth: its rendered surface vs the observed depth;
 // occluded pixels are attributed to the other detection whose rendered surface
 // is nearest the observed depth there. The silhouette's rim
-// (occlusion_edge_erosion_px) counts only where another detection's rendered
-// surface explains a measurement in front of the target (it is then occluded).
+// (occlusion_edge_erosion_px) counts only where the measurement is not behind
+// the target's surface (seen behind, a rim pixel has the background mixed in).
 OcclusionEstimate EstimateOcclusion(const PickScene& scene, const std::vector<InstanceRender>& renders, int target,
                                     const PickConfig& config);
 // "occluded 35 % by instance 7" / "... by unexplained scene points".
