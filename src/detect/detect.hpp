@@ -404,8 +404,7 @@ struct OrganizedScene {
   // pixels outside it (the floor under the box, the walls) explain a model
   // point in verification with DetectConfig::outside_box_weight only (ICP
   // still aligns with them: a part lying on the floor touches it); normals are
-  // estimated inside it and, with DetectRoi::support_below_box_mm, on the
-  // support band under it (a part thinner than the floor margin lies there).
+  // estimated inside it.
   Mask in_box;
   double median_depth_mm = 0;  // over the ROI
   // Pixel size of the cells verification claims (VerifyResult::claimed). One

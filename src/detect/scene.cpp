@@ -338,19 +338,8 @@ PreparedScene PrepareScene(const DetectScene& scene, const DetectRoi& roi, doubl
       throw InputError("depth", "no valid depth inside the region of interest (check the depth scale, the bin box or the depth band)");
     std::nth_element(roi_depths.begin(), roi_depths.begin() + roi_depths.size() / 2, roi_depths.end());
     org.median_depth_mm = roi_depths[roi_depths.size() / 2];
-    // Normals inside the box and on the support band under it: a part lying
-    // on the floor reaches down into the band (a ring 8 mm thick lies wholly
-    // under a Kinect bin's floor margin of 5 mm + 2 sigma), and ICP needs the
-    // normals of those pixels too, or it fits the few that noise lifted into
-    // the box and reads the part too high.
-    Mask normal_mask = org.in_box;
-    if (roi.support_below_box_mm > 0) {
-      const Mask band = SelectRoi(depth, K, SupportBandRoi(box_only));
-      for (std::size_t i = 0; i < band.data.size(); ++i)
-        if (band.data[i]) normal_mask.data[i] = 255;
-    }
     Mask edge;
-    EstimateOrganizedNormals(org.points, normal_mask, K, normal_radius, config.depth_jump_rel, org.normals, edge);
+    EstimateOrganizedNormals(org.points, org.in_box, K, normal_radius, config.depth_jump_rel, org.normals, edge);
     // Gather ROI pixels in row-major order for subsampling.
     std::vector<Vec3f> pts, nrm;
     std::vector<std::uint8_t> edg;

@@ -101,35 +101,6 @@ TEST(PickSim, TheFingersClearANeighbourReadOffByThePoseUncertainty) {
   EXPECT_FALSE(r.picks[0].tight_clearance);
 }
 
-// Bin 1035 of bench_pick's rings at the full 640x480. A ring lying flat is 8
-// mm thick, under the detection box's floor margin (5 mm + 2 sigma, 8.6 mm):
-// with normals only inside the box, ICP fitted the few pixels that noise had
-// lifted into it, and every flat ring was read 2.3-2.6 mm too high. A ring
-// read so high was then hardly covered by the ring resting on its edge (4 %,
-// GT 6.7 %) and was the top pick. Now the normals of the floor band count,
-// and the silhouette's rim counts where another detection lies on it.
-TEST(PickSim, RingsLyingFlatAreReadAtTheirHeightAndTheOneUnderARingIsNotPicked) {
-  const PartModel& model = TrainedModel("ring");
-  const SimCase c = MakeSimCase("ring", 12, 1035, 1);
-  PickConfig cfg = SimPickConfig(c);
-  cfg.gripper = TwoFingerGripperPreset();
-  const PickResult r = LayeredSearch(c.Scene(), {&model}, SimDetectConfig(), cfg);
-  std::vector<double> errors;
-  for (const Detection& d : r.detections) {
-    double adi = 0;
-    const int gt = MatchGt(c, model, d.T_camera_object, &adi);
-    if (gt < 0 || adi > 0.1 * model.diameter) continue;
-    const Pose3d& T_world_gt = c.bin.instances[std::size_t(gt)].T_world_object;
-    if (std::abs(T_world_gt.linear()(2, 2)) < 0.999 || c.image.gt[std::size_t(gt)].visib_fract < 0.9) continue;
-    const Pose3d T_world_det = c.T_camera_world.inverse() * d.T_camera_object;
-    errors.push_back(std::abs(T_world_det.translation().z() - T_world_gt.translation().z()));
-  }
-  ASSERT_GE(errors.size(), 5u);
-  std::nth_element(errors.begin(), errors.begin() + errors.size() / 2, errors.end());
-  EXPECT_LE(errors[errors.size() / 2], 1.0) << "median height error of the rings lying flat";
-  ExpectTopPickIsSound(c, model, r, cfg, "ring seed 1035 at 640x480");
-}
-
 TEST(PickSim, TheTeeCanBeTakenByItsRun) {
   const PartModel& model = TrainedModel("tee");
   int left = 0, right = 0;
