@@ -76,6 +76,34 @@ TEST(PlanPicks, OccludedPartIsRejectedAndTheOccluderNamed) {
   EXPECT_EQ(rej->reason.rfind("occluded ", 0), 0u);
 }
 
+// B (rotated 90 deg) lies across A's edge, covering A's x in [25, 30] of
+// [-30, 30]: a strip of 3 pixels along A's rim. With the 1-pixel rim left out
+// the estimate read under 7.5 % (a third of the strip is rim); the rim counts
+// where the measurement is not behind A, and the estimate follows the oracle.
+TEST(PlanPicks, APartOverTheTargetsEdgeCoversItsRimToo) {
+  Fixture f;
+  const int a = f.ts.Add(0, Vec3d(0, 0, 10));
+  const int b = f.ts.Add(0, Vec3d(45, 0, 30), RotZ(90));
+  PickConfig cfg = f.ts.Config();
+  cfg.max_occlusion = 0.075;
+  const PickResult r = PlanPicks(f.ts.Scene(), f.ts.models, f.ts.Detections(), cfg);
+  const RenderOutput ra = RenderDepth({{&f.box.mesh, f.ts.T_camera_object(a)}}, f.ts.K);
+  const RenderOutput rb = RenderDepth({{&f.box.mesh, f.ts.T_camera_object(b)}}, f.ts.K);
+  int sil = 0, cov = 0;
+  for (std::size_t i = 0; i < ra.depth.data.size(); ++i) {
+    if (!(ra.depth.data[i] > 0)) continue;
+    ++sil;
+    cov += rb.depth.data[i] > 0 && rb.depth.data[i] < ra.depth.data[i] - 3;
+  }
+  const double truth = double(cov) / sil;
+  EXPECT_NEAR(truth, 5.0 / 60.0, 0.02);
+  const Rejection* rej = FindRejection(r, a);
+  ASSERT_NE(rej, nullptr) << "A is " << truth << " covered, over the 0.075 limit";
+  EXPECT_EQ(rej->code, RejectCode::kOccluded);
+  EXPECT_NEAR(rej->occluded_fraction, truth, 0.01);
+  EXPECT_NE(rej->reason.find("by instance 1"), std::string::npos) << rej->reason;
+}
+
 // A 2 mm plate B lying across half of plate A: B's top is only 2 mm above A's,
 // inside the depth tolerance, so the depth alone reads A as free; B's rendered
 // surface in front of A's explains those pixels (the stacked-disc failures of
