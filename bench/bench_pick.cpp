@@ -352,7 +352,12 @@ int Run(int argc, char** argv) {
       if (r.picks.empty()) {
         ++no_pick_bins;
         detections_without_pick += r.detections.size();
-        for (const Rejection& rej : r.rejected) ++reasons[ToString(rej.code)];
+        for (const Rejection& rej : r.rejected) {
+          ++reasons[ToString(rej.code)];
+          if (verbose)
+            std::fprintf(stderr, "  seed %d: no pick; rejected %d (score %.2f, %d grasps tried): %s\n", 1000 + b, rej.instance,
+                         rej.score, rej.grasps_tried, rej.reason.c_str());
+        }
         continue;
       }
       ++picked;
