@@ -60,36 +60,18 @@ OcclusionEstimate EstimateOcclusion(const PickScene& scene, const std::vector<In
       const float d = rt.depth.at(x, y);
       if (!(d > 0)) continue;
       const int u = x + rt.u0, v = y + rt.v0;
-      if (!InsideEroded(rt, u, v, e)) {
-        // The rim (pose error, mixed pixels) counts where the measurement
-        // is not behind the target: a part resting on the target's edge
-        // covers it there first, and with the eroded silhouette alone a ring
-        // 6.7 % hidden (GT) read 5.0 %. Rim pixels seen behind the target
-        // (the background mixed in) are left out.
-        const float z = scene.depth.at(u, v);
-        if (!(z > 0) || z > d + tol) continue;
-        ++occ.silhouette_pixels;
-        const bool level = z >= d - tol;
-        int who = -1;
-        float best = level ? std::abs(z - d) : own_tol;
-        for (int j : others) {
-          const float dj = renders[j].At(u, v);
-          if (dj > 0 && dj < d - in_front && std::abs(dj - z) <= best) best = std::abs(dj - z), who = j;
-        }
-        if (level && who < 0) {
-          ++occ.visible_pixels;
-          continue;
-        }
-        ++occ.occluded_pixels;
-        if (who >= 0) ++by_occluder[who];
-        else ++occ.unexplained_pixels;
-        continue;
-      }
+      // The silhouette's rim (pose error, mixed pixels) counts where the
+      // measurement is not behind the target: a part resting on the
+      // target's edge covers it there first. A rim pixel seen behind the
+      // target has the background mixed in, and one without depth says
+      // nothing: both are left out.
+      const bool rim = !InsideEroded(rt, u, v, e);
       const float z = scene.depth.at(u, v);
       if (!(z > 0)) {
-        ++occ.missing_pixels;
+        if (!rim) ++occ.missing_pixels;
         continue;
       }
+      if (rim && z > d + tol) continue;
       ++occ.silhouette_pixels;
       if (z > d + tol) {
         ++occ.behind_pixels;

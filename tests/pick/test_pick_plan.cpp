@@ -20,6 +20,20 @@ struct Fixture {
   Fixture() { ts.models = {&box}; }
 };
 
+// Oracle: the fraction of A's rendered silhouette where B's rendered surface
+// lies more than 3 mm in front.
+double CoveredFraction(const Fixture& f, int a, int b) {
+  const RenderOutput ra = RenderDepth({{&f.box.mesh, f.ts.T_camera_object(a)}}, f.ts.K);
+  const RenderOutput rb = RenderDepth({{&f.box.mesh, f.ts.T_camera_object(b)}}, f.ts.K);
+  int sil = 0, cov = 0;
+  for (std::size_t i = 0; i < ra.depth.data.size(); ++i) {
+    if (!(ra.depth.data[i] > 0)) continue;
+    ++sil;
+    cov += rb.depth.data[i] > 0 && rb.depth.data[i] < ra.depth.data[i] - 3;
+  }
+  return double(cov) / sil;
+}
+
 TEST(PlanPicks, SingleFlatPartIsPickedFromTheTopWithTheRightFrames) {
   Fixture f;
   f.ts.Add(0, Vec3d(0, 0, 10));
@@ -61,16 +75,7 @@ TEST(PlanPicks, OccludedPartIsRejectedAndTheOccluderNamed) {
   ASSERT_NE(rej, nullptr);
   EXPECT_EQ(rej->code, RejectCode::kOccluded);
   EXPECT_NE(rej->reason.find("by instance 1"), std::string::npos) << rej->reason;
-  // Oracle: A's silhouette pixels where B's rendered surface lies in front.
-  const RenderOutput ra = RenderDepth({{&f.box.mesh, f.ts.T_camera_object(a)}}, f.ts.K);
-  const RenderOutput rb = RenderDepth({{&f.box.mesh, f.ts.T_camera_object(b)}}, f.ts.K);
-  int sil = 0, cov = 0;
-  for (std::size_t i = 0; i < ra.depth.data.size(); ++i) {
-    if (!(ra.depth.data[i] > 0)) continue;
-    ++sil;
-    cov += rb.depth.data[i] > 0 && rb.depth.data[i] < ra.depth.data[i] - 3;
-  }
-  const double truth = double(cov) / sil;
+  const double truth = CoveredFraction(f, a, b);
   EXPECT_NEAR(truth, 0.5, 0.05);
   EXPECT_NEAR(rej->occluded_fraction, truth, 0.03);
   EXPECT_EQ(rej->reason.rfind("occluded ", 0), 0u);
@@ -87,15 +92,7 @@ TEST(PlanPicks, APartOverTheTargetsEdgeCoversItsRimToo) {
   PickConfig cfg = f.ts.Config();
   cfg.max_occlusion = 0.075;
   const PickResult r = PlanPicks(f.ts.Scene(), f.ts.models, f.ts.Detections(), cfg);
-  const RenderOutput ra = RenderDepth({{&f.box.mesh, f.ts.T_camera_object(a)}}, f.ts.K);
-  const RenderOutput rb = RenderDepth({{&f.box.mesh, f.ts.T_camera_object(b)}}, f.ts.K);
-  int sil = 0, cov = 0;
-  for (std::size_t i = 0; i < ra.depth.data.size(); ++i) {
-    if (!(ra.depth.data[i] > 0)) continue;
-    ++sil;
-    cov += rb.depth.data[i] > 0 && rb.depth.data[i] < ra.depth.data[i] - 3;
-  }
-  const double truth = double(cov) / sil;
+  const double truth = CoveredFraction(f, a, b);
   EXPECT_NEAR(truth, 5.0 / 60.0, 0.02);
   const Rejection* rej = FindRejection(r, a);
   ASSERT_NE(rej, nullptr) << "A is " << truth << " covered, over the 0.075 limit";
