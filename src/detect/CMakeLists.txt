@@ -7,6 +7,7 @@ add_library(binpick_detect
   refine.cpp
   disambiguate.cpp
   plate.cpp
+  support_height.cpp
   detect.cpp)
 add_library(binpick::detect ALIAS binpick_detect)
 target_link_libraries(binpick_detect PUBLIC binpick::core binpick::model PRIVATE nanoflann::nanoflann binpick::warnings)

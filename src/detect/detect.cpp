@@ -440,6 +440,22 @@ DetectResult Detect(const DetectScene& scene, const std::vector<const PartModel*
                      [](const Detection& a, const Detection& b) { return a.score > b.score; });
     result.timings.near_symmetry_ms = MsSince(t0);
   }
+  // 8b. Parts resting on the support under the box: their height from every
+  // pixel of their top faces, not only those that noise lifted into the box.
+  if (prepared.organized && config.support_height_refine && roi.support_below_box_mm > 0) {
+    if (std::optional<Floor3d> support = RoiSupport(roi)) {
+      t0 = Clock::now();
+      support->offset -= roi.support_below_box_mm;
+      ParallelFor(result.instances.size(), config.threads, [&](std::size_t i) {
+        Detection& d = result.instances[i];
+        RefineHeightOnSupport(*prepared.organized, *models[std::size_t(d.model_index)], *support,
+                              roi.support_below_box_mm, d, config);
+      }, 1);
+      std::stable_sort(result.instances.begin(), result.instances.end(),
+                       [](const Detection& a, const Detection& b) { return a.score > b.score; });
+      result.timings.icp_ms += MsSince(t0);
+    }
+  }
   // 9. Plate-like parts lying flat on the support, where the voting cannot
   // tell them from it.
   if (prepared.organized && config.plates_on_support) {

@@ -299,6 +299,26 @@ struct DetectConfig {
   // it and let readings with their branch hidden win.
   double depth_agreement_violation_sigmas = 3.0;
 
+  // --- Parts resting on the support under the ROI box ---
+  // The box starts DetectRoi::support_below_box_mm above the support, so the
+  // floor's pixels neither vote nor get normals. A part whose top lies inside
+  // that margin (a ring 8 mm thick under a box starting 8.6 mm up) is fitted
+  // by ICP to the pixels that noise lifted into the box and reads high by
+  // about a noise sigma. RefineHeightOnSupport fits its top faces again, as
+  // one translation along the support's normal, to every pixel under them.
+  // It runs for instances with at least support_height_min_under_fraction of
+  // their visible samples on pixels outside the box; top faces are those within
+  // support_height_max_tilt_deg of the support's normal; it needs
+  // support_height_min_pixels pixels inside the part's image.
+  bool support_height_refine = true;
+  double support_height_min_under_fraction = 0.3;
+  double support_height_max_tilt_deg = 30;
+  int support_height_min_pixels = 12;
+  // The move is kept unless the verification score drops by more than this:
+  // verification still weighs the pixels under the box less
+  // (outside_box_weight), so the true height may score a little lower.
+  double support_height_score_tolerance = 0.05;
+
   // --- Plates lying on the support (a card on the bin floor) ---
   // A plate-like part (thinner than two sampling steps) lying flat on the
   // support is within the sensor's noise of it pixel by pixel: its samples
@@ -639,6 +659,23 @@ std::optional<Floor3d> RoiSupport(const DetectRoi& roi);
 // The ROI with its box reaching down to the support
 // (DetectRoi::support_below_box_mm); the ROI itself when that is 0.
 DetectRoi SupportBandRoi(const DetectRoi& roi);
+
+// A part resting on the support under the ROI box (DetectConfig::
+// support_height_refine): its top faces are fitted again, as one translation
+// along the support's normal (`support`: the support itself, not the box's
+// floor, which lies box_above_support_mm above it), to every measured pixel
+// they cover, box or not. Pixels count when all four neighbours about 3 mm
+// (1-3 pixels) away lie above half the sample's height (not the floor beside the part),
+// with a Tukey kernel of min(icp_tukey_rel steps, 0.6 x the sample's height).
+// It runs when at least support_height_min_under_fraction of the visible
+// samples fall on measured pixels outside the box (in_box), which ICP could
+// not use. The move is kept when the verification score stays at min_score
+// and within support_height_score_tolerance of before, and the part does not
+// sink more than the kernel into the support; d's pose and scores are updated
+// then. Plate-like parts are left to SearchPlatesOnSupport. Returns the shift
+// along support.up (mm), 0 when nothing moved.
+double RefineHeightOnSupport(const OrganizedScene& scene, const PartModel& model, const Floor3d& support,
+                             double box_above_support_mm, Detection& d, const DetectConfig& config);
 
 // A plane parts lie on: the support frame's z is its normal towards the
 // camera, its origin on it; parts are searched within half_extent_mm of

@@ -5,6 +5,7 @@
 // pixel by pixel).
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <map>
 #include <random>
@@ -46,6 +47,7 @@ struct Placed {
   std::string part;
   double x = 0, y = 0, yaw_deg = 0, z = 0;
   bool face_down = false;
+  bool on_side = false;  // the part's z axis horizontal (a rod lying down)
 };
 
 struct PlateCase {
@@ -53,10 +55,12 @@ struct PlateCase {
   sim::SceneImage image;
   Pose3d T_camera_world = Pose3d::Identity();
   DetectScene scene;
-  DetectRoi roi;  // the bin's inside from 5 mm above the floor; the floor is its support
+  DetectRoi roi;  // the bin's inside from `lift` (5) mm above the floor; the floor is its support
 };
 
-PlateCase MakeCase(const std::vector<Placed>& parts, std::uint64_t seed) {
+// The box starts `lift` mm above the floor; the image is the preset's
+// resolution over `downscale`.
+PlateCase MakeCase(const std::vector<Placed>& parts, std::uint64_t seed, double lift = 5, int downscale = 2) {
   PlateCase c;
   c.bin.bin = sim::BinGeometry{};
   c.bin.bin_mesh = sim::MakeBinMesh(c.bin.bin);
@@ -71,6 +75,7 @@ PlateCase MakeCase(const std::vector<Placed>& parts, std::uint64_t seed) {
     inst.type = type_of[p.part];
     Mat3d R = Eigen::AngleAxisd(p.yaw_deg * M_PI / 180, Vec3d::UnitZ()).toRotationMatrix();
     if (p.face_down) R = R * Eigen::AngleAxisd(M_PI, Vec3d::UnitX()).toRotationMatrix();
+    if (p.on_side) R = R * Eigen::AngleAxisd(M_PI / 2, Vec3d::UnitX()).toRotationMatrix();
     double zmin = 1e30;
     for (const Vec3f& v : mesh.vertices) zmin = std::min(zmin, (R * v.cast<double>()).z());
     inst.T_world_object.linear() = R;
@@ -78,7 +83,7 @@ PlateCase MakeCase(const std::vector<Placed>& parts, std::uint64_t seed) {
     c.bin.instances.push_back(inst);
   }
   const sim::CameraPreset cam = sim::FindCameraPreset("kinect-640x480");
-  const CameraIntrinsics K = cam.K.Scaled(cam.K.width / 2, cam.K.height / 2);
+  const CameraIntrinsics K = cam.K.Scaled(cam.K.width / downscale, cam.K.height / downscale);
   std::mt19937_64 rng(seed);
   c.T_camera_world = sim::TopDownCameraPose(cam.mounting_distance_mm, 0, rng);
   sim::SceneImageConfig ic;
@@ -87,7 +92,6 @@ PlateCase MakeCase(const std::vector<Placed>& parts, std::uint64_t seed) {
   c.scene.depth = sim::ApplySensorNoise(c.image.depth, c.image.normals, K, cam.noise, rng);
   c.scene.K = K;
   const Vec3d inner = c.bin.bin.inner_size_mm;
-  const double lift = 5;
   Pose3d T_world_box = Pose3d::Identity();
   T_world_box.translation() = Vec3d(0, 0, lift + 0.5 * (inner.z() - lift));
   c.roi.T_camera_box = c.T_camera_world * T_world_box;
@@ -210,6 +214,71 @@ TEST(PlatesOnSupport, NothingAboveTheBoxFloorIsNotAnErrorWhenPlatesMayLieBelowIt
   DetectConfig off = Config();
   off.plates_on_support = false;
   EXPECT_TRUE(Detect(c.scene, {&card}, off, c.roi).instances.empty());
+}
+
+// Parts resting on the floor with their top inside the box's floor margin
+// (RefineHeightOnSupport): pick planning's box starts 5 mm + 2 sigma above a
+// Kinect bin's floor at 640 x 480, 8.5 mm here, above the top of a ring lying
+// flat (8 mm thick). ICP sees only the pixels that noise lifted into the box
+// and reads such a ring about 2.4 mm high; refitted to every pixel under its
+// top face it comes out at its height. A disc's 4 mm flange lies under the
+// margin beside its 10 mm hub, and a rod lying down (12 mm) reaches into the
+// box: the floor beside them must not pull them down.
+double HeightError(const PlateCase& c, const Detection& d, std::size_t g) {
+  return (c.T_camera_world.inverse() * d.T_camera_object).translation().z() - c.bin.instances[g].T_world_object.translation().z();
+}
+
+TEST(SupportHeight, PartsLyingOnTheFloorUnderTheBoxMarginAreReadAtTheirHeight) {
+  const std::vector<Placed> rings = {{"ring", -130, -80, 0},        {"ring", 0, -85, 0, 0, true},
+                                     {"ring", 125, -80, 0},         {"ring", -125, 75, 0, 0, true},
+                                     {"ring", 5, 80, 0},            {"ring", 130, 75, 0, 0, true}};
+  const std::vector<Placed> others = {{"disc", -110, -60, 10},      {"disc", 20, -70, 40, 0, true},
+                                      {"rod", 110, 40, 30, 0, false, true}, {"rod", -60, 80, -20, 0, false, true}};
+  for (const auto& [parts, name] : {std::pair{rings, "ring"}, std::pair{others, "other"}}) {
+    std::vector<const PartModel*> models;
+    std::vector<std::string> names;
+    for (const Placed& p : parts)
+      if (std::find(names.begin(), names.end(), p.part) == names.end()) names.push_back(p.part);
+    for (const std::string& n : names) models.push_back(&Model(n));
+    const PlateCase c = MakeCase(parts, 7, 8.5, 1);
+    DetectConfig off = Config();
+    off.support_height_refine = false;
+    const DetectResult before = Detect(c.scene, models, off, c.roi);
+    const DetectResult after = Detect(c.scene, models, Config(), c.roi);
+    double sum_before = 0, sum_after = 0;
+    int n = 0;
+    for (std::size_t g = 0; g < c.bin.instances.size(); ++g) {
+      const PartModel& m = Model(parts[g].part);
+      auto nearest = [&](const DetectResult& r) -> const Detection* {
+        const Detection* best = nullptr;
+        double best_adi = 0.1 * m.diameter;
+        for (const Detection& d : r.instances) {
+          if (d.part != parts[g].part) continue;
+          const double a = eval::Adi(d.T_camera_object, Gt(c, g), m.samples.positions);
+          if (a < best_adi) best_adi = a, best = &d;
+        }
+        return best;
+      };
+      const Detection* b = nearest(before);
+      const Detection* a = nearest(after);
+      // Every ring is found; a part the voting finds is not lost by the refit.
+      if (parts[g].part == "ring" || b) {
+        ASSERT_NE(a, nullptr) << name << " " << g << " (" << parts[g].part << ") not found";
+        EXPECT_LT(std::abs(HeightError(c, *a, g)), 1.0) << parts[g].part << " " << g << " read off its height";
+      }
+      if (a && b) {
+        sum_before += std::abs(HeightError(c, *b, g));
+        sum_after += std::abs(HeightError(c, *a, g));
+        ++n;
+      }
+    }
+    ASSERT_GT(n, 0);
+    std::printf("[ info ] %s: mean height error %.2f mm without the refit, %.2f mm with it (%d parts)\n", name,
+                sum_before / n, sum_after / n, n);
+    if (std::string(name) == "ring") {
+      EXPECT_GT(sum_before / n, 1.5) << "the rings lie under the margin: ICP alone reads them high";
+    }
+  }
 }
 
 }  // namespace
