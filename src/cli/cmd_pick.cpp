@@ -204,6 +204,9 @@ const Registrar kPick{
       app.add_option("--max-grasp-lift-mm", o->config.max_grasp_lift_mm,
                      "Parallel jaws: back a grasp off along its approach by up to this to keep the fingers off the bin floor")
           ->capture_default_str();
+      app.add_option("--jaw-min-contact-mm", o->config.jaw_min_contact_mm,
+                     "Parallel jaws: a lifted grasp keeps at least this much of the part between the fingers along the approach")
+          ->capture_default_str();
       app.add_option("--max-jaw-shift-mm", o->config.max_jaw_shift_mm,
                      "Parallel jaws: move the open jaws up to this along the closing axis to clear the part")
           ->capture_default_str();

@@ -1,5 +1,6 @@
 // The gripper swept along its approach against the scene and the bin.
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <limits>
 #include <map>
@@ -124,7 +125,38 @@ CheckOutcome CheckCollisions(const PickScene& scene, const Image<std::int32_t>& 
   return {false, RejectCode::kHitsScene, buf, double(hits.size())};
 }
 
-SceneGrasp LiftGraspOffFloor(const SceneGrasp& grasp, double opening_mm, const BinModel& bin, const PickConfig& config) {
+double JawLiftLimit(const PartModel& model, const Pose3d& T_camera_object, const SceneGrasp& grasp,
+                    const PickConfig& config) {
+  const double cap = std::max(0.0, config.max_grasp_lift_mm);
+  // How far the fingers reach past the grasp centre along the approach
+  // (grasp +z), and across the closing axis.
+  double tip = -std::numeric_limits<double>::infinity(), half_width = 0;
+  for (const GripperPrimitive& p : config.gripper.primitives) {
+    if (p.role != PrimitiveRole::kFinger) continue;
+    const Vec3d half = p.shape == PrimitiveShape::kBox ? Vec3d(0.5 * p.size_mm)
+                                                       : Vec3d(p.radius_mm, p.radius_mm, 0.5 * p.height_mm);
+    for (int k = 0; k < 8; ++k) {
+      const Vec3d c((k & 1 ? 1 : -1) * half.x(), (k & 2 ? 1 : -1) * half.y(), (k & 4 ? 1 : -1) * half.z());
+      const Vec3d q = p.T_grasp_primitive * c;
+      tip = std::max(tip, q.z());
+      half_width = std::max(half_width, std::abs(q.y()));
+    }
+  }
+  if (!std::isfinite(tip) || model.samples.empty()) return cap;
+  // The part's highest point between the closed jaws (grasp -z is up the approach).
+  const Pose3d T_grasp_object = grasp.T_camera_grasp.inverse() * T_camera_object;
+  const double half_gap = 0.5 * std::max(grasp.width_mm, 0.0) + 1.0;
+  double top = -std::numeric_limits<double>::infinity();
+  for (const Vec3f& s : model.samples.positions) {
+    const Vec3d q = T_grasp_object * s.cast<double>();
+    if (std::abs(q.x()) <= half_gap && std::abs(q.y()) <= half_width) top = std::max(top, -q.z());
+  }
+  if (!std::isfinite(top)) return cap;
+  return std::clamp(top + tip - config.jaw_min_contact_mm, 0.0, cap);
+}
+
+SceneGrasp LiftGraspOffFloor(const SceneGrasp& grasp, double opening_mm, const BinModel& bin, const PickConfig& config,
+                             double max_lift_mm) {
   const std::vector<detail::SweptPrimitive> prims =
       detail::PrepareAll(config.gripper, false, opening_mm, config.sweep_margin_mm);
   double lowest = std::numeric_limits<double>::infinity();
@@ -134,7 +166,7 @@ SceneGrasp LiftGraspOffFloor(const SceneGrasp& grasp, double opening_mm, const B
   const double descent = -(bin.T_camera_bin.linear().transpose() * z).z();
   if (!(lowest < 0) || !(descent > 1e-6)) return grasp;
   const double lift = (kFloorLiftClearanceMm - lowest) / descent;
-  if (lift > config.max_grasp_lift_mm) return grasp;
+  if (lift > (max_lift_mm >= 0 ? max_lift_mm : config.max_grasp_lift_mm)) return grasp;
   SceneGrasp g = grasp;
   g.T_camera_grasp.translation() -= lift * z;
   g.lift_mm = lift;

@@ -117,8 +117,12 @@ struct PickConfig {
   double jaw_margin_mm = 1;               // grasp width must be <= max_opening - 2 * margin
   // A jaw grasp whose fingers would reach into the bin floor (a rod or ring
   // lying on it: the finger tips go below the contacts) is backed off along its
-  // approach by up to this, so that the jaws close higher on the part (LiftGraspOffFloor).
-  double max_grasp_lift_mm = 4;
+  // approach so that the jaws close higher on the part (LiftGraspOffFloor), as
+  // far as the fingers still overlap the part between them by
+  // jaw_min_contact_mm along the approach (JawLiftLimit), and by at most
+  // max_grasp_lift_mm.
+  double max_grasp_lift_mm = 10;
+  double jaw_min_contact_mm = 4;
   // The open jaws may be moved up to this along the closing axis, off the
   // contacts' midpoint, where that clears the part's own surface by more (the
   // finger inside a ring's hole): the part is pushed by up to this as they close.
@@ -386,7 +390,17 @@ CheckOutcome CheckCollisions(const PickScene& scene, const Image<std::int32_t>& 
 // Parallel: the grasp backed off along its approach (at most
 // max_grasp_lift_mm) until the swept gripper at `opening_mm` clears the bin
 // floor by 0.5 mm; unchanged when it clears it already or would need more.
-SceneGrasp LiftGraspOffFloor(const SceneGrasp& grasp, double opening_mm, const BinModel& bin, const PickConfig& config);
+// max_lift_mm < 0: config.max_grasp_lift_mm.
+SceneGrasp LiftGraspOffFloor(const SceneGrasp& grasp, double opening_mm, const BinModel& bin, const PickConfig& config,
+                             double max_lift_mm = -1);
+// Parallel: how far the grasp may be backed off along its approach with the
+// fingers still overlapping the part between the jaws by
+// config.jaw_min_contact_mm: the part's highest model sample between the
+// closed jaws (within the grasp width and the fingers' extent across the
+// closing axis) above the grasp centre, plus the fingers' reach past the
+// centre, less that overlap; in [0, config.max_grasp_lift_mm].
+double JawLiftLimit(const PartModel& model, const Pose3d& T_camera_object, const SceneGrasp& grasp,
+                    const PickConfig& config);
 
 // Parallel: the open jaws moved along the closing axis, by up to
 // max_jaw_shift_mm in 0.5 mm steps, to where the swept fingers clear the

@@ -168,7 +168,10 @@ Outcome EvaluateInstance(const Context& cx, int i, int layer) {
   for (SceneGrasp g : reachable) {
     ++rej.grasps_tried;
     if (g.kind == GripperType::kParallel) {
-      if (cx.bin) g = LiftGraspOffFloor(g, JawOpening(cfg.gripper, g.width_mm), *cx.bin, cfg);
+      if (cx.bin) {
+        const double opening = JawOpening(cfg.gripper, g.width_mm);
+        g = LiftGraspOffFloor(g, opening, *cx.bin, cfg, JawLiftLimit(model, det.T_camera_object, g, cfg));
+      }
       g = CentreJawsOnPart(model, det.T_camera_object, g, JawOpening(cfg.gripper, g.width_mm), cfg);
     }
     double support = -1, flat = -1, opening = 0;

@@ -493,6 +493,48 @@ TEST(PlanPicks, AJawGraspIsLiftedOffTheBinFloor) {
   EXPECT_EQ(low.rejected[0].code, RejectCode::kHitsBinFloor) << low.rejected[0].reason;
 }
 
+// How far a jaw grasp may be lifted: the fingers (tips 5 mm past the grasp
+// centre) keep jaw_min_contact_mm (4) of the part between them. The 10 mm bar
+// above, gripped at its middle: 5 mm of it above the centre, so 5 + 5 - 4 =
+// 6 mm. A bar 4 mm thick lying on the floor, gripped at 2 mm, would need
+// 4.5 mm (tips 3 mm into the floor, the 1 mm sweep margin, 0.5 mm clearance)
+// but may rise only 2 + 5 - 4 = 3 mm: the fingers would close above it, and
+// the grasp is rejected for the floor instead.
+TEST(PlanPicks, AJawGraspIsLiftedOnlyAsFarAsTheFingersStillHoldThePart) {
+  PickConfig base;
+  base.gripper = TwoFingerGripperPreset();
+  for (const auto& [height, limit] : {std::pair{10.0, 6.0}, std::pair{4.0, 3.0}}) {
+    PartModel bar = BoxPart(Vec3f(120, 10, float(height)), "bar");
+    SampleMeshSurface(bar, 1.0);
+    TestScene ts;
+    ts.models = {&bar};
+    ts.Add(0, Vec3d(0, 0, 0.5 * height));
+    PickConfig cfg = ts.Config();
+    cfg.gripper = base.gripper;
+    const DetectResult found = ts.Detections();
+    const std::vector<Detection>& dets = found.instances;
+    // The model's grasp across the bar at its middle, straight down.
+    SceneGrasp g;
+    g.kind = GripperType::kParallel;
+    g.width_mm = 10;
+    // Closing across the bar (grasp x = object y), approach down (grasp z = object -z).
+    Mat3d R_object_grasp;
+    R_object_grasp << 0, 1, 0, 1, 0, 0, 0, 0, -1;
+    g.T_camera_grasp = dets[0].T_camera_object;
+    g.T_camera_grasp.linear() = dets[0].T_camera_object.linear() * R_object_grasp;
+    EXPECT_NEAR(JawLiftLimit(bar, dets[0].T_camera_object, g, cfg), limit, 1e-3) << "bar " << height << " mm";
+    const PickResult r = PlanPicks(ts.Scene(), ts.models, found, cfg);
+    if (height > 5) {
+      ASSERT_EQ(r.picks.size(), 1u) << (r.rejected.empty() ? "" : r.rejected[0].reason);
+      EXPECT_NEAR(r.picks[0].grasp.lift_mm, 1.5, 1e-6);
+    } else {
+      ASSERT_TRUE(r.picks.empty()) << "lifted " << r.picks[0].grasp.lift_mm << " mm";
+      ASSERT_EQ(r.rejected.size(), 1u);
+      EXPECT_EQ(r.rejected[0].code, RejectCode::kHitsBinFloor) << r.rejected[0].reason;
+    }
+  }
+}
+
 // Jaws across a 10 mm wall (contacts at x = +/-5 of the grasp frame, which is
 // the object frame here), opening 18: the fingers span |x| in [9, 17]. A second
 // face of the part stands at x = -18.6, 1.6 mm beyond the left finger. Moved by
