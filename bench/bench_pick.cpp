@@ -372,7 +372,7 @@ int Run(int argc, char** argv) {
       const GtGraspCheck g = CheckGraspAgainstGt(c, gt, top.T_camera_grasp, cfg, opening);
       const bool pose_ok = adi <= 0.1 * model.diameter, free = c.image.gt[gt].visib_fract >= 0.95,
                  clear = g.points_in_sweep == 0 && g.points_above_cup == 0, no_bin = g.bin == detail::BinContact::kNone,
-                 self_clear = g.target_points_in_sweep == 0;
+                 self_clear = g.target_points_in_sweep == 0 && g.Holds();
       correct += pose_ok && free && clear && no_bin && self_clear;
       {
         // The footprint before FootprintOf: a disc of half the jaw opening.
@@ -406,7 +406,8 @@ int Run(int argc, char** argv) {
       if (!free) ++wrong["GT visib < 0.95"];
       if (!clear) ++wrong["GT part in the gripper"];
       if (!no_bin) ++wrong["bin contact"];
-      if (!self_clear) ++wrong["gripper in the GT part itself"];
+      if (g.target_points_in_sweep != 0) ++wrong["gripper in the GT part itself"];
+      if (!g.Holds()) ++wrong["the jaws hold under 2 mm of the part"];
     }
     auto median = [](std::vector<double> v) {
       std::sort(v.begin(), v.end());

@@ -404,6 +404,8 @@ struct RunMetrics {
   std::string train_info;
   int scenes = 0, targets = 0, estimates = 0;
   double recall = NAN, precision = NAN, ar = NAN;
+  double recall_add = NAN;  // ADD (ADI for the parts with symmetries), stricter than `recall`'s ADI
+  double judged = 0;        // estimates judged for the precision (those on GT with visib_fract < 0.5 are not)
   double median_ms = NAN, max_ms = NAN, median_detect_ms = NAN, median_pick_ms = NAN, median_normals_ms = NAN;
   double train_ms = NAN, peak_rss_mb = NAN, wall_s = 0;
   double mean_visible = NAN;  // GT with visib_fract >= 0.5 per scene
@@ -484,9 +486,11 @@ void ApplySymmetries(const json& sym, eval::EvalDataset& dataset) {
   }
 }
 
-// BOP19 AR (standard settings), and recall / precision with ADD (ADI for
-// symmetric objects) < 0.1 diameter over GT with visib_fract >= 0.5, every
-// returned estimate evaluated (precision over returned instances).
+// BOP19 AR (standard settings), and recall / precision as the detect issue
+// defines them: ADI < 0.1 diameter over GT with visib_fract >= 0.5, every
+// returned estimate evaluated; an estimate on a GT instance less visible than
+// that is not judged (eval::EvaluateBop). The stricter ADD recall (ADI only
+// for the parts with symmetries) is reported beside it.
 void FillAccuracy(const eval::EvalDataset& dataset, const std::vector<io::BopTarget>& all_targets, const MethodRun& run,
                   RunMetrics& m) {
   const std::vector<io::BopResult> results = ToBopResults(run.output);
@@ -510,21 +514,19 @@ void FillAccuracy(const eval::EvalDataset& dataset, const std::vector<io::BopTar
   rp.visib_gt_min = 0.5;
   rp.threads = 2;
   const eval::EvalResult r = eval::EvaluateBop(dataset, results, targets, rp);
-  double tp_r = 0, tp_p = 0;
-  m.targets = 0;
-  m.estimates = 0;
+  const eval::MetricScore& adi = r.Score(eval::Metric::kAdi);
+  m.targets = r.targets;
+  m.estimates = int(results.size());
+  m.judged = adi.judged_estimates;
+  m.recall = m.targets ? adi.average_recall : NAN;
+  m.precision = m.judged > 0 ? adi.average_precision : NAN;
+  double tp_add = 0;
   for (const eval::ObjectScore& os : r.objects) {
     const eval::EvalObject& obj = dataset.objects.at(os.obj_id);
     const bool sym = !obj.info.symmetries_discrete.empty() || !obj.info.symmetries_continuous.empty();
-    const eval::MetricScore& ms = os.metrics[int(sym ? eval::Metric::kAdi : eval::Metric::kAdd)];
-    tp_r += ms.average_recall * os.targets;
-    tp_p += ms.average_precision * os.estimates;
-    m.targets += os.targets;
-    m.estimates += os.estimates;
+    tp_add += os.metrics[int(sym ? eval::Metric::kAdi : eval::Metric::kAdd)].average_recall * os.targets;
   }
-  m.estimates = int(results.size());
-  m.recall = m.targets ? tp_r / m.targets : NAN;
-  m.precision = m.estimates ? tp_p / m.estimates : NAN;
+  m.recall_add = m.targets ? tp_add / m.targets : NAN;
 }
 
 // UWA has no ground truth: the top pose counts as found when at least 25 % of
@@ -739,7 +741,8 @@ const RunMetrics* Find(const SuiteResult& s, const std::string& label) {
 json ToJson(const RunMetrics& m) {
   auto num = [](double v) { return std::isfinite(v) ? json(v) : json(nullptr); };
   return {{"method", m.label}, {"ok", m.ok}, {"scenes", m.scenes}, {"targets", m.targets}, {"estimates", m.estimates},
-          {"recall", num(m.recall)}, {"precision", num(m.precision)}, {"ar", num(m.ar)},
+          {"recall", num(m.recall)}, {"recall_add", num(m.recall_add)}, {"precision", num(m.precision)},
+          {"judged", m.judged}, {"ar", num(m.ar)},
           {"median_ms", num(m.median_ms)}, {"max_ms", num(m.max_ms)}, {"median_detect_ms", num(m.median_detect_ms)},
           {"median_pick_ms", num(m.median_pick_ms)}, {"median_normals_ms", num(m.median_normals_ms)},
           {"train_ms", num(m.train_ms)}, {"peak_rss_mb", num(m.peak_rss_mb)}, {"mean_visible", num(m.mean_visible)},
@@ -780,9 +783,9 @@ std::string LatencyRatio(const RunMetrics& m, const RunMetrics* ref) {
 }
 
 void WriteAccuracyTable(std::ostream& md, const std::vector<SuiteResult>& results, const std::string& group) {
-  md << "| scenes | method | scenes | GT (visib ≥ 0.5) | returned | recall | precision | BOP AR | median ms | max ms | "
+  md << "| scenes | method | scenes | GT (visib ≥ 0.5) | returned | recall | precision | ADD recall | BOP AR | median ms | max ms | "
         "detect ms | pick ms | train ms | peak RSS MB | latency ×binpick | memory ×binpick |\n"
-        "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n";
+        "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n";
   std::vector<std::string> notes;
   for (const SuiteResult& s : results) {
     if (s.spec.group != group) continue;
@@ -791,7 +794,7 @@ void WriteAccuracyTable(std::ostream& md, const std::vector<SuiteResult>& result
       md << "| " << s.spec.name << " | " << m.label << " | ";
       if (!m.train_info.empty()) notes.push_back(s.spec.name + ", " + m.label + ": " + m.train_info);
       if (!m.ok) {
-        md << StoppedText(m) << " | | | | | | | | | | " << (m.trained ? Fmt(m.train_ms, 0) : "–") << " | | "
+        md << StoppedText(m) << " | | | | | | | | | | | " << (m.trained ? Fmt(m.train_ms, 0) : "–") << " | | "
            << LatencyRatio(m, ref) << " | – |\n";
         continue;
       }
@@ -800,7 +803,7 @@ void WriteAccuracyTable(std::ostream& md, const std::vector<SuiteResult>& result
         md << " of " << m.scenes_planned << " (stopped at its limit after " << Fmt(m.timeout_s, 0) << " s; scene "
            << m.scenes + 1 << " unfinished after " << Fmt(m.unfinished_ms / 1000, 0) << " s)";
       md << " | " << m.targets << " | " << m.estimates << " | " << Fmt(m.recall, 3) << " | "
-         << Fmt(m.precision, 3) << " | " << Fmt(m.ar, 3) << " | " << Fmt(m.median_ms) << " | " << Fmt(m.max_ms) << " | "
+         << Fmt(m.precision, 3) << " | " << Fmt(m.recall_add, 3) << " | " << Fmt(m.ar, 3) << " | " << Fmt(m.median_ms) << " | " << Fmt(m.max_ms) << " | "
          << Fmt(m.median_detect_ms) << " | " << Fmt(m.median_pick_ms) << " | " << Fmt(m.train_ms, 0) << " | "
          << Fmt(m.peak_rss_mb, 0) << " | " << LatencyRatio(m, ref) << " | "
          << (ref ? Fmt(m.peak_rss_mb / ref->peak_rss_mb, 2) : "–") << " |\n";
@@ -882,12 +885,12 @@ void WriteReport(const Options& o, const std::vector<SuiteResult>& results, doub
       if (!m.ok) continue;
       Totals& t = totals[m.label];
       if (ref1) t.latency_ratio_1t.push_back(m.median_ms / ref1->median_ms);
-      t.targets += m.targets, t.tp += m.recall * m.targets, t.est += m.estimates, t.tp_est += m.precision * m.estimates;
+      t.targets += m.targets, t.tp += m.recall * m.targets, t.est += m.judged, t.tp_est += m.precision * m.judged;
       if (ref) t.latency_ratio.push_back(m.median_ms / ref->median_ms);
       if (m.label == "binpick (2T)") bp_median.push_back(m.median_ms);
     }
   }
-  md << "\nOver all simulated parts above (recall over all GT with visib ≥ 0.5, precision over all returned instances, "
+  md << "\nOver all simulated parts above (recall over all GT with visib ≥ 0.5, precision over all judged instances, "
         "speed ratio = median over the parts of the method's median latency / binpick's):\n\n"
         "| method | recall | precision | latency ×binpick 2T | latency ×binpick 1T |\n|---|---:|---:|---:|---:|\n";
   for (const auto& [label, t] : totals)

@@ -87,6 +87,7 @@ std::string ToString(PickOutcome o) {
     case PickOutcome::kPartAbove: return "part_above";
     case PickOutcome::kHitsPart: return "hits_part";
     case PickOutcome::kHitsBin: return "hits_bin";
+    case PickOutcome::kNoHold: return "no_hold";
   }
   return "?";
 }
@@ -148,10 +149,12 @@ GtGraspCheck CheckGraspAgainstGt(const ClearingGt& gt, int target, const Pose3d&
     const sim::SimInstance& inst = gt.bin->instances[i];
     const Pose3d T_grasp_object = T_grasp_camera * gt.T_camera_world * inst.T_world_object;
     if (int(i) == target) {
-      if (gripper.type == GripperType::kParallel)
+      if (gripper.type == GripperType::kParallel) {
         for (const Vec3d& p : (*gt.surface_points)[std::size_t(inst.type)])
           r.target_points_in_sweep += std::any_of(prims.begin(), prims.end(),
                                                   [&](const detail::SweptPrimitive& sp) { return detail::SweptHits(sp, T_grasp_object * p); });
+        r.jaw_hold_mm = detail::JawHoldMm(gripper, opening_mm, T_grasp_object, (*gt.surface_points)[std::size_t(inst.type)]);
+      }
       continue;
     }
     for (const Vec3d& p : (*gt.surface_points)[std::size_t(inst.type)]) {
@@ -233,6 +236,11 @@ PickJudgement JudgeTopPick(const PickResult& result, const PartModel& model, con
   if (j.grasp.hits_bin_wall || j.grasp.hits_bin_floor) {
     j.outcome = PickOutcome::kHitsBin;
     j.reason = std::string("gripper hits the bin ") + (j.grasp.hits_bin_wall ? "wall" : "floor");
+    return j;
+  }
+  if (j.grasp.jaw_hold_mm >= 0 && j.grasp.jaw_hold_mm < config.min_jaw_hold_mm) {
+    j.outcome = PickOutcome::kNoHold;
+    j.reason = "the jaws hold only " + Fixed(j.grasp.jaw_hold_mm) + " mm of the part < " + Fixed(config.min_jaw_hold_mm) + " mm";
     return j;
   }
   j.outcome = PickOutcome::kSuccess;

@@ -68,6 +68,7 @@ struct BinClearingConfig {
   double adi_k = 0.1;                     // pose correct when ADI <= adi_k * diameter
   double min_visib_fract = 0.95;          // GT visible fraction of an unoccluded part
   double above_tolerance_mm = 1.0;        // GT points of other parts this far above the contact (along -approach) count as "above"
+  double min_jaw_hold_mm = 2.0;           // parallel: the part's GT surface between the fingers spans at least this along the approach
   double gt_surface_step_mm = 2.0;        // spacing of the GT surface points used for the collision oracle
   int threads = 0;                        // 0 = all cores; results do not depend on it
 };
@@ -82,6 +83,7 @@ enum class PickOutcome {
   kPartAbove,        // another GT part above the contact, within the gripper footprint
   kHitsPart,         // the swept gripper hits another GT part
   kHitsBin,          // the swept gripper hits the bin's walls or floor
+  kNoHold,           // parallel: the closed jaws hold less than min_jaw_hold_mm of the part
 };
 std::string ToString(PickOutcome o);  // "success", "no_pick", "false_detection", "wrong_pose", ...
 
@@ -183,6 +185,9 @@ struct GtGraspCheck {
   int target_points_in_sweep = 0;
   int points_above = 0;
   bool hits_bin_wall = false, hits_bin_floor = false;
+  // Parallel grippers: how much of the picked part the jaws hold along the
+  // approach (detail::JawHoldMm over its GT surface); -1 for suction.
+  double jaw_hold_mm = -1;
 };
 GtGraspCheck CheckGraspAgainstGt(const ClearingGt& gt, int target, const Pose3d& T_camera_grasp,
                                  const GripperModel& gripper, double opening_mm, double above_tolerance_mm);

@@ -289,13 +289,17 @@ bool MetricEnabled(Metric m, const EvalConfig& c) {
 
 // Counts of one threshold setting, overall and per object.
 struct SettingCounts {
-  int tp = 0, estimates = 0;
+  int tp = 0, estimates = 0;  // estimates: those judged (matched, or matching no GT instance at all)
   std::map<int, int> obj_tp, obj_estimates;
 };
 
 // pose_matching.match_poses for every (image, object) group: estimates by
 // decreasing score (they already are, stably) take the valid, unmatched GT
-// with the lowest error below the threshold (first such GT on ties).
+// with the lowest error below the threshold (first such GT on ties). An
+// estimate left unmatched that lies within the threshold of a GT instance of
+// its object that is not a valid target (too little of it visible) is not
+// judged: it found a real part that recall does not ask for, so it is not
+// counted in the precision either (a crowd/ignore region).
 SettingCounts MatchPoses(const Setting& s, const EvalDataset& dataset,
                          const std::map<ImageKey, std::vector<bool>>& valid, std::vector<EstimateEval>& estimates,
                          std::vector<int>& matched_count) {
@@ -315,14 +319,20 @@ SettingCounts MatchPoses(const Setting& s, const EvalDataset& dataset,
     for (std::size_t i = begin; i < end; ++i) {
       int best_gt = -1;
       double best_error = s.threshold;
+      bool on_ignored = false;
       for (const GtErrors& ge : estimates[i].errors) {
-        if (!im_valid[ge.gt_id] || gt_matched.count(ge.gt_id)) continue;
+        if (!im_valid[ge.gt_id]) {
+          on_ignored = on_ignored || SettingError(s, ge, diameter, width) < s.threshold;
+          continue;
+        }
+        if (gt_matched.count(ge.gt_id)) continue;
         const double err = SettingError(s, ge, diameter, width);
         if (err < best_error) {
           best_gt = ge.gt_id;
           best_error = err;
         }
       }
+      if (best_gt < 0 && on_ignored) continue;
       ++counts.estimates;
       ++counts.obj_estimates[first.obj_id];
       if (best_gt >= 0) {
@@ -420,28 +430,33 @@ EvalResult EvaluateBop(const EvalDataset& dataset, const std::vector<io::BopResu
     std::vector<int> matched_count(out.estimates.size(), 0);
     MetricScore& total = out.metrics[mi];
     total.computed = true;
-    std::vector<double> precisions;
-    std::map<int, std::vector<double>> obj_recalls, obj_precisions;
+    std::vector<double> precisions, judged;
+    std::map<int, std::vector<double>> obj_recalls, obj_precisions, obj_judged;
     for (const Setting& s : settings) {
       const SettingCounts c = MatchPoses(s, dataset, valid, out.estimates, matched_count);
       total.recalls.push_back(Ratio(c.tp, out.targets));
       precisions.push_back(Ratio(c.tp, c.estimates));
+      judged.push_back(double(c.estimates));
       for (const ObjectScore& os : out.objects) {
         const auto tp = c.obj_tp.find(os.obj_id);
         const auto ne = c.obj_estimates.find(os.obj_id);
         const int tp_n = tp == c.obj_tp.end() ? 0 : tp->second;
+        const int ne_n = ne == c.obj_estimates.end() ? 0 : ne->second;
         obj_recalls[os.obj_id].push_back(Ratio(tp_n, os.targets));
-        obj_precisions[os.obj_id].push_back(Ratio(tp_n, ne == c.obj_estimates.end() ? 0 : ne->second));
+        obj_precisions[os.obj_id].push_back(Ratio(tp_n, ne_n));
+        obj_judged[os.obj_id].push_back(double(ne_n));
       }
     }
     total.average_recall = Mean(total.recalls);
     total.average_precision = Mean(precisions);
+    total.judged_estimates = Mean(judged);
     for (ObjectScore& os : out.objects) {
       MetricScore& ms = os.metrics[mi];
       ms.computed = true;
       ms.recalls = obj_recalls[os.obj_id];
       ms.average_recall = Mean(ms.recalls);
       ms.average_precision = Mean(obj_precisions[os.obj_id]);
+      ms.judged_estimates = Mean(obj_judged[os.obj_id]);
     }
     for (std::size_t i = 0; i < out.estimates.size(); ++i)
       out.estimates[i].matched_fraction[mi] = Ratio(matched_count[i], int(settings.size()));

@@ -119,7 +119,8 @@ struct EstimateEval {
 struct MetricScore {
   bool computed = false;
   double average_recall = 0;       // mean of `recalls`
-  double average_precision = 0;    // mean over settings of matched estimates / evaluated estimates
+  double average_precision = 0;    // mean over settings of matched estimates / judged estimates (see EvaluateBop)
+  double judged_estimates = 0;     // mean over settings of the estimates judged for the precision
   std::vector<double> recalls;     // one per threshold setting (VSD: tau-major, then theta)
 };
 
@@ -149,6 +150,11 @@ void CheckConsistentTimings(const std::vector<io::BopResult>& results);
 
 // The pure evaluation: no I/O. Throws InputError when a target names an image
 // or object that `dataset` lacks, or VSD is requested and an image has no depth.
+// Precision judges the estimates that match a valid GT instance or none at
+// all: one that matches only an instance of its object that is not a valid
+// target (less visible than visib_gt_min, or past the inst_count most
+// visible) found a real part recall does not ask for, and is left out.
+// Recall and AR are as in the BOP toolkit.
 EvalResult EvaluateBop(const EvalDataset& dataset, const std::vector<io::BopResult>& results,
                        const std::vector<io::BopTarget>& targets, const EvalConfig& config = {},
                        const ProgressFn& progress = {});

@@ -128,31 +128,18 @@ CheckOutcome CheckCollisions(const PickScene& scene, const Image<std::int32_t>& 
 double JawLiftLimit(const PartModel& model, const Pose3d& T_camera_object, const SceneGrasp& grasp,
                     const PickConfig& config) {
   const double cap = std::max(0.0, config.max_grasp_lift_mm);
-  // How far the fingers reach past the grasp centre along the approach
-  // (grasp +z), and across the closing axis.
-  double tip = -std::numeric_limits<double>::infinity(), half_width = 0;
-  for (const GripperPrimitive& p : config.gripper.primitives) {
-    if (p.role != PrimitiveRole::kFinger) continue;
-    const Vec3d half = p.shape == PrimitiveShape::kBox ? Vec3d(0.5 * p.size_mm)
-                                                       : Vec3d(p.radius_mm, p.radius_mm, 0.5 * p.height_mm);
-    for (int k = 0; k < 8; ++k) {
-      const Vec3d c((k & 1 ? 1 : -1) * half.x(), (k & 2 ? 1 : -1) * half.y(), (k & 4 ? 1 : -1) * half.z());
-      const Vec3d q = p.T_grasp_primitive * c;
-      tip = std::max(tip, q.z());
-      half_width = std::max(half_width, std::abs(q.y()));
-    }
-  }
-  if (!std::isfinite(tip) || model.samples.empty()) return cap;
+  const std::optional<detail::FingerExtent> fingers = detail::FingerExtentOf(config.gripper);
+  if (!fingers || model.samples.empty()) return cap;
   // The part's highest point between the closed jaws (grasp -z is up the approach).
   const Pose3d T_grasp_object = grasp.T_camera_grasp.inverse() * T_camera_object;
   const double half_gap = 0.5 * std::max(grasp.width_mm, 0.0) + 1.0;
   double top = -std::numeric_limits<double>::infinity();
   for (const Vec3f& s : model.samples.positions) {
     const Vec3d q = T_grasp_object * s.cast<double>();
-    if (std::abs(q.x()) <= half_gap && std::abs(q.y()) <= half_width) top = std::max(top, -q.z());
+    if (std::abs(q.x()) <= half_gap && std::abs(q.y()) <= fingers->half_width) top = std::max(top, -q.z());
   }
   if (!std::isfinite(top)) return cap;
-  return std::clamp(top + tip - config.jaw_min_contact_mm, 0.0, cap);
+  return std::clamp(top + fingers->z_max - config.jaw_min_contact_mm, 0.0, cap);
 }
 
 SceneGrasp LiftGraspOffFloor(const SceneGrasp& grasp, double opening_mm, const BinModel& bin, const PickConfig& config,

@@ -322,4 +322,37 @@ bool IsBinPoint(const Vec3d& p_camera, const Pose3d& T_bin_camera, const BinMode
          std::abs(p.y()) > 0.5 * bin.inner_size_mm.y() - margin_mm;
 }
 
+std::optional<FingerExtent> FingerExtentOf(const GripperModel& gripper) {
+  std::optional<FingerExtent> out;
+  for (const GripperPrimitive& p : gripper.primitives) {
+    if (p.role != PrimitiveRole::kFinger) continue;
+    const Vec3d half = p.shape == PrimitiveShape::kBox ? Vec3d(0.5 * p.size_mm)
+                                                       : Vec3d(p.radius_mm, p.radius_mm, 0.5 * p.height_mm);
+    for (int k = 0; k < 8; ++k) {
+      const Vec3d c((k & 1 ? 1 : -1) * half.x(), (k & 2 ? 1 : -1) * half.y(), (k & 4 ? 1 : -1) * half.z());
+      const Vec3d q = p.T_grasp_primitive * c;
+      if (!out) out = FingerExtent{q.z(), q.z(), std::abs(q.y())};
+      out->z_min = std::min(out->z_min, q.z());
+      out->z_max = std::max(out->z_max, q.z());
+      out->half_width = std::max(out->half_width, std::abs(q.y()));
+    }
+  }
+  return out;
+}
+
+double JawHoldMm(const GripperModel& gripper, double opening_mm, const Pose3d& T_grasp_object,
+                 const std::vector<Vec3d>& points) {
+  const std::optional<FingerExtent> f = FingerExtentOf(gripper);
+  if (!f) return 0;
+  double lo = std::numeric_limits<double>::infinity(), hi = -lo;
+  for (const Vec3d& p : points) {
+    const Vec3d q = T_grasp_object * p;
+    if (std::abs(q.x()) > 0.5 * opening_mm || std::abs(q.y()) > f->half_width || q.z() < f->z_min || q.z() > f->z_max)
+      continue;
+    lo = std::min(lo, q.z());
+    hi = std::max(hi, q.z());
+  }
+  return hi >= lo ? hi - lo : 0.0;
+}
+
 }  // namespace binpick::detail

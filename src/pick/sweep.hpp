@@ -78,4 +78,19 @@ double SweptLowestBinZ(const SweptPrimitive& sp, const Pose3d& T_camera_grasp, c
 // volume shrunk by `margin`, below the rim), so the analytic bin test covers it.
 bool IsBinPoint(const Vec3d& p_camera, const Pose3d& T_bin_camera, const BinModel& bin, double margin_mm);
 
+// The fingers of a parallel gripper in the grasp frame at zero opening:
+// along the approach from z_min (their base) to z_max (their tips), and
+// across the closing axis within |y| <= half_width. None without fingers.
+struct FingerExtent {
+  double z_min = 0, z_max = 0, half_width = 0;
+};
+std::optional<FingerExtent> FingerExtentOf(const GripperModel& gripper);
+
+// How much of a part the jaws hold: the extent along the approach of the
+// points (part frame, posed by T_grasp_object) lying between the fingers
+// open to opening_mm (|x| <= opening / 2, |y| <= half_width) within the
+// fingers' length. 0 when none (the jaws close above or beside the part).
+double JawHoldMm(const GripperModel& gripper, double opening_mm, const Pose3d& T_grasp_object,
+                 const std::vector<Vec3d>& points);
+
 }  // namespace binpick::detail

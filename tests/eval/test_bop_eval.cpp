@@ -127,6 +127,30 @@ TEST(BopEval, OnlyTheInstCountTopScoringEstimatesAreEvaluated) {
   }
 }
 
+// With visib_gt_min 0.5, an instance 30 % visible is no target: an estimate
+// on it is right, and recall does not ask for it, so precision leaves it out
+// (it is not a false detection). An estimate on nothing is judged, and lowers it.
+TEST(BopEval, AnEstimateOnAnInstanceTooLittleVisibleIsNotJudged) {
+  Scene s = MakeScene();
+  s.dataset.images.begin()->second.gt_info[1].visib_fract = 0.3;
+  EvalConfig config;
+  config.vsd = config.vsd_fixed = false;
+  config.n_top = 0;
+  config.visib_gt_min = 0.5;
+  const EvalResult r = EvaluateBop(s.dataset, s.gt_results, s.targets, config);
+  EXPECT_EQ(r.targets, 2);
+  EXPECT_DOUBLE_EQ(Recall(r, Metric::kMssd), 1.0);
+  EXPECT_DOUBLE_EQ(r.Score(Metric::kMssd).average_precision, 1.0);
+  EXPECT_DOUBLE_EQ(r.Score(Metric::kAdi).average_precision, 1.0);
+  auto results = s.gt_results;
+  io::BopResult stray = s.gt_results[0];
+  stray.T_camera_object.translation().y() += 150;
+  stray.score = 0.1;
+  results.push_back(stray);
+  const EvalResult with_stray = EvaluateBop(s.dataset, results, s.targets, config);
+  EXPECT_DOUBLE_EQ(with_stray.Score(Metric::kMssd).average_precision, 2.0 / 3.0);
+}
+
 TEST(BopEval, GreedyMatchingUsesEachGtOnce) {
   const Scene s = MakeScene();
   auto results = s.gt_results;

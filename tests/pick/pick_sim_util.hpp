@@ -107,6 +107,10 @@ struct GtGraspCheck {
   int target_points_in_sweep = 0;  // parallel: GT points of the picked part itself inside it
   int points_above_cup = 0;    // GT points of other parts above the contact within the gripper's footprint (FootprintOf)
   detail::BinContact bin = detail::BinContact::kNone;
+  double jaw_hold_mm = -1;     // parallel: how much of the picked part the jaws hold (detail::JawHoldMm); -1 for suction
+  // A jaw grasp holds at least this much of the part along the approach
+  // (eval::BinClearingConfig::min_jaw_hold_mm).
+  bool Holds() const { return jaw_hold_mm < 0 || jaw_hold_mm >= 2.0; }
 };
 inline GtGraspCheck CheckGraspAgainstGt(const SimCase& c, int target, const Pose3d& T_camera_grasp, const PickConfig& cfg,
                                         double opening_mm) {
@@ -120,10 +124,13 @@ inline GtGraspCheck CheckGraspAgainstGt(const SimCase& c, int target, const Pose
     const auto& inst = c.bin.instances[i];
     const Pose3d T = T_grasp_camera * c.T_camera_world * inst.T_world_object;
     if (int(i) == target) {
-      if (cfg.gripper.type == GripperType::kParallel)
-        for (const Vec3d& p : SurfacePoints(c.bin.types[inst.type].mesh))
+      if (cfg.gripper.type == GripperType::kParallel) {
+        const std::vector<Vec3d> surface = SurfacePoints(c.bin.types[inst.type].mesh);
+        for (const Vec3d& p : surface)
           r.target_points_in_sweep +=
               std::any_of(prims.begin(), prims.end(), [&](const detail::SweptPrimitive& sp) { return detail::SweptHits(sp, T * p); });
+        r.jaw_hold_mm = detail::JawHoldMm(cfg.gripper, opening_mm, T, surface);
+      }
       continue;
     }
     for (const Vec3d& p : SurfacePoints(c.bin.types[inst.type].mesh)) {

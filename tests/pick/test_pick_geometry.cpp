@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <optional>
 #include <random>
 
 #include "core/error.hpp"
@@ -171,6 +172,35 @@ TEST(SweptPrimitive, BinContactMatchesBruteForceForBoxes) {
   EXPECT_GT(walls, 10);
   EXPECT_GT(floors, 3);
   EXPECT_GT(free, 10);
+}
+
+// The two-finger preset's fingers span z in [-25, 5] of the grasp frame
+// (tips 5 mm past the centre) and |y| <= 10. A bar 10 mm tall and 10 wide
+// (points every 0.5 mm on its faces), the grasp centre at its middle: the
+// fingers hold all 10 mm. Backed off 8 mm, the bar lies at z in [3, 13] and
+// the fingers hold 2 mm of it; backed off 12, none.
+TEST(Gripper, JawHoldIsThePartBetweenTheFingersAlongTheApproach) {
+  const GripperModel g = TwoFingerGripperPreset();
+  const std::optional<detail::FingerExtent> f = detail::FingerExtentOf(g);
+  ASSERT_TRUE(f);
+  EXPECT_DOUBLE_EQ(f->z_max, 5);
+  EXPECT_DOUBLE_EQ(f->z_min, -25);
+  EXPECT_DOUBLE_EQ(f->half_width, 10);
+  EXPECT_FALSE(detail::FingerExtentOf(SuctionGripperPreset()));
+  std::vector<Vec3d> bar;
+  for (double x = -60; x <= 60; x += 0.5)
+    for (double t = -5; t <= 5; t += 0.5) {
+      bar.emplace_back(x, t, -5), bar.emplace_back(x, t, 5);  // top and bottom faces
+      bar.emplace_back(x, -5, t), bar.emplace_back(x, 5, t);  // the faces the jaws close on
+    }
+  const double opening = 22;
+  for (const auto& [lift, hold] : {std::pair{0.0, 10.0}, std::pair{8.0, 2.0}, std::pair{12.0, 0.0}}) {
+    // Grasp x across the bar (part y), z down (part z): backed off by `lift`.
+    Pose3d T_grasp_object = Pose3d::Identity();
+    T_grasp_object.linear() << 0, 1, 0, 1, 0, 0, 0, 0, -1;
+    T_grasp_object.translation() = Vec3d(0, 0, lift);
+    EXPECT_NEAR(detail::JawHoldMm(g, opening, T_grasp_object, bar), hold, 1e-9) << "lift " << lift;
+  }
 }
 
 TEST(Gripper, PresetsValidateAndBadDescriptionsThrow) {

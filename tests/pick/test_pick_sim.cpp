@@ -35,6 +35,7 @@ void ExpectTopPickIsSound(const SimCase& c, const PartModel& model, const PickRe
   EXPECT_EQ(g.points_in_sweep, 0) << label << ": the gripper sweep hits GT parts";
   EXPECT_EQ(g.target_points_in_sweep, 0) << label << ": the gripper sweep hits the picked part itself";
   EXPECT_EQ(int(g.bin), int(detail::BinContact::kNone)) << label << ": the gripper hits the bin";
+  EXPECT_TRUE(g.Holds()) << label << ": the jaws hold only " << g.jaw_hold_mm << " mm of the part";
 }
 
 PickConfig SimPickConfig(const SimCase& c) {
