@@ -670,9 +670,9 @@ DetectRoi SupportBandRoi(const DetectRoi& roi);
 // It runs when at least support_height_min_under_fraction of the visible
 // samples fall on measured pixels outside the box (in_box), which ICP could
 // not use. The move is kept when the verification score stays at min_score
-// and within support_height_score_tolerance of before, and the part does not
-// sink more than the kernel into the support; d's pose and scores are updated
-// then. Plate-like parts are left to SearchPlatesOnSupport. Returns the shift
+// and within support_height_score_tolerance of before, and the part's lowest
+// point ends within half the kernel of the support (resting on it, not on
+// another part); d's pose and scores are updated then. Plate-like parts are left to SearchPlatesOnSupport. Returns the shift
 // along support.up (mm), 0 when nothing moved.
 double RefineHeightOnSupport(const OrganizedScene& scene, const PartModel& model, const Floor3d& support,
                              double box_above_support_mm, Detection& d, const DetectConfig& config);

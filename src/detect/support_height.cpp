@@ -12,7 +12,8 @@
 // the floor beside the part, not a mixed pixel at its rim), and with a Tukey
 // kernel narrower than the sample's height above the support (a floor pixel
 // can never pull the part down into the floor). Nothing else of the pose
-// moves: ICP fixed it from the pixels inside the box.
+// moves: ICP fixed it from the pixels inside the box. The move is kept only
+// for a part that then rests on the support.
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -114,11 +115,13 @@ double RefineHeightOnSupport(const OrganizedScene& scene, const PartModel& model
   const VerifyResult before = VerifyOrganized(scene, model, d.T_camera_object, config);
   const VerifyResult after = VerifyOrganized(scene, model, moved.T_camera_object, config);
   if (after.score < config.min_score || after.score + config.support_height_score_tolerance < before.score) return 0;
-  // Never into the support: a part resting on it touches it at most.
-  double deepest = 0;
+  // Resting on the support: the part's lowest point ends within half the
+  // kernel of it, neither sunk into it nor lying on something else (a disc
+  // on another disc, its flange 4 mm up, is fitted by ICP from the box).
+  double deepest = -std::numeric_limits<double>::infinity();
   for (const Vec3f& p : model.samples.positions)
     deepest = std::max(deepest, support.offset - support.up.dot(moved.T_camera_object * p.cast<double>()));
-  if (deepest > double(c_kernel)) return 0;
+  if (std::abs(deepest) > 0.5 * double(c_kernel)) return 0;
   moved.score = after.score;
   moved.visible_fraction = after.visible_fraction;
   moved.occluded_fraction = after.occluded_fraction;
