@@ -102,7 +102,7 @@ double RefineHeightOnSupport(const OrganizedScene& scene, const PartModel& model
       den += double(w) * a * a;
       ++used;
     }
-      if (used < config.support_height_min_pixels || !(den > 0)) return 0;
+    if (used < config.support_height_min_pixels || !(den > 0)) return 0;
     const float step = float(num / den);
     shift += step;
     if (std::abs(shift) > margin + c_kernel) return 0;
@@ -112,9 +112,6 @@ double RefineHeightOnSupport(const OrganizedScene& scene, const PartModel& model
 
   Detection moved = d;
   moved.T_camera_object.translation() += double(shift) * support.up;
-  const VerifyResult before = VerifyOrganized(scene, model, d.T_camera_object, config);
-  const VerifyResult after = VerifyOrganized(scene, model, moved.T_camera_object, config);
-  if (after.score < config.min_score || after.score + config.support_height_score_tolerance < before.score) return 0;
   // Resting on the support: the part's lowest point ends within half the
   // kernel of it, neither sunk into it nor lying on something else (a disc
   // on another disc, its flange 4 mm up, is fitted by ICP from the box).
@@ -122,6 +119,9 @@ double RefineHeightOnSupport(const OrganizedScene& scene, const PartModel& model
   for (const Vec3f& p : model.samples.positions)
     deepest = std::max(deepest, support.offset - support.up.dot(moved.T_camera_object * p.cast<double>()));
   if (std::abs(deepest) > 0.5 * double(c_kernel)) return 0;
+  const VerifyResult before = VerifyOrganized(scene, model, d.T_camera_object, config);
+  const VerifyResult after = VerifyOrganized(scene, model, moved.T_camera_object, config);
+  if (after.score < config.min_score || after.score + config.support_height_score_tolerance < before.score) return 0;
   moved.score = after.score;
   moved.visible_fraction = after.visible_fraction;
   moved.occluded_fraction = after.occluded_fraction;
