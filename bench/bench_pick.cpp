@@ -20,7 +20,9 @@
 // (min_neighbour_samples; a large number turns CheckGripperClearsNeighbours off),
 // BINPICK_BENCH_MAX_CONFLICT (max_pose_conflict), BINPICK_BENCH_OWN_HALO (own_point_halo_mm), BINPICK_BENCH_FLOOR_MARGIN
 // (layers.floor_margin_mm); DetectConfig: BINPICK_BENCH_NEARSYM=0
-// (resolve_near_symmetries off), BINPICK_BENCH_SECOND=0 (second_pass off),
+// (resolve_near_symmetries off), BINPICK_BENCH_SECOND=0 (second_pass off), BINPICK_BENCH_STRIDE
+// (reference_stride); TrainConfig: BINPICK_BENCH_VOTE_FACTOR
+// (voting_step_factor);
 // BINPICK_BENCH_AGREE_SIGMAS (depth_agreement_violation_sigmas).
 // BINPICK_BENCH_DOWNSCALE=1 renders the bins at the camera's full 640x480
 // instead of half of it (the default 2, as in the unit tests).
@@ -304,7 +306,8 @@ int Run(int argc, char** argv) {
     for (const auto& p : sim::BuiltinParts()) parts.push_back(p.name);
   std::printf("| part | bins | with a pick | top-1 correct | full ms (median) | layered ms (median) | speedup |\n|---|---|---|---|---|---|---|\n");
   for (const std::string& part : parts) {
-    const PartModel& model = TrainedModel(part);
+    const char* vote_factor = std::getenv("BINPICK_BENCH_VOTE_FACTOR");
+    const PartModel& model = vote_factor ? TrainedModel(part, std::atof(vote_factor)) : TrainedModel(part);
     int picked = 0, correct = 0, correct_disc = 0, no_pick_bins = 0, tight = 0, tight_correct = 0;
     std::size_t detections_without_pick = 0;
     std::map<std::string, int> reasons;  // rejection codes in the bins without a pick
@@ -335,6 +338,7 @@ int Run(int argc, char** argv) {
       DetectConfig dc;
       if (const char* e = std::getenv("BINPICK_BENCH_NEARSYM")) dc.resolve_near_symmetries = std::atoi(e) != 0;
       if (const char* e = std::getenv("BINPICK_BENCH_SECOND")) dc.second_pass = std::atoi(e) != 0;
+      if (const char* e = std::getenv("BINPICK_BENCH_STRIDE")) dc.reference_stride = std::atoi(e);
       if (const char* e = std::getenv("BINPICK_BENCH_AGREE_SIGMAS")) dc.depth_agreement_violation_sigmas = std::atof(e);
       const PickResult full = FullSearch(c.Scene(), {&model}, dc, cfg);
       const PickResult r = LayeredSearch(c.Scene(), {&model}, dc, cfg);

@@ -8,7 +8,8 @@
 //
 // Overrides of DetectConfig / TrainConfig defaults for experiments:
 // BINPICK_BENCH_STRIDE, _PAIR_REL, _SPREAD, _ALPHA (alpha_bins), _SCENE_REL, _TOL, _HYPS, _KEYCAP, _PEAKS,
-// _COVERAGE, _FSW (free_space_weight), _MIN_SCORE, _TRAIN_REL; _DETECTED_SYM (the
+// _COVERAGE, _FSW (free_space_weight), _MIN_SCORE, _TRAIN_REL, _VOTE_FACTOR (voting_step_factor), _SYMREF=0 (every sample a PPF
+// reference, not one per symmetry orbit); _DETECTED_SYM (the
 // symmetries detected from the mesh, not the part's declared ones); _SECOND=0
 // (second_pass off); _NEARSYM=0
 // (resolve_near_symmetries off), _AGREE_FACTOR, _AGREE_MARGIN, _AGREE_MAXTOL, _AGREE_FSW, _AGREE_SIGMAS
@@ -123,6 +124,8 @@ int main(int argc, char** argv) {
     TrainConfig tc;
     tc.threads = 2;
     if (const char* e = std::getenv("BINPICK_BENCH_TRAIN_REL")) tc.sampling_rel = std::atof(e);
+    if (const char* e = std::getenv("BINPICK_BENCH_SYMREF")) tc.symmetric_references = std::atoi(e) != 0;
+    if (const char* e = std::getenv("BINPICK_BENCH_VOTE_FACTOR")) tc.voting_step_factor = std::atof(e);
     // The part's exact symmetries, as `binpick train <part>` declares them;
     // BINPICK_BENCH_DETECTED_SYM=1 detects them from the mesh instead.
     const sim::PartSymmetries known = sim::BuiltinSymmetries(part);
@@ -160,7 +163,12 @@ int main(int argc, char** argv) {
       t0 = std::chrono::steady_clock::now();
       VoteStats vs;
       const std::clock_t c0 = std::clock();
-      const auto hyps = VotePairs(prep.samples, model, config, &vs);
+      // Detect() votes on the scene resampled at a coarser voting step.
+      ScenePoints voting_scene;
+      if (VotingStep(model) > 1.01 * model.sampling_step)
+        voting_scene = VoxelSubsample(prep.samples.positions, prep.samples.normals, prep.samples.edge,
+                                      config.scene_sampling_rel * VotingStep(model), config.voxel_normal_split_deg);
+      const auto hyps = VotePairs(voting_scene.size() >= 2 ? voting_scene : prep.samples, model, config, &vs);
       const double t_vote = Ms(t0), cpu_vote = 1000.0 * double(std::clock() - c0) / CLOCKS_PER_SEC;
       t0 = std::chrono::steady_clock::now();
       auto clusters = ClusterPoses(hyps, model, config);
@@ -170,6 +178,16 @@ int main(int argc, char** argv) {
       t0 = std::chrono::steady_clock::now();
       const DetectResult full = Detect(scene, {&model}, config, roi);
       const double t_total = Ms(t0);
+      if (std::getenv("BINPICK_BENCH_GATE")) {
+        // Coarse verification scores of the refined clusters (how many an ICP gate would skip).
+        int below[5] = {0, 0, 0, 0, 0}, n = 0;
+        for (std::size_t c = 0; c < clusters.size() && int(c) < config.max_hypotheses; ++c, ++n) {
+          const double sc = VerifyOrganized(*prep.organized, model, clusters[c].T_camera_object, config).score;
+          for (int k = 0; k < 5; ++k) below[k] += sc < 0.1 * (k + 1);
+        }
+        std::printf("  GATE clusters %d, coarse score < 0.1 .. 0.5: %d %d %d %d %d\n", n, below[0], below[1], below[2],
+                    below[3], below[4]);
+      }
       int n_vote = 0, n_clus = 0, n_coarse = 0, n_final = 0, n_nms = 0;
       for (int g : wanted) {
         const Pose3d& T = gt[std::size_t(g)];

@@ -1,6 +1,7 @@
 // `binpick train`: the offline phase. Reads a part (mesh, built-in part, point
 // cloud or depth image + mask), trains a PartModel (model/train.hpp) and writes
 // the .bpm file. A thin adapter: all the work is in binpick::model.
+#include <algorithm>
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
@@ -178,6 +179,10 @@ const Registrar kTrain{
       app.add_option("--mask", o->mask, "Mask image (non-zero = part) for a depth image input");
       app.add_option("--camera", o->camera, "BOP camera.json (intrinsics, depth_scale) for a depth image input");
       app.add_option("--sampling-rel", o->config.sampling_rel, "Sampling step relative to the diameter")->capture_default_str();
+      app.add_option("--voting-step", o->config.voting_step_factor,
+                     "PPF table step as a multiple of the sampling step (1: vote at the sampling step)")
+          ->check(CLI::Range(1.0, 4.0))
+          ->capture_default_str();
       app.add_option("--angle-step", o->config.angle_step_deg, "PPF angle quantisation step, degrees")->capture_default_str();
       app.add_option("--views", o->config.view_count, "Virtual views on the sphere")->capture_default_str();
       app.add_flag("--all-pairs", o->all_pairs, "Keep point pairs never seen together (default: only co-visible pairs)");
@@ -219,6 +224,17 @@ std::size_t ModelBytes(const PartModel& m) {
 
 }  // namespace
 
+// The samples that are PPF reference points (TrainConfig::voting_step_factor,
+// SymmetryReferenceMask).
+namespace {
+std::size_t PpfReferenceCount(const PartModel& m) {
+  std::vector<std::uint8_t> is_ref(m.samples.size(), 0);
+  for (const PpfEntry& e : m.ppf.entries)
+    if (e.model_point < is_ref.size()) is_ref[e.model_point] = 1;
+  return std::size_t(std::count(is_ref.begin(), is_ref.end(), std::uint8_t(1)));
+}
+}  // namespace
+
 nlohmann::json ModelSummaryJson(const PartModel& m, const std::string& path) {
   nlohmann::json j;
   j["path"] = path;
@@ -231,6 +247,8 @@ nlohmann::json ModelSummaryJson(const PartModel& m, const std::string& path) {
   j["views"] = m.views.view_dirs.size();
   j["visible_pairs_only"] = m.config.visible_pairs_only;
   j["pairs"] = m.ppf.entries.size();
+  j["voting_step_mm"] = m.ppf.quantizer.distance_step;
+  j["ppf_references"] = PpfReferenceCount(m);
   j["ppf_keys"] = m.ppf.quantizer.KeyCount();
   j["ppf_memory_bytes"] = m.ppf.MemoryBytes();
   j["model_memory_bytes"] = ModelBytes(m);
@@ -268,6 +286,8 @@ int PrintModelSummary(const PartModel& m, const std::string& path, bool json) {
   s << "pairs       " << m.ppf.entries.size() << (m.config.visible_pairs_only ? " co-visible" : "") << " in "
     << m.ppf.quantizer.KeyCount() << " keys; PPF table " << Mib(m.ppf.MemoryBytes()) << ", model " << Mib(ModelBytes(m))
     << "\n";
+  s << "voting      step " << m.ppf.quantizer.distance_step << " mm, " << PpfReferenceCount(m)
+    << " reference points (one per symmetry orbit)\n";
   s << "symmetries  ";
   if (m.symmetries.discrete.empty() && m.symmetries.continuous.empty()) s << "none";
   else s << m.symmetries.discrete.size() << " discrete, " << m.symmetries.continuous.size() << " continuous";

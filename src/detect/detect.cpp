@@ -114,13 +114,15 @@ std::vector<Candidate> ModelCandidates(const PreparedScene& prepared, const std:
                                        const PartModel& model, std::size_t mi, const ScenePoints& voting_base,
                                        double step, int max_hypotheses, const DetectRoi& roi,
                                        const DetectConfig& config, DetectTimings& timings) {
-  // 3. Voting, on the scene resampled at this model's own step when it is
-  // coarser than the common one (a large part among small ones: the pairs
-  // grow with the fourth power of the sampling density).
+  // 3. Voting, on the scene resampled at this model's own voting step when it
+  // is coarser than the common one (a large part among small ones, or a table
+  // coarser than the samples: the pairs grow with the fourth power of the
+  // sampling density).
   auto t0 = Clock::now();
   ScenePoints coarser;
-  const double model_step = config.scene_sampling_rel * model.sampling_step;
-  if (model_step > 1.25 * config.scene_sampling_rel * step)
+  const double voting_step = VotingStep(model);
+  const double model_step = config.scene_sampling_rel * voting_step;
+  if (voting_step > 1.25 * step || voting_step > 1.01 * model.sampling_step)
     coarser = VoxelSubsample(voting_base.positions, voting_base.normals, voting_base.edge, model_step,
                              config.voxel_normal_split_deg);
   const ScenePoints& voting_scene = coarser.size() >= 2 ? coarser : voting_base;

@@ -83,9 +83,11 @@ struct DetectConfig {
   double support_plane_min_area_rel = 4.0;
 
   // --- Voting (Drost 2010 §3.3; Hinterstoisser 2016; Vidal 2018) ---
-  // Every k-th scene sample is a reference point (Drost 2010 uses 5). On the
-  // simulated 30-part bins (24 bins, 590 instances; BENCHMARKS.md) 10 finds
-  // as many instances as 5 with spreading on, at half the voting time.
+  // Every k-th sample of the voting scene (the scene resampled at the
+  // model's voting step, VotingStep) is a reference point (Drost 2010 uses
+  // 5). On the simulated 30-part bins (24 bins, 590 instances; BENCHMARKS.md)
+  // 10 finds as many instances as 5 with spreading on, at half the voting
+  // time; with a table at 1.5 steps (TrainConfig::voting_step_factor) 7.
   int reference_stride = 10;
   // Paired (second) points of the scene pairs come from a coarser voxel
   // subsample of the scene samples, of this size relative to the model's
@@ -504,6 +506,9 @@ struct VoteStats {
 };
 std::vector<PoseHypothesis> VotePairs(const ScenePoints& scene, const PartModel& model, const DetectConfig& config,
                                       VoteStats* stats = nullptr);
+// The step (mm) the model's PPF table was built at, and the scene is voted
+// at: its sampling step, or a coarser one (TrainConfig::voting_sampling_rel).
+double VotingStep(const PartModel& model);
 
 struct PoseCluster {
   Pose3d T_camera_object = Pose3d::Identity();  // vote-weighted mean of the members (symmetry-aligned)

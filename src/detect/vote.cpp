@@ -19,6 +19,7 @@
 // fill. Optionally the paired points come from a coarser voxel subsample
 // (DetectConfig::pair_sampling_rel).
 #include <algorithm>
+#include <array>
 #include <bit>
 #include <cmath>
 #include <cstdint>
@@ -100,26 +101,6 @@ UniformGrid BuildGrid(const std::vector<Vec3f>& pts, const std::vector<Vec3f>& n
   return g;
 }
 
-// Quantised bins of one feature dimension, from the value in bin units: the
-// bin and, when the value is within `spread` of a boundary, the neighbour
-// across it (Vidal 2018).
-inline int Bins(float x, int n, float spread, int out[2]) {
-  int b = int(x);
-  if (b >= n) b = n - 1;
-  if (b < 0) b = 0;
-  out[0] = b;
-  const float frac = x - float(b);
-  if (frac < spread && b > 0) {
-    out[1] = b - 1;
-    return 2;
-  }
-  if (frac > 1.0f - spread && b + 1 < n) {
-    out[1] = b + 1;
-    return 2;
-  }
-  return 1;
-}
-
 struct Peak {
   std::uint32_t cell;
   std::uint32_t votes;
@@ -133,7 +114,7 @@ constexpr int kAlphaFixedBits = 16;
 constexpr float kAlphaFixed = float(1 << kAlphaFixedBits);
 
 struct ScaledEntry {
-  std::uint32_t cell_base;  // model_point * alpha_bins
+  std::uint32_t cell_base;  // accumulator row of the model point * alpha_bins
   std::int32_t alpha_fixed; // alpha_model * alpha_bins / (2 pi), fixed point (kAlphaFixed)
 };
 
@@ -172,11 +153,16 @@ struct PairBuffer {
   // alpha_scene in accumulator units plus alpha_offset (see VotePairs).
   std::vector<std::uint32_t> key, alpha_bin;
   std::vector<float> alpha_acc;
+  // Spreading (Vidal 2018): bit d of spread_mask is set when feature d
+  // (distance, then the three angles) lies within the spread of a bin
+  // boundary; delta_d is then the key step to the neighbouring bin.
+  std::vector<std::uint32_t> spread_mask;
+  std::vector<std::int32_t> delta0, delta1, delta2, delta3;
   void Reserve(std::size_t n) {
     if (dx.size() >= n) return;
     for (std::vector<float>* v : {&dx, &dy, &dz, &d2, &nx, &ny, &nz, &qd, &q1, &q2, &q3, &alpha, &alpha_acc}) v->resize(n);
-    key.resize(n);
-    alpha_bin.resize(n);
+    for (std::vector<std::uint32_t>* v : {&key, &alpha_bin, &spread_mask}) v->resize(n);
+    for (std::vector<std::int32_t>* v : {&delta0, &delta1, &delta2, &delta3}) v->resize(n);
   }
 };
 
@@ -185,7 +171,19 @@ struct PairQuant {
   float inv_dstep = 1, inv_astep = 1;  // feature value -> bin units
   int n_dist = 1, n_ang = 1, n_alpha = 1;
   float alpha_scale = 1, alpha_offset = 0;  // alpha -> accumulator bins (see VotePairs)
+  float spread = 0;                         // DetectConfig::spread_fraction, in bins
 };
+
+// The neighbouring bin a feature value spreads into, as a step of its key
+// (0: none). `x` is the value in bin units, `b` its bin (clamped into
+// [0, n)), `weight` the key step of one bin. Selects only: the loop over the
+// pairs vectorises.
+inline std::int32_t SpreadDelta(float x, int b, int n, float spread, std::int32_t weight) {
+  const float frac = x - float(b);
+  const bool down = (frac < spread) & (b > 0);
+  const bool up = (frac > 1.0f - spread) & (b + 1 < n);
+  return down ? -weight : (up ? weight : 0);
+}
 
 // Point pair features of n pairs with one reference point (position implied
 // by the offsets, normal nr, alignment rows rs_y and rs_z: Drost 2010 §3.1,
@@ -209,6 +207,11 @@ BINPICK_VOTE_CLONES __attribute__((noinline)) void PairFeatures(std::size_t n, P
   std::uint32_t* key = b.key.data();
   std::uint32_t* alpha_bin = b.alpha_bin.data();
   float* alpha_acc = b.alpha_acc.data();
+  std::uint32_t* spread_mask = b.spread_mask.data();
+  std::int32_t* delta0 = b.delta0.data();
+  std::int32_t* delta1 = b.delta1.data();
+  std::int32_t* delta2 = b.delta2.data();
+  std::int32_t* delta3 = b.delta3.data();
   const float inv_dstep = pq.inv_dstep, inv_astep = pq.inv_astep, alpha_scale = pq.alpha_scale,
               alpha_offset = pq.alpha_offset;
   const int n_dist = pq.n_dist, n_ang = pq.n_ang, n_alpha = pq.n_alpha;
@@ -227,7 +230,10 @@ BINPICK_VOTE_CLONES __attribute__((noinline)) void PairFeatures(std::size_t n, P
     alpha[j] = Atan2Fast(zx * dx[j] + zy * dy[j] + zz * dz[j], yx * dx[j] + yy * dy[j] + yz * dz[j]);
   }
   // The bins (clamped into range) and the key they make; the alpha bin and
-  // offset alpha of the votes. A loop of its own: it vectorises too.
+  // offset alpha of the votes; the spread neighbours' key steps (all 0 for
+  // spread 0). A loop of its own: it vectorises too.
+  const float spread = pq.spread;
+  const std::int32_t w3 = 1, w2 = n_ang, w1 = n_ang * n_ang, wd = n_ang * n_ang * n_ang;
 #if defined(__GNUC__) && !defined(__clang__)
 #pragma GCC ivdep
 #endif
@@ -237,6 +243,11 @@ BINPICK_VOTE_CLONES __attribute__((noinline)) void PairFeatures(std::size_t n, P
     key[j] = std::uint32_t(((bd * n_ang + b1) * n_ang + b2) * n_ang + b3);
     alpha_bin[j] = std::uint32_t(std::clamp(int((alpha[j] + float(M_PI)) * alpha_scale), 0, n_alpha - 1));
     alpha_acc[j] = alpha[j] * alpha_scale + alpha_offset;
+    const std::int32_t e0 = SpreadDelta(qd[j], bd, n_dist, spread, wd), e1 = SpreadDelta(q1[j], b1, n_ang, spread, w1),
+                       e2 = SpreadDelta(q2[j], b2, n_ang, spread, w2), e3 = SpreadDelta(q3[j], b3, n_ang, spread, w3);
+    delta0[j] = e0, delta1[j] = e1, delta2[j] = e2, delta3[j] = e3;
+    spread_mask[j] = std::uint32_t(e0 != 0) | std::uint32_t(e1 != 0) << 1 | std::uint32_t(e2 != 0) << 2 |
+                     std::uint32_t(e3 != 0) << 3;
   }
 }
 
@@ -248,7 +259,7 @@ using AccCount = std::uint32_t;
 
 // Per-thread voting state (see the invariant in VotePairs).
 struct VoteScratch {
-  std::vector<AccCount> acc;        // model_points x alpha_bins vote counts
+  std::vector<AccCount> acc;        // reference model points x alpha_bins vote counts
   std::vector<AccCount> block_max;  // per kAccBlock cells of acc: the largest count
   std::vector<std::uint64_t> seen;  // per occupied key: bitmask over scene alpha bins
   std::vector<std::uint32_t> touched_keys;
@@ -294,6 +305,21 @@ OccupiedKeys IndexOccupiedKeys(const PpfTable& table, std::size_t n_keys) {
   return o;
 }
 
+// The subsets of a 4-bit mask (the spread features of a pair), as indices
+// of the 16 feature-subset keys (bit d: feature d in its neighbouring bin).
+struct SubsetList {
+  std::uint32_t count = 0;
+  std::uint8_t index[16] = {};
+};
+constexpr std::array<SubsetList, 16> MakeSubsets() {
+  std::array<SubsetList, 16> out{};
+  for (std::uint32_t m = 0; m < 16; ++m)
+    for (std::uint32_t c = 0; c < 16; ++c)
+      if ((c & ~m) == 0) out[m].index[out[m].count++] = std::uint8_t(c);
+  return out;
+}
+constexpr std::array<SubsetList, 16> kSubsets = MakeSubsets();
+
 // Everything the voting of one chunk of reference points reads: the scene,
 // the table in voting units and the constants derived from the config.
 struct VoteSetup {
@@ -327,7 +353,7 @@ BINPICK_VOTE_CLONES VoteStats VoteChunk(const VoteSetup& vs, VoteScratch& sc, st
   const std::uint32_t n_alpha_u = std::uint32_t(vs.pq.n_alpha), key_cap = vs.key_cap;
   const std::uint32_t* const wrap = vs.wrap;
   const float a_lo = float(vs.pq.n_alpha), a_hi = 2.0f * float(vs.pq.n_alpha);
-  const int n_alpha = vs.pq.n_alpha, n_dist = vs.pq.n_dist, n_ang = vs.pq.n_ang;
+  const int n_alpha = vs.pq.n_alpha;
   const float max_dist2 = vs.max_dist2, spread = vs.spread, alpha_scale = vs.pq.alpha_scale,
               planar_skip = vs.planar_skip, cos_planar = vs.cos_planar, sin_planar2 = vs.sin_planar2;
   AccCount* const acc = sc.acc.data();
@@ -336,6 +362,8 @@ BINPICK_VOTE_CLONES VoteStats VoteChunk(const VoteSetup& vs, VoteScratch& sc, st
   std::vector<Peak>& peaks = sc.peaks;
   const ScaledEntry* const entries = vs.entries;
   const std::uint32_t* const key_offsets = keys.offsets.data();
+  const std::uint64_t* const key_bits = keys.bits.data();
+  const std::uint32_t* const key_rank = keys.rank.data();
   const float* const gpx = grid.px.data();
   const float* const gpy = grid.py.data();
   const float* const gpz = grid.pz.data();
@@ -402,10 +430,9 @@ BINPICK_VOTE_CLONES VoteStats VoteChunk(const VoteSetup& vs, VoteScratch& sc, st
     std::uint32_t pair_count = 0;
     ++n_refs;
     PairFeatures(n_nb, pb, nr, Rs.row(1).transpose(), Rs.row(2).transpose(), vs.pq);
-    // One table key: duplicate suppression, then the votes of its entries.
-    auto vote_key = [&](std::uint32_t key, std::uint64_t bit, std::int32_t a_scene) {
-      const std::uint32_t slot = keys.Slot(key);
-      if (slot == UINT32_MAX) return;
+    // One occupied table key (its dense slot): duplicate suppression, then
+    // the votes of its entries.
+    auto vote_slot = [&](std::uint32_t slot, std::uint64_t bit, std::int32_t a_scene) {
       if (seen) {
         std::uint64_t& m = seen[slot];
         if (m & bit) return;
@@ -436,25 +463,38 @@ BINPICK_VOTE_CLONES VoteStats VoteChunk(const VoteSetup& vs, VoteScratch& sc, st
       if (!(a_acc >= a_lo)) a_acc = a_lo;
       if (!(a_acc <= a_hi)) a_acc = a_hi;
       const std::int32_t a_scene = std::int32_t(std::lround(a_acc * kAlphaFixed));
+      const std::uint32_t key0 = pb.key[j];
       if (spread <= 0) {
-        vote_key(pb.key[j], bit, a_scene);
+        const std::uint32_t slot = keys.Slot(key0);
+        if (slot != UINT32_MAX) vote_slot(slot, bit, a_scene);
         continue;
       }
       // Spreading (Vidal 2018): also the neighbouring bin of every feature
-      // whose value lies within `spread` of a bin boundary.
-      int bd[2], b1[2], b2[2], b3[2];
-      const int nd = Bins(pb.qd[j], n_dist, spread, bd);
-      const int n1 = Bins(pb.q1[j], n_ang, spread, b1);
-      const int n2 = Bins(pb.q2[j], n_ang, spread, b2);
-      const int n3 = Bins(pb.q3[j], n_ang, spread, b3);
-      for (int id = 0; id < nd; ++id)
-        for (int i1 = 0; i1 < n1; ++i1)
-          for (int i2 = 0; i2 < n2; ++i2)
-            for (int i3 = 0; i3 < n3; ++i3)
-              // Bins() keeps every index in range: the key is valid.
-              vote_key(((std::uint32_t(bd[id]) * std::uint32_t(n_ang) + std::uint32_t(b1[i1])) * std::uint32_t(n_ang) +
-                        std::uint32_t(b2[i2])) * std::uint32_t(n_ang) + std::uint32_t(b3[i3]),
-                       bit, a_scene);
+      // whose value lies within `spread` of a bin boundary, so the keys of
+      // every subset of the spread features. All 16 sums are formed (no
+      // branch), those of the subsets are tested against the occupancy
+      // bitmap into a list of slots, and the list votes: two loops whose
+      // length varies per pair, in place of nested loops over the features
+      // and a test per key (branches a coin toss each).
+      std::uint32_t ks[16];
+      ks[0] = key0;
+      ks[1] = key0 + std::uint32_t(pb.delta0[j]);
+      const std::uint32_t e1 = std::uint32_t(pb.delta1[j]), e2 = std::uint32_t(pb.delta2[j]),
+                          e3 = std::uint32_t(pb.delta3[j]);
+      ks[2] = ks[0] + e1, ks[3] = ks[1] + e1;
+      for (int t = 0; t < 4; ++t) ks[4 + t] = ks[t] + e2;
+      for (int t = 0; t < 8; ++t) ks[8 + t] = ks[t] + e3;
+      const SubsetList& subsets = kSubsets[pb.spread_mask[j] & 15u];
+      std::uint32_t slots[16];
+      std::uint32_t n_occupied = 0;
+      for (std::uint32_t t = 0; t < subsets.count; ++t) {
+        // Only the subsets' keys are read: each is a valid key (in range).
+        const std::uint32_t key = ks[subsets.index[t]];
+        const std::uint64_t word = key_bits[key >> 6], kbit = std::uint64_t(1) << (key & 63);
+        slots[n_occupied] = key_rank[key >> 6] + std::uint32_t(std::popcount(word & (kbit - 1)));
+        n_occupied += std::uint32_t((word & kbit) != 0);
+      }
+      for (std::uint32_t t = 0; t < n_occupied; ++t) vote_slot(slots[t], bit, a_scene);
     }
     n_pairs += pair_count;
     if (seen)
@@ -518,6 +558,10 @@ BINPICK_VOTE_CLONES VoteStats VoteChunk(const VoteSetup& vs, VoteScratch& sc, st
 
 }  // namespace
 
+double VotingStep(const PartModel& model) {
+  return std::max(model.sampling_step, double(model.ppf.quantizer.distance_step));
+}
+
 std::vector<PoseHypothesis> VotePairs(const ScenePoints& scene, const PartModel& model, const DetectConfig& config,
                                       VoteStats* stats) {
   std::vector<PoseHypothesis> out;
@@ -533,6 +577,7 @@ std::vector<PoseHypothesis> VotePairs(const ScenePoints& scene, const PartModel&
   vs.max_dist2 = max_dist * max_dist;
   vs.pq.inv_dstep = 1.0f / q.distance_step, vs.pq.inv_astep = 1.0f / q.angle_step;
   vs.spread = float(std::clamp(config.spread_fraction, 0.0, 0.5));
+  vs.pq.spread = vs.spread;
   vs.pq.alpha_scale = float(n_alpha) / kTwoPi;
   vs.key_cap = std::uint32_t(std::max(1, config.max_key_entries));
   // A plate-like part (thinner than two sampling steps, e.g. a card) is itself
@@ -547,7 +592,7 @@ std::vector<PoseHypothesis> VotePairs(const ScenePoints& scene, const PartModel&
   ScenePoints coarse;
   const ScenePoints* paired = &scene;
   if (config.pair_sampling_rel > 1.0 && std::isfinite(config.pair_sampling_rel)) {
-    coarse = VoxelSubsample(scene.positions, scene.normals, {}, config.pair_sampling_rel * model.sampling_step,
+    coarse = VoxelSubsample(scene.positions, scene.normals, {}, config.pair_sampling_rel * VotingStep(model),
                             config.voxel_normal_split_deg);
     if (coarse.size() >= 2) paired = &coarse;
   }
@@ -561,10 +606,22 @@ std::vector<PoseHypothesis> VotePairs(const ScenePoints& scene, const PartModel&
   }
   if (refs.empty()) return out;
 
-  // Alignment of every model sample (T_model_align of Drost §3.3).
-  std::vector<Pose3f> T_model_align(n_model);
-  for (std::size_t m = 0; m < n_model; ++m)
-    T_model_align[m] = AlignToXAxis(model.samples.positions[m], model.samples.normals[m]);
+  // The accumulator's rows: the model samples that are reference points of
+  // the table (all of them, or one per symmetry orbit: SymmetryReferenceMask),
+  // in index order, with their alignment (T_model_align of Drost §3.3).
+  std::vector<std::uint32_t> row_of(n_model, UINT32_MAX);
+  for (const PpfEntry& en : table.entries) {
+    if (en.model_point >= n_model) return out;  // corrupt table: never index out of bounds
+    row_of[en.model_point] = 0;
+  }
+  std::vector<Pose3f> T_model_align;
+  for (std::size_t m = 0; m < n_model; ++m) {
+    if (row_of[m] == UINT32_MAX) continue;
+    row_of[m] = std::uint32_t(T_model_align.size());
+    T_model_align.push_back(AlignToXAxis(model.samples.positions[m], model.samples.normals[m]));
+  }
+  const std::size_t n_rows = T_model_align.size();
+  if (n_rows == 0) return out;
 
   const std::size_t chunk = std::max<std::size_t>(4, (refs.size() + 63) / 64);
   const std::size_t num_chunks = (refs.size() + chunk - 1) / chunk;
@@ -573,7 +630,7 @@ std::vector<PoseHypothesis> VotePairs(const ScenePoints& scene, const PartModel&
   vs.peaks_wanted = std::max(1, config.peaks_per_reference);
   vs.peak_ratio = float(std::clamp(config.peak_ratio, 0.0, 1.0));
 
-  vs.n_cells = n_model * std::size_t(n_alpha);
+  vs.n_cells = n_rows * std::size_t(n_alpha);
   const std::size_t n_keys = q.KeyCount();
   // Alpha bin of a vote: floor((alpha_scene - alpha_model) * alpha_scale) + n_alpha / 2
   // taken modulo n_alpha. Both angles lie in [-pi, pi], so the argument is in
@@ -589,12 +646,11 @@ std::vector<PoseHypothesis> VotePairs(const ScenePoints& scene, const PartModel&
   std::vector<ScaledEntry> scaled(table.entries.size());
   for (std::size_t t = 0; t < scaled.size(); ++t) {
     const PpfEntry& en = table.entries[t];
-    if (en.model_point >= n_model) return out;  // corrupt table: never index out of bounds
     // Clamped to [-pi, pi] in bins (NaN to 0): a corrupt angle must not index
     // past VoteSetup::wrap.
     const float half = 0.5f * float(n_alpha), a = en.alpha_model * vs.pq.alpha_scale;
     const float a_model = std::isfinite(a) ? std::clamp(a, -half, half) : 0.0f;
-    scaled[t] = {en.model_point * std::uint32_t(n_alpha), std::int32_t(std::lround(a_model * kAlphaFixed))};
+    scaled[t] = {row_of[en.model_point] * std::uint32_t(n_alpha), std::int32_t(std::lround(a_model * kAlphaFixed))};
   }
 
   // The occupied keys, numbered densely (see OccupiedKeys).

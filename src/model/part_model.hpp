@@ -31,6 +31,20 @@ struct TrainConfig {
   double suction_cup_radius_mm = 10.0;
   // Maximum jaw opening used to generate parallel-jaw grasps, mm.
   double max_jaw_width_mm = 80.0;
+  // One PPF reference point per orbit of the part's symmetries
+  // (SymmetryReferenceMask); false makes every sample one, as Drost 2010
+  // does. Not stored in the model file: the table shows which it was.
+  bool symmetric_references = true;
+  // The PPF table's step as a multiple of the sampling step (1: the same, as
+  // Drost 2010). Above 1 the table is built over a Poisson subset of the
+  // samples that far apart, detection votes on the scene resampled at that
+  // step, and verification and ICP keep every sample (coarse to fine). On
+  // the simulated 30-part bins 1.5 with DetectConfig::reference_stride 7
+  // found as many parts at 0.88x the detection time, but cost two pick
+  // planning bins a neighbour (BENCHMARKS.md), so it is not the default.
+  // Plates (thinner than two sampling steps) always vote at the sampling
+  // step. The table's quantiser holds the step; it is not stored separately.
+  double voting_step_factor = 1.0;
   int threads = 0;  // 0 = all cores; results do not depend on it (not stored in the model file)
   // Seed of the dense surface sampling and of the subsampling order.
   std::uint64_t seed = 1;

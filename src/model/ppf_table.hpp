@@ -17,6 +17,14 @@ struct PpfBuildConfig {
   // (Hinterstoisser et al. 2016 §3.1: pairs never seen together cannot vote).
   const std::vector<std::uint64_t>* visibility = nullptr;
   std::size_t visibility_words = 0;
+  // When non-empty (one flag per sample): only the flagged samples are
+  // reference points m_r; every sample is still a second point m_i
+  // (SymmetryReferenceMask: one reference per orbit of a symmetric part).
+  const std::vector<std::uint8_t>* references = nullptr;
+  // When non-empty (one flag per sample): the table is built over the
+  // flagged samples only, as references and as second points (a voting
+  // subset coarser than the samples; TrainConfig::voting_sampling_rel).
+  const std::vector<std::uint8_t>* points = nullptr;
   int threads = 0;
 };
 

@@ -273,6 +273,59 @@ bool IsSymmetricRotation(const Symmetries& symmetries, const Mat3d& R_rel, doubl
   return false;
 }
 
+std::vector<std::uint8_t> SymmetryReferenceMask(const PointCloud& samples, const Symmetries& symmetries,
+                                                double radius, const std::vector<std::uint8_t>* candidates) {
+  const std::size_t n = samples.size();
+  std::vector<std::uint8_t> keep(n, 1);
+  if (candidates && candidates->size() == n) keep = *candidates;
+  if (n == 0 || !samples.HasNormals() || !(radius > 0) ||
+      (symmetries.discrete.empty() && symmetries.continuous.empty()))
+    return keep;
+  const double r2 = radius * radius, cos_max = std::cos(30.0 * M_PI / 180.0);
+  // The group's elements applied before the comparison: the identity and the
+  // discrete turns (a continuous axis's turns are in the comparison itself).
+  std::vector<Pose3d> group = {Pose3d::Identity()};
+  for (const Pose3d& S : symmetries.discrete) group.push_back(S);
+  // A point on an orbit of the continuous axis is told by its height along the
+  // axis, its distance from it and its normal in the (radial, axial,
+  // tangential) frame: all that any turn about the axis keeps.
+  struct Invariant {
+    Vec3d p, n;  // (radial, axial, 0) and the normal in that frame, or plain position and normal
+  };
+  const bool continuous = !symmetries.continuous.empty();
+  auto invariant = [&](const Vec3d& p, const Vec3d& nrm) {
+    if (!continuous) return Invariant{p, nrm};
+    const ContinuousSymmetry& c = symmetries.continuous.front();
+    const Vec3d v = p - c.offset;
+    const double z = c.axis.dot(v);
+    Vec3d radial = v - z * c.axis;
+    const double r = radial.norm();
+    // On the axis any radial direction will do: the normal is nearly along it.
+    radial = r > 1e-9 ? Vec3d(radial / r) : c.axis.unitOrthogonal();
+    const Vec3d tangent = c.axis.cross(radial);
+    return Invariant{Vec3d(r, z, 0), Vec3d(nrm.dot(radial), nrm.dot(c.axis), nrm.dot(tangent))};
+  };
+  std::vector<Invariant> self(n);
+  for (std::size_t i = 0; i < n; ++i)
+    self[i] = invariant(samples.positions[i].cast<double>(), samples.normals[i].cast<double>());
+  // The images of the kept samples under every group element.
+  std::vector<Invariant> images;
+  for (std::size_t i = 0; i < n; ++i) {
+    if (!keep[i]) continue;
+    const Invariant& q = self[i];
+    bool covered = false;
+    for (std::size_t k = 0; k < images.size() && !covered; ++k)
+      covered = (images[k].p - q.p).squaredNorm() <= r2 && images[k].n.dot(q.n) >= cos_max;
+    if (covered) {
+      keep[i] = 0;
+      continue;
+    }
+    const Vec3d p = samples.positions[i].cast<double>(), nrm = samples.normals[i].cast<double>();
+    for (const Pose3d& g : group) images.push_back(invariant(g * p, g.linear() * nrm));
+  }
+  return keep;
+}
+
 namespace {
 
 // Fraction of every `stride`-th sample that T maps within one sampling step

@@ -68,6 +68,19 @@ bool IsSymmetricRotation(const Symmetries& symmetries, const Mat3d& R_rel, doubl
 // (0.54: they cost found brackets on the simulated bins, BENCHMARKS.md).
 std::vector<Pose3d> FindNearSymmetries(const PartModel& model, double min_overlap = 0.55);
 
+// The samples PPF voting needs as reference points, 1 to keep (Drost 2010
+// §3.2 makes every sample one). Under a symmetry T the pairs of the sample
+// T m_r are those of m_r turned by T: they vote for the same poses up to T, so
+// one sample per orbit is enough, and a symmetric part's table shrinks by the
+// orbit's size (a disc's or a ring's to its profile). A sample is left out
+// when some symmetry maps a sample kept before it within `radius` mm of it,
+// normals within 30 deg: a discrete one, or any turn about a continuous axis
+// (after one of the discrete ones or none). Every sample is kept for an
+// asymmetric part. With `candidates`, only the flagged samples are
+// considered (the others are 0). Deterministic (index order).
+std::vector<std::uint8_t> SymmetryReferenceMask(const PointCloud& samples, const Symmetries& symmetries,
+                                                double radius, const std::vector<std::uint8_t>* candidates = nullptr);
+
 // Rotation by `angle` radians about the line through `point` along unit `axis`.
 Pose3d RotationAboutLine(const Vec3d& axis, const Vec3d& point, double angle);
 

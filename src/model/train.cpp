@@ -1,6 +1,6 @@
 // Training, the offline phase (000 §III-A, 001 §2, 003 §II):
 //   RepairOrientation -> SampleSurfaceDense -> SubsampleUniform -> ComputeViews
-//   -> BuildPpfTable -> DetectSymmetries -> GenerateGrasps
+//   -> DetectSymmetries -> BuildPpfTable (a reference per symmetry orbit) -> GenerateGrasps
 #include "model/train.hpp"
 
 #include <algorithm>
@@ -110,7 +110,7 @@ void CheckDeclared(PartModel& m, const SymmetrySurface& surface, const SymmetryC
     }
 }
 
-// Views, PPF table, symmetries and grasps: the same for meshes and scans.
+// Views, symmetries, PPF table and grasps: the same for meshes and scans.
 void BuildDescriptors(PartModel& m, const std::vector<Vec3f>& dense_positions, const std::vector<Vec3f>& dense_normals,
                       double dense_spacing, const ProgressFn& progress, const std::optional<Symmetries>& declared) {
   const TrainConfig& c = m.config;
@@ -118,19 +118,7 @@ void BuildDescriptors(PartModel& m, const std::vector<Vec3f>& dense_positions, c
   m.views = ComputeViews(m.samples, m.mesh.faces.empty() ? nullptr : &m.mesh, SphereViewDirections(c.view_count),
                          m.sampling_step, c.threads);
 
-  Report(progress, 0.4, "point pair features");
-  PpfBuildConfig ppf;
-  ppf.quantizer = PpfQuantizer::Make(float(m.diameter), float(m.sampling_step), float(c.angle_step_deg * M_PI / 180.0));
-  std::size_t words = 0;
-  const std::vector<std::uint64_t> bits = VisibilityBits(m.views, m.samples.size(), words);
-  if (c.visible_pairs_only) {
-    ppf.visibility = &bits;
-    ppf.visibility_words = words;
-  }
-  ppf.threads = c.threads;
-  m.ppf = BuildPpfTable(m.samples, ppf);
-
-  Report(progress, 0.7, "symmetries");
+  Report(progress, 0.4, "symmetries");
   SymmetrySurface surface;
   surface.dense_positions = &dense_positions;
   surface.dense_normals = &dense_normals;
@@ -147,6 +135,36 @@ void BuildDescriptors(PartModel& m, const std::vector<Vec3f>& dense_positions, c
     m.symmetries = DetectSymmetries(surface, sym);
   }
   m.near_symmetries = FindNearSymmetries(m);
+
+  Report(progress, 0.55, "point pair features");
+  PpfBuildConfig ppf;
+  // The voting subset: the samples a coarser step apart, when one is asked
+  // for. Not for a plate (thinner than two sampling steps, a card): its
+  // outline is all that tells it from a flat patch, and a coarser step blurs
+  // it (BENCHMARKS.md).
+  const bool plate = m.bbox_size.minCoeff() < 2.0f * float(m.sampling_step);
+  const double voting_step = (plate ? 1.0 : std::max(1.0, c.voting_step_factor)) * m.sampling_step;
+  std::vector<std::uint8_t> voting_points;
+  if (voting_step > 1.01 * m.sampling_step) {
+    voting_points = PoissonSubset(m.samples, voting_step, kClusterNormalAngle, c.seed + 2);
+    ppf.points = &voting_points;
+  }
+  ppf.quantizer = PpfQuantizer::Make(float(m.diameter), float(voting_step), float(c.angle_step_deg * M_PI / 180.0));
+  std::size_t words = 0;
+  const std::vector<std::uint64_t> bits = VisibilityBits(m.views, m.samples.size(), words);
+  if (c.visible_pairs_only) {
+    ppf.visibility = &bits;
+    ppf.visibility_words = words;
+  }
+  // One reference point per orbit of the symmetries found above.
+  std::vector<std::uint8_t> references;
+  if (c.symmetric_references) {
+    references = SymmetryReferenceMask(m.samples, m.symmetries, 0.5 * voting_step,
+                                       voting_points.empty() ? nullptr : &voting_points);
+    ppf.references = &references;
+  }
+  ppf.threads = c.threads;
+  m.ppf = BuildPpfTable(m.samples, ppf);
 
   Report(progress, 0.85, "grasps");
   GraspSurface gs;

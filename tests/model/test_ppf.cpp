@@ -119,6 +119,34 @@ TEST(PpfTable, VisibilityFilterKeepsOnlyCoVisiblePairs) {
     for (std::uint32_t e = t.offsets[k]; e < t.offsets[k + 1]; ++e) EXPECT_LT(t.entries[e].model_point, cloud.size());
 }
 
+// References: only the flagged samples are m_r, every sample is still an
+// m_i. Points: the table is over the flagged samples only, both ways.
+TEST(PpfTable, ReferenceAndPointMasksLimitTheEntries) {
+  std::mt19937 rng(6);
+  const PointCloud cloud = RandomCloud(rng, 40, 10);
+  PpfBuildConfig config;
+  config.quantizer = PpfQuantizer::Make(40.0f, 2.0f, float(12 * M_PI / 180));
+  const std::size_t all = BuildPpfTable(cloud, config).entries.size();
+  std::vector<std::uint8_t> refs(cloud.size(), 0), points(cloud.size(), 0);
+  for (std::size_t i = 0; i < cloud.size(); ++i) refs[i] = i % 3 == 0, points[i] = i < 25;
+  config.references = &refs;
+  const PpfTable t = BuildPpfTable(cloud, config);
+  std::vector<std::size_t> per_ref(cloud.size(), 0);
+  for (const PpfEntry& e : t.entries) per_ref[e.model_point]++;
+  std::size_t n_refs = 0;
+  for (std::size_t r = 0; r < cloud.size(); ++r) {
+    n_refs += refs[r];
+    // Every other point lies within the quantiser's range: a reference has a pair with each.
+    EXPECT_EQ(per_ref[r], refs[r] ? cloud.size() - 1 : 0u) << r;
+  }
+  EXPECT_EQ(t.entries.size(), all / cloud.size() * n_refs);
+  config.references = nullptr;
+  config.points = &points;
+  const PpfTable u = BuildPpfTable(cloud, config);
+  EXPECT_EQ(u.entries.size(), 25u * 24u);
+  for (const PpfEntry& e : u.entries) EXPECT_LT(e.model_point, 25u);
+}
+
 TEST(PpfTable, IdenticalForAnyThreadCount) {
   std::mt19937 rng(3);
   const PointCloud cloud = RandomCloud(rng, 300, 30);

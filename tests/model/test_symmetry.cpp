@@ -1,5 +1,8 @@
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cmath>
+
 #include "model/sampling.hpp"
 #include "model/symmetry.hpp"
 #include "model/test_meshes.hpp"
@@ -128,4 +131,65 @@ TEST(Symmetry, ErrorOfIdentityIsZeroAndOfAWrongTurnIsLarge) {
   EXPECT_EQ(e0.outlier_fraction, 0.0);
   const SymmetryError e1 = MeasureSymmetryError(p->surface, RotationAboutLine(Vec3d::UnitZ(), p->surface.centre, M_PI / 2), p->config);
   EXPECT_GT(e1.outlier_fraction, 0.1);
+}
+
+namespace {
+
+// Is sample p the image of a kept sample under one of the symmetries, within
+// `radius` mm and 30 deg? Continuous axes: every turn, sampled at 0.25 deg.
+bool CoveredByAKeptSample(const PointCloud& c, const std::vector<std::uint8_t>& keep, std::size_t p,
+                          const Symmetries& s, double radius) {
+  std::vector<Pose3d> group = {Pose3d::Identity()};
+  for (const Pose3d& T : s.discrete) group.push_back(T);
+  if (!s.continuous.empty()) {
+    std::vector<Pose3d> turned;
+    for (const Pose3d& g : group)
+      for (int k = 0; k < 1440; ++k)
+        turned.push_back(RotationAboutLine(s.continuous[0].axis, s.continuous[0].offset, k * M_PI / 720) * g);
+    group = std::move(turned);
+  }
+  const Vec3d q = c.positions[p].cast<double>(), nq = c.normals[p].cast<double>();
+  for (std::size_t r = 0; r < c.size(); ++r) {
+    if (!keep[r]) continue;
+    for (const Pose3d& g : group)
+      if ((g * c.positions[r].cast<double>() - q).norm() <= radius * 1.01 &&
+          (g.linear() * c.normals[r].cast<double>()).dot(nq) >= std::cos(30.0 * M_PI / 180.0) - 1e-6)
+        return true;
+  }
+  return false;
+}
+
+}  // namespace
+
+// One PPF reference per orbit: a symmetric part keeps a fraction of its
+// samples as references, and every sample left out is the image of a kept one.
+TEST(Symmetry, OneReferencePerOrbitCoversEverySample) {
+  struct Case {
+    TriangleMesh mesh;
+    double max_kept_fraction;
+  };
+  // The hexagonal prism's group has order 12 (an image lands within half a
+  // step of a sample about a third of the time); the cylinder's orbits are circles.
+  for (const Case& c : {Case{Cylinder(30, 20, 6), 0.3}, Case{Cylinder(20, 50, 96), 0.1}}) {
+    const auto p = Prepare(c.mesh);
+    const Symmetries s = DetectSymmetries(p->surface, p->config);
+    const double radius = 0.5 * 0.04 * ComputeMeshStats(c.mesh).diameter;
+    const std::vector<std::uint8_t> keep = SymmetryReferenceMask(p->samples, s, radius);
+    ASSERT_EQ(keep.size(), p->samples.size());
+    std::size_t kept = 0;
+    for (std::uint8_t k : keep) kept += k;
+    EXPECT_GT(kept, 0u);
+    EXPECT_LT(double(kept), c.max_kept_fraction * double(p->samples.size())) << kept << " of " << p->samples.size();
+    for (std::size_t i = 0; i < keep.size(); i += 7)
+      if (!keep[i]) {
+        EXPECT_TRUE(CoveredByAKeptSample(p->samples, keep, i, s, radius)) << i;
+      }
+  }
+  // An asymmetric part keeps every sample; candidates limit the choice.
+  const auto b = Prepare(LBracketWithHole());
+  const std::vector<std::uint8_t> all = SymmetryReferenceMask(b->samples, {}, 1.0);
+  EXPECT_EQ(std::size_t(std::count(all.begin(), all.end(), 1)), b->samples.size());
+  std::vector<std::uint8_t> half(b->samples.size(), 0);
+  for (std::size_t i = 0; i < half.size(); i += 2) half[i] = 1;
+  EXPECT_EQ(SymmetryReferenceMask(b->samples, {}, 1.0, &half), half);
 }
