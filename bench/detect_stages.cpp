@@ -8,8 +8,8 @@
 //
 // Overrides of DetectConfig / TrainConfig defaults for experiments:
 // BINPICK_BENCH_STRIDE, _PAIR_REL, _SPREAD, _ALPHA (alpha_bins), _SCENE_REL, _TOL, _HYPS, _KEYCAP, _PEAKS,
-// _COVERAGE, _FSW (free_space_weight), _MIN_SCORE, _TRAIN_REL, _VOTE_FACTOR (voting_step_factor), _SYMREF=0 (every sample a PPF
-// reference, not one per symmetry orbit); _DETECTED_SYM (the
+// _COVERAGE, _FSW (free_space_weight), _MIN_SCORE, _TRAIN_REL, _VOTE_FACTOR (voting_step_factor), _SYMREF=1 (one PPF reference per
+// symmetry orbit, not every sample); _DETECTED_SYM (the
 // symmetries detected from the mesh, not the part's declared ones); _SECOND=0
 // (second_pass off); _NEARSYM=0
 // (resolve_near_symmetries off), _AGREE_FACTOR, _AGREE_MARGIN, _AGREE_MAXTOL, _AGREE_FSW, _AGREE_SIGMAS

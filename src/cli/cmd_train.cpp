@@ -183,6 +183,8 @@ const Registrar kTrain{
                      "PPF table step as a multiple of the sampling step (1: vote at the sampling step)")
           ->check(CLI::Range(1.0, 4.0))
           ->capture_default_str();
+      app.add_flag("--orbit-references", o->config.symmetric_references,
+                   "One PPF reference point per symmetry orbit (smaller tables for symmetric parts)");
       app.add_option("--angle-step", o->config.angle_step_deg, "PPF angle quantisation step, degrees")->capture_default_str();
       app.add_option("--views", o->config.view_count, "Virtual views on the sphere")->capture_default_str();
       app.add_flag("--all-pairs", o->all_pairs, "Keep point pairs never seen together (default: only co-visible pairs)");
@@ -287,7 +289,7 @@ int PrintModelSummary(const PartModel& m, const std::string& path, bool json) {
     << m.ppf.quantizer.KeyCount() << " keys; PPF table " << Mib(m.ppf.MemoryBytes()) << ", model " << Mib(ModelBytes(m))
     << "\n";
   s << "voting      step " << m.ppf.quantizer.distance_step << " mm, " << PpfReferenceCount(m)
-    << " reference points (one per symmetry orbit)\n";
+    << " reference points" << (m.config.symmetric_references ? " (one per symmetry orbit)" : "") << "\n";
   s << "symmetries  ";
   if (m.symmetries.discrete.empty() && m.symmetries.continuous.empty()) s << "none";
   else s << m.symmetries.discrete.size() << " discrete, " << m.symmetries.continuous.size() << " continuous";

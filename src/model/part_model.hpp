@@ -32,9 +32,14 @@ struct TrainConfig {
   // Maximum jaw opening used to generate parallel-jaw grasps, mm.
   double max_jaw_width_mm = 80.0;
   // One PPF reference point per orbit of the part's symmetries
-  // (SymmetryReferenceMask); false makes every sample one, as Drost 2010
-  // does. Not stored in the model file: the table shows which it was.
-  bool symmetric_references = true;
+  // (SymmetryReferenceMask): a symmetric part's table shrinks by the orbit's
+  // size (a ring's to its profile, a tee's by half). False makes every
+  // sample one, as Drost 2010 does. On the simulated 30-part bins true found
+  // as many parts (1686 against 1687 of 1768) in 0.96x the detection time,
+  // but moved pick planning by a bin either way on three runs
+  // (BENCHMARKS.md), so it is not the default. Not stored in the model
+  // file: the table shows which it was.
+  bool symmetric_references = false;
   // The PPF table's step as a multiple of the sampling step (1: the same, as
   // Drost 2010). Above 1 the table is built over a Poisson subset of the
   // samples that far apart, detection votes on the scene resampled at that

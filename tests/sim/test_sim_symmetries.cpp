@@ -437,12 +437,16 @@ TEST(SimSymmetries, TheTeeTrainsWithItsDeclaredHalfTurn) {
   ASSERT_EQ(declared.symmetries.discrete.size(), 1u);
   EXPECT_TRUE(declared.symmetries.discrete[0].isApprox(known->discrete[0]));
   EXPECT_TRUE(declared.warnings.empty()) << declared.warnings[0];
-  // The rest of the model is the same as detection's, but the PPF table: the
-  // half turn maps samples onto samples, and one of each pair is a reference
-  // (SymmetryReferenceMask), where an image lands within half a step of one.
+  // The rest of the model is the same as detection's.
   EXPECT_EQ(declared.samples.positions, detected.samples.positions);
-  EXPECT_LT(double(declared.ppf.entries.size()), 0.8 * double(detected.ppf.entries.size()));
-  EXPECT_GT(double(declared.ppf.entries.size()), 0.45 * double(detected.ppf.entries.size()));
+  EXPECT_EQ(declared.ppf.entries.size(), detected.ppf.entries.size());
+  // With one reference per orbit the half turn shrinks the PPF table: it maps
+  // samples onto samples, and one of each pair is a reference where an image
+  // lands within half a step of one (SymmetryReferenceMask).
+  tc.symmetric_references = true;
+  const PartModel orbit = TrainFromMesh(tee.mesh, tc, "tee", {}, DeclaredSymmetries(known->discrete, known->continuous));
+  EXPECT_LT(double(orbit.ppf.entries.size()), 0.8 * double(detected.ppf.entries.size()));
+  EXPECT_GT(double(orbit.ppf.entries.size()), 0.45 * double(detected.ppf.entries.size()));
 
   SimPartType renamed = tee;
   renamed.name = "tee.ply";
