@@ -35,7 +35,7 @@ struct TrainConfig {
   // (SymmetryReferenceMask): a symmetric part's table shrinks by the orbit's
   // size (a ring's to its profile, a tee's by half). False makes every
   // sample one, as Drost 2010 does. On the simulated 30-part bins true found
-  // as many parts (1686 against 1687 of 1768) in 0.96x the detection time,
+  // as many parts (1686 against 1687 of 1768) in 0.95x the detection time,
   // but moved pick planning by a bin either way on three runs
   // (BENCHMARKS.md), so it is not the default. Not stored in the model
   // file: the table shows which it was.
@@ -44,9 +44,10 @@ struct TrainConfig {
   // Drost 2010). Above 1 the table is built over a Poisson subset of the
   // samples that far apart, detection votes on the scene resampled at that
   // step, and verification and ICP keep every sample (coarse to fine). On
-  // the simulated 30-part bins 1.5 with DetectConfig::reference_stride 7
-  // found as many parts at 0.88x the detection time, but cost two pick
-  // planning bins a neighbour (BENCHMARKS.md), so it is not the default.
+  // the simulated 30-part bins 1.5 with DetectConfig::reference_stride 7 (and
+  // symmetric_references) found as many parts in 0.83x the detection time,
+  // but cost two pick planning bins a neighbour (BENCHMARKS.md), so it is
+  // not the default.
   // Plates (thinner than two sampling steps) always vote at the sampling
   // step. The table's quantiser holds the step; it is not stored separately.
   double voting_step_factor = 1.0;
