@@ -224,17 +224,15 @@ std::size_t ModelBytes(const PartModel& m) {
          m.mesh.vertices.size() * sizeof(Vec3f) * (m.mesh.HasNormals() ? 2 : 1) + m.mesh.faces.size() * sizeof(Vec3i);
 }
 
-}  // namespace
-
 // The samples that are PPF reference points (TrainConfig::voting_step_factor,
-// SymmetryReferenceMask).
-namespace {
+// TrainConfig::symmetric_references).
 std::size_t PpfReferenceCount(const PartModel& m) {
   std::vector<std::uint8_t> is_ref(m.samples.size(), 0);
   for (const PpfEntry& e : m.ppf.entries)
     if (e.model_point < is_ref.size()) is_ref[e.model_point] = 1;
   return std::size_t(std::count(is_ref.begin(), is_ref.end(), std::uint8_t(1)));
 }
+
 }  // namespace
 
 nlohmann::json ModelSummaryJson(const PartModel& m, const std::string& path) {

@@ -507,7 +507,7 @@ struct VoteStats {
 std::vector<PoseHypothesis> VotePairs(const ScenePoints& scene, const PartModel& model, const DetectConfig& config,
                                       VoteStats* stats = nullptr);
 // The step (mm) the model's PPF table was built at, and the scene is voted
-// at: its sampling step, or a coarser one (TrainConfig::voting_sampling_rel).
+// at: its sampling step, or a coarser one (TrainConfig::voting_step_factor).
 double VotingStep(const PartModel& model);
 
 struct PoseCluster {

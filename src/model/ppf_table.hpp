@@ -23,7 +23,7 @@ struct PpfBuildConfig {
   const std::vector<std::uint8_t>* references = nullptr;
   // When non-empty (one flag per sample): the table is built over the
   // flagged samples only, as references and as second points (a voting
-  // subset coarser than the samples; TrainConfig::voting_sampling_rel).
+  // subset coarser than the samples; TrainConfig::voting_step_factor).
   const std::vector<std::uint8_t>* points = nullptr;
   int threads = 0;
 };
