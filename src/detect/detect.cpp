@@ -198,12 +198,6 @@ std::vector<Candidate> ModelCandidates(const PreparedScene& prepared, const std:
   return out;
 }
 
-// Thinner than two sampling steps (a card): its references look like a
-// floor's, and it fits any flat patch.
-bool IsPlateLike(const PartModel& model) {
-  return model.bbox_size.minCoeff() < 2.0f * float(model.sampling_step);
-}
-
 // The scene samples that no instance explains, the support plane's left out
 // as for the voting: on depth images those outside the cells the instances
 // claim (VerifyOrganized), grown by second_pass_grow_cells (a part's rim
@@ -414,7 +408,7 @@ DetectResult Detect(const DetectScene& scene, const std::vector<const PartModel*
     const ScenePoints rest = UnexplainedSamples(prepared, tree, result.support_plane, first, models, config);
     if (rest.size() >= 2 && double(rest.size()) <= config.second_pass_max_rest_fraction * double(voting_base.size()))
       for (std::size_t mi = 0; mi < models.size(); ++mi) {
-        if (IsPlateLike(*models[mi])) continue;
+        if (models[mi]->IsPlateLike()) continue;
         std::vector<Candidate> found = ModelCandidates(prepared, tree, *models[mi], mi, rest, step,
                                                        config.second_pass_max_hypotheses, roi, config, result.timings);
         for (Candidate& c : found) c.pass = 1;
@@ -464,7 +458,7 @@ DetectResult Detect(const DetectScene& scene, const std::vector<const PartModel*
     t0 = Clock::now();
     const std::optional<PlateSupport> support = SupportOf(roi, result.support_plane, prepared.samples);
     for (std::size_t mi = 0; support && mi < models.size(); ++mi) {
-      if (!IsPlateLike(*models[mi])) continue;
+      if (!models[mi]->IsPlateLike()) continue;
       const PartModel& model = *models[mi];
       // The voting's well-verified plates are not searched again.
       std::vector<Vec3d> verified;

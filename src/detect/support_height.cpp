@@ -27,7 +27,7 @@ double RefineHeightOnSupport(const OrganizedScene& scene, const PartModel& model
                              double box_above_support_mm, Detection& d, const DetectConfig& config) {
   if (!config.support_height_refine || !(box_above_support_mm > 0)) return 0;
   // A plate-like part (a card) is within the noise of the floor: SearchPlatesOnSupport reads it.
-  if (model.bbox_size.minCoeff() < 2.0f * float(model.sampling_step)) return 0;
+  if (model.IsPlateLike()) return 0;
   const Vec3f up = support.up.cast<float>();
   const float s0 = float(support.offset);
   const float margin = float(box_above_support_mm);

@@ -584,8 +584,7 @@ std::vector<PoseHypothesis> VotePairs(const ScenePoints& scene, const PartModel&
   vs.key_cap = std::uint32_t(std::max(1, config.max_key_entries));
   // A plate-like part (thinner than two sampling steps, e.g. a card) is itself
   // one flat patch: its references look like a floor's, so none are skipped.
-  const bool plate = model.bbox_size.minCoeff() < 2.0f * float(model.sampling_step);
-  vs.planar_skip = plate ? 1.0f : float(config.planar_reference_fraction);
+  vs.planar_skip = model.IsPlateLike() ? 1.0f : float(config.planar_reference_fraction);
   const float planar_rad = float(config.planar_angle_deg * M_PI / 180.0);
   vs.cos_planar = std::cos(planar_rad), vs.sin_planar2 = std::sin(planar_rad) * std::sin(planar_rad);
 

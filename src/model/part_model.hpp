@@ -128,6 +128,10 @@ struct PartModel {
   // size, ...), for the person who supplied the geometry. Stored in the file.
   std::vector<std::string> warnings;
   double train_seconds = 0;  // wall time of training; 0 when loaded from a file (not stored)
+
+  // Thinner than two sampling steps (a card): its references look like a
+  // floor's, it fits any flat patch, and only its outline tells it apart.
+  bool IsPlateLike() const { return bbox_size.minCoeff() < 2.0f * float(sampling_step); }
 };
 
 }  // namespace binpick

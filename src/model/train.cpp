@@ -142,8 +142,7 @@ void BuildDescriptors(PartModel& m, const std::vector<Vec3f>& dense_positions, c
   // for. Not for a plate (thinner than two sampling steps, a card): its
   // outline is all that tells it from a flat patch, and a coarser step blurs
   // it (BENCHMARKS.md).
-  const bool plate = m.bbox_size.minCoeff() < 2.0f * float(m.sampling_step);
-  const double voting_step = (plate ? 1.0 : std::max(1.0, c.voting_step_factor)) * m.sampling_step;
+  const double voting_step = (m.IsPlateLike() ? 1.0 : std::max(1.0, c.voting_step_factor)) * m.sampling_step;
   std::vector<std::uint8_t> voting_points;
   if (voting_step > 1.01 * m.sampling_step) {
     voting_points = PoissonSubset(m.samples, voting_step, kClusterNormalAngle, c.seed + 2);
