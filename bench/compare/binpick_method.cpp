@@ -1,3 +1,4 @@
+#include <algorithm>
 #include <chrono>
 #include <nlohmann/json.hpp>
 
@@ -64,8 +65,11 @@ class BinpickMethod final : public Method {
         out.warnings.push_back("pick: instance " + std::to_string(x.instance) + " rejected: " + x.reason);
       out.warnings.insert(out.warnings.end(), picks.warnings.begin(), picks.warnings.end());
     }
+    // Ranked as the BOP results of `binpick detect --bop`: by confidence.
     for (const Detection& d : found.instances)
-      out.estimates.push_back({obj_ids_[std::size_t(d.model_index)], d.score, d.T_camera_object});
+      out.estimates.push_back({obj_ids_[std::size_t(d.model_index)], d.confidence, d.T_camera_object});
+    std::stable_sort(out.estimates.begin(), out.estimates.end(),
+                     [](const Estimate& a, const Estimate& b) { return a.score > b.score; });
     return out;
   }
 

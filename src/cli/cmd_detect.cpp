@@ -110,6 +110,7 @@ nlohmann::json ResultJson(const DetectResult& r) {
                     {"icp_rms_mm", d.icp_rms_mm},
                     {"icp_improved", d.icp_improved},
                     {"inlier_count", d.inlier_count},
+                    {"confidence", d.confidence},
                     {"alternatives", alternatives}});
   }
   const DetectTimings& t = r.timings;
@@ -296,7 +297,7 @@ int RunBop(const DetectOptions& o, const GlobalOptions& g) {
       b.scene_id = scene_id;
       b.im_id = im_id;
       b.obj_id = ids[std::size_t(d.model_index)];
-      b.score = d.score;
+      b.score = d.confidence;  // BOP ranks a part's estimates by it (Detection::confidence)
       b.T_camera_object = d.T_camera_object;
       b.time_s = seconds;
       results.push_back(b);

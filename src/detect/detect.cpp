@@ -99,6 +99,13 @@ void PruneSymmetricAlternatives(Detection& d, const PartModel& model, const Dete
   if (d.alternatives.size() > keep) d.alternatives.resize(keep);
 }
 
+// The most model samples one trained view sees (all samples without views).
+std::size_t MostVisibleSamples(const PartModel& model) {
+  std::size_t most = 0;
+  for (const auto& v : model.views.visible) most = std::max(most, v.size());
+  return std::max<std::size_t>(1, most ? most : model.samples.size());
+}
+
 }  // namespace
 
 double NetExplained(const VerifyResult& v, const DetectConfig& config) {
@@ -481,6 +488,15 @@ DetectResult Detect(const DetectScene& scene, const std::vector<const PartModel*
       result.instances.resize(std::size_t(config.max_instances));
     result.timings.plates_ms = MsSince(t0);
   }
+  // 10. Confidence: the model samples the scene explains at each final pose,
+  // over the most any trained view of the part sees.
+  ParallelFor(result.instances.size(), config.threads, [&](std::size_t i) {
+    Detection& d = result.instances[i];
+    const PartModel& model = *models[std::size_t(d.model_index)];
+    const VerifyResult v = prepared.organized ? VerifyOrganized(*prepared.organized, model, d.T_camera_object, config)
+                                              : VerifyCloud(prepared.samples, *tree, model, d.T_camera_object, config);
+    d.confidence = std::min(1.0, double(v.explained) / double(MostVisibleSamples(model)));
+  }, 1);
   result.timings.total_ms = MsSince(t_total);
   return result;
 }

@@ -371,6 +371,13 @@ struct Detection {
   double icp_rms_mm = -1;     // point-to-plane RMS after refinement; -1 when not refined
   bool icp_improved = false;  // false when ICP would have worsened the fit and its result was discarded
   int inlier_count = 0;       // scene points explained by this instance
+  // How much of the part the scene shows here: the model samples explained at
+  // the final pose over the most samples any trained view sees, in [0, 1].
+  // Unlike the score (a fraction of what is expected visible at the pose,
+  // near 1 for a small patch fitted into clutter as for a whole part) it
+  // grows with the surface that supports the instance; it ranks the
+  // instances of one part by how certain they are (the BOP results' score).
+  double confidence = 0;
   // Other readings of the same scene points that also passed verification and
   // came close in the conflict (DetectConfig::max_alternatives): a rod with its
   // collar at the other end, a disc flipped over. Poses turned by more than
@@ -395,7 +402,7 @@ struct SupportPlane {
 };
 
 struct DetectResult {
-  std::vector<Detection> instances;  // sorted by score, best first; empty = nothing found
+  std::vector<Detection> instances;  // sorted by score, best first (see Detection::confidence); empty = nothing found
   DetectTimings timings;
   std::size_t scene_points = 0;     // after ROI and subsampling
   std::optional<SupportPlane> support_plane;  // found without an ROI box (DetectConfig::support_plane_min_fraction)

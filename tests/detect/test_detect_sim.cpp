@@ -8,6 +8,7 @@
 
 #include <cstdio>
 #include <cstdlib>
+#include <optional>
 #include <random>
 
 #include "detect/detect.hpp"
@@ -113,6 +114,55 @@ TEST_P(DetectSimBins, WellVisibleInstancesAreFoundWithinAFewMillimetresAndDegree
   // rule on 590 instances (BENCHMARKS.md).
   EXPECT_GE(double(recovered), 0.7 * well_visible) << part;
   EXPECT_GE(double(real), 0.9 * detections) << part;
+}
+
+// The confidence follows the surface the scene shows of an instance: with
+// half of a lone part hidden behind a board held above it, the part is still
+// found, with about half the confidence (the score, a fraction of what is
+// expected visible, drops less: hidden points count only partly against it).
+TEST(DetectSimConfidence, HidingHalfOfAPartHalvesItsConfidence) {
+  TrainConfig tc;
+  tc.threads = 2;
+  const PartModel model = TrainFromMesh(sim::MakeBuiltinPart("bracket"), tc, "bracket");
+  DetectConfig config;
+  config.threads = 2;
+  BinCase c = MakeBin("bracket", 1, 2);
+  const Pose3d T_gt = c.T_camera_world * c.bin.instances[0].T_world_object;
+  auto find = [&](const DetectScene& scene) -> std::optional<Detection> {
+    for (const Detection& d : Detect(scene, {&model}, config, c.roi).instances)
+      if (Adi(model, d.T_camera_object, T_gt) <= 0.1 * model.diameter) return d;
+    return std::nullopt;
+  };
+  const std::optional<Detection> whole = find(c.scene);
+  ASSERT_TRUE(whole.has_value());
+  // The board: 30 mm nearer than the part's nearest point, over the pixels
+  // left of the part's projected centre.
+  const CameraIntrinsics& K = *c.scene.K;
+  double u_min = 1e9, u_max = -1e9, v_min = 1e9, v_max = -1e9, z_min = 1e9;
+  for (const Vec3f& p : model.samples.positions) {
+    const Vec3d q = T_gt * p.cast<double>();
+    const double u = K.fx * q.x() / q.z() + K.cx, v = K.fy * q.y() / q.z() + K.cy;
+    u_min = std::min(u_min, u), u_max = std::max(u_max, u), z_min = std::min(z_min, q.z());
+    v_min = std::min(v_min, v), v_max = std::max(v_max, v);
+  }
+  const double u_cut = 0.5 * (u_min + u_max);
+  DetectScene covered = c.scene;
+  DepthImage& depth = *covered.depth;
+  for (int v = std::max(0, int(v_min) - 5); v <= std::min(depth.height - 1, int(v_max) + 5); ++v)
+    for (int u = std::max(0, int(u_min) - 5); u < std::min(depth.width, int(u_cut)); ++u)
+      depth.at(u, v) = float(z_min - 30.0);
+  const std::optional<Detection> half = find(covered);
+  ASSERT_TRUE(half.has_value()) << "half of the part stays in view";
+  std::printf("[ info ] whole: score %.2f confidence %.2f; half hidden: score %.2f confidence %.2f\n", whole->score,
+              whole->confidence, half->score, half->confidence);
+  for (const Detection* d : {&*whole, &*half}) {
+    EXPECT_GE(d->confidence, 0.0);
+    EXPECT_LE(d->confidence, 1.0);
+  }
+  EXPECT_GT(whole->confidence, 0.5) << "a part in full view shows most of what its best view can";
+  EXPECT_LT(half->confidence, 0.7 * whole->confidence);
+  EXPECT_GT(half->confidence, 0.3 * whole->confidence);
+  EXPECT_LT(half->confidence / whole->confidence, half->score / whole->score);
 }
 
 INSTANTIATE_TEST_SUITE_P(BuiltinParts, DetectSimBins,
