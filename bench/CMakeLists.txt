@@ -22,4 +22,4 @@ if(BINPICK_WITH_OPENCV_CONTRIB)
 endif()
 # Stage-by-stage recall of detection on simulated bins (a development tool).
 add_executable(detect_stages detect_stages.cpp)
-target_link_libraries(detect_stages PRIVATE binpick::detect binpick::model binpick::sim binpick::eval binpick::warnings)
+target_link_libraries(detect_stages PRIVATE binpick::detect binpick::model binpick::sim binpick::eval binpick::io binpick::warnings)

@@ -6,6 +6,10 @@
 //   detect_stages [part ...]   env: BINPICK_BENCH_PARTS (30), BINPICK_BENCH_SEEDS (2),
 //   BINPICK_BENCH_FIRST_SEED (1)
 //
+// A real frame instead: BINPICK_BENCH_BOP_SCENE=<BOP scene folder>,
+// _BOP_IM=<image id>, _BOP_OBJ=<object id>, the parts given as trained .bpm
+// files (e.g. those `binpick detect --bop` caches), _SEEDS=1; no ROI.
+//
 // Overrides of DetectConfig / TrainConfig defaults for experiments:
 // BINPICK_BENCH_STRIDE, _PAIR_REL, _SPREAD, _ALPHA (alpha_bins), _SCENE_REL, _TOL, _HYPS, _KEYCAP, _PEAKS,
 // _COVERAGE, _FSW (free_space_weight), _MIN_SCORE, _TRAIN_REL, _VOTE_FACTOR (voting_step_factor), _SYMREF=1 (one PPF reference per
@@ -34,6 +38,9 @@
 #include <random>
 
 #include "detect/detect.hpp"
+#include "io/bop.hpp"
+#include "io/image_io.hpp"
+#include "model/model_file.hpp"
 #include "sim_bin_scene.hpp"
 #include "eval/pose_error.hpp"
 #include "model/symmetry.hpp"
@@ -78,9 +85,33 @@ double Ms(std::chrono::steady_clock::time_point t0) {
 
 }  // namespace
 
+// One BOP frame (BINPICK_BENCH_BOP_SCENE = the scene folder, _BOP_IM the
+// image id, _BOP_OBJ the object id): its depth, intrinsics and the ground
+// truth of that object; no ROI.
+bench::SimBinScene BopFrame(const std::string& dir) {
+  const int im = std::getenv("BINPICK_BENCH_BOP_IM") ? std::atoi(std::getenv("BINPICK_BENCH_BOP_IM")) : 0;
+  const int obj = std::getenv("BINPICK_BENCH_BOP_OBJ") ? std::atoi(std::getenv("BINPICK_BENCH_BOP_OBJ")) : 1;
+  bench::SimBinScene s;
+  char name[32];
+  std::snprintf(name, sizeof name, "%06d.png", im);
+  const DepthImage raw = io::ReadDepthImage(dir + "/depth/" + name);
+  const auto cams = io::ReadSceneCamera(dir + "/scene_camera.json", raw.width, raw.height);
+  const io::BopSceneCamera& cam = cams.at(im);
+  s.scene.depth = io::ReadDepthImage(dir + "/depth/" + name, cam.depth_scale);
+  s.scene.K = cam.K;
+  const auto gt = io::ReadSceneGt(dir + "/scene_gt.json").at(im);
+  const auto info = io::ReadSceneGtInfo(dir + "/scene_gt_info.json").at(im);
+  for (std::size_t i = 0; i < gt.size(); ++i)
+    if (gt[i].obj_id == obj) {
+      s.T_camera_gt.push_back(gt[i].T_camera_object);
+      s.visib_fract.push_back(i < info.size() ? info[i].visib_fract : 1.0);
+    }
+  return s;
+}
+
 int main(int argc, char** argv) {
   std::vector<std::string> parts;
-  for (int i = 1; i < argc; ++i) parts.push_back(argv[i]);
+  for (int i = 1; i < argc; ++i) parts.push_back(argv[i]);  // built-in parts (or .bpm files with _BOP_SCENE)
   if (parts.empty()) parts = {"bracket", "tee", "ring", "disc", "rod", "card"};
   const int count = std::getenv("BINPICK_BENCH_PARTS") ? std::atoi(std::getenv("BINPICK_BENCH_PARTS")) : 30;
   const int seeds = std::getenv("BINPICK_BENCH_SEEDS") ? std::atoi(std::getenv("BINPICK_BENCH_SEEDS")) : 2;
@@ -126,12 +157,18 @@ int main(int argc, char** argv) {
     if (const char* e = std::getenv("BINPICK_BENCH_TRAIN_REL")) tc.sampling_rel = std::atof(e);
     if (const char* e = std::getenv("BINPICK_BENCH_SYMREF")) tc.symmetric_references = std::atoi(e) != 0;
     if (const char* e = std::getenv("BINPICK_BENCH_VOTE_FACTOR")) tc.voting_step_factor = std::atof(e);
+    // A real frame instead (BINPICK_BENCH_BOP_SCENE): the part is a trained
+    // .bpm, its ground truth the BOP scene's instances of BINPICK_BENCH_BOP_OBJ.
+    const char* bop_scene = std::getenv("BINPICK_BENCH_BOP_SCENE");
     // The part's exact symmetries, as `binpick train <part>` declares them;
     // BINPICK_BENCH_DETECTED_SYM=1 detects them from the mesh instead.
-    const sim::PartSymmetries known = sim::BuiltinSymmetries(part);
-    std::optional<Symmetries> declared = DeclaredSymmetries(known.discrete, known.continuous);
+    std::optional<Symmetries> declared;
+    if (!bop_scene) {
+      const sim::PartSymmetries known = sim::BuiltinSymmetries(part);
+      declared = DeclaredSymmetries(known.discrete, known.continuous);
+    }
     if (std::getenv("BINPICK_BENCH_DETECTED_SYM")) declared.reset();
-    const PartModel model = TrainFromMesh(sim::MakeBuiltinPart(part), tc, part, {}, declared);
+    const PartModel model = bop_scene ? ReadModel(part) : TrainFromMesh(sim::MakeBuiltinPart(part), tc, part, {}, declared);
     std::vector<Vec3f> pts;
     for (std::size_t i = 0; i < model.samples.size(); i += std::max<std::size_t>(1, model.samples.size() / 150))
       pts.push_back(model.samples.positions[i]);
@@ -139,7 +176,7 @@ int main(int argc, char** argv) {
     std::vector<double> part_adi;  // symmetric ADD of the found instances, mm (pose accuracy)
     std::vector<double> part_adi_from_gt;  // BINPICK_BENCH_ICPGT: symmetric ADD after ICP started at the ground truth
     for (int seed = first_seed; seed < first_seed + seeds; ++seed) {
-      const bench::SimBinScene bin = bench::MakeSimBinScene(part, count, std::uint64_t(seed));
+      const bench::SimBinScene bin = bop_scene ? BopFrame(bop_scene) : bench::MakeSimBinScene(part, count, std::uint64_t(seed));
       const DetectScene& scene = bin.scene;
       const DetectRoi& roi = bin.roi;
       const std::vector<Pose3d>& gt = bin.T_camera_gt;
