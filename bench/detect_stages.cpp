@@ -36,6 +36,7 @@
 #include <cstdlib>
 #include <ctime>
 #include <random>
+#include <utility>
 
 #include "detect/detect.hpp"
 #include "io/bop.hpp"
@@ -83,8 +84,6 @@ double Ms(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
 }
 
-}  // namespace
-
 // One BOP frame (BINPICK_BENCH_BOP_SCENE = the scene folder, _BOP_IM the
 // image id, _BOP_OBJ the object id): its depth, intrinsics and the ground
 // truth of that object; no ROI.
@@ -94,10 +93,11 @@ bench::SimBinScene BopFrame(const std::string& dir) {
   bench::SimBinScene s;
   char name[32];
   std::snprintf(name, sizeof name, "%06d.png", im);
-  const DepthImage raw = io::ReadDepthImage(dir + "/depth/" + name);
-  const auto cams = io::ReadSceneCamera(dir + "/scene_camera.json", raw.width, raw.height);
+  DepthImage depth = io::ReadDepthImage(dir + "/depth/" + name);
+  const auto cams = io::ReadSceneCamera(dir + "/scene_camera.json", depth.width, depth.height);
   const io::BopSceneCamera& cam = cams.at(im);
-  s.scene.depth = io::ReadDepthImage(dir + "/depth/" + name, cam.depth_scale);
+  for (float& z : depth.data) z *= float(cam.depth_scale);
+  s.scene.depth = std::move(depth);
   s.scene.K = cam.K;
   const auto gt = io::ReadSceneGt(dir + "/scene_gt.json").at(im);
   const auto info = io::ReadSceneGtInfo(dir + "/scene_gt_info.json").at(im);
@@ -108,6 +108,8 @@ bench::SimBinScene BopFrame(const std::string& dir) {
     }
   return s;
 }
+
+}  // namespace
 
 int main(int argc, char** argv) {
   std::vector<std::string> parts;

@@ -126,7 +126,7 @@ TEST(DetectSimConfidence, HidingHalfOfAPartHalvesItsConfidence) {
   const PartModel model = TrainFromMesh(sim::MakeBuiltinPart("bracket"), tc, "bracket");
   DetectConfig config;
   config.threads = 2;
-  BinCase c = MakeBin("bracket", 1, 2);
+  const BinCase c = MakeBin("bracket", 1, 2);
   const Pose3d T_gt = c.T_camera_world * c.bin.instances[0].T_world_object;
   auto find = [&](const DetectScene& scene) -> std::optional<Detection> {
     for (const Detection& d : Detect(scene, {&model}, config, c.roi).instances)
