@@ -11,7 +11,7 @@
 // files (e.g. those `binpick detect --bop` caches), _SEEDS=1; no ROI.
 //
 // Overrides of DetectConfig / TrainConfig defaults for experiments:
-// BINPICK_BENCH_STRIDE, _PAIR_REL, _SPREAD, _ALPHA (alpha_bins), _SCENE_REL, _TOL, _HYPS, _KEYCAP, _PEAKS,
+// BINPICK_BENCH_STRIDE, _PAIR_REL, _PAIR_RADIUS, _SPREAD, _ALPHA (alpha_bins), _SCENE_REL, _TOL, _HYPS, _KEYCAP, _PEAKS,
 // _COVERAGE, _FSW (free_space_weight), _MIN_SCORE, _TRAIN_REL, _VOTE_FACTOR (voting_step_factor), _SYMREF=1 (one PPF reference per
 // symmetry orbit, not every sample); _DETECTED_SYM (the
 // symmetries detected from the mesh, not the part's declared ones); _SECOND=0
@@ -123,6 +123,7 @@ int main(int argc, char** argv) {
   config.threads = 2;
   if (const char* e = std::getenv("BINPICK_BENCH_STRIDE")) config.reference_stride = std::atoi(e);
   if (const char* e = std::getenv("BINPICK_BENCH_PAIR_REL")) config.pair_sampling_rel = std::atof(e);
+  if (const char* e = std::getenv("BINPICK_BENCH_PAIR_RADIUS")) config.pair_radius_rel = std::atof(e);
   if (const char* e = std::getenv("BINPICK_BENCH_SPREAD")) config.spread_fraction = std::atof(e);
   if (const char* e = std::getenv("BINPICK_BENCH_ALPHA")) config.alpha_bins = std::atoi(e);
   if (const char* e = std::getenv("BINPICK_BENCH_SCENE_REL")) config.scene_sampling_rel = std::atof(e);

@@ -575,7 +575,8 @@ std::vector<PoseHypothesis> VotePairs(const ScenePoints& scene, const PartModel&
     return out;
   VoteSetup vs;
   const int n_alpha = std::clamp(config.alpha_bins, 4, 64);
-  const float max_dist = std::min(float(model.diameter), float(q.distance_bins) * q.distance_step);
+  const float max_dist = std::min(float(model.diameter), float(q.distance_bins) * q.distance_step) *
+                         float(std::clamp(config.pair_radius_rel, 1e-3, 1.0));
   vs.max_dist2 = max_dist * max_dist;
   vs.pq.inv_dstep = 1.0f / q.distance_step, vs.pq.inv_astep = 1.0f / q.angle_step;
   vs.spread = float(std::clamp(config.spread_fraction, 0.0, 0.5));

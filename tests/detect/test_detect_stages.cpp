@@ -82,6 +82,47 @@ TEST(DetectStages, VotingOnTheModelsOwnSurfaceFindsThePose) {
   }
 }
 
+// Scene pairs are formed within DetectConfig::pair_radius_rel of the
+// diameter: the pairs counted by the voting are those of a brute-force count,
+// and the true pose still wins at 0.85 of the diameter.
+TEST(DetectStages, PairsAreFormedWithinThePairRadius) {
+  const PartModel& model = Model("bracket");
+  const Pose3d T = MakePose(0.3, -0.5, 1.1, Vec3d(10, -20, 400));
+  ScenePoints scene;
+  for (std::size_t i = 0; i < model.samples.size(); ++i) {
+    scene.positions.push_back(T.cast<float>() * model.samples.positions[i]);
+    scene.normals.push_back(T.linear().cast<float>() * model.samples.normals[i]);
+    scene.edge.push_back(0);
+  }
+  std::uint64_t previous = 0;
+  for (const double radius : {0.5, 0.85, 1.0}) {
+    SCOPED_TRACE(radius);
+    DetectConfig config;
+    config.reference_stride = 1;
+    config.planar_reference_fraction = 1;  // every sample is a reference
+    config.pair_radius_rel = radius;
+    VoteStats stats;
+    const auto hyps = VotePairs(scene, model, config, &stats);
+    const double r = radius * model.diameter;
+    std::uint64_t expected = 0;
+    for (const Vec3f& a : scene.positions)
+      for (const Vec3f& b : scene.positions) {
+        const double d2 = (a - b).cast<double>().squaredNorm();
+        expected += d2 > 0 && d2 <= r * r;
+      }
+    EXPECT_NEAR(double(stats.pairs), double(expected), 1e-3 * double(expected));
+    EXPECT_GT(stats.pairs, previous);
+    previous = stats.pairs;
+    if (radius == 0.85) {
+      const auto clusters = ClusterPoses(hyps, model, config);
+      ASSERT_FALSE(clusters.empty());
+      const test::PoseError e = test::ComputePoseError(model, clusters[0].T_camera_object, T);
+      EXPECT_LT(e.translation_mm, 0.1 * model.diameter);
+      EXPECT_LT(e.rotation_deg, 15.0);
+    }
+  }
+}
+
 TEST(DetectStages, ClusteringMergesSymmetricHypothesesAndSumsVotes) {
   PartModel model;
   model.diameter = 100;
