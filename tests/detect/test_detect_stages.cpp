@@ -56,15 +56,21 @@ DetectScene DepthScene(const std::vector<RenderInstance>& parts, const CameraInt
   return s;
 }
 
-TEST(DetectStages, VotingOnTheModelsOwnSurfaceFindsThePose) {
-  const PartModel& model = Model("bracket");
-  const Pose3d T = MakePose(0.3, -0.5, 1.1, Vec3d(10, -20, 400));
+// The model's own samples at pose T, as a scene.
+ScenePoints ModelSurfaceScene(const PartModel& model, const Pose3d& T) {
   ScenePoints scene;
   for (std::size_t i = 0; i < model.samples.size(); ++i) {
     scene.positions.push_back(T.cast<float>() * model.samples.positions[i]);
     scene.normals.push_back(T.linear().cast<float>() * model.samples.normals[i]);
     scene.edge.push_back(0);
   }
+  return scene;
+}
+
+TEST(DetectStages, VotingOnTheModelsOwnSurfaceFindsThePose) {
+  const PartModel& model = Model("bracket");
+  const Pose3d T = MakePose(0.3, -0.5, 1.1, Vec3d(10, -20, 400));
+  const ScenePoints scene = ModelSurfaceScene(model, T);
   // All samples as paired points, then a 2x coarser paired set (fewer pairs,
   // same reference points): both must put the best cluster at the true pose.
   for (const double pair_rel : {1.0, 2.0}) {
@@ -88,12 +94,7 @@ TEST(DetectStages, VotingOnTheModelsOwnSurfaceFindsThePose) {
 TEST(DetectStages, PairsAreFormedWithinThePairRadius) {
   const PartModel& model = Model("bracket");
   const Pose3d T = MakePose(0.3, -0.5, 1.1, Vec3d(10, -20, 400));
-  ScenePoints scene;
-  for (std::size_t i = 0; i < model.samples.size(); ++i) {
-    scene.positions.push_back(T.cast<float>() * model.samples.positions[i]);
-    scene.normals.push_back(T.linear().cast<float>() * model.samples.normals[i]);
-    scene.edge.push_back(0);
-  }
+  const ScenePoints scene = ModelSurfaceScene(model, T);
   std::uint64_t previous = 0;
   for (const double radius : {0.5, 0.85, 1.0}) {
     SCOPED_TRACE(radius);
