@@ -18,11 +18,13 @@
 // (second_pass off); _NEARSYM=0
 // (resolve_near_symmetries off), _AGREE_FACTOR, _AGREE_MARGIN, _AGREE_MAXTOL, _AGREE_FSW, _AGREE_SIGMAS
 // (depth_agreement_*), _NEAR_SCORE (near_symmetry_min_score_fraction), _ICP_ITERS,
-// _ICP_MAXD, _ICP_FINALD, _ICP_TUKEY (icp_iterations, icp_*_rel). _FLIPS
-// also prints the rendered-depth agreement.
+// _ICP_MAXD, _ICP_FINALD, _ICP_TUKEY (icp_iterations, icp_*_rel), _REFINED, _REFINED_VOTES
+// (refined_clusters, refined_by_votes), _CLUSTER_T, _CLUSTER_R (cluster_translation_rel,
+// cluster_rotation_deg), _THREADS (2). _FLIPS also prints the rendered-depth agreement.
 // Diagnostics: BINPICK_BENCH_DEBUG (per-instance scores before/after ICP),
 // _NMS (instances lost in overlap suppression and who took their points),
-// _FP (false detections against the nearest ground truth), _ALL (every detection).
+// _FP (false detections against the nearest ground truth), _ALL (every detection),
+// _HYPSTAT (per instance: the correct hypotheses, the clusters holding them, the best one's rank).
 // Columns: gt = instances with visib_fract >= 0.5; vote = a hypothesis within
 // ADI 0.1 d exists; clus = a cluster within the refined top max_hypotheses;
 // coars = its unrefined pose passes min_score; final = after ICP; nms = in the
@@ -30,6 +32,7 @@
 // lines: the symmetry-aware ADD of each found instance's best detection
 // (median, p75, p90); with BINPICK_BENCH_ICPGT also that of ICP started at the
 // ground truth.
+#include <numeric>
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
@@ -121,6 +124,7 @@ int main(int argc, char** argv) {
   const int first_seed = std::getenv("BINPICK_BENCH_FIRST_SEED") ? std::atoi(std::getenv("BINPICK_BENCH_FIRST_SEED")) : 1;
   DetectConfig config;
   config.threads = 2;
+  if (const char* e = std::getenv("BINPICK_BENCH_THREADS")) config.threads = std::atoi(e);
   if (const char* e = std::getenv("BINPICK_BENCH_STRIDE")) config.reference_stride = std::atoi(e);
   if (const char* e = std::getenv("BINPICK_BENCH_PAIR_REL")) config.pair_sampling_rel = std::atof(e);
   if (const char* e = std::getenv("BINPICK_BENCH_PAIR_RADIUS")) config.pair_radius_rel = std::atof(e);
@@ -129,6 +133,10 @@ int main(int argc, char** argv) {
   if (const char* e = std::getenv("BINPICK_BENCH_SCENE_REL")) config.scene_sampling_rel = std::atof(e);
   if (const char* e = std::getenv("BINPICK_BENCH_TOL")) config.verify_tolerance_rel = std::atof(e);
   if (const char* e = std::getenv("BINPICK_BENCH_HYPS")) config.max_hypotheses = std::atoi(e);
+  if (const char* e = std::getenv("BINPICK_BENCH_REFINED")) config.refined_clusters = std::atoi(e);
+  if (const char* e = std::getenv("BINPICK_BENCH_REFINED_VOTES")) config.refined_by_votes = std::atoi(e);
+  if (const char* e = std::getenv("BINPICK_BENCH_CLUSTER_T")) config.cluster_translation_rel = std::atof(e);
+  if (const char* e = std::getenv("BINPICK_BENCH_CLUSTER_R")) config.cluster_rotation_deg = std::atof(e);
   if (const char* e = std::getenv("BINPICK_BENCH_KEYCAP")) config.max_key_entries = std::atoi(e);
   if (const char* e = std::getenv("BINPICK_BENCH_PEAKS")) config.peaks_per_reference = std::atoi(e);
   if (const char* e = std::getenv("BINPICK_BENCH_COVERAGE")) config.full_coverage_fraction = std::atof(e);
@@ -239,6 +247,23 @@ int main(int argc, char** argv) {
             break;
           }
         n_vote += v;
+        if (std::getenv("BINPICK_BENCH_HYPSTAT")) {
+          int n_ok = 0, n_near = 0, n_ok_clusters = 0, first = -1;
+          double ok_votes = 0, best_votes = 0;
+          for (const auto& h : hyps) {
+            const bool near = (h.T_camera_object.translation().cast<double>() - T.translation()).norm() < 0.5 * model.diameter;
+            n_near += near;
+            if (near && Adi(pts, h.T_camera_object.cast<double>(), T) <= thr) ++n_ok, ok_votes += h.votes;
+          }
+          for (std::size_t c = 0; c < clusters.size(); ++c)
+            if ((clusters[c].T_camera_object.translation() - T.translation()).norm() < model.diameter &&
+                Adi(pts, clusters[c].T_camera_object, T) <= thr) {
+              ++n_ok_clusters;
+              if (first < 0) first = int(c), best_votes = clusters[c].votes;
+            }
+          std::printf("  HS gt %d visib %.2f hyps near %d ok %d (votes %.0f) in %d clusters, first rank %d votes %.0f\n", g,
+                      bin.visib_fract[std::size_t(g)], n_near, n_ok, ok_votes, n_ok_clusters, first, best_votes);
+        }
         int rank = -1;
         for (std::size_t c = 0; c < clusters.size(); ++c)
           if ((clusters[c].T_camera_object.translation() - T.translation()).norm() < model.diameter &&

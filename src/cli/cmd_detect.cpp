@@ -327,6 +327,15 @@ const Registrar kDetect{
                      "Pair scene points within this fraction of the model diameter (0..1]")
           ->check(CLI::Range(0.01, 1.0))
           ->capture_default_str();
+      app.add_option("--refined-clusters", o->config.refined_clusters,
+                     "Refine only the best N clustered poses by their unrefined score, plus the best "
+                     "--refined-by-votes by votes (0 = refine all; faster, a little lower recall)")
+          ->check(CLI::NonNegativeNumber)
+          ->capture_default_str();
+      app.add_option("--refined-by-votes", o->config.refined_by_votes,
+                     "With --refined-clusters: the clusters with the most votes refined in any case")
+          ->check(CLI::NonNegativeNumber)
+          ->capture_default_str();
       app.add_option("--vote-spread", o->config.spread_fraction,
                      "Also vote into the neighbouring feature bin when within this fraction of a bin of its edge "
                      "(0..0.5; more robust to noisy normals, slower)")

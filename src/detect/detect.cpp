@@ -108,6 +108,27 @@ std::size_t MostVisibleSamples(const PartModel& model) {
 
 }  // namespace
 
+std::vector<std::uint32_t> ScreenClusters(const std::vector<VerifyResult>& at_coarse, const DetectConfig& config) {
+  const std::size_t n = at_coarse.size();
+  std::vector<std::uint32_t> all(n);
+  std::iota(all.begin(), all.end(), 0u);
+  if (config.refined_clusters <= 0 || n <= std::size_t(config.refined_clusters)) return all;
+  // Clusters arrive best votes first: the first refined_by_votes are kept,
+  // then the best scores (ties: more votes) up to refined_clusters more.
+  std::vector<std::uint8_t> keep(n, 0);
+  const std::size_t by_votes = std::min(n, std::size_t(std::max(0, config.refined_by_votes)));
+  for (std::size_t i = 0; i < by_votes; ++i) keep[i] = 1;
+  std::vector<std::uint32_t> by_score = all;
+  std::stable_sort(by_score.begin(), by_score.end(),
+                   [&](std::uint32_t a, std::uint32_t b) { return at_coarse[a].score > at_coarse[b].score; });
+  by_score.resize(std::size_t(config.refined_clusters));
+  for (std::uint32_t i : by_score) keep[i] = 1;
+  std::vector<std::uint32_t> out;
+  for (std::uint32_t i = 0; i < n; ++i)
+    if (keep[i]) out.push_back(i);
+  return out;
+}
+
 double NetExplained(const VerifyResult& v, const DetectConfig& config) {
   return double(v.explained) - config.free_space_weight * v.free_space_violation * double(v.expected);
 }
@@ -145,13 +166,22 @@ std::vector<Candidate> ModelCandidates(const PreparedScene& prepared, const std:
     return prepared.organized ? VerifyOrganized(*prepared.organized, model, T, config)
                               : VerifyCloud(prepared.samples, *tree, model, T, config);
   };
-  // 5-6. Refinement of every clustered pose, then verification; an ICP
-  // result that lowers the score is discarded for the clustered pose.
+  // 5-6. Every clustered pose verified as it stands; the best of them
+  // refined (ScreenClusters), then verified again; an ICP result that lowers
+  // the score is discarded for the clustered pose.
   t0 = Clock::now();
-  std::vector<Candidate> refined(clusters.size());
+  std::vector<VerifyResult> at_coarse_all(clusters.size());
+  ParallelFor(clusters.size(), config.threads, [&](std::size_t i) { at_coarse_all[i] = verify(clusters[i].T_camera_object); }, 8);
+  // Plates are not screened: a flat plate one step off explains little of
+  // itself and much of the plate under it.
+  DetectConfig screen = config;
+  if (model.IsPlateLike()) screen.refined_clusters = 0;
+  const std::vector<std::uint32_t> chosen = ScreenClusters(at_coarse_all, screen);
+  std::vector<Candidate> refined(chosen.size());
   const std::optional<Floor3d> floor = config.max_floor_penetration_rel > 0 ? RoiSupport(roi) : std::nullopt;
   const double max_penetration = config.max_floor_penetration_rel * model.diameter;
-  ParallelFor(clusters.size(), config.threads, [&](std::size_t i) {
+  auto refine_one = [&](std::size_t k) {
+    const std::size_t i = chosen[k];
     const Pose3d& T_coarse = clusters[i].T_camera_object;
     const IcpResult icp = prepared.organized ? RefineIcpOrganized(*prepared.organized, model, T_coarse, config)
                                              : RefineIcpCloud(prepared.samples, *tree, model, T_coarse, config);
@@ -164,7 +194,7 @@ std::vector<Candidate> ModelCandidates(const PreparedScene& prepared, const std:
     d.icp_rms_mm = icp.rms_mm;
     d.icp_improved = icp.rms_mm >= 0;
     {
-      VerifyResult at_coarse = verify(T_coarse);
+      VerifyResult& at_coarse = at_coarse_all[i];
       if (icp.rms_mm < 0 || at_coarse.score > v.score + config.icp_score_tolerance) {
         v = std::move(at_coarse);
         d.T_camera_object = T_coarse;
@@ -182,9 +212,10 @@ std::vector<Candidate> ModelCandidates(const PreparedScene& prepared, const std:
     d.free_space_violation = v.free_space_violation;
     d.occluded_fraction = v.occluded_fraction;
     d.inlier_count = v.explained;
-    refined[i].detection = std::move(d);
-    refined[i].claimed = std::move(v.claimed);
-  }, 1);
+    refined[k].detection = std::move(d);
+    refined[k].claimed = std::move(v.claimed);
+  };
+  ParallelFor(chosen.size(), config.threads, refine_one, 1);
   timings.icp_ms += MsSince(t0);
   // Conflict order: the model points the pose explains at half the
   // tolerance and without the pixel neighbourhood, less its free-space

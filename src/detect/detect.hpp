@@ -150,6 +150,12 @@ struct DetectConfig {
   // cluster often ranks beyond the 300th of about 1500: on the simulated bins
   // 300 -> 1000 took recall from 0.85 to 0.91 (BENCHMARKS.md).
   int max_hypotheses = 1000;
+  // Screening before refinement: when more clusters than this remain, every
+  // clustered pose is verified as it stands (one verification, a fraction of
+  // an ICP run) and only the best refined_clusters by that score are refined,
+  // together with the best refined_by_votes by votes. 0 refines them all.
+  int refined_clusters = 0;
+  int refined_by_votes = 100;
 
   // --- Verification (free-space aware; Hinterstoisser 2016 §3.5 spirit) ---
   // Depth tolerance relative to the sampling step for a model point to count
@@ -626,6 +632,11 @@ struct Candidate {
 // pose that hides part of the model: a disc flipped over, hub down into the
 // pile, expects only its plate and explains all of it, but leaves the real
 // hub's points unexplained.
+// The clusters refined (indices, ascending) given their clustered poses'
+// verification, clusters ordered by votes: all of them, or with
+// DetectConfig::refined_clusters the first refined_by_votes and the
+// refined_clusters best scores.
+std::vector<std::uint32_t> ScreenClusters(const std::vector<VerifyResult>& at_coarse, const DetectConfig& config);
 double NetExplained(const VerifyResult& v, const DetectConfig& config);
 // Non-maximum suppression by claimed scene points across all models: in
 // decreasing rank order (Candidate::rank, else score), an instance is dropped

@@ -268,5 +268,24 @@ TEST(DetectPreprocess, SuppressOverlapsKeepsCloseReadingsAsAlternatives) {
   EXPECT_TRUE(SuppressOverlaps(c, config)[0].alternatives.empty());
 }
 
+// ScreenClusters: everything without a limit (or with no more clusters than
+// it); with one, the first refined_by_votes (clusters come best votes first)
+// and the refined_clusters best unrefined scores, in cluster order.
+TEST(DetectPreprocess, ScreeningKeepsTheBestVotedAndTheBestScoredClusters) {
+  std::vector<VerifyResult> v(8);
+  const double scores[8] = {0.1, 0.9, 0.2, 0.8, 0.3, 0.95, 0.0, 0.8};
+  for (std::size_t i = 0; i < v.size(); ++i) v[i].score = scores[i];
+  DetectConfig config;
+  EXPECT_EQ(ScreenClusters(v, config).size(), 8u);  // off by default
+  config.refined_clusters = 8;
+  EXPECT_EQ(ScreenClusters(v, config).size(), 8u);
+  config.refined_clusters = 3;
+  config.refined_by_votes = 0;
+  EXPECT_EQ(ScreenClusters(v, config), (std::vector<std::uint32_t>{1, 3, 5}));  // 0.8 tie: the earlier (more votes)
+  config.refined_by_votes = 2;
+  EXPECT_EQ(ScreenClusters(v, config), (std::vector<std::uint32_t>{0, 1, 3, 5}));
+  EXPECT_TRUE(ScreenClusters({}, config).empty());
+}
+
 }  // namespace
 }  // namespace binpick

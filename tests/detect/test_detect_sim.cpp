@@ -169,5 +169,51 @@ INSTANTIATE_TEST_SUITE_P(BuiltinParts, DetectSimBins,
                          ::testing::Values("bracket", "tee", "ring", "disc", "rod", "card"),
                          [](const auto& info) { return info.param; });
 
+// Screening (DetectConfig::refined_clusters): with only the 60 clustered
+// poses that score best as they stand refined (none kept for their votes),
+// the well-visible brackets of a 10-part bin are found as with every cluster
+// refined (at most one fewer; ADI within 0.1 d), and nothing found is false:
+// the unrefined score ranks their poses near the top.
+TEST(DetectSimScreening, RefiningOnlyTheBestScoredClustersStillFindsTheWellVisibleParts) {
+  TrainConfig tc;
+  tc.threads = 2;
+  const PartModel model = TrainFromMesh(sim::MakeBuiltinPart("bracket"), tc, "bracket");
+  const BinCase c = MakeBin("bracket", 10, 1);
+  DetectConfig all;
+  all.threads = 2;
+  DetectConfig screened = all;
+  screened.refined_clusters = 60;
+  screened.refined_by_votes = 0;
+  auto found = [&](const DetectResult& r) {
+    int n = 0, visible = 0;
+    for (std::size_t g = 0; g < c.bin.instances.size(); ++g) {
+      if (c.image.gt[g].visib_fract < 0.9) continue;
+      ++visible;
+      const Pose3d T_gt = c.T_camera_world * c.bin.instances[g].T_world_object;
+      for (const Detection& d : r.instances)
+        if (Adi(model, d.T_camera_object, T_gt) <= 0.1 * model.diameter) {
+          ++n;
+          break;
+        }
+    }
+    return std::pair(n, visible);
+  };
+  const DetectResult r_all = Detect(c.scene, {&model}, all, c.roi);
+  const DetectResult r_screened = Detect(c.scene, {&model}, screened, c.roi);
+  const auto [n_all, visible] = found(r_all);
+  const int n_screened = found(r_screened).first;
+  std::printf("[ info ] %d well-visible: %d found refining all clusters, %d refining 60; ICP stage %.0f / %.0f ms\n",
+              visible, n_all, n_screened, r_all.timings.icp_ms, r_screened.timings.icp_ms);
+  ASSERT_GE(visible, 4);
+  EXPECT_GE(double(n_all), 0.7 * visible);  // as DetectSimBins asserts for the bracket
+  EXPECT_GE(n_screened, n_all - 1);
+  for (const Detection& d : r_screened.instances) {
+    bool real = false;
+    for (const auto& inst : c.bin.instances)
+      real = real || Adi(model, d.T_camera_object, c.T_camera_world * inst.T_world_object) <= 0.1 * model.diameter;
+    EXPECT_TRUE(real) << "score " << d.score;
+  }
+}
+
 }  // namespace
 }  // namespace binpick
