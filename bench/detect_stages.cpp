@@ -20,7 +20,8 @@
 // (depth_agreement_*), _NEAR_SCORE (near_symmetry_min_score_fraction), _ICP_ITERS,
 // _ICP_MAXD, _ICP_FINALD, _ICP_TUKEY (icp_iterations, icp_*_rel), _REFINED, _REFINED_VOTES
 // (refined_clusters, refined_by_votes), _CLUSTER_T, _CLUSTER_R (cluster_translation_rel,
-// cluster_rotation_deg), _THREADS (2). _FLIPS also prints the rendered-depth agreement.
+// cluster_rotation_deg), _STRIDE2 (second_pass_reference_stride), _COARSE_STRIDE
+// (coarse_reference_stride), _THREADS (2). _FLIPS also prints the rendered-depth agreement.
 // Diagnostics: BINPICK_BENCH_DEBUG (per-instance scores before/after ICP),
 // _NMS (instances lost in overlap suppression and who took their points),
 // _FP (false detections against the nearest ground truth), _ALL (every detection),
@@ -133,6 +134,8 @@ int main(int argc, char** argv) {
   if (const char* e = std::getenv("BINPICK_BENCH_SCENE_REL")) config.scene_sampling_rel = std::atof(e);
   if (const char* e = std::getenv("BINPICK_BENCH_TOL")) config.verify_tolerance_rel = std::atof(e);
   if (const char* e = std::getenv("BINPICK_BENCH_HYPS")) config.max_hypotheses = std::atoi(e);
+  if (const char* e = std::getenv("BINPICK_BENCH_COARSE_STRIDE")) config.coarse_reference_stride = std::atoi(e);
+  if (const char* e = std::getenv("BINPICK_BENCH_STRIDE2")) config.second_pass_reference_stride = std::atoi(e);
   if (const char* e = std::getenv("BINPICK_BENCH_REFINED")) config.refined_clusters = std::atoi(e);
   if (const char* e = std::getenv("BINPICK_BENCH_REFINED_VOTES")) config.refined_by_votes = std::atoi(e);
   if (const char* e = std::getenv("BINPICK_BENCH_CLUSTER_T")) config.cluster_translation_rel = std::atof(e);

@@ -323,6 +323,10 @@ const Registrar kDetect{
       app.add_option("--min-score", o->config.min_score, "Reject instances scoring below this")->capture_default_str();
       app.add_option("--max-instances", o->config.max_instances, "Report at most this many (0 = all)")->capture_default_str();
       app.add_option("--reference-stride", o->config.reference_stride, "Every k-th scene point votes")->capture_default_str();
+      app.add_option("--coarse-reference-stride", o->config.coarse_reference_stride,
+                     "Every k-th scene point votes for models trained with --voting-step above 1 (0 = --reference-stride)")
+          ->check(CLI::NonNegativeNumber)
+          ->capture_default_str();
       app.add_option("--pair-radius", o->config.pair_radius_rel,
                      "Pair scene points within this fraction of the model diameter (0..1]")
           ->check(CLI::Range(0.01, 1.0))

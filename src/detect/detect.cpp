@@ -444,11 +444,13 @@ DetectResult Detect(const DetectScene& scene, const std::vector<const PartModel*
   if (config.second_pass && !candidates.empty()) {
     const std::vector<Detection> first = SuppressOverlaps(candidates, config);
     const ScenePoints rest = UnexplainedSamples(prepared, tree, result.support_plane, first, models, config);
+    DetectConfig second = config;
+    if (config.second_pass_reference_stride > 0) second.reference_stride = config.second_pass_reference_stride;
     if (rest.size() >= 2 && double(rest.size()) <= config.second_pass_max_rest_fraction * double(voting_base.size()))
       for (std::size_t mi = 0; mi < models.size(); ++mi) {
         if (models[mi]->IsPlateLike()) continue;
         std::vector<Candidate> found = ModelCandidates(prepared, tree, *models[mi], mi, rest, step,
-                                                       config.second_pass_max_hypotheses, roi, config, result.timings);
+                                                       config.second_pass_max_hypotheses, roi, second, result.timings);
         for (Candidate& c : found) c.pass = 1;
         std::move(found.begin(), found.end(), std::back_inserter(candidates));
       }

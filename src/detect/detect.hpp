@@ -87,8 +87,14 @@ struct DetectConfig {
   // model's voting step, VotingStep) is a reference point (Drost 2010 uses
   // 5). On the simulated 30-part bins (24 bins, 590 instances; BENCHMARKS.md)
   // 10 finds as many instances as 5 with spreading on, at half the voting
-  // time; with a table at 1.5 steps (TrainConfig::voting_step_factor) 7.
+  // time (coarse tables: coarse_reference_stride).
   int reference_stride = 10;
+  // The stride for models that vote at a coarser step than they are sampled
+  // (TrainConfig::voting_step_factor > 1): the voting scene is resampled that
+  // much coarser, so fewer of its samples need to be skipped. 0:
+  // reference_stride. At a factor of 1.5, 7 found as many instances as the
+  // fine table at stride 10 on the simulated bins (BENCHMARKS.md).
+  int coarse_reference_stride = 7;
   // Paired (second) points of the scene pairs come from a coarser voxel
   // subsample of the scene samples, of this size relative to the model's
   // sampling step, normals split as for the scene (reference points keep the
@@ -279,6 +285,11 @@ struct DetectConfig {
   // left, and the card bins got 7 false detections more and no instance.
   bool second_pass = true;
   int second_pass_max_hypotheses = 300;
+  // The second pass's reference stride (0: reference_stride). On the
+  // simulated 30-part bins 5 found 10 more of 1768 instances with 3 more false
+  // ones in 1.02x the time (72 bins, BENCHMARKS.md): within the noise of
+  // what it costs, so not the default.
+  int second_pass_reference_stride = 0;
   int second_pass_grow_cells = 1;
   double second_pass_max_rest_fraction = 0.5;
 

@@ -601,7 +601,12 @@ std::vector<PoseHypothesis> VotePairs(const ScenePoints& scene, const PartModel&
   const UniformGrid grid = BuildGrid(paired->positions, paired->normals, max_dist);
 
   std::vector<std::uint32_t> refs;
-  const std::size_t stride = std::size_t(std::max(1, config.reference_stride));
+  // A model voting at a coarser step than its samples (coarse to fine) has
+  // fewer scene samples to choose references from: its own stride.
+  const bool coarse_table = VotingStep(model) > 1.01 * model.sampling_step;
+  const int stride_wanted =
+      coarse_table && config.coarse_reference_stride > 0 ? config.coarse_reference_stride : config.reference_stride;
+  const std::size_t stride = std::size_t(std::max(1, stride_wanted));
   for (std::size_t i = 0; i < scene.size(); i += stride) {
     if (config.skip_edge_references && !scene.edge.empty() && scene.edge[i]) continue;
     refs.push_back(std::uint32_t(i));

@@ -44,10 +44,11 @@ struct TrainConfig {
   // Drost 2010). Above 1 the table is built over a Poisson subset of the
   // samples that far apart, detection votes on the scene resampled at that
   // step, and verification and ICP keep every sample (coarse to fine). On
-  // the simulated 30-part bins 1.5 with DetectConfig::reference_stride 7 (and
-  // symmetric_references) found as many parts in 0.83x the detection time,
-  // but cost two pick planning bins a neighbour (BENCHMARKS.md), so it is
-  // not the default.
+  // the simulated 30-part bins 1.5 (its references every
+  // DetectConfig::coarse_reference_stride = 7th sample) found as many parts
+  // in 0.85x the detection time, but more discs and rods flipped, and it
+  // cost two pick planning bins a neighbour (BENCHMARKS.md), so it is not
+  // the default.
   // Plates (thinner than two sampling steps) always vote at the sampling
   // step. The table's quantiser holds the step; it is not stored separately.
   double voting_step_factor = 1.0;
