@@ -67,6 +67,16 @@ ScenePoints ModelSurfaceScene(const PartModel& model, const Pose3d& T) {
   return scene;
 }
 
+// The best-voted cluster of `hyps` lies within 0.1 d and 15 deg of T.
+void ExpectBestClusterAt(const std::vector<PoseHypothesis>& hyps, const PartModel& model, const DetectConfig& config,
+                         const Pose3d& T) {
+  const auto clusters = ClusterPoses(hyps, model, config);
+  ASSERT_FALSE(clusters.empty());
+  const test::PoseError e = test::ComputePoseError(model, clusters[0].T_camera_object, T);
+  EXPECT_LT(e.translation_mm, 0.1 * model.diameter);
+  EXPECT_LT(e.rotation_deg, 15.0);
+}
+
 TEST(DetectStages, VotingOnTheModelsOwnSurfaceFindsThePose) {
   const PartModel& model = Model("bracket");
   const Pose3d T = MakePose(0.3, -0.5, 1.1, Vec3d(10, -20, 400));
@@ -80,11 +90,7 @@ TEST(DetectStages, VotingOnTheModelsOwnSurfaceFindsThePose) {
     config.pair_sampling_rel = pair_rel;
     const auto hyps = VotePairs(scene, model, config);
     ASSERT_FALSE(hyps.empty());
-    const auto clusters = ClusterPoses(hyps, model, config);
-    ASSERT_FALSE(clusters.empty());
-    const test::PoseError e = test::ComputePoseError(model, clusters[0].T_camera_object, T);
-    EXPECT_LT(e.translation_mm, 0.1 * model.diameter);
-    EXPECT_LT(e.rotation_deg, 15.0);
+    ExpectBestClusterAt(hyps, model, config, T);
   }
 }
 
@@ -114,13 +120,7 @@ TEST(DetectStages, PairsAreFormedWithinThePairRadius) {
     EXPECT_NEAR(double(stats.pairs), double(expected), 1e-3 * double(expected));
     EXPECT_GT(stats.pairs, previous);
     previous = stats.pairs;
-    if (radius == 0.85) {
-      const auto clusters = ClusterPoses(hyps, model, config);
-      ASSERT_FALSE(clusters.empty());
-      const test::PoseError e = test::ComputePoseError(model, clusters[0].T_camera_object, T);
-      EXPECT_LT(e.translation_mm, 0.1 * model.diameter);
-      EXPECT_LT(e.rotation_deg, 15.0);
-    }
+    if (radius == 0.85) ExpectBestClusterAt(hyps, model, config, T);
   }
 }
 
