@@ -637,17 +637,17 @@ struct Candidate {
   // reading of the same points (a rod end for end ranks about equal).
   int pass = 0;
 };
+// The clusters refined (indices, ascending) given their clustered poses'
+// verification, clusters ordered by votes: all of them, or with
+// DetectConfig::refined_clusters the first refined_by_votes and the
+// refined_clusters best scores.
+std::vector<std::uint32_t> ScreenClusters(const std::vector<VerifyResult>& at_coarse, const DetectConfig& config);
 // The conflict rank of a verified pose: the model points it explains less
 // config.free_space_weight times those behind which the scene is seen. Unlike
 // the score, a fraction of the points expected visible, it does not favour a
 // pose that hides part of the model: a disc flipped over, hub down into the
 // pile, expects only its plate and explains all of it, but leaves the real
 // hub's points unexplained.
-// The clusters refined (indices, ascending) given their clustered poses'
-// verification, clusters ordered by votes: all of them, or with
-// DetectConfig::refined_clusters the first refined_by_votes and the
-// refined_clusters best scores.
-std::vector<std::uint32_t> ScreenClusters(const std::vector<VerifyResult>& at_coarse, const DetectConfig& config);
 double NetExplained(const VerifyResult& v, const DetectConfig& config);
 // Non-maximum suppression by claimed scene points across all models: in
 // decreasing rank order (Candidate::rank, else score), an instance is dropped
