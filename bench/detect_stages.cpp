@@ -21,11 +21,12 @@
 // _ICP_MAXD, _ICP_FINALD, _ICP_TUKEY (icp_iterations, icp_*_rel), _REFINED, _REFINED_VOTES
 // (refined_clusters, refined_by_votes), _CLUSTER_T, _CLUSTER_R (cluster_translation_rel,
 // cluster_rotation_deg), _STRIDE2 (second_pass_reference_stride), _COARSE_STRIDE
-// (coarse_reference_stride), _THREADS (2). _FLIPS also prints the rendered-depth agreement.
+// (coarse_reference_stride), _MAX_REFS (max_references), _THREADS (2). _FLIPS also prints the rendered-depth agreement.
 // Diagnostics: BINPICK_BENCH_DEBUG (per-instance scores before/after ICP),
 // _NMS (instances lost in overlap suppression and who took their points),
 // _FP (false detections against the nearest ground truth), _ALL (every detection),
-// _HYPSTAT (per instance: the correct hypotheses, the clusters holding them, the best one's rank).
+// _HYPSTAT (per instance: the correct hypotheses, the clusters holding them, the best one's rank),
+// _REFSTAT (references by their distance to the nearest depth-edge sample: kept, correct, instances covered).
 // Columns: gt = instances with visib_fract >= 0.5; vote = a hypothesis within
 // ADI 0.1 d exists; clus = a cluster within the refined top max_hypotheses;
 // coars = its unrefined pose passes min_score; final = after ICP; nms = in the
@@ -33,7 +34,9 @@
 // lines: the symmetry-aware ADD of each found instance's best detection
 // (median, p75, p90); with BINPICK_BENCH_ICPGT also that of ICP started at the
 // ground truth.
+#include <map>
 #include <numeric>
+#include <set>
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
@@ -134,6 +137,7 @@ int main(int argc, char** argv) {
   if (const char* e = std::getenv("BINPICK_BENCH_SCENE_REL")) config.scene_sampling_rel = std::atof(e);
   if (const char* e = std::getenv("BINPICK_BENCH_TOL")) config.verify_tolerance_rel = std::atof(e);
   if (const char* e = std::getenv("BINPICK_BENCH_HYPS")) config.max_hypotheses = std::atoi(e);
+  if (const char* e = std::getenv("BINPICK_BENCH_MAX_REFS")) config.max_references = std::atoi(e);
   if (const char* e = std::getenv("BINPICK_BENCH_COARSE_STRIDE")) config.coarse_reference_stride = std::atoi(e);
   if (const char* e = std::getenv("BINPICK_BENCH_STRIDE2")) config.second_pass_reference_stride = std::atoi(e);
   if (const char* e = std::getenv("BINPICK_BENCH_REFINED")) config.refined_clusters = std::atoi(e);
@@ -238,6 +242,40 @@ int main(int argc, char** argv) {
         }
         std::printf("  GATE clusters %d, coarse score < 0.1 .. 0.5: %d %d %d %d %d\n", n, below[0], below[1], below[2],
                     below[3], below[4]);
+      }
+      if (std::getenv("BINPICK_BENCH_REFSTAT") && !hyps.empty() && voting_scene.size() < 2) {  // references index prep.samples
+        // Reference quality against the distance to the nearest depth-edge sample (in sampling steps).
+        const ScenePoints& smp = prep.samples;
+        std::vector<Vec3f> edges;
+        for (std::size_t i = 0; i < smp.size(); ++i)
+          if (!smp.edge.empty() && smp.edge[i]) edges.push_back(smp.positions[i]);
+        std::map<std::uint32_t, int> ref_ok;  // ref -> gt index it found (or -1)
+        for (const auto& h : hyps) {
+          double a = 0;
+          const int j = nearest_gt(h.T_camera_object.cast<double>(), a);
+          auto it = ref_ok.try_emplace(h.reference, -1).first;
+          if (a <= thr && j >= 0 && bin.visib_fract[std::size_t(j)] >= 0.5) it->second = j;
+        }
+        const double thresholds[] = {0, 1, 1.5, 2, 3, 4};
+        for (double t : thresholds) {
+          int kept = 0, kept_ok = 0, dropped = 0, dropped_ok = 0;
+          std::set<int> covered;
+          for (const auto& [r, j] : ref_ok) {
+            float best = 1e9f;
+            for (const Vec3f& e : edges) best = std::min(best, (e - smp.positions[r]).squaredNorm());
+            const double dist = std::sqrt(best) / model.sampling_step;
+            if (dist >= t) {
+              ++kept;
+              kept_ok += j >= 0;
+              if (j >= 0) covered.insert(j);
+            } else {
+              ++dropped;
+              dropped_ok += j >= 0;
+            }
+          }
+          std::printf("  REF t %.1f kept %d (ok %d) dropped %d (ok %d) instances covered %zu of %zu\n", t, kept, kept_ok,
+                      dropped, dropped_ok, covered.size(), wanted.size());
+        }
       }
       int n_vote = 0, n_clus = 0, n_coarse = 0, n_final = 0, n_nms = 0;
       for (int g : wanted) {

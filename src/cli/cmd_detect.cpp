@@ -327,6 +327,11 @@ const Registrar kDetect{
                      "Every k-th scene point votes for models trained with --voting-step above 1 (0 = --reference-stride)")
           ->check(CLI::NonNegativeNumber)
           ->capture_default_str();
+      app.add_option("--max-references", o->config.max_references,
+                     "At most this many reference points per model and pass: beyond it the stride grows (whole "
+                     "frames without a bin ROI; 0 = no limit)")
+          ->check(CLI::NonNegativeNumber)
+          ->capture_default_str();
       app.add_option("--pair-radius", o->config.pair_radius_rel,
                      "Pair scene points within this fraction of the model diameter (0..1]")
           ->check(CLI::Range(0.01, 1.0))

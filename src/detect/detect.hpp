@@ -95,6 +95,14 @@ struct DetectConfig {
   // reference_stride. At a factor of 1.5, 7 found as many instances as the
   // fine table at stride 10 on the simulated bins (BENCHMARKS.md).
   int coarse_reference_stride = 7;
+  // At most this many reference points per model and pass (0: no limit).
+  // Beyond it only every k-th of the strided references votes (k the
+  // smallest that fits), so the voting time stops growing with the scene's
+  // area. The simulated 30-part bins have at most ~1900 (untouched); a whole
+  // 640 x 480 LM-O frame without an ROI has 11800 at the smallest model's
+  // step, and at 3000 its 8 models take 5.4 instead of 12.3 s with the same
+  // AR (at 2000 one of its five found objects is lost; BENCHMARKS.md).
+  int max_references = 3000;
   // Paired (second) points of the scene pairs come from a coarser voxel
   // subsample of the scene samples, of this size relative to the model's
   // sampling step, normals split as for the scene (reference points keep the

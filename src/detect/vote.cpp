@@ -612,6 +612,15 @@ std::vector<PoseHypothesis> VotePairs(const ScenePoints& scene, const PartModel&
     refs.push_back(std::uint32_t(i));
   }
   if (refs.empty()) return out;
+  // A reference budget: beyond it every k-th reference is kept, so that a
+  // whole frame (no bin ROI) does not vote for seconds.
+  const std::size_t budget = std::size_t(std::max(0, config.max_references));
+  if (budget > 0 && refs.size() > budget) {
+    const std::size_t k = (refs.size() + budget - 1) / budget;
+    std::size_t kept = 0;
+    for (std::size_t i = 0; i < refs.size(); i += k) refs[kept++] = refs[i];
+    refs.resize(kept);
+  }
 
   // The accumulator's rows: the model samples that are reference points of
   // the table (all of them, or one per symmetry orbit: SymmetryReferenceMask),

@@ -154,6 +154,34 @@ TEST(DetectStages, ACoarseTableVotesWithItsOwnReferenceStride) {
   EXPECT_EQ(references(coarse).first, (coarse_n + 9) / 10);
 }
 
+// Above DetectConfig::max_references only every k-th strided reference
+// votes (k the smallest that fits the budget); the part is still found.
+TEST(DetectStages, AReferenceBudgetThinsTheReferencesOfALargeScene) {
+  const PartModel& model = Model("bracket");
+  const Pose3d T = MakePose(0.3, -0.5, 1.1, Vec3d(10, -20, 400));
+  const ScenePoints scene = ModelSurfaceScene(model, T);
+  DetectConfig config;
+  config.planar_reference_fraction = 1;  // no reference skipped
+  config.reference_stride = 2;
+  const std::size_t strided = (scene.size() + 1) / 2;
+  auto vote = [&](int budget, VoteStats& stats) {
+    config.max_references = budget;
+    return VotePairs(scene, model, config, &stats);
+  };
+  VoteStats all, capped, loose;
+  vote(0, all);
+  EXPECT_EQ(all.references, strided);
+  vote(int(strided), loose);  // the budget holds them all: untouched
+  EXPECT_EQ(loose.references, strided);
+  const int budget = int(strided / 5);
+  const auto hyps = vote(budget, capped);
+  const std::size_t k = (strided + std::size_t(budget) - 1) / std::size_t(budget);
+  EXPECT_EQ(capped.references, (strided + k - 1) / k);
+  EXPECT_LE(capped.references, std::uint64_t(budget));
+  EXPECT_LT(capped.votes, all.votes / 3);
+  ExpectBestClusterAt(hyps, model, config, T);
+}
+
 TEST(DetectStages, ClusteringMergesSymmetricHypothesesAndSumsVotes) {
   PartModel model;
   model.diameter = 100;
