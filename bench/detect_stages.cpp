@@ -126,6 +126,8 @@ int main(int argc, char** argv) {
   const int seeds = std::getenv("BINPICK_BENCH_SEEDS") ? std::atoi(std::getenv("BINPICK_BENCH_SEEDS")) : 2;
   // BINPICK_BENCH_FIRST_SEED: the first bin's seed (held-out bins for a check of what seeds 1.. were tuned on).
   const int first_seed = std::getenv("BINPICK_BENCH_FIRST_SEED") ? std::atoi(std::getenv("BINPICK_BENCH_FIRST_SEED")) : 1;
+  // BINPICK_BENCH_CAMERA: the simulated camera preset (default kinect-640x480).
+  const std::string camera = std::getenv("BINPICK_BENCH_CAMERA") ? std::getenv("BINPICK_BENCH_CAMERA") : "kinect-640x480";
   DetectConfig config;
   config.threads = 2;
   if (const char* e = std::getenv("BINPICK_BENCH_THREADS")) config.threads = std::atoi(e);
@@ -194,7 +196,7 @@ int main(int argc, char** argv) {
     std::vector<double> part_adi;  // symmetric ADD of the found instances, mm (pose accuracy)
     std::vector<double> part_adi_from_gt;  // BINPICK_BENCH_ICPGT: symmetric ADD after ICP started at the ground truth
     for (int seed = first_seed; seed < first_seed + seeds; ++seed) {
-      const bench::SimBinScene bin = bop_scene ? BopFrame(bop_scene) : bench::MakeSimBinScene(part, count, std::uint64_t(seed));
+      const bench::SimBinScene bin = bop_scene ? BopFrame(bop_scene) : bench::MakeSimBinScene(part, count, std::uint64_t(seed), camera);
       const DetectScene& scene = bin.scene;
       const DetectRoi& roi = bin.roi;
       const std::vector<Pose3d>& gt = bin.T_camera_gt;

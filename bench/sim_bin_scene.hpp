@@ -22,13 +22,14 @@ struct SimBinScene {
   std::vector<double> visib_fract;  // one per instance
 };
 
-inline SimBinScene MakeSimBinScene(const std::string& part, int count, std::uint64_t seed) {
+inline SimBinScene MakeSimBinScene(const std::string& part, int count, std::uint64_t seed,
+                                   const std::string& camera = "kinect-640x480") {
   SimBinScene s;
   sim::SimConfig sc;
   sc.parts.push_back({sim::BuiltinSimPart(part), count});
   sc.seed = seed;
   const sim::SimBin bin = sim::SimulateBin(sc);
-  const sim::CameraPreset cam = sim::FindCameraPreset("kinect-640x480");
+  const sim::CameraPreset cam = sim::FindCameraPreset(camera);
   std::mt19937_64 rng{seed};
   const Pose3d T_camera_world = sim::TopDownCameraPose(cam.mounting_distance_mm, 0.0, rng);
   sim::SceneImageConfig ic;

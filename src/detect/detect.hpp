@@ -484,16 +484,17 @@ struct PreparedScene {
 };
 
 // ROI mask over a depth image: valid depth inside the depth band and the box.
-Mask SelectRoi(const DepthImage& depth, const CameraIntrinsics& K, const DetectRoi& roi);
+// Rows on up to `threads` threads (0 = all cores); the mask does not depend on it.
+Mask SelectRoi(const DepthImage& depth, const CameraIntrinsics& K, const DetectRoi& roi, int threads = 1);
 // ROI filter over an unorganized cloud (keeps normals aligned).
 PointCloud SelectRoi(const PointCloud& cloud, const DetectRoi& roi);
 
 // Per-pixel normals from the organized depth (4 cross products of differences
 // at `radius_mm` physical radius, neighbours across depth jumps skipped),
 // oriented towards the camera. `edge` is set to 255 where a neighbour within
-// the radius is missing or across a jump.
+// the radius is missing or across a jump. Rows on up to `threads` threads.
 void EstimateOrganizedNormals(const Image<Vec3f>& points, const Mask& roi, const CameraIntrinsics& K,
-                              double radius_mm, double jump_mm, Image<Vec3f>& normals, Mask& edge);
+                              double radius_mm, double jump_mm, Image<Vec3f>& normals, Mask& edge, int threads = 1);
 
 // Normals for an unorganized cloud by PCA over the k nearest neighbours,
 // oriented towards `viewpoint`.

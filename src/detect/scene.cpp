@@ -98,7 +98,7 @@ bool SceneKdTree::Nearest(const Vec3f& q, std::uint32_t& index, float& dist2) co
 }
 
 // ---------------------------------------------------------------------------
-Mask SelectRoi(const DepthImage& depth, const CameraIntrinsics& K, const DetectRoi& roi) {
+Mask SelectRoi(const DepthImage& depth, const CameraIntrinsics& K, const DetectRoi& roi, int threads) {
   ValidateRoi(roi);
   Mask mask(depth.width, depth.height, 0);
   Pose3f T_box_camera = Pose3f::Identity();
@@ -107,14 +107,15 @@ Mask SelectRoi(const DepthImage& depth, const CameraIntrinsics& K, const DetectR
     T_box_camera = roi.T_camera_box->inverse().cast<float>();
     half = (roi.box_size * 0.5).cast<float>();
   }
-  for (int v = 0; v < depth.height; ++v) {
+  ParallelFor(std::size_t(depth.height), threads, [&](std::size_t row) {
+    const int v = int(row);
     for (int u = 0; u < depth.width; ++u) {
       const float z = depth.at(u, v);
       if (!(z > 0) || !std::isfinite(z) || !InDepthBand(z, roi)) continue;
       if (roi.T_camera_box && !InBox(K.Unproject(u, v, z), T_box_camera, half)) continue;
       mask.at(u, v) = 255;
     }
-  }
+  }, 16);
   return mask;
 }
 
@@ -141,12 +142,14 @@ PointCloud SelectRoi(const PointCloud& cloud, const DetectRoi& roi) {
 }
 
 void EstimateOrganizedNormals(const Image<Vec3f>& points, const Mask& roi, const CameraIntrinsics& K,
-                              double radius_mm, double jump_rel, Image<Vec3f>& normals, Mask& edge) {
+                              double radius_mm, double jump_rel, Image<Vec3f>& normals, Mask& edge, int threads) {
   const int W = points.width, H = points.height;
   normals = Image<Vec3f>(W, H, Vec3f::Constant(kNaN));
   edge = Mask(W, H, 0);
   const float fx = float(K.fx);
-  for (int v = 0; v < H; ++v) {
+  // Each row writes only its own pixels.
+  ParallelFor(std::size_t(H), threads, [&](std::size_t row) {
+    const int v = int(row);
     for (int u = 0; u < W; ++u) {
       if (!roi.at(u, v)) continue;
       const Vec3f& p = points.at(u, v);
@@ -184,7 +187,7 @@ void EstimateOrganizedNormals(const Image<Vec3f>& points, const Mask& roi, const
       }
       if (is_edge) edge.at(u, v) = 255;
     }
-  }
+  }, 16);
 }
 
 std::vector<Vec3f> EstimateCloudNormals(const std::vector<Vec3f>& points, int k, const Vec3f& viewpoint,
@@ -221,12 +224,18 @@ std::vector<Vec3f> EstimateCloudNormals(const std::vector<Vec3f>& points, int k,
   return normals;
 }
 
-ScenePoints VoxelSubsample(const std::vector<Vec3f>& points, const std::vector<Vec3f>& normals,
-                           const std::vector<std::uint8_t>& edge, double voxel_mm, double normal_split_deg) {
+namespace {
+
+// VoxelSubsample over any point sequence: `for_each(visit)` calls
+// visit(p, n, on_edge) for every input point in order (n ignored without
+// normals). The clusters are numbered in order of first appearance, so the
+// output depends only on that order. The voxel hash table grows with the
+// voxels (far fewer than the points of a high-resolution image).
+template <typename ForEach>
+ScenePoints VoxelSubsampleOf(bool use_normals, bool use_edge, ForEach&& for_each, double voxel_mm,
+                             double normal_split_deg) {
   ScenePoints out;
-  if (points.empty() || !(voxel_mm > 0)) return out;
-  const bool use_normals = normals.size() == points.size();
-  const bool use_edge = edge.size() == points.size();
+  if (!(voxel_mm > 0)) return out;
   const float inv_voxel = float(1.0 / voxel_mm);
   const float cos_split = float(std::cos(normal_split_deg * M_PI / 180.0));
 
@@ -236,25 +245,42 @@ ScenePoints VoxelSubsample(const std::vector<Vec3f>& points, const std::vector<V
     std::int32_t next = -1;  // next cluster of the same voxel
   };
   std::vector<Cluster> clusters;
-  clusters.reserve(points.size() / 4 + 16);
-  std::size_t cap = 1024;
-  while (cap < points.size() * 2) cap <<= 1;
+  std::size_t cap = 4096, used = 0;
   std::vector<std::uint64_t> keys(cap, UINT64_MAX);
   std::vector<std::int32_t> heads(cap, -1);
-
-  for (std::size_t i = 0; i < points.size(); ++i) {
-    const Vec3f& p = points[i];
-    if (!PointCloud::IsValid(p)) continue;
-    Vec3f n = Vec3f::Zero();
-    if (use_normals) {
-      n = normals[i];
-      if (!std::isfinite(n.x())) continue;
-    }
-    const std::uint64_t key = VoxelKey(p, inv_voxel);
+  auto find_slot = [&](std::uint64_t key) {
     std::size_t slot = MixHash(key) & (cap - 1);
     while (keys[slot] != UINT64_MAX && keys[slot] != key) slot = (slot + 1) & (cap - 1);
+    return slot;
+  };
+  auto grow = [&] {
+    std::vector<std::uint64_t> old_keys(cap * 2, UINT64_MAX);
+    std::vector<std::int32_t> old_heads(cap * 2, -1);
+    old_keys.swap(keys);
+    old_heads.swap(heads);
+    cap *= 2;
+    for (std::size_t k = 0; k < old_keys.size(); ++k) {
+      if (old_keys[k] == UINT64_MAX) continue;
+      const std::size_t slot = find_slot(old_keys[k]);
+      keys[slot] = old_keys[k];
+      heads[slot] = old_heads[k];
+    }
+  };
+
+  for_each([&](const Vec3f& p, const Vec3f& n, bool on_edge) {
+    if (!PointCloud::IsValid(p)) return;
+    if (use_normals && !std::isfinite(n.x())) return;
+    const std::uint64_t key = VoxelKey(p, inv_voxel);
+    std::size_t slot = find_slot(key);
+    if (keys[slot] == UINT64_MAX) {
+      if (2 * (used + 1) > cap) {
+        grow();
+        slot = find_slot(key);
+      }
+      keys[slot] = key;
+      ++used;
+    }
     std::int32_t* link = &heads[slot];
-    if (keys[slot] == UINT64_MAX) keys[slot] = key;
     std::int32_t c = *link;
     while (c >= 0) {
       if (!use_normals || clusters[std::size_t(c)].rep_n.dot(n) >= cos_split) break;
@@ -265,14 +291,14 @@ ScenePoints VoxelSubsample(const std::vector<Vec3f>& points, const std::vector<V
       c = std::int32_t(clusters.size());
       *link = c;
       clusters.emplace_back();
-      clusters.back().rep_n = n;
+      clusters.back().rep_n = use_normals ? n : Vec3f::Zero();
     }
     Cluster& cl = clusters[std::size_t(c)];
     cl.sum_p += p;
-    cl.sum_n += n;
+    if (use_normals) cl.sum_n += n;
     cl.count += 1;
-    if (use_edge && edge[i]) cl.edges += 1;
-  }
+    if (use_edge && on_edge) cl.edges += 1;
+  });
   out.positions.reserve(clusters.size());
   out.normals.reserve(clusters.size());
   out.edge.reserve(clusters.size());
@@ -288,6 +314,23 @@ ScenePoints VoxelSubsample(const std::vector<Vec3f>& points, const std::vector<V
     out.edge.push_back(cl.edges * 2 > cl.count ? 1 : 0);
   }
   return out;
+}
+
+}  // namespace
+
+ScenePoints VoxelSubsample(const std::vector<Vec3f>& points, const std::vector<Vec3f>& normals,
+                           const std::vector<std::uint8_t>& edge, double voxel_mm, double normal_split_deg) {
+  if (points.empty() || !(voxel_mm > 0)) return {};
+  const bool use_normals = normals.size() == points.size();
+  const bool use_edge = edge.size() == points.size();
+  const Vec3f none = Vec3f::Zero();
+  return VoxelSubsampleOf(
+      use_normals, use_edge,
+      [&](auto&& visit) {
+        for (std::size_t i = 0; i < points.size(); ++i)
+          visit(points[i], use_normals ? normals[i] : none, use_edge && edge[i] != 0);
+      },
+      voxel_mm, normal_split_deg);
 }
 
 PreparedScene PrepareScene(const DetectScene& scene, const DetectRoi& roi, double step_mm, const DetectConfig& config) {
@@ -315,22 +358,34 @@ PreparedScene PrepareScene(const DetectScene& scene, const DetectRoi& roi, doubl
     OrganizedScene org;
     org.K = K;
     org.depth = depth;
-    org.roi = SelectRoi(depth, K, roi);
+    org.roi = SelectRoi(depth, K, roi, config.threads);
     DetectRoi box_only = roi;
     box_only.min_depth_mm = box_only.max_depth_mm = 0;
-    org.in_box = roi.min_depth_mm > 0 || roi.max_depth_mm > 0 ? SelectRoi(depth, K, box_only) : org.roi;
+    org.in_box = roi.min_depth_mm > 0 || roi.max_depth_mm > 0 ? SelectRoi(depth, K, box_only, config.threads) : org.roi;
+    // Back-projection by rows (each row writes its own pixels), then the ROI
+    // depths in row-major order for the median.
     org.points = Image<Vec3f>(depth.width, depth.height, Vec3f::Constant(kNaN));
-    std::vector<float> roi_depths;
-    for (int v = 0; v < depth.height; ++v)
+    std::vector<std::size_t> roi_in_row(std::size_t(depth.height), 0);
+    ParallelFor(std::size_t(depth.height), config.threads, [&](std::size_t row) {
+      const int v = int(row);
+      std::size_t in_roi = 0;
       for (int u = 0; u < depth.width; ++u) {
         const float z = depth.at(u, v);
         if (z > 0 && std::isfinite(z)) org.points.at(u, v) = K.Unproject(u, v, z);
-        if (org.roi.at(u, v)) roi_depths.push_back(z);
+        in_roi += org.roi.at(u, v) != 0;
       }
+      roi_in_row[row] = in_roi;
+    }, 16);
+    std::size_t roi_pixels = 0;
+    for (std::size_t c : roi_in_row) roi_pixels += c;
+    std::vector<float> roi_depths;
+    roi_depths.reserve(roi_pixels);
+    for (std::size_t i = 0; i < org.roi.data.size(); ++i)
+      if (org.roi.data[i]) roi_depths.push_back(depth.data[i]);
     if (roi_depths.empty() && roi.support_below_box_mm > 0) {
       // Nothing above the box's floor, but plates may lie on the support
       // below it (DetectConfig::plates_on_support): the scene is that band.
-      const Mask band = SelectRoi(depth, K, SupportBandRoi(roi));
+      const Mask band = SelectRoi(depth, K, SupportBandRoi(roi), config.threads);
       for (std::size_t i = 0; i < band.data.size(); ++i)
         if (band.data[i]) roi_depths.push_back(depth.data[i]);
     }
@@ -339,20 +394,16 @@ PreparedScene PrepareScene(const DetectScene& scene, const DetectRoi& roi, doubl
     std::nth_element(roi_depths.begin(), roi_depths.begin() + roi_depths.size() / 2, roi_depths.end());
     org.median_depth_mm = roi_depths[roi_depths.size() / 2];
     Mask edge;
-    EstimateOrganizedNormals(org.points, org.in_box, K, normal_radius, config.depth_jump_rel, org.normals, edge);
-    // Gather ROI pixels in row-major order for subsampling.
-    std::vector<Vec3f> pts, nrm;
-    std::vector<std::uint8_t> edg;
-    pts.reserve(roi_depths.size());
-    nrm.reserve(roi_depths.size());
-    edg.reserve(roi_depths.size());
-    for (std::size_t i = 0; i < org.roi.data.size(); ++i) {
-      if (!org.roi.data[i]) continue;
-      pts.push_back(org.points.data[i]);
-      nrm.push_back(org.normals.data[i]);
-      edg.push_back(edge.data[i] ? 1 : 0);
-    }
-    out.samples = VoxelSubsample(pts, nrm, edg, voxel, config.voxel_normal_split_deg);
+    EstimateOrganizedNormals(org.points, org.in_box, K, normal_radius, config.depth_jump_rel, org.normals, edge,
+                             config.threads);
+    // The ROI pixels in row-major order, subsampled in place (no copy of them).
+    out.samples = VoxelSubsampleOf(
+        true, true,
+        [&](auto&& visit) {
+          for (std::size_t i = 0; i < org.roi.data.size(); ++i)
+            if (org.roi.data[i]) visit(org.points.data[i], org.normals.data[i], edge.data[i] != 0);
+        },
+        voxel, config.voxel_normal_split_deg);
     if (roi_depths.size() < 100) {
       out.warnings.push_back("ROI holds only " + std::to_string(roi_depths.size()) + " valid depth pixels");
     }

@@ -3,6 +3,7 @@
 // grouping, and the input checks.
 #include <gtest/gtest.h>
 
+#include <cstring>
 #include <map>
 #include <random>
 #include <tuple>
@@ -84,44 +85,51 @@ TEST(DetectPreprocess, DepthJumpsAreFlaggedAsEdges) {
       }
     }
   EXPECT_GT(edges_found, 100);
+  // Rows on two threads: the same normals (bit for bit) and edges.
+  Image<Vec3f> normals2;
+  Mask edge2;
+  EstimateOrganizedNormals(points, roi, K, 3.0, 3.0, normals2, edge2, 2);
+  EXPECT_EQ(edge2.data, edge.data);
+  ASSERT_EQ(normals2.data.size(), normals.data.size());
+  EXPECT_EQ(0, std::memcmp(normals2.data.data(), normals.data.data(), normals.data.size() * sizeof(Vec3f)));
 }
 
+// Against a brute-force grouping, at a voxel size with more voxels (15 625)
+// than the hash table starts with: the samples are the voxels' means, in the
+// order each voxel first appears.
 TEST(DetectPreprocess, VoxelSubsampleMatchesBruteForceGrouping) {
   std::mt19937 rng(3);
   std::uniform_real_distribution<float> U(-50, 50);
   std::vector<Vec3f> pts, nrm;
-  for (int i = 0; i < 5000; ++i) {
+  for (int i = 0; i < 60000; ++i) {
     pts.emplace_back(U(rng), U(rng), U(rng) + 300);
     nrm.push_back(Vec3f(0, 0, -1));
   }
-  const double voxel = 8.0;  // a power of two: the reciprocal is exact, so boundaries agree
-  const ScenePoints s = VoxelSubsample(pts, nrm, {}, voxel, 30);
-  std::map<std::tuple<int, int, int>, std::pair<Vec3d, int>> groups;
-  for (const Vec3f& p : pts) {
-    const auto key = std::make_tuple(int(std::floor(p.x() / voxel)), int(std::floor(p.y() / voxel)),
-                                     int(std::floor(p.z() / voxel)));
-    auto it = groups.find(key);
-    if (it == groups.end()) it = groups.emplace(key, std::make_pair(Vec3d::Zero().eval(), 0)).first;
-    auto& g = it->second;
-    g.first += p.cast<double>();
-    g.second += 1;
-  }
-  ASSERT_EQ(s.size(), groups.size());
-  for (std::size_t i = 0; i < s.size(); ++i) {
-    const Vec3f& p = s.positions[i];
-    // The mean lies inside its own voxel: find it and compare.
-    bool found = false;
-    for (int dx = -1; dx <= 1 && !found; ++dx)
-      for (int dy = -1; dy <= 1 && !found; ++dy)
-        for (int dz = -1; dz <= 1 && !found; ++dz) {
-          auto it = groups.find({int(std::floor(p.x() / voxel)) + dx, int(std::floor(p.y() / voxel)) + dy,
-                                 int(std::floor(p.z() / voxel)) + dz});
-          if (it == groups.end()) continue;
-          const Vec3d mean = it->second.first / it->second.second;
-          if ((mean - p.cast<double>()).norm() < 1e-3) found = true;
-        }
-    EXPECT_TRUE(found) << i;
-    EXPECT_NEAR(s.normals[i].z(), -1.0f, 1e-6f);
+  for (const double voxel : {8.0, 4.0}) {  // powers of two: the reciprocal is exact, so boundaries agree
+    const ScenePoints s = VoxelSubsample(pts, nrm, {}, voxel, 30);
+    using Key = std::tuple<int, int, int>;
+    auto key_of = [&](const Vec3f& p) {
+      return Key(int(std::floor(p.x() / voxel)), int(std::floor(p.y() / voxel)), int(std::floor(p.z() / voxel)));
+    };
+    std::map<Key, std::pair<Vec3d, int>> groups;
+    std::vector<Key> first_seen;
+    for (const Vec3f& p : pts) {
+      const Key key = key_of(p);
+      auto it = groups.find(key);
+      if (it == groups.end()) {
+        it = groups.emplace(key, std::make_pair(Vec3d::Zero().eval(), 0)).first;
+        first_seen.push_back(key);
+      }
+      it->second.first += p.cast<double>();
+      it->second.second += 1;
+    }
+    ASSERT_EQ(s.size(), groups.size());
+    for (std::size_t i = 0; i < s.size(); ++i) {
+      const auto& g = groups.at(first_seen[i]);
+      const Vec3d mean = g.first / g.second;
+      EXPECT_LT((mean - s.positions[i].cast<double>()).norm(), 1e-3) << voxel << " " << i;
+      EXPECT_NEAR(s.normals[i].z(), -1.0f, 1e-6f);
+    }
   }
 }
 
@@ -151,6 +159,7 @@ TEST(DetectPreprocess, RoiBoxAndDepthBandMatchBruteForce) {
   roi.T_camera_box = MakePose(0.2, 0.1, 0.3, Vec3d(20, -10, 600));
   roi.box_size = Vec3d(300, 200, 250);
   const Mask m = SelectRoi(depth, K, roi);
+  EXPECT_EQ(SelectRoi(depth, K, roi, 2).data, m.data);  // rows on two threads: the same mask
   int inside = 0;
   for (int v = 0; v < 48; ++v)
     for (int u = 0; u < 64; ++u) {
