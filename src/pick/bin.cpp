@@ -71,10 +71,22 @@ TriangleMesh MakeBinMesh(const BinModel& bin) {
 
 BinDetectResult DetectBin(const DepthImage& depth, const CameraIntrinsics& K, const BinDetectConfig& config) {
   BinDetectResult res;
-  const PointCloud cloud = BackProject(depth, K);
+  if (depth.width != K.width || depth.height != K.height || depth.data.size() != std::size_t(depth.width) * depth.height)
+    throw InputError("depth", "depth image is " + std::to_string(depth.width) + "x" + std::to_string(depth.height) +
+                                  " but the intrinsics are for " + std::to_string(K.width) + "x" + std::to_string(K.height));
+  int s = 1;
+  while (config.max_pixels > 0 &&
+         std::size_t((depth.width + s - 1) / s) * std::size_t((depth.height + s - 1) / s) > config.max_pixels)
+    ++s;
+  // Back-projected as BackProject does it, every s-th pixel.
   std::vector<Vec3d> valid;
-  for (const Vec3f& p : cloud.positions)
-    if (PointCloud::IsValid(p)) valid.push_back(p.cast<double>());
+  const double ifx = 1.0 / K.fx, ify = 1.0 / K.fy;
+  for (int v = 0; v < depth.height; v += s)
+    for (int u = 0; u < depth.width; u += s) {
+      const float z = depth.at(u, v);
+      if (!(z > 0) || !std::isfinite(z)) continue;
+      valid.push_back(Vec3f(float((u - K.cx) * z * ifx), float((v - K.cy) * z * ify), z).cast<double>());
+    }
   if (valid.size() < 100) {
     res.message = "fewer than 100 valid depth pixels";
     return res;

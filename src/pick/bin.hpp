@@ -51,6 +51,11 @@ struct BinDetectConfig {
   double histogram_bin_mm = 2;      // height histogram resolution for the floor level
   int ransac_iterations = 300;
   std::uint64_t seed = 1;
+  // Pixels read: every s-th in both directions, s the smallest that keeps
+  // (W / s) x (H / s) within this (0 = every pixel). A rim and a floor are
+  // large planes: a 2.3 MP frame read at every 3rd pixel fits them as well,
+  // in a ninth of the time, and min_floor_points then counts as at 640 x 480.
+  std::size_t max_pixels = 400000;
 };
 struct BinDetectResult {
   std::optional<BinModel> bin;      // empty when no bin was found

@@ -41,6 +41,17 @@ TEST(DetectBin, FindsTheRimAndFloorOfARenderedBin) {
   ExpectBinNear(*r.bin, ts.bin);
   EXPECT_LT(r.rim_rms_mm, 1.5);  // the rim plane plus the top mm of the inner walls
   EXPECT_LT(r.floor_rms_mm, 1.5);
+  // Read at every 3rd pixel (BinDetectConfig::max_pixels below the image's
+  // 307 200, as for a 2.3 MP frame at the default): the same bin from a
+  // ninth of the points.
+  BinDetectConfig sparse;
+  sparse.max_pixels = 50000;
+  const BinDetectResult rs = DetectBin(*s.depth, *s.K, sparse);
+  ASSERT_TRUE(rs.bin.has_value()) << rs.message;
+  ExpectBinNear(*rs.bin, ts.bin);
+  EXPECT_LT(rs.rim_inliers * 7, r.rim_inliers);
+  EXPECT_GT(rs.rim_inliers * 11, r.rim_inliers);
+  EXPECT_LT(rs.floor_inliers * 7, r.floor_inliers);
 }
 
 TEST(DetectBin, NothingLikeABinGivesAnEmptyResult) {
