@@ -232,7 +232,7 @@ namespace {
 // output depends only on that order. The voxel hash table grows with the
 // voxels (far fewer than the points of a high-resolution image).
 template <typename ForEach>
-ScenePoints VoxelSubsampleOf(bool use_normals, bool use_edge, ForEach&& for_each, double voxel_mm,
+ScenePoints VoxelSubsampleOf(std::size_t n_points, bool use_normals, bool use_edge, ForEach&& for_each, double voxel_mm,
                              double normal_split_deg) {
   ScenePoints out;
   if (!(voxel_mm > 0)) return out;
@@ -245,7 +245,10 @@ ScenePoints VoxelSubsampleOf(bool use_normals, bool use_edge, ForEach&& for_each
     std::int32_t next = -1;  // next cluster of the same voxel
   };
   std::vector<Cluster> clusters;
-  std::size_t cap = 4096, used = 0;
+  // Room for every point up to 64 k of them (no rehash); larger inputs (a
+  // high-resolution image) start there and grow.
+  std::size_t cap = 1024, used = 0;
+  while (cap < 2 * std::min<std::size_t>(n_points, 65536)) cap <<= 1;
   std::vector<std::uint64_t> keys(cap, UINT64_MAX);
   std::vector<std::int32_t> heads(cap, -1);
   auto find_slot = [&](std::uint64_t key) {
@@ -325,7 +328,7 @@ ScenePoints VoxelSubsample(const std::vector<Vec3f>& points, const std::vector<V
   const bool use_edge = edge.size() == points.size();
   const Vec3f none = Vec3f::Zero();
   return VoxelSubsampleOf(
-      use_normals, use_edge,
+      points.size(), use_normals, use_edge,
       [&](auto&& visit) {
         for (std::size_t i = 0; i < points.size(); ++i)
           visit(points[i], use_normals ? normals[i] : none, use_edge && edge[i] != 0);
@@ -398,7 +401,7 @@ PreparedScene PrepareScene(const DetectScene& scene, const DetectRoi& roi, doubl
                              config.threads);
     // The ROI pixels in row-major order, subsampled in place (no copy of them).
     out.samples = VoxelSubsampleOf(
-        true, true,
+        roi_pixels, true, true,
         [&](auto&& visit) {
           for (std::size_t i = 0; i < org.roi.data.size(); ++i)
             if (org.roi.data[i]) visit(org.points.data[i], org.normals.data[i], edge.data[i] != 0);

@@ -94,18 +94,18 @@ TEST(DetectPreprocess, DepthJumpsAreFlaggedAsEdges) {
   EXPECT_EQ(0, std::memcmp(normals2.data.data(), normals.data.data(), normals.data.size() * sizeof(Vec3f)));
 }
 
-// Against a brute-force grouping, at a voxel size with more voxels (15 625)
+// Against a brute-force grouping, at a voxel size with more voxels (~87 000)
 // than the hash table starts with: the samples are the voxels' means, in the
 // order each voxel first appears.
 TEST(DetectPreprocess, VoxelSubsampleMatchesBruteForceGrouping) {
   std::mt19937 rng(3);
   std::uniform_real_distribution<float> U(-50, 50);
   std::vector<Vec3f> pts, nrm;
-  for (int i = 0; i < 60000; ++i) {
+  for (int i = 0; i < 150000; ++i) {
     pts.emplace_back(U(rng), U(rng), U(rng) + 300);
     nrm.push_back(Vec3f(0, 0, -1));
   }
-  for (const double voxel : {8.0, 4.0}) {  // powers of two: the reciprocal is exact, so boundaries agree
+  for (const double voxel : {8.0, 2.0}) {  // powers of two: the reciprocal is exact, so boundaries agree
     const ScenePoints s = VoxelSubsample(pts, nrm, {}, voxel, 30);
     using Key = std::tuple<int, int, int>;
     auto key_of = [&](const Vec3f& p) {
