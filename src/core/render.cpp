@@ -92,12 +92,32 @@ void ProjectInstance(const RenderInstance& inst, std::int32_t index, const Camer
   std::vector<Vec3d> v_camera(mesh.vertices.size());
   for (std::size_t i = 0; i < mesh.vertices.size(); ++i) v_camera[i] = inst.T_camera_object * mesh.vertices[i].cast<double>();
   const std::size_t nv = mesh.vertices.size();
+  // Pixel coordinates of the vertices in front of z_near, as AddScreenTriangle
+  // computes them: a triangle whose bounding box holds no pixel centre of the
+  // image is dropped before its normal and clipping are computed (it would be
+  // dropped there anyway). A fine CAD mesh seen small is mostly such triangles.
+  std::vector<double> pu(nv), pv(nv);
+  for (std::size_t i = 0; i < nv; ++i) {
+    const Vec3d& c = v_camera[i];
+    if (!(c.z() >= z_near)) continue;
+    const double iz = 1.0 / c.z();
+    pu[i] = K.fx * c.x() * iz + K.cx;
+    pv[i] = K.fy * c.y() * iz + K.cy;
+  }
   out.reserve(mesh.faces.size() / 4);
   for (const Vec3i& f : mesh.faces) {
     if (f[0] < 0 || f[1] < 0 || f[2] < 0 || std::size_t(f[0]) >= nv || std::size_t(f[1]) >= nv || std::size_t(f[2]) >= nv)
       throw InputError("RenderDepth", "instance " + std::to_string(index) + " has a face index outside its vertex list");
     const std::array<Vec3d, 3> tri{v_camera[f[0]], v_camera[f[1]], v_camera[f[2]]};
     if (tri[0].z() < z_near && tri[1].z() < z_near && tri[2].z() < z_near) continue;
+    if (tri[0].z() >= z_near && tri[1].z() >= z_near && tri[2].z() >= z_near) {
+      const double umin = std::min({pu[f[0]], pu[f[1]], pu[f[2]]}), umax = std::max({pu[f[0]], pu[f[1]], pu[f[2]]});
+      const double vmin = std::min({pv[f[0]], pv[f[1]], pv[f[2]]}), vmax = std::max({pv[f[0]], pv[f[1]], pv[f[2]]});
+      if (!(umax >= 0 && vmax >= 0 && umin <= K.width - 1 && vmin <= K.height - 1)) continue;
+      if (std::max(0, int(std::ceil(umin))) > std::min(K.width - 1, int(std::floor(umax))) ||
+          std::max(0, int(std::ceil(vmin))) > std::min(K.height - 1, int(std::floor(vmax))))
+        continue;
+    }
     Vec3d n = (tri[1] - tri[0]).cross(tri[2] - tri[0]);
     const double len = n.norm();
     if (!(len > 0)) continue;
