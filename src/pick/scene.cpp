@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <vector>
 
 #include "core/error.hpp"
 #include "core/render.hpp"
@@ -122,20 +123,50 @@ Image<std::int32_t> AssignPixels(const PickScene& scene, const std::vector<Insta
     const int window = std::max(1, int(std::ceil(std::max(0.0, config.own_point_halo_mm) * px_per_mm - 1e-9)));
     const int ua = std::max(0, r.u0 - window), ub = std::min(W - 1, r.u0 + r.depth.width - 1 + window);
     const int va = std::max(0, r.v0 - window), vb = std::min(H - 1, r.v0 + r.depth.height - 1 + window);
+    // The rendered depths' minimum and maximum along each row over 2 window + 1
+    // pixels (rows va - window .. vb + window). Off the silhouette, a measured
+    // depth at or below the window's minimum (above its maximum) is nearest to
+    // that extreme, so the (2 window + 1)^2 scan is needed only for depths
+    // in between; the result is the scan's, bit for bit.
+    constexpr float kInf = std::numeric_limits<float>::infinity();
+    const int gw = ub - ua + 1, gh = vb - va + 1 + 2 * window;
+    std::vector<float> row_min(std::size_t(gw) * std::size_t(gh), kInf), row_max(row_min.size(), -kInf);
+    for (int y = 0; y < gh; ++y)
+      for (int x = 0; x < gw; ++x) {
+        float mn = kInf, mx = -kInf;
+        for (int dx = -window; dx <= window; ++dx) {
+          const float d = r.At(ua + x + dx, va - window + y);
+          if (d > 0) mn = std::min(mn, d), mx = std::max(mx, d);
+        }
+        row_min[std::size_t(y) * gw + x] = mn, row_max[std::size_t(y) * gw + x] = mx;
+      }
     for (int v = va; v <= vb; ++v) {
       for (int u = ua; u <= ub; ++u) {
         const float z = scene.depth.at(u, v);
         if (!(z > 0)) continue;
-        float diff = std::numeric_limits<float>::infinity();
+        float diff = kInf;
         const float centre = r.At(u, v);
         if (centre > 0) {
           diff = std::abs(z - centre);
         } else {
-          for (int dy = -window; dy <= window; ++dy)
-            for (int dx = -window; dx <= window; ++dx) {
-              const float d = r.At(u + dx, v + dy);
-              if (d > 0) diff = std::min(diff, std::abs(z - d));
-            }
+          float mn = kInf, mx = -kInf;
+          for (int dy = 0; dy <= 2 * window; ++dy) {
+            const std::size_t k = std::size_t(v - va + dy) * gw + std::size_t(u - ua);
+            mn = std::min(mn, row_min[k]), mx = std::max(mx, row_max[k]);
+          }
+          if (mn == kInf) {
+            // no rendered pixel within the window
+          } else if (z <= mn) {
+            diff = mn - z;
+          } else if (z >= mx) {
+            diff = z - mx;
+          } else {
+            for (int dy = -window; dy <= window; ++dy)
+              for (int dx = -window; dx <= window; ++dx) {
+                const float d = r.At(u + dx, v + dy);
+                if (d > 0) diff = std::min(diff, std::abs(z - d));
+              }
+          }
         }
         if (diff <= tol && diff < best.at(u, v)) {
           best.at(u, v) = diff;

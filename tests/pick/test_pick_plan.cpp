@@ -3,6 +3,8 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <limits>
+#include <random>
 
 #include "core/error.hpp"
 #include "core/render.hpp"
@@ -308,6 +310,60 @@ TEST(PlanPicks, PointsBesideTheTargetAreItsOwnOnlyWithinThePoseError) {
     EXPECT_EQ(of_b, 0) << "scale " << scale;
     EXPECT_LE(farthest, halo_px * mm_per_px * std::sqrt(2.0) + 0.1) << "scale " << scale;
   }
+}
+
+// AssignPixels against the plain rule on random renders and depths: a pixel
+// is render j's when |z - d| <= tolerance for its rendered depth d, or, off
+// the silhouette, for the nearest rendered depth within the halo window, the
+// nearest render winning (the window bounds shortcut must not change a pixel).
+TEST(PlanPicks, PixelOwnersMatchTheBruteForceRule) {
+  std::mt19937 rng(7);
+  PickScene scene;
+  scene.K.fx = scene.K.fy = 1800, scene.K.cx = 79.5, scene.K.cy = 59.5, scene.K.width = 160, scene.K.height = 120;
+  scene.depth = DepthImage(160, 120, 0.0f);
+  std::uniform_real_distribution<float> Z(680, 720);
+  for (float& z : scene.depth.data) z = rng() % 8 == 0 ? 0.0f : Z(rng);
+  std::vector<InstanceRender> renders(3);
+  for (int j = 0; j < 3; ++j) {
+    InstanceRender& r = renders[std::size_t(j)];
+    r.u0 = 10 + 45 * j, r.v0 = 20 + 10 * j;
+    r.depth = DepthImage(60, 50, 0.0f);
+    for (int y = 0; y < 50; ++y)
+      for (int x = 0; x < 60; ++x)
+        if ((x - 30) * (x - 30) + (y - 25) * (y - 25) < 400 && rng() % 5 != 0) r.depth.at(x, y) = Z(rng);
+  }
+  PickConfig cfg;
+  const Image<std::int32_t> owner = AssignPixels(scene, renders, cfg);
+  const float tol = float(cfg.own_point_tolerance_mm + 2 * cfg.depth_noise_mm);
+  Image<float> best(160, 120, std::numeric_limits<float>::infinity());
+  Image<std::int32_t> expect(160, 120, -1);
+  int by_window = 0;
+  for (int j = 0; j < 3; ++j) {
+    const InstanceRender& r = renders[std::size_t(j)];
+    double zsum = 0;
+    int zn = 0;
+    for (const float d : r.depth.data)
+      if (d > 0) zsum += d, ++zn;
+    const int w = std::max(1, int(std::ceil(cfg.own_point_halo_mm * scene.K.fx * zn / zsum - 1e-9)));
+    ASSERT_GE(w, 5);  // a 2 MP-class halo
+    for (int v = 0; v < 120; ++v)
+      for (int u = 0; u < 160; ++u) {
+        const float z = scene.depth.at(u, v);
+        if (!(z > 0)) continue;
+        float diff = std::numeric_limits<float>::infinity();
+        if (r.At(u, v) > 0) {
+          diff = std::abs(z - r.At(u, v));
+        } else {
+          for (int dy = -w; dy <= w; ++dy)
+            for (int dx = -w; dx <= w; ++dx)
+              if (r.At(u + dx, v + dy) > 0) diff = std::min(diff, std::abs(z - r.At(u + dx, v + dy)));
+          by_window += diff <= tol;
+        }
+        if (diff <= tol && diff < best.at(u, v)) best.at(u, v) = diff, expect.at(u, v) = j;
+      }
+  }
+  EXPECT_GT(by_window, 100);
+  EXPECT_EQ(owner.data, expect.data);
 }
 
 // A 120 x 16 x 16 mm bar lying flat, grasped from above across y: opening
