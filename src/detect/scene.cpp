@@ -7,6 +7,7 @@
 #include <limits>
 #include <random>
 #include <sstream>
+#include <utility>
 
 #include <Eigen/Eigenvalues>
 #include <nanoflann.hpp>
@@ -257,10 +258,8 @@ ScenePoints VoxelSubsampleOf(std::size_t n_points, bool use_normals, bool use_ed
     return slot;
   };
   auto grow = [&] {
-    std::vector<std::uint64_t> old_keys(cap * 2, UINT64_MAX);
-    std::vector<std::int32_t> old_heads(cap * 2, -1);
-    old_keys.swap(keys);
-    old_heads.swap(heads);
+    const std::vector<std::uint64_t> old_keys = std::exchange(keys, std::vector<std::uint64_t>(cap * 2, UINT64_MAX));
+    const std::vector<std::int32_t> old_heads = std::exchange(heads, std::vector<std::int32_t>(cap * 2, -1));
     cap *= 2;
     for (std::size_t k = 0; k < old_keys.size(); ++k) {
       if (old_keys[k] == UINT64_MAX) continue;
@@ -368,19 +367,15 @@ PreparedScene PrepareScene(const DetectScene& scene, const DetectRoi& roi, doubl
     // Back-projection by rows (each row writes its own pixels), then the ROI
     // depths in row-major order for the median.
     org.points = Image<Vec3f>(depth.width, depth.height, Vec3f::Constant(kNaN));
-    std::vector<std::size_t> roi_in_row(std::size_t(depth.height), 0);
     ParallelFor(std::size_t(depth.height), config.threads, [&](std::size_t row) {
       const int v = int(row);
-      std::size_t in_roi = 0;
       for (int u = 0; u < depth.width; ++u) {
         const float z = depth.at(u, v);
         if (z > 0 && std::isfinite(z)) org.points.at(u, v) = K.Unproject(u, v, z);
-        in_roi += org.roi.at(u, v) != 0;
       }
-      roi_in_row[row] = in_roi;
     }, 16);
-    std::size_t roi_pixels = 0;
-    for (std::size_t c : roi_in_row) roi_pixels += c;
+    const std::size_t roi_pixels =
+        std::size_t(std::count_if(org.roi.data.begin(), org.roi.data.end(), [](std::uint8_t m) { return m != 0; }));
     std::vector<float> roi_depths;
     roi_depths.reserve(roi_pixels);
     for (std::size_t i = 0; i < org.roi.data.size(); ++i)
