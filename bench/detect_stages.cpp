@@ -21,7 +21,9 @@
 // _ICP_MAXD, _ICP_FINALD, _ICP_TUKEY (icp_iterations, icp_*_rel), _REFINED, _REFINED_VOTES
 // (refined_clusters, refined_by_votes), _CLUSTER_T, _CLUSTER_R (cluster_translation_rel,
 // cluster_rotation_deg), _STRIDE2 (second_pass_reference_stride), _COARSE_STRIDE
-// (coarse_reference_stride), _MAX_REFS (max_references), _THREADS (2). _FLIPS also prints the rendered-depth agreement.
+// (coarse_reference_stride), _MAX_REFS (max_references), _HYPS2 (second_pass_max_hypotheses), _REST_FRAC
+// (second_pass_max_rest_fraction), _GROW (second_pass_grow_cells), _ANGLE_STEP (TrainConfig::angle_step_deg),
+// _THREADS (2). _FLIPS also prints the rendered-depth agreement.
 // Diagnostics: BINPICK_BENCH_DEBUG (per-instance scores before/after ICP),
 // _NMS (instances lost in overlap suppression and who took their points),
 // _FP (false detections against the nearest ground truth), _ALL (every detection),
@@ -139,6 +141,9 @@ int main(int argc, char** argv) {
   if (const char* e = std::getenv("BINPICK_BENCH_SCENE_REL")) config.scene_sampling_rel = std::atof(e);
   if (const char* e = std::getenv("BINPICK_BENCH_TOL")) config.verify_tolerance_rel = std::atof(e);
   if (const char* e = std::getenv("BINPICK_BENCH_HYPS")) config.max_hypotheses = std::atoi(e);
+  if (const char* e = std::getenv("BINPICK_BENCH_HYPS2")) config.second_pass_max_hypotheses = std::atoi(e);
+  if (const char* e = std::getenv("BINPICK_BENCH_REST_FRAC")) config.second_pass_max_rest_fraction = std::atof(e);
+  if (const char* e = std::getenv("BINPICK_BENCH_GROW")) config.second_pass_grow_cells = std::atoi(e);
   if (const char* e = std::getenv("BINPICK_BENCH_MAX_REFS")) config.max_references = std::atoi(e);
   if (const char* e = std::getenv("BINPICK_BENCH_COARSE_STRIDE")) config.coarse_reference_stride = std::atoi(e);
   if (const char* e = std::getenv("BINPICK_BENCH_STRIDE2")) config.second_pass_reference_stride = std::atoi(e);
@@ -175,6 +180,7 @@ int main(int argc, char** argv) {
     TrainConfig tc;
     tc.threads = 2;
     if (const char* e = std::getenv("BINPICK_BENCH_TRAIN_REL")) tc.sampling_rel = std::atof(e);
+    if (const char* e = std::getenv("BINPICK_BENCH_ANGLE_STEP")) tc.angle_step_deg = std::atof(e);
     if (const char* e = std::getenv("BINPICK_BENCH_SYMREF")) tc.symmetric_references = std::atoi(e) != 0;
     if (const char* e = std::getenv("BINPICK_BENCH_VOTE_FACTOR")) tc.voting_step_factor = std::atof(e);
     // A real frame instead (BINPICK_BENCH_BOP_SCENE): the part is a trained
