@@ -58,7 +58,7 @@ using nlohmann::json;
 const auto kProcessStart = std::chrono::steady_clock::now();
 
 struct WorkerOptions {
-  std::string method = "binpick";  // binpick | ppf-sample | ppf-tuned
+  std::string method = "binpick";  // binpick | ppf-sample | ppf-tuned | ppf-0.05
   std::string kind = "bop";        // bop | uwa
   std::string root, uwa_model, uwa_scene, icbin_dir;
   int peer_count = 10;
@@ -70,12 +70,12 @@ struct WorkerOptions {
 
 std::unique_ptr<Method> MakeMethod(const std::string& name, int threads) {
   if (name == "binpick") return MakeBinpickMethod(threads);
-  if (name == "ppf-sample" || name == "ppf-tuned") {
+  if (name == "ppf-sample" || name == "ppf-tuned" || name == "ppf-0.05") {
     auto m = MakeOpenCvPpfMethod(name.substr(4));
     if (!m) throw UsageError("binpick_compare was built without BINPICK_WITH_OPENCV_CONTRIB; '" + name + "' is not available");
     return m;
   }
-  throw UsageError("unknown method '" + name + "' (binpick, ppf-sample, ppf-tuned)");
+  throw UsageError("unknown method '" + name + "' (binpick, ppf-sample, ppf-tuned, ppf-0.05)");
 }
 
 long VmHwmKb() {
@@ -181,7 +181,7 @@ struct Options {
   std::string only;  // run only the suites whose name contains this (debugging); empty = all
 };
 
-// The run sizes. Full: about 15-20 minutes on a 2-core machine (OpenCV's PPF
+// The run sizes. Full: about 25 minutes on a 2-core machine (OpenCV's PPF
 // dominates); quick: a couple of minutes.
 std::vector<SuiteSpec> PlanSuites(const Options& o) {
   std::vector<SuiteSpec> suites;
@@ -205,6 +205,9 @@ std::vector<SuiteSpec> PlanSuites(const Options& o) {
     // 120 s is enough to show it: its training needs ~1.3e12 chain visits (hours).
     if (ocv && k == 0) s.methods.push_back({"ppf-sample", 2, 1, 120});
     if (ocv && k < (o.quick ? 1u : 3u)) s.methods.push_back({"ppf-tuned", 2});
+    // OpenCV at its default model sampling (PPF3DDetector()'s 0.05) on the same
+    // three parts: trainModel takes 1-5 minutes each, so not in --quick.
+    if (ocv && !o.quick && k < 3u) s.methods.push_back({"ppf-0.05", 2, 0, 900});
     suites.push_back(s);
   }
   const std::string scaling_part = parts.front();
@@ -1012,8 +1015,12 @@ void WriteReport(const Options& o, const std::vector<SuiteResult>& results, doub
                           std::to_string(m.scenes_planned) + " scenes done (the table shows those)"
                     : StoppedText(m))
            << ".\n";
-  for (const char* peer : {"ppf-sample", "ppf-tuned"}) {
+  for (const char* peer : {"ppf-sample", "ppf-tuned", "ppf-0.05"}) {
     if (!bp) break;
+    bool ran = false;  // ppf-0.05 does not run in --quick
+    for (const SuiteResult& s : results)
+      for (const RunMetrics& m : s.runs) ran = ran || m.label == peer;
+    if (!ran && std::string(peer) == "ppf-0.05") continue;
     // Speed over the simulated parts where both ran; a stopped scene counts with its lower bound.
     std::vector<double> ratio;
     bool lower_bound = false;

@@ -304,8 +304,16 @@ std::unique_ptr<Method> MakeOpenCvPpfMethod(const std::string& setting) {
     s.scene_sample_step = 1.0 / 5.0;
     s.cluster_position_rel = 0.1;  // DetectConfig::cluster_translation_rel
     s.cluster_rotation_deg = 30;   // DetectConfig::cluster_rotation_deg
+  } else if (setting == "0.05") {
+    // The tuned setting with the model sampling fixed at OpenCV's default
+    // (PPF3DDetector()'s relativeSamplingStep 0.05) instead of the one the
+    // training budget allows: trainModel takes minutes on a CAD part.
+    s.model_sampling = 0.05;
+    s.scene_sample_step = 1.0 / 5.0;
+    s.cluster_position_rel = 0.1;
+    s.cluster_rotation_deg = 30;
   } else if (setting != "sample") {
-    throw UsageError("unknown OpenCV PPF setting '" + setting + "' (use sample or tuned)");
+    throw UsageError("unknown OpenCV PPF setting '" + setting + "' (use sample, tuned or 0.05)");
   }
   return std::make_unique<OpenCvPpfMethod>(s);
 }
