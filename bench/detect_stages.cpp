@@ -40,6 +40,7 @@
 #include <numeric>
 #include <set>
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
@@ -376,12 +377,18 @@ int main(int argc, char** argv) {
             const IcpResult gicp = RefineIcpOrganized(*prep.organized, model, T, config);
             const auto ag = MeasureDepthAgreement(*prep.organized, model, {best_det->T_camera_object, T, gicp.T_camera_object}, tol,
                                                   config.depth_agreement_violation_sigmas);
-            std::printf("  flip gt %d visib %.2f: depth agreement at %.2f mm (icp rms %.2f): det %d/%d (%d behind) | gt %d/%d (%d) | gt+icp %d/%d (%d), %zu alternatives\n", g,
-                        bin.visib_fract[std::size_t(g)], tol, best_det->icp_rms_mm, ag[0].explained, ag[0].silhouette, ag[0].violated, ag[1].explained,
-                        ag[1].silhouette, ag[1].violated, ag[2].explained, ag[2].silhouette, ag[2].violated, best_det->alternatives.size());
+            const double fsw = config.depth_agreement_free_space_weight;
+            std::printf("  flip gt %d visib %.2f: depth agreement at %.2f mm (icp rms %.2f): det %d/%d (%d behind, net %.0f) | gt %d/%d (%d, net %.0f) | gt+icp %d/%d (%d, net %.0f), %zu alternatives\n", g,
+                        bin.visib_fract[std::size_t(g)], tol, best_det->icp_rms_mm, ag[0].explained, ag[0].silhouette, ag[0].violated, ag[0].Net(fsw),
+                        ag[1].explained, ag[1].silhouette, ag[1].violated, ag[1].Net(fsw), ag[2].explained, ag[2].silhouette, ag[2].violated,
+                        ag[2].Net(fsw), best_det->alternatives.size());
             for (const Pose3d& S : model.near_symmetries) {
               const IcpResult ni = RefineIcpOrganized(*prep.organized, model, best_det->T_camera_object * S, config);
-              const auto an = MeasureDepthAgreement(*prep.organized, model, {ni.T_camera_object}, tol);
+              // Measured beside the detection, as ResolveNearSymmetries measures
+              // its readings: the noise (and so the violation depth) is the detection's.
+              const auto an2 = MeasureDepthAgreement(*prep.organized, model, {best_det->T_camera_object, ni.T_camera_object}, tol,
+                                                     config.depth_agreement_violation_sigmas);
+              const std::array<DepthAgreement, 1> an = {an2[1]};
               const Eigen::AngleAxisd aa(S.linear());
               const Pose3d D = T.inverse() * ni.T_camera_object;
               const Eigen::AngleAxisd da(D.linear());
@@ -391,7 +398,9 @@ int main(int argc, char** argv) {
                           D.translation().x(), D.translation().y(), D.translation().z());
             }
             for (const Pose3d& a : best_det->alternatives) {
-              const auto an = MeasureDepthAgreement(*prep.organized, model, {a}, tol);
+              const auto an2 = MeasureDepthAgreement(*prep.organized, model, {best_det->T_camera_object, a}, tol,
+                                                     config.depth_agreement_violation_sigmas);
+              const std::array<DepthAgreement, 1> an = {an2[1]};
               std::printf("    alternative: symADD %.1f, agreement %d/%d (%d behind)\n", SymAdd(model, pts, a, T), an[0].explained,
                           an[0].silhouette, an[0].violated);
             }
