@@ -378,6 +378,9 @@ int main(int argc, char** argv) {
             const auto ag = MeasureDepthAgreement(*prep.organized, model, {best_det->T_camera_object, T, gicp.T_camera_object}, tol,
                                                   config.depth_agreement_violation_sigmas);
             const double fsw = config.depth_agreement_free_space_weight;
+            std::printf("  flip gt %d at (%.0f %.0f %.0f), det at (%.0f %.0f %.0f)\n", g, T.translation().x(), T.translation().y(), T.translation().z(),
+                        best_det->T_camera_object.translation().x(), best_det->T_camera_object.translation().y(),
+                        best_det->T_camera_object.translation().z());
             std::printf("  flip gt %d visib %.2f: depth agreement at %.2f mm (icp rms %.2f): det %d/%d (%d behind, net %.0f) | gt %d/%d (%d, net %.0f) | gt+icp %d/%d (%d, net %.0f), %zu alternatives\n", g,
                         bin.visib_fract[std::size_t(g)], tol, best_det->icp_rms_mm, ag[0].explained, ag[0].silhouette, ag[0].violated, ag[0].Net(fsw),
                         ag[1].explained, ag[1].silhouette, ag[1].violated, ag[1].Net(fsw), ag[2].explained, ag[2].silhouette, ag[2].violated,
