@@ -40,7 +40,6 @@
 #include <numeric>
 #include <set>
 #include <algorithm>
-#include <array>
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
@@ -389,23 +388,21 @@ int main(int argc, char** argv) {
               const IcpResult ni = RefineIcpOrganized(*prep.organized, model, best_det->T_camera_object * S, config);
               // Measured beside the detection, as ResolveNearSymmetries measures
               // its readings: the noise (and so the violation depth) is the detection's.
-              const auto an2 = MeasureDepthAgreement(*prep.organized, model, {best_det->T_camera_object, ni.T_camera_object}, tol,
-                                                     config.depth_agreement_violation_sigmas);
-              const std::array<DepthAgreement, 1> an = {an2[1]};
+              const DepthAgreement an = MeasureDepthAgreement(*prep.organized, model, {best_det->T_camera_object, ni.T_camera_object},
+                                                              tol, config.depth_agreement_violation_sigmas)[1];
               const Eigen::AngleAxisd aa(S.linear());
               const Pose3d D = T.inverse() * ni.T_camera_object;
               const Eigen::AngleAxisd da(D.linear());
               std::printf("    near-symmetry about (%.2f %.2f %.2f): symADD %.1f, agreement %d/%d (%d behind, net %.0f), rms %.2f; in the GT frame %.0f deg about (%.2f %.2f %.2f), t (%.1f %.1f %.1f)\n", aa.axis().x(),
-                          aa.axis().y(), aa.axis().z(), SymAdd(model, pts, ni.T_camera_object, T), an[0].explained, an[0].silhouette,
-                          an[0].violated, an[0].Net(config.depth_agreement_free_space_weight), ni.rms_mm, da.angle() * 180 / M_PI, da.axis().x(), da.axis().y(), da.axis().z(),
+                          aa.axis().y(), aa.axis().z(), SymAdd(model, pts, ni.T_camera_object, T), an.explained, an.silhouette,
+                          an.violated, an.Net(config.depth_agreement_free_space_weight), ni.rms_mm, da.angle() * 180 / M_PI, da.axis().x(), da.axis().y(), da.axis().z(),
                           D.translation().x(), D.translation().y(), D.translation().z());
             }
             for (const Pose3d& a : best_det->alternatives) {
-              const auto an2 = MeasureDepthAgreement(*prep.organized, model, {best_det->T_camera_object, a}, tol,
-                                                     config.depth_agreement_violation_sigmas);
-              const std::array<DepthAgreement, 1> an = {an2[1]};
-              std::printf("    alternative: symADD %.1f, agreement %d/%d (%d behind)\n", SymAdd(model, pts, a, T), an[0].explained,
-                          an[0].silhouette, an[0].violated);
+              const DepthAgreement an = MeasureDepthAgreement(*prep.organized, model, {best_det->T_camera_object, a}, tol,
+                                                              config.depth_agreement_violation_sigmas)[1];
+              std::printf("    alternative: symADD %.1f, agreement %d/%d (%d behind)\n", SymAdd(model, pts, a, T), an.explained,
+                          an.silhouette, an.violated);
             }
           }
         }

@@ -206,7 +206,7 @@ std::vector<SuiteSpec> PlanSuites(const Options& o) {
     if (ocv && k == 0) s.methods.push_back({"ppf-sample", 2, 1, 120});
     if (ocv && k < (o.quick ? 1u : 3u)) s.methods.push_back({"ppf-tuned", 2});
     // OpenCV at its default model sampling (PPF3DDetector()'s 0.05) on the same
-    // three parts: trainModel takes 1-5 minutes each, so not in --quick.
+    // three parts: trainModel takes 1-11 minutes each, so not in --quick.
     if (ocv && !o.quick && k < 3u) s.methods.push_back({"ppf-0.05", 2, 0, 900});
     suites.push_back(s);
   }

@@ -298,20 +298,19 @@ class OpenCvPpfMethod final : public Method {
 
 std::unique_ptr<Method> MakeOpenCvPpfMethod(const std::string& setting) {
   PpfSetting s;
-  if (setting == "tuned") {
+  if (setting == "tuned" || setting == "0.05") {
     s.model_sampling = 0.04;       // TrainConfig::sampling_rel, when no candidate is counted
     s.model_sampling_candidates = {0.025, 0.04, 0.05, 0.07, 0.1};
     s.scene_sample_step = 1.0 / 5.0;
     s.cluster_position_rel = 0.1;  // DetectConfig::cluster_translation_rel
     s.cluster_rotation_deg = 30;   // DetectConfig::cluster_rotation_deg
-  } else if (setting == "0.05") {
-    // The tuned setting with the model sampling fixed at OpenCV's default
-    // (PPF3DDetector()'s relativeSamplingStep 0.05) instead of the one the
-    // training budget allows: trainModel takes minutes on a CAD part.
-    s.model_sampling = 0.05;
-    s.scene_sample_step = 1.0 / 5.0;
-    s.cluster_position_rel = 0.1;
-    s.cluster_rotation_deg = 30;
+    if (setting == "0.05") {
+      // The model sampling fixed at OpenCV's default (PPF3DDetector()'s
+      // relativeSamplingStep) instead of the one the training budget allows:
+      // trainModel then takes minutes on a CAD part.
+      s.model_sampling = 0.05;
+      s.model_sampling_candidates.clear();
+    }
   } else if (setting != "sample") {
     throw UsageError("unknown OpenCV PPF setting '" + setting + "' (use sample, tuned or 0.05)");
   }
