@@ -7,10 +7,13 @@
 // refined readings under the model's near-symmetries, at a tolerance taken
 // from its own fit error (ResolveNearSymmetries). Not with its alternatives:
 // a card's alternatives are other cards' readings of the same plane, which
-// the depth cannot judge.
+// the depth cannot judge. The turned readings of an elongated part are first
+// slid along its long axis (SlideAlongAxis).
 #include <algorithm>
 #include <cmath>
 #include <limits>
+
+#include <Eigen/Eigenvalues>
 
 #include "core/render.hpp"
 #include "detect/internal.hpp"
@@ -34,6 +37,54 @@ bool ProjectedBox(const TriangleMesh& mesh, const Pose3d& T, const CameraIntrins
   u0 = std::max(0, int(std::floor(umin))), v0 = std::max(0, int(std::floor(vmin)));
   u1 = std::min(K.width - 1, int(std::ceil(umax))), v1 = std::min(K.height - 1, int(std::ceil(vmax)));
   return u0 <= u1 && v0 <= v1;
+}
+
+// The long axis of an elongated part (object frame; a rod's): the samples'
+// principal axis of largest spread, with their extent along it. Zero extent
+// when the part is not elongated (that spread under 4x the next one).
+struct LongAxis {
+  Vec3d axis = Vec3d::UnitZ();
+  double extent = 0;
+};
+
+LongAxis LongAxisOf(const PartModel& model) {
+  LongAxis out;
+  const auto& pts = model.samples.positions;
+  if (pts.size() < 3) return out;
+  Vec3d mean = Vec3d::Zero();
+  for (const Vec3f& p : pts) mean += p.cast<double>();
+  mean /= double(pts.size());
+  Eigen::Matrix3d C = Eigen::Matrix3d::Zero();
+  for (const Vec3f& p : pts) {
+    const Vec3d q = p.cast<double>() - mean;
+    C += q * q.transpose();
+  }
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(C);
+  if (!(es.eigenvalues()(2) >= 4.0 * es.eigenvalues()(1))) return out;
+  out.axis = es.eigenvectors().col(2);
+  double lo = std::numeric_limits<double>::infinity(), hi = -lo;
+  for (const Vec3f& p : pts) {
+    const double t = out.axis.dot(p.cast<double>());
+    lo = std::min(lo, t), hi = std::max(hi, t);
+  }
+  out.extent = hi - lo;
+  return out;
+}
+
+// A turned reading of an elongated part, slid along its axis to where its
+// samples verify best: a rod read end for end is often also displaced along
+// the axis, which ICP cannot undo (a shaft slides freely along itself).
+Pose3d SlideAlongAxis(const OrganizedScene& scene, const PartModel& model, const Pose3d& T, const LongAxis& a,
+                      const DetectConfig& config) {
+  Pose3d best = T;
+  double best_score = -1;
+  for (int k = -8; k <= 8; ++k) {
+    Pose3d Tk = T;
+    Tk.translation() += T.linear() * (a.axis * (0.05 * double(k) * a.extent));
+    const double score = VerifyOrganized(scene, model, Tk, config).score;
+    if (score > best_score) best_score = score, best = Tk;
+  }
+  return best;
 }
 
 }  // namespace
@@ -118,8 +169,11 @@ bool ResolveNearSymmetries(const OrganizedScene& scene, const PartModel& model, 
   std::vector<Pose3d> poses = {d.T_camera_object};
   std::vector<double> rms = {d.icp_rms_mm};
   std::vector<VerifyResult> verified(1);
+  const LongAxis long_axis = LongAxisOf(model);
   for (const Pose3d& S : near) {
-    const IcpResult icp = RefineIcpOrganized(scene, model, d.T_camera_object * S, config);
+    Pose3d turned = d.T_camera_object * S;
+    if (long_axis.extent > 0) turned = SlideAlongAxis(scene, model, turned, long_axis, config);
+    const IcpResult icp = RefineIcpOrganized(scene, model, turned, config);
     if (icp.rms_mm < 0) continue;
     VerifyResult v = VerifyOrganized(scene, model, icp.T_camera_object, config);
     if (v.score < std::max(config.min_score, config.near_symmetry_min_score_fraction * d.score)) continue;

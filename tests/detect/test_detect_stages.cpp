@@ -723,6 +723,37 @@ TEST(DetectStages, ARodReadEndForEndIsTurnedBackByItsRenderedDepth) {
   }
 }
 
+TEST(DetectStages, ARodReadEndForEndAndDisplacedAlongItsAxisIsTurnedBackAndSlidIntoPlace) {
+  // The flipped reading of the test above, also shifted 30 mm along the rod's
+  // axis (how the voting's flips come: the shifted shaft still explains most
+  // of the scene). Turned back about its own centroid it stays 30 mm off, and
+  // ICP cannot slide a shaft along itself: the turned readings are first slid
+  // along the long axis to where they verify best.
+  const PartModel& model = Model("rod");
+  const CameraIntrinsics K = TestCamera(640, 480, 600);
+  const TriangleMesh mesh = sim::MakeBuiltinPart("rod");
+  const Pose3d T_true = MakePose(0.3, M_PI / 2, 0.2, Vec3d(10, -5, 550));
+  const DetectScene scene = DepthScene({{&mesh, T_true}}, K, 0.5);
+  DetectConfig config;
+  config.threads = 2;
+  config.min_score = 0.5;
+  const PreparedScene prep = PrepareScene(scene, {}, model.sampling_step, config);
+  const Pose3d flip = RotationAboutLine(Vec3d::UnitX(), model.surface_centroid, M_PI);
+  Pose3d shifted = T_true * flip;
+  shifted.translation() += shifted.linear() * Vec3d(0, 0, 30);
+  const Vec3d collar(0, 0, 24);
+  Detection d;
+  d.T_camera_object = RefineIcpOrganized(*prep.organized, model, shifted, config).T_camera_object;
+  d.icp_rms_mm = 0.5;
+  ASSERT_GT((d.T_camera_object * collar - T_true * collar).norm(), 40.0);
+  // Turned back without the slide, the collar would still be ~30 mm off.
+  const Pose3d turned_only = RefineIcpOrganized(*prep.organized, model, d.T_camera_object * flip, config).T_camera_object;
+  ASSERT_GT((turned_only * collar - T_true * collar).norm(), 15.0);
+  ASSERT_TRUE(ResolveNearSymmetries(*prep.organized, model, d, config));
+  EXPECT_LT((d.T_camera_object * collar - T_true * collar).norm(), 4.0);
+  EXPECT_GT((d.T_camera_object.linear() * Vec3d::UnitZ()).dot(T_true.linear() * Vec3d::UnitZ()), 0.99);
+}
+
 TEST(DetectStages, SensorNoiseAloneDoesNotPutAPosesPixelsBehindIt) {
   // A tee at its true pose in depth with 2 mm of per-pixel noise, judged at
   // a 1.5 mm tolerance (what the fit of voxel-averaged samples gives): at the
