@@ -669,23 +669,32 @@ TEST(DetectStages, NearSymmetriesAreTheTurnsThatNearlyMapThePartOntoItself) {
   EXPECT_TRUE(Model("bracket").near_symmetries.empty());
 }
 
-TEST(DetectStages, ARodReadEndForEndIsTurnedBackByItsRenderedDepth) {
-  // A rod lying across the view, collar (z 20..28 in its frame, 4 mm proud of
-  // the shaft) to one side. End for end, its samples fit the shaft and the
-  // ends as well as the true pose does; the rendered depth sees the collar.
+// A rod lying across the view, collar (z 20..28 in its frame, 4 mm proud of
+// the shaft) to one side, and its end-for-end turn about the centroid.
+struct RodAcrossTheView {
   const PartModel& model = Model("rod");
   const CameraIntrinsics K = TestCamera(640, 480, 600);
   const TriangleMesh mesh = sim::MakeBuiltinPart("rod");
   const Pose3d T_true = MakePose(0.3, M_PI / 2, 0.2, Vec3d(10, -5, 550));
   const DetectScene scene = DepthScene({{&mesh, T_true}}, K, 0.5);
-  DetectConfig config;
-  config.threads = 2;
-  // The end-for-end reading of this clean rod scores 0.57, under the default
-  // min_score; the test is about such a reading once it passes.
-  config.min_score = 0.5;
+  const DetectConfig config = [] {
+    DetectConfig c;
+    c.threads = 2;
+    // The end-for-end reading of this clean rod scores 0.57, under the
+    // default min_score; the tests are about such a reading once it passes.
+    c.min_score = 0.5;
+    return c;
+  }();
   const PreparedScene prep = PrepareScene(scene, {}, model.sampling_step, config);
   const Pose3d flip = RotationAboutLine(Vec3d::UnitX(), model.surface_centroid, M_PI);
-  const Vec3d collar(0, 0, 24);
+  const Vec3d collar = Vec3d(0, 0, 24);
+};
+
+TEST(DetectStages, ARodReadEndForEndIsTurnedBackByItsRenderedDepth) {
+  // End for end, the rod's samples fit the shaft and the ends as well as the
+  // true pose does; the rendered depth sees the collar.
+  const RodAcrossTheView rod;
+  const auto& [model, K, mesh, T_true, scene, config, prep, flip, collar] = rod;
   Detection d;
   d.T_camera_object = RefineIcpOrganized(*prep.organized, model, T_true * flip, config).T_camera_object;
   d.icp_rms_mm = 0.5;
@@ -729,19 +738,10 @@ TEST(DetectStages, ARodReadEndForEndAndDisplacedAlongItsAxisIsTurnedBackAndSlidI
   // of the scene). Turned back about its own centroid it stays 30 mm off, and
   // ICP cannot slide a shaft along itself: the turned readings are first slid
   // along the long axis to where they verify best.
-  const PartModel& model = Model("rod");
-  const CameraIntrinsics K = TestCamera(640, 480, 600);
-  const TriangleMesh mesh = sim::MakeBuiltinPart("rod");
-  const Pose3d T_true = MakePose(0.3, M_PI / 2, 0.2, Vec3d(10, -5, 550));
-  const DetectScene scene = DepthScene({{&mesh, T_true}}, K, 0.5);
-  DetectConfig config;
-  config.threads = 2;
-  config.min_score = 0.5;
-  const PreparedScene prep = PrepareScene(scene, {}, model.sampling_step, config);
-  const Pose3d flip = RotationAboutLine(Vec3d::UnitX(), model.surface_centroid, M_PI);
+  const RodAcrossTheView rod;
+  const auto& [model, K, mesh, T_true, scene, config, prep, flip, collar] = rod;
   Pose3d shifted = T_true * flip;
   shifted.translation() += shifted.linear() * Vec3d(0, 0, 30);
-  const Vec3d collar(0, 0, 24);
   Detection d;
   d.T_camera_object = RefineIcpOrganized(*prep.organized, model, shifted, config).T_camera_object;
   d.icp_rms_mm = 0.5;
