@@ -26,6 +26,7 @@
 #include <memory>
 #include <random>
 
+#include "core/memory.hpp"
 #include "detect/detect.hpp"
 #include "sim_bin_scene.hpp"
 #include "model/train.hpp"
@@ -236,4 +237,11 @@ BENCHMARK_CAPTURE(BM_DetectBin, card, std::string("card"))->Unit(benchmark::kMil
 }  // namespace
 }  // namespace binpick
 
-BENCHMARK_MAIN();
+int main(int argc, char** argv) {
+  binpick::RetainFreedMemory();
+  benchmark::Initialize(&argc, argv);
+  if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
+  benchmark::RunSpecifiedBenchmarks();
+  benchmark::Shutdown();
+  return 0;
+}

@@ -37,6 +37,7 @@
 #include <vector>
 
 #include "../tests/pick/pick_sim_util.hpp"
+#include "core/memory.hpp"
 #include "sim/parts.hpp"
 
 using namespace binpick;
@@ -445,6 +446,7 @@ int Run(int argc, char** argv) {
 }
 
 int main(int argc, char** argv) {
+  binpick::RetainFreedMemory();
   try {
     return Run(argc, argv);
   } catch (const std::exception& e) {

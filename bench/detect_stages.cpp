@@ -23,7 +23,8 @@
 // cluster_rotation_deg), _STRIDE2 (second_pass_reference_stride), _COARSE_STRIDE
 // (coarse_reference_stride), _MAX_REFS (max_references), _HYPS2 (second_pass_max_hypotheses), _REST_FRAC
 // (second_pass_max_rest_fraction), _GROW (second_pass_grow_cells), _ANGLE_STEP (TrainConfig::angle_step_deg),
-// _THREADS (2). _FLIPS also prints the rendered-depth agreement.
+// _THREADS (2). _FLIPS also prints the rendered-depth agreement. _NO_RETAIN=1: freed memory goes back to the
+// system between bins (RetainFreedMemory not called), for an A/B of its cost.
 // Diagnostics: BINPICK_BENCH_DEBUG (per-instance scores before/after ICP),
 // _NMS (instances lost in overlap suppression and who took their points),
 // _FP (false detections against the nearest ground truth), _ALL (every detection),
@@ -47,6 +48,7 @@
 #include <random>
 #include <utility>
 
+#include "core/memory.hpp"
 #include "detect/detect.hpp"
 #include "io/bop.hpp"
 #include "io/image_io.hpp"
@@ -121,6 +123,7 @@ bench::SimBinScene BopFrame(const std::string& dir) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  if (!std::getenv("BINPICK_BENCH_NO_RETAIN")) RetainFreedMemory();
   std::vector<std::string> parts;
   for (int i = 1; i < argc; ++i) parts.push_back(argv[i]);  // built-in parts (or .bpm files with _BOP_SCENE)
   if (parts.empty()) parts = {"bracket", "tee", "ring", "disc", "rod", "card"};

@@ -29,6 +29,7 @@
 #include <sstream>
 
 #include "core/error.hpp"
+#include "core/memory.hpp"
 #include "detect/detect.hpp"
 #include "eval/bop_eval.hpp"
 #include "io/atomic_file.hpp"
@@ -1070,6 +1071,7 @@ int RunAll(Options o) {
 
 int main(int argc, char** argv) {
   using namespace binpick::bench;
+  binpick::RetainFreedMemory();  // every method's child too (exec of this binary)
   CLI::App app{"binpick_compare: binpick vs OpenCV ppf_match_3d on the same scenes"};
   Options o;
   app.add_flag("--quick", o.quick, "Small run for development (2 parts, 1 scene each)");

@@ -10,10 +10,12 @@
 #include "cli/command.hpp"
 #include "cli/common.hpp"
 #include "core/error.hpp"
+#include "core/memory.hpp"
 
 int main(int argc, char** argv) {
   using namespace binpick;
   using namespace binpick::cli;
+  RetainFreedMemory();  // detect and pick reuse their image-sized buffers across scenes
   CLI::App app{"binpick: 6-DoF pose estimation and pick planning for random bin picking"};
   app.set_version_flag("--version", std::string("binpick ") + kVersion);
   app.require_subcommand(1);

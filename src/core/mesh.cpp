@@ -87,6 +87,40 @@ std::vector<Vec3f> ComputeVertexNormals(const TriangleMesh& mesh) {
   return acc;
 }
 
+namespace {
+
+// Every edge shared by exactly two faces, in opposite directions.
+bool EdgesPaired(const TriangleMesh& mesh) {
+  if (mesh.faces.empty()) return false;
+  std::unordered_map<std::uint64_t, int> directed;  // edge (a,b) -> count
+  directed.reserve(mesh.faces.size() * 3);
+  auto key = [](std::uint32_t a, std::uint32_t b) { return (std::uint64_t(a) << 32) | b; };
+  for (const Vec3i& t : mesh.faces)
+    for (int k = 0; k < 3; ++k) ++directed[key(std::uint32_t(t[k]), std::uint32_t(t[(k + 1) % 3]))];
+  for (const auto& [k, count] : directed) {
+    const std::uint32_t a = std::uint32_t(k >> 32), b = std::uint32_t(k & 0xffffffffu);
+    auto it = directed.find(key(b, a));
+    if (count != 1 || it == directed.end() || it->second != 1) return false;
+  }
+  return true;
+}
+
+// The face's share of the enclosed volume (the tetrahedron with the origin).
+double SignedVolumeOf(const TriangleMesh& mesh, const Vec3i& t) {
+  const Vec3d a = mesh.vertices[t[0]].cast<double>();
+  const Vec3d b = mesh.vertices[t[1]].cast<double>();
+  const Vec3d c = mesh.vertices[t[2]].cast<double>();
+  return a.dot(b.cross(c)) / 6.0;
+}
+
+}  // namespace
+
+bool IsClosedOutward(const TriangleMesh& mesh) {
+  double volume = 0;
+  for (const Vec3i& t : mesh.faces) volume += SignedVolumeOf(mesh, t);
+  return volume > 0 && EdgesPaired(mesh);
+}
+
 MeshStats ComputeMeshStats(const TriangleMesh& mesh) {
   MeshStats s;
   if (!mesh.vertices.empty()) {
@@ -96,9 +130,6 @@ MeshStats ComputeMeshStats(const TriangleMesh& mesh) {
       s.max_corner = s.max_corner.cwiseMax(v);
     }
   }
-  std::unordered_map<std::uint64_t, int> directed;  // edge (a,b) -> count
-  directed.reserve(mesh.faces.size() * 3);
-  auto key = [](std::uint32_t a, std::uint32_t b) { return (std::uint64_t(a) << 32) | b; };
   for (std::size_t f = 0; f < mesh.faces.size(); ++f) {
     const Vec3i& t = mesh.faces[f];
     const Vec3d a = mesh.vertices[t[0]].cast<double>();
@@ -107,16 +138,9 @@ MeshStats ComputeMeshStats(const TriangleMesh& mesh) {
     const double area = 0.5 * (b - a).cross(c - a).norm();
     if (area <= 1e-12) ++s.degenerate_faces;
     s.surface_area += area;
-    s.signed_volume += a.dot(b.cross(c)) / 6.0;
-    for (int k = 0; k < 3; ++k) ++directed[key(t[k], t[(k + 1) % 3])];
+    s.signed_volume += SignedVolumeOf(mesh, t);
   }
-  bool closed = !mesh.faces.empty();
-  for (const auto& [k, count] : directed) {
-    const std::uint32_t a = std::uint32_t(k >> 32), b = std::uint32_t(k & 0xffffffffu);
-    auto it = directed.find(key(b, a));
-    if (count != 1 || it == directed.end() || it->second != 1) { closed = false; break; }
-  }
-  s.closed = closed;
+  s.closed = EdgesPaired(mesh);
   s.diameter = Diameter(mesh.vertices);
   return s;
 }

@@ -33,6 +33,10 @@ struct MeshStats {
 
 MeshStats ComputeMeshStats(const TriangleMesh& mesh);
 
+// Closed (MeshStats::closed) and wound outward (positive signed volume): seen
+// from outside, such a mesh renders the same with its back faces culled.
+bool IsClosedOutward(const TriangleMesh& mesh);
+
 // Largest distance between two points (BOP's model diameter). Exact for up to a
 // few thousand points; above that, exact over the convex-extreme candidates
 // found by repeated farthest-point sweeps (error far below a sampling step).

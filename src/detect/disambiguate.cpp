@@ -76,12 +76,16 @@ LongAxis LongAxisOf(const PartModel& model) {
 // the axis, which ICP cannot undo (a shaft slides freely along itself).
 Pose3d SlideAlongAxis(const OrganizedScene& scene, const PartModel& model, const Pose3d& T, const LongAxis& a,
                       const DetectConfig& config) {
+  // Ranked by the samples alone: the outline test of the verification
+  // (OutlineContinuesFlush) is for the refined pose, and doubles the cost.
+  DetectConfig ranking = config;
+  ranking.max_flush_outline_fraction = 1;
   Pose3d best = T;
   double best_score = -1;
   for (int k = -8; k <= 8; ++k) {
     Pose3d Tk = T;
     Tk.translation() += T.linear() * (a.axis * (0.05 * double(k) * a.extent));
-    const double score = VerifyOrganized(scene, model, Tk, config).score;
+    const double score = VerifyOrganized(scene, model, Tk, ranking).score;
     if (score > best_score) best_score = score, best = Tk;
   }
   return best;
@@ -107,7 +111,9 @@ std::vector<DepthAgreement> MeasureDepthAgreement(const OrganizedScene& scene, c
   double violation_mm = tolerance_mm;
   std::vector<double> residuals;
   for (std::size_t k = 0; k < poses.size(); ++k) {
-    const RenderOutput r = RenderDepth({RenderInstance{&model.mesh, poses[k]}}, K, rc);
+    // A closed, outward-wound mesh renders the same with its back faces
+    // culled, in about half the time (the tee: 0.8 ms a reading).
+    const RenderOutput r = RenderDepth({RenderInstance{&model.mesh, poses[k], model.mesh_closed_outward}}, K, rc);
     DepthAgreement& a = out[k];
     const int W = r.depth.width, H = r.depth.height;
     // Scene minus rendered depth at the counted pixels that have a measurement.

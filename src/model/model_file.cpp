@@ -466,6 +466,7 @@ PartModel ParseModel(std::string_view bytes, const std::string& source) {
     seen |= bit;
   }
   if ((seen & 255u) != 255u) top.Fail("a required section is missing (file corrupt)");
+  m.mesh_closed_outward = IsClosedOutward(m.mesh);
   // Files written before near-symmetries were stored (optional section).
   if (!(seen & 256u)) m.near_symmetries = FindNearSymmetries(m);
   return m;

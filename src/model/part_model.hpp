@@ -110,6 +110,9 @@ struct PartModel {
   std::string name;
   TrainConfig config;
   TriangleMesh mesh;        // may be empty for a model from a scanned segment
+  // IsClosedOutward(mesh): renders of it may cull back faces. Derived, not
+  // stored: set by TrainFromMesh and ReadModel.
+  bool mesh_closed_outward = false;
   double diameter = 0;      // mm
   Vec3f bbox_min = Vec3f::Zero();
   Vec3f bbox_size = Vec3f::Zero();

@@ -262,6 +262,7 @@ PartModel TrainFromMesh(const TriangleMesh& mesh, const TrainConfig& config, con
   OrientationRepair repair = RepairOrientation(m.mesh);
   m.warnings = std::move(repair.warnings);
   m.mesh.normals = m.mesh.HasNormals() ? ComputeVertexNormals(m.mesh) : std::vector<Vec3f>{};
+  m.mesh_closed_outward = IsClosedOutward(m.mesh);
   SetExtent(m, m.mesh.vertices);
   if (!(m.diameter > 0)) throw InputError(name, "the mesh has zero size (all vertices coincide)");
   m.surface_centroid = SurfaceCentroid(m.mesh);

@@ -35,6 +35,20 @@ TEST(MeshStats, OpenMeshIsNotClosed) {
   EXPECT_FALSE(ComputeMeshStats(m).closed);
 }
 
+// Back faces may be culled only for a closed mesh wound outward: open, or
+// turned inside out, it would lose faces that are seen.
+TEST(MeshStats, OnlyAClosedOutwardMeshMayCullItsBackFaces) {
+  TriangleMesh m = Cube(10);
+  EXPECT_TRUE(IsClosedOutward(m));
+  TriangleMesh inside_out = m;
+  for (Vec3i& f : inside_out.faces) std::swap(f[1], f[2]);
+  EXPECT_TRUE(ComputeMeshStats(inside_out).closed);
+  EXPECT_FALSE(IsClosedOutward(inside_out));
+  m.faces.pop_back();
+  EXPECT_FALSE(IsClosedOutward(m));
+  EXPECT_FALSE(IsClosedOutward(TriangleMesh{}));
+}
+
 TEST(Diameter, LargeSetMatchesBruteForce) {
   std::mt19937 rng{7};
   std::normal_distribution<float> n(0, 1);

@@ -62,6 +62,7 @@ void ExpectSameModel(const PartModel& a, const PartModel& b) {
   EXPECT_EQ(a.ppf.offsets, b.ppf.offsets);
   ASSERT_EQ(a.ppf.entries.size(), b.ppf.entries.size());
   EXPECT_EQ(0, std::memcmp(a.ppf.entries.data(), b.ppf.entries.data(), a.ppf.entries.size() * sizeof(PpfEntry)));
+  EXPECT_EQ(a.mesh_closed_outward, b.mesh_closed_outward);
   EXPECT_EQ(a.views.view_dirs, b.views.view_dirs);
   EXPECT_EQ(a.views.visible, b.views.visible);
   ASSERT_EQ(a.near_symmetries.size(), b.near_symmetries.size());
@@ -82,6 +83,7 @@ TEST(ModelFile, RoundTripKeepsEverything) {
   const PartModel& m = TrainedBox();
   ASSERT_GT(m.ppf.entries.size(), 0u);
   ASSERT_EQ(m.symmetries.discrete.size(), 3u);
+  EXPECT_TRUE(m.mesh_closed_outward);  // derived again on reading
   const std::string bytes = SerializeModel(m);
   const PartModel back = ParseModel(bytes, "box.bpm");
   ExpectSameModel(m, back);
