@@ -39,6 +39,7 @@ struct DetectOptions {
   std::string depth, cloud, gray, K, bin, out, overlay, bop, targets, split = "test";
   double depth_scale = 1.0;
   double min_depth_mm = 0, max_depth_mm = 0;
+  bool fast = false;
   DetectConfig config;
 };
 
@@ -210,7 +211,7 @@ int RunSingle(const DetectOptions& o, const GlobalOptions& g) {
   } else {
     scene.cloud = io::ReadPointCloud(o.cloud);
   }
-  DetectConfig config = o.config;
+  DetectConfig config = o.fast ? WithFastSearch(o.config) : o.config;
   config.threads = g.threads;
   const DetectResult r = Detect(scene, ptrs, config, RoiFromOptions(o));
   const nlohmann::json j = ResultJson(r);
@@ -262,7 +263,7 @@ int RunBop(const DetectOptions& o, const GlobalOptions& g) {
   for (int obj : obj_ids) models[obj] = BopObjectModel(o.bop, obj, info, cache, g.threads);
 
   std::vector<io::BopResult> results;
-  DetectConfig config = o.config;
+  DetectConfig config = o.fast ? WithFastSearch(o.config) : o.config;
   config.threads = g.threads;
   const DetectRoi roi = RoiFromOptions(o);  // the same for every image of the dataset
   std::map<int, std::map<int, io::BopSceneCamera>> cameras;
@@ -322,7 +323,8 @@ const Registrar kDetect{
       app.add_option("--max-depth-mm", o->max_depth_mm, "Depth band: farthest depth kept (0 = no limit)");
       app.add_option("--min-score", o->config.min_score, "Reject instances scoring below this")->capture_default_str();
       app.add_option("--max-instances", o->config.max_instances, "Report at most this many (0 = all)")->capture_default_str();
-      app.add_option("--reference-stride", o->config.reference_stride, "Every k-th scene point votes")->capture_default_str();
+      auto* stride = app.add_option("--reference-stride", o->config.reference_stride, "Every k-th scene point votes")
+                         ->capture_default_str();
       app.add_option("--coarse-reference-stride", o->config.coarse_reference_stride,
                      "Every k-th scene point votes for models trained with --voting-step above 1 (0 = --reference-stride)")
           ->check(CLI::NonNegativeNumber)
@@ -336,15 +338,21 @@ const Registrar kDetect{
                      "Pair scene points within this fraction of the model diameter (0..1]")
           ->check(CLI::Range(0.01, 1.0))
           ->capture_default_str();
-      app.add_option("--refined-clusters", o->config.refined_clusters,
+      auto* refined = app.add_option("--refined-clusters", o->config.refined_clusters,
                      "Refine only the best N clustered poses by their unrefined score, plus the best "
                      "--refined-by-votes by votes (0 = refine all; faster, a little lower recall)")
           ->check(CLI::NonNegativeNumber)
           ->capture_default_str();
-      app.add_option("--refined-by-votes", o->config.refined_by_votes,
+      auto* by_votes = app.add_option("--refined-by-votes", o->config.refined_by_votes,
                      "With --refined-clusters: the clusters with the most votes refined in any case")
           ->check(CLI::NonNegativeNumber)
           ->capture_default_str();
+      app.add_flag("--fast", o->fast,
+                   "Fast search: a coarse first pass (every 24th point votes, the best 350 clusters refined) and a "
+                   "dense second pass over what it leaves; about half the time, more parts read end for end")
+          ->excludes(stride)
+          ->excludes(refined)
+          ->excludes(by_votes);
       app.add_option("--vote-spread", o->config.spread_fraction,
                      "Also vote into the neighbouring feature bin when within this fraction of a bin of its edge "
                      "(0..0.5; more robust to noisy normals, slower)")

@@ -45,6 +45,7 @@ struct PickOptions {
   std::string strategy = "highest,occlusion-free,score";
   double depth_scale = 1.0;
   bool full_search = false;
+  bool fast = false;
   PickConfig config;
   DetectConfig detect;
 };
@@ -98,7 +99,7 @@ PickConfig Finish(const PickOptions& o, const GlobalOptions& g) {
 
 PickResult Search(const DetectScene& scene, const std::vector<const PartModel*>& models, const PickOptions& o,
                   const PickConfig& cfg, const GlobalOptions& g) {
-  DetectConfig dc = o.detect;
+  DetectConfig dc = o.fast ? WithFastSearch(o.detect) : o.detect;
   dc.threads = g.threads;
   return o.full_search ? FullSearch(scene, models, dc, cfg) : LayeredSearch(scene, models, dc, cfg);
 }
@@ -217,6 +218,8 @@ const Registrar kPick{
       app.add_option("--s-min", o->config.layers.s_min, "Layer search: S_min (seed 000 Algorithm 1)")->capture_default_str();
       app.add_option("--delta-mm", o->config.layers.delta_mm, "Layer search: band widening Delta")->capture_default_str();
       app.add_flag("--full-search", o->full_search, "Detect in the whole bin at once instead of layer by layer");
+      app.add_flag("--fast", o->fast,
+                   "Fast detection search (see binpick detect --fast): about half the time, more parts read end for end");
       app.add_option("--out", o->out, "Ranked picks and rejections (JSON)");
       app.add_option("--overlay", o->overlay, "PNG: chosen grasp green, other picks yellow, rejected parts red");
       app.add_option("--bop", o->bop, "BOP dataset root: plan picks for every image of --split");

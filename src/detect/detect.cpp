@@ -389,6 +389,18 @@ std::vector<Detection> SuppressOverlaps(std::vector<Candidate> candidates, const
   return out;
 }
 
+DetectConfig WithFastSearch(DetectConfig base) {
+  base.reference_stride = 24;
+  base.max_hypotheses = 500;
+  base.refined_clusters = 200;
+  base.refined_by_votes = 150;
+  base.second_pass = true;
+  base.second_pass_reference_stride = 4;
+  base.second_pass_max_hypotheses = 500;
+  base.min_references = 300;
+  return base;
+}
+
 DetectResult Detect(const DetectScene& scene, const std::vector<const PartModel*>& models, const DetectConfig& config,
                     const DetectRoi& roi) {
   const auto t_total = Clock::now();

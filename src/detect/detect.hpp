@@ -103,6 +103,11 @@ struct DetectConfig {
   // step, and at 3000 its 8 models take 5.4 instead of 12.3 s with the same
   // AR (at 2000 one of its five found objects is lost; BENCHMARKS.md).
   int max_references = 3000;
+  // At least this many reference points per model and pass (0: no minimum):
+  // a scene with fewer than reference_stride x min_references samples (a
+  // single part, a bin nearly emptied) votes at the stride that gives this
+  // many, which costs little there.
+  int min_references = 0;
   // Paired (second) points of the scene pairs come from a coarser voxel
   // subsample of the scene samples, of this size relative to the model's
   // sampling step, normals split as for the scene (reference points keep the
@@ -757,6 +762,23 @@ struct PlateSupport {
 std::vector<Detection> SearchPlatesOnSupport(const OrganizedScene& scene, const PartModel& model, int model_index,
                                              const PlateSupport& support, const DetectRoi& roi,
                                              const DetectConfig& config, const std::vector<Vec3d>& known = {});
+
+// The fast search: `base` with a coarse first pass and a dense second one.
+// The first pass votes with every 24th scene sample (reference_stride) and
+// refines only its 200 best clusters by their unrefined score and the 150
+// with the most votes (refined_clusters, refined_by_votes) of at most 500
+// (max_hypotheses); the second pass searches the samples that leaves
+// unexplained with every 4th, 500 clusters (second_pass_*). A pass with
+// fewer than 300 references votes at the stride that gives that many
+// (min_references: a single part, a nearly empty bin). On the simulated
+// 30-part bins (72 bins) it takes 0.53x the default's time (median over the
+// six parts 102-106 against 194-196 ms) for the same recall (0.953) and
+// precision (0.982 against 0.984), but reads more rods end for end and discs
+// face down (symmetric ADD > 0.2 d: 52 against 32 instances, cards aside),
+// and a whole frame without a bin ROI draws other reference points
+// (max_references): on the LM-O frame AR 0.353 (0.353-0.578 at strides 8-28)
+// against 0.571 by default (BENCHMARKS.md). CLI: --fast.
+DetectConfig WithFastSearch(DetectConfig base);
 
 // The full pipeline. Throws InputError for bad input (see PrepareScene) and
 // for a model whose size does not fit the scene (wrong units).

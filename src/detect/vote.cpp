@@ -606,7 +606,11 @@ std::vector<PoseHypothesis> VotePairs(const ScenePoints& scene, const PartModel&
   const bool coarse_table = VotingStep(model) > 1.01 * model.sampling_step;
   const int stride_wanted =
       coarse_table && config.coarse_reference_stride > 0 ? config.coarse_reference_stride : config.reference_stride;
-  const std::size_t stride = std::size_t(std::max(1, stride_wanted));
+  std::size_t stride = std::size_t(std::max(1, stride_wanted));
+  // A scene with few samples (one part, a bin nearly emptied) keeps at least
+  // min_references references: there the finer stride costs little.
+  const std::size_t at_least = std::size_t(std::max(0, config.min_references));
+  if (at_least > 0 && scene.size() / stride < at_least) stride = std::max<std::size_t>(1, scene.size() / at_least);
   for (std::size_t i = 0; i < scene.size(); i += stride) {
     if (config.skip_edge_references && !scene.edge.empty() && scene.edge[i]) continue;
     refs.push_back(std::uint32_t(i));

@@ -6,6 +6,8 @@
 // within ADI 0.1 d of a ground-truth instance).
 #include <gtest/gtest.h>
 
+#include <tuple>
+
 #include <cstdio>
 #include <cstdlib>
 #include <optional>
@@ -58,17 +60,24 @@ BinCase MakeBin(const std::string& part, int count, std::uint64_t seed) {
   return c;
 }
 
-class DetectSimBins : public ::testing::TestWithParam<std::string> {};
+// Each built-in part, with the default search and with the fast one
+// (WithFastSearch).
+class DetectSimBins : public ::testing::TestWithParam<std::tuple<std::string, bool>> {};
+
+DetectConfig SearchConfig(bool fast) {
+  DetectConfig config;
+  config.threads = 2;
+  return fast ? WithFastSearch(config) : config;
+}
 
 TEST_P(DetectSimBins, WellVisibleInstancesAreFoundWithinAFewMillimetresAndDegrees) {
-  const std::string part = GetParam();
+  const auto& [part, fast] = GetParam();
   TrainConfig tc;
   tc.threads = 2;
   const sim::PartSymmetries known = sim::BuiltinSymmetries(part);
   const PartModel model =
       TrainFromMesh(sim::MakeBuiltinPart(part), tc, part, {}, DeclaredSymmetries(known.discrete, known.continuous));
-  DetectConfig config;
-  config.threads = 2;
+  const DetectConfig config = SearchConfig(fast);
   int well_visible = 0, recovered = 0, detections = 0, real = 0;
   double worst_t = 0, worst_adi = 0;
   for (std::uint64_t seed : {1u, 2u}) {
@@ -105,8 +114,8 @@ TEST_P(DetectSimBins, WellVisibleInstancesAreFoundWithinAFewMillimetresAndDegree
         }
     }
   }
-  std::printf("[ info ] %s: %d of %d well-visible recovered (worst centre error %.1f mm, ADI %.1f mm); %d of %d detections real\n",
-              part.c_str(), recovered, well_visible, worst_t, worst_adi, real, detections);
+  std::printf("[ info ] %s%s: %d of %d well-visible recovered (worst centre error %.1f mm, ADI %.1f mm); %d of %d detections real\n",
+              part.c_str(), fast ? " (fast search)" : "", recovered, well_visible, worst_t, worst_adi, real, detections);
   ASSERT_GE(well_visible, 6) << "the simulated bins should show several parts in full";
   // 0.7: the bracket's 20 well-visible instances include one whose best pose
   // is 4.5-5.2 mm off centre depending on which near-duplicate wins the
@@ -120,12 +129,15 @@ TEST_P(DetectSimBins, WellVisibleInstancesAreFoundWithinAFewMillimetresAndDegree
 // half of a lone part hidden behind a board held above it, the part is still
 // found, with about half the confidence (the score, a fraction of what is
 // expected visible, drops less: hidden points count only partly against it).
-TEST(DetectSimConfidence, HidingHalfOfAPartHalvesItsConfidence) {
+// The fast search finds it too: its 24-sample stride would leave half a
+// lone bracket a handful of references, min_references keeps 300.
+class DetectSimConfidence : public ::testing::TestWithParam<bool> {};
+
+TEST_P(DetectSimConfidence, HidingHalfOfAPartHalvesItsConfidence) {
   TrainConfig tc;
   tc.threads = 2;
   const PartModel model = TrainFromMesh(sim::MakeBuiltinPart("bracket"), tc, "bracket");
-  DetectConfig config;
-  config.threads = 2;
+  const DetectConfig config = SearchConfig(GetParam());
   const BinCase c = MakeBin("bracket", 1, 2);
   const Pose3d T_gt = c.T_camera_world * c.bin.instances[0].T_world_object;
   auto find = [&](const DetectScene& scene) -> std::optional<Detection> {
@@ -166,8 +178,13 @@ TEST(DetectSimConfidence, HidingHalfOfAPartHalvesItsConfidence) {
 }
 
 INSTANTIATE_TEST_SUITE_P(BuiltinParts, DetectSimBins,
-                         ::testing::Values("bracket", "tee", "ring", "disc", "rod", "card"),
-                         [](const auto& info) { return info.param; });
+                         ::testing::Combine(::testing::Values("bracket", "tee", "ring", "disc", "rod", "card"),
+                                            ::testing::Bool()),
+                         [](const auto& info) {
+                           return std::get<0>(info.param) + (std::get<1>(info.param) ? "_fast" : "");
+                         });
+INSTANTIATE_TEST_SUITE_P(Search, DetectSimConfidence, ::testing::Bool(),
+                         [](const auto& info) { return std::string(info.param ? "fast" : "default"); });
 
 // Screening (DetectConfig::refined_clusters): with only the 60 clustered
 // poses that score best as they stand refined (none kept for their votes),
