@@ -772,7 +772,7 @@ std::vector<Detection> SearchPlatesOnSupport(const OrganizedScene& scene, const 
 // fewer than 300 references votes at the stride that gives that many
 // (min_references: a single part, a nearly empty bin). On the simulated
 // 30-part bins (72 bins) it takes 0.53x the default's time (median over the
-// six parts 102-106 against 194-196 ms) for the same recall (0.953) and
+// six parts 103-109 against 196-200 ms) for the same recall (0.953) and
 // precision (0.982 against 0.984), but reads more rods end for end and discs
 // face down (symmetric ADD > 0.2 d: 52 against 32 instances, cards aside),
 // and a whole frame without a bin ROI draws other reference points
