@@ -12,8 +12,9 @@
 //
 // Overrides of DetectConfig / TrainConfig defaults for experiments:
 // BINPICK_BENCH_STRIDE, _PAIR_REL, _PAIR_RADIUS, _SPREAD, _ALPHA (alpha_bins), _SCENE_REL, _TOL, _HYPS, _KEYCAP, _PEAKS,
-// _COVERAGE, _FSW (free_space_weight), _MIN_SCORE, _TRAIN_REL, _VOTE_FACTOR (voting_step_factor), _SYMREF=1 (one PPF reference per
-// symmetry orbit, not every sample); _DETECTED_SYM (the
+// _COVERAGE, _FSW (free_space_weight), _MIN_SCORE, _TRAIN_REL, _VOTE_FACTOR (voting_step_factor),
+// _SYMREF=0|1|2 (TrainConfig::orbit_references: every sample a PPF reference / one per orbit of a continuous
+// symmetry, the default / one per orbit of every symmetry); _DETECTED_SYM (the
 // symmetries detected from the mesh, not the part's declared ones); _SECOND=0
 // (second_pass off); _NEARSYM=0
 // (resolve_near_symmetries off), _AGREE_FACTOR, _AGREE_MARGIN, _AGREE_MAXTOL, _AGREE_FSW, _AGREE_SIGMAS
@@ -185,7 +186,8 @@ int main(int argc, char** argv) {
     tc.threads = 2;
     if (const char* e = std::getenv("BINPICK_BENCH_TRAIN_REL")) tc.sampling_rel = std::atof(e);
     if (const char* e = std::getenv("BINPICK_BENCH_ANGLE_STEP")) tc.angle_step_deg = std::atof(e);
-    if (const char* e = std::getenv("BINPICK_BENCH_SYMREF")) tc.symmetric_references = std::atoi(e) != 0;
+    if (const char* e = std::getenv("BINPICK_BENCH_SYMREF"))
+      tc.orbit_references = TrainConfig::OrbitReferences(std::clamp(std::atoi(e), 0, 2));
     if (const char* e = std::getenv("BINPICK_BENCH_VOTE_FACTOR")) tc.voting_step_factor = std::atof(e);
     // A real frame instead (BINPICK_BENCH_BOP_SCENE): the part is a trained
     // .bpm, its ground truth the BOP scene's instances of BINPICK_BENCH_BOP_OBJ.

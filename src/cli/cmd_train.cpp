@@ -5,6 +5,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
+#include <map>
 #include <memory>
 #include <sstream>
 
@@ -183,8 +184,15 @@ const Registrar kTrain{
                      "PPF table step as a multiple of the sampling step (1: vote at the sampling step)")
           ->check(CLI::Range(1.0, 4.0))
           ->capture_default_str();
-      app.add_flag("--orbit-references", o->config.symmetric_references,
-                   "One PPF reference point per symmetry orbit (smaller tables for symmetric parts)");
+      const std::map<std::string, TrainConfig::OrbitReferences> orbit_names = {
+          {"none", TrainConfig::OrbitReferences::kNone},
+          {"continuous", TrainConfig::OrbitReferences::kContinuous},
+          {"all", TrainConfig::OrbitReferences::kAll}};
+      app.add_option("--orbit-references", o->config.orbit_references,
+                     "PPF reference points: every sample (none), one per orbit of a continuous symmetry "
+                     "(continuous: a ring's or disc's table ~20x smaller), or of every symmetry (all)")
+          ->transform(CLI::CheckedTransformer(orbit_names, CLI::ignore_case))
+          ->default_str("continuous");
       app.add_option("--angle-step", o->config.angle_step_deg, "PPF angle quantisation step, degrees")->capture_default_str();
       app.add_option("--views", o->config.view_count, "Virtual views on the sphere")->capture_default_str();
       app.add_flag("--all-pairs", o->all_pairs, "Keep point pairs never seen together (default: only co-visible pairs)");
@@ -225,7 +233,7 @@ std::size_t ModelBytes(const PartModel& m) {
 }
 
 // The samples that are PPF reference points (TrainConfig::voting_step_factor,
-// TrainConfig::symmetric_references).
+// TrainConfig::orbit_references).
 std::size_t PpfReferenceCount(const PartModel& m) {
   std::vector<std::uint8_t> is_ref(m.samples.size(), 0);
   for (const PpfEntry& e : m.ppf.entries)
@@ -287,7 +295,7 @@ int PrintModelSummary(const PartModel& m, const std::string& path, bool json) {
     << m.ppf.quantizer.KeyCount() << " keys; PPF table " << Mib(m.ppf.MemoryBytes()) << ", model " << Mib(ModelBytes(m))
     << "\n";
   s << "voting      step " << m.ppf.quantizer.distance_step << " mm, " << PpfReferenceCount(m)
-    << " reference points" << (m.config.symmetric_references ? " (one per symmetry orbit)" : "") << "\n";
+    << " reference points of " << m.samples.size() << " samples\n";
   s << "symmetries  ";
   if (m.symmetries.discrete.empty() && m.symmetries.continuous.empty()) s << "none";
   else s << m.symmetries.discrete.size() << " discrete, " << m.symmetries.continuous.size() << " continuous";

@@ -356,9 +356,11 @@ struct DetectConfig {
   double support_height_min_under_fraction = 0.3;
   double support_height_max_tilt_deg = 30;
   int support_height_min_pixels = 12;
-  // The move is kept unless the verification score drops by more than this:
-  // verification still weighs the pixels under the box less
-  // (outside_box_weight), so the true height may score a little lower.
+  // The move is kept unless the verification score drops by more than this,
+  // both poses judged with the pixels under the box counted in full (the fit
+  // took the part's own top face there; outside_box_weight would discount
+  // it as floor once the part sits at its true height); the moved instance's
+  // score is that judgement.
   double support_height_score_tolerance = 0.05;
 
   // --- Plates lying on the support (a card on the bin floor) ---
@@ -727,8 +729,9 @@ DetectRoi SupportBandRoi(const DetectRoi& roi);
 // with a Tukey kernel of min(icp_tukey_rel steps, 0.6 x the sample's height).
 // It runs when at least support_height_min_under_fraction of the visible
 // samples fall on measured pixels outside the box (in_box), which ICP could
-// not use. The move is kept when the verification score stays at min_score
-// and within support_height_score_tolerance of before, and the part's lowest
+// not use. The move is kept when the verification score (the pixels under
+// the box counted in full, for both poses) stays at min_score and within
+// support_height_score_tolerance of before, and the part's lowest
 // point ends within half the kernel of the support (resting on it, not on
 // another part); d's pose and scores are updated then. Plate-like parts are left to SearchPlatesOnSupport. Returns the shift
 // along support.up (mm), 0 when nothing moved.

@@ -119,8 +119,15 @@ double RefineHeightOnSupport(const OrganizedScene& scene, const PartModel& model
   for (const Vec3f& p : model.samples.positions)
     deepest = std::max(deepest, support.offset - support.up.dot(moved.T_camera_object * p.cast<double>()));
   if (std::abs(deepest) > 0.5 * double(c_kernel)) return 0;
-  const VerifyResult before = VerifyOrganized(scene, model, d.T_camera_object, config);
-  const VerifyResult after = VerifyOrganized(scene, model, moved.T_camera_object, config);
+  // Both poses judged with the pixels under the box counted in full: the
+  // fit above took only pixels well above the support and inside the part's
+  // image, the part's own top, which the verification would otherwise
+  // discount as floor (outside_box_weight) once the part sits at its true
+  // height.
+  DetectConfig judge = config;
+  judge.outside_box_weight = 1;
+  const VerifyResult before = VerifyOrganized(scene, model, d.T_camera_object, judge);
+  const VerifyResult after = VerifyOrganized(scene, model, moved.T_camera_object, judge);
   if (after.score < config.min_score || after.score + config.support_height_score_tolerance < before.score) return 0;
   moved.score = after.score;
   moved.visible_fraction = after.visible_fraction;

@@ -5,7 +5,7 @@
 // neighbouring quantisation bin, duplicate-vote suppression with a per-key
 // bitmask over scene-alpha bins, and several peaks per reference point. The
 // accumulator has a row per reference point of the table: every model sample,
-// or one per symmetry orbit (TrainConfig::symmetric_references).
+// or one per symmetry orbit (TrainConfig::orbit_references).
 //
 // Cost is the pairs (~10^6 per 30-part bin: features, keys) plus the votes
 // (pair x key x entry; ~10^7-10^8), so the loops are kept lean: one grid pass

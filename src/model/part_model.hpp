@@ -31,15 +31,18 @@ struct TrainConfig {
   double suction_cup_radius_mm = 10.0;
   // Maximum jaw opening used to generate parallel-jaw grasps, mm.
   double max_jaw_width_mm = 80.0;
-  // One PPF reference point per orbit of the part's symmetries
-  // (SymmetryReferenceMask): a symmetric part's table shrinks by the orbit's
-  // size (a ring's to its profile, a tee's by half). False makes every
-  // sample one, as Drost 2010 does. On the simulated 30-part bins true found
-  // as many parts (1686 against 1687 of 1768) in 0.95x the detection time,
-  // but moved pick planning by a bin either way on three runs
-  // (BENCHMARKS.md), so it is not the default. Not stored in the model
-  // file: the table shows which it was.
-  bool symmetric_references = false;
+  // Which samples are PPF reference points (SymmetryReferenceMask): every
+  // one, as Drost 2010 does (kNone); one per orbit of a continuous symmetry
+  // (kContinuous: a ring's or disc's table shrinks to its profile, ~20x); or
+  // one per orbit of every symmetry (kAll: a tee's half turn halves it too).
+  // Under a symmetry the pairs of a sample's image vote for the same poses as
+  // the sample's own, so an orbit needs one reference. On the simulated
+  // 30-part bins (72 bins, 1768 instances) kContinuous found 1690 with 26
+  // false detections against 1685 / 30 for kNone, in 0.94x the median time
+  // (disc 0.84x, ring 0.87x); kAll lost 7 tees and added 6 false ones to that
+  // (BENCHMARKS.md). Not stored in the model file: the table shows which it was.
+  enum class OrbitReferences { kNone, kContinuous, kAll };
+  OrbitReferences orbit_references = OrbitReferences::kContinuous;
   // The PPF table's step as a multiple of the sampling step (1: the same, as
   // Drost 2010). Above 1 the table is built over a Poisson subset of the
   // samples that far apart, detection votes on the scene resampled at that

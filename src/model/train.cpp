@@ -157,10 +157,14 @@ void BuildDescriptors(PartModel& m, const std::vector<Vec3f>& dense_positions, c
   }
   // One reference point per orbit of the symmetries found above.
   std::vector<std::uint8_t> references;
-  if (c.symmetric_references) {
-    references = SymmetryReferenceMask(m.samples, m.symmetries, 0.5 * voting_step,
-                                       voting_points.empty() ? nullptr : &voting_points);
-    ppf.references = &references;
+  if (c.orbit_references != TrainConfig::OrbitReferences::kNone) {
+    Symmetries orbits = m.symmetries;
+    if (c.orbit_references == TrainConfig::OrbitReferences::kContinuous) orbits.discrete.clear();
+    if (!orbits.continuous.empty() || !orbits.discrete.empty()) {
+      references = SymmetryReferenceMask(m.samples, orbits, 0.5 * voting_step,
+                                         voting_points.empty() ? nullptr : &voting_points);
+      ppf.references = &references;
+    }
   }
   ppf.threads = c.threads;
   m.ppf = BuildPpfTable(m.samples, ppf);

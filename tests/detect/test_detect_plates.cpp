@@ -228,7 +228,14 @@ double HeightError(const PlateCase& c, const Detection& d, std::size_t g) {
   return (c.T_camera_world.inverse() * d.T_camera_object).translation().z() - c.bin.instances[g].T_world_object.translation().z();
 }
 
-TEST(SupportHeight, PartsLyingOnTheFloorUnderTheBoxMarginAreReadAtTheirHeight) {
+// With both searches: the fast one's references are another set, and the
+// refit must not depend on which reading of a ring the voting found (judged
+// with the pixels under the box discounted, the true height of a ring read
+// from a lower-scoring reading fell under the minimum score).
+class SupportHeight : public ::testing::TestWithParam<bool> {};
+
+TEST_P(SupportHeight, PartsLyingOnTheFloorUnderTheBoxMarginAreReadAtTheirHeight) {
+  const DetectConfig config = GetParam() ? WithFastSearch(Config()) : Config();
   const std::vector<Placed> rings = {{"ring", -130, -80, 0},        {"ring", 0, -85, 0, 0, true},
                                      {"ring", 125, -80, 0},         {"ring", -125, 75, 0, 0, true},
                                      {"ring", 5, 80, 0},            {"ring", 130, 75, 0, 0, true}};
@@ -241,10 +248,10 @@ TEST(SupportHeight, PartsLyingOnTheFloorUnderTheBoxMarginAreReadAtTheirHeight) {
       if (std::find(names.begin(), names.end(), p.part) == names.end()) names.push_back(p.part);
     for (const std::string& n : names) models.push_back(&Model(n));
     const PlateCase c = MakeCase(parts, 7, 8.5, 1);
-    DetectConfig off = Config();
+    DetectConfig off = config;
     off.support_height_refine = false;
     const DetectResult before = Detect(c.scene, models, off, c.roi);
-    const DetectResult after = Detect(c.scene, models, Config(), c.roi);
+    const DetectResult after = Detect(c.scene, models, config, c.roi);
     double sum_before = 0, sum_after = 0;
     int n = 0;
     for (std::size_t g = 0; g < c.bin.instances.size(); ++g) {
@@ -280,6 +287,9 @@ TEST(SupportHeight, PartsLyingOnTheFloorUnderTheBoxMarginAreReadAtTheirHeight) {
     }
   }
 }
+
+INSTANTIATE_TEST_SUITE_P(Search, SupportHeight, ::testing::Bool(),
+                         [](const ::testing::TestParamInfo<bool>& info) { return info.param ? "fast" : "default"; });
 
 }  // namespace
 }  // namespace binpick

@@ -424,6 +424,31 @@ TEST(SimSymmetries, DatasetWritesThemIntoModelsInfo) {
 // benchmarks train the built-in parts with KnownSymmetries. The declared half
 // turn passes training's own check (no warning), and only the built-in mesh
 // under its built-in name has known symmetries.
+// By default a continuous symmetry's orbits have one PPF reference each (a
+// ring's table shrinks to its profile's), a discrete one's keep every sample
+// (the tee's table above is the same as without its half turn).
+TEST(SimSymmetries, ByDefaultOnlyAContinuousSymmetryThinsTheReferences) {
+  const SimPartType ring = BuiltinSimPart("ring");
+  const std::optional<PartSymmetries> known = KnownSymmetries(ring);
+  ASSERT_TRUE(known);
+  ASSERT_EQ(known->continuous.size(), 1u);
+  const Symmetries declared = DeclaredSymmetries(known->discrete, known->continuous);
+  TrainConfig tc;
+  tc.threads = 2;
+  ASSERT_EQ(tc.orbit_references, TrainConfig::OrbitReferences::kContinuous);
+  const PartModel orbits = TrainFromMesh(ring.mesh, tc, "ring", {}, declared);
+  tc.orbit_references = TrainConfig::OrbitReferences::kNone;
+  const PartModel every = TrainFromMesh(ring.mesh, tc, "ring", {}, declared);
+  ASSERT_EQ(orbits.samples.positions, every.samples.positions);
+  EXPECT_LT(double(orbits.ppf.entries.size()), 0.1 * double(every.ppf.entries.size()));
+  // Every kept entry is one of the full table's: the same pairs, fewer references.
+  std::vector<std::uint8_t> is_ref(orbits.samples.size(), 0);
+  for (const PpfEntry& e : orbits.ppf.entries) is_ref[e.model_point] = 1;
+  std::size_t kept_of_every = 0;
+  for (const PpfEntry& e : every.ppf.entries) kept_of_every += is_ref[e.model_point];
+  EXPECT_EQ(kept_of_every, orbits.ppf.entries.size());
+}
+
 TEST(SimSymmetries, TheTeeTrainsWithItsDeclaredHalfTurn) {
   const SimPartType tee = BuiltinSimPart("tee");
   const std::optional<PartSymmetries> known = KnownSymmetries(tee);
@@ -443,7 +468,7 @@ TEST(SimSymmetries, TheTeeTrainsWithItsDeclaredHalfTurn) {
   // With one reference per orbit the half turn shrinks the PPF table: it maps
   // samples onto samples, and one of each pair is a reference where an image
   // lands within half a step of one (SymmetryReferenceMask).
-  tc.symmetric_references = true;
+  tc.orbit_references = TrainConfig::OrbitReferences::kAll;
   const PartModel orbit = TrainFromMesh(tee.mesh, tc, "tee", {}, DeclaredSymmetries(known->discrete, known->continuous));
   EXPECT_LT(double(orbit.ppf.entries.size()), 0.8 * double(detected.ppf.entries.size()));
   EXPECT_GT(double(orbit.ppf.entries.size()), 0.45 * double(detected.ppf.entries.size()));
