@@ -24,7 +24,8 @@
 // cluster_rotation_deg), _STRIDE2 (second_pass_reference_stride), _COARSE_STRIDE
 // (coarse_reference_stride), _MAX_REFS (max_references), _MIN_REFS (min_references), _HYPS2 (second_pass_max_hypotheses), _REST_FRAC
 // (second_pass_max_rest_fraction), _GROW (second_pass_grow_cells), _ANGLE_STEP (TrainConfig::angle_step_deg),
-// _THREADS (2). _FLIPS also prints the rendered-depth agreement. _NO_RETAIN=1: freed memory goes back to the
+// _THREADS (2), _FAST=1 (WithFastSearch, whose settings replace _STRIDE, _HYPS, _REFINED, _REFINED_VOTES, _STRIDE2, _HYPS2
+// and _MIN_REFS on a bin). _FLIPS also prints the rendered-depth agreement. _NO_RETAIN=1: freed memory goes back to the
 // system between bins (RetainFreedMemory not called), for an A/B of its cost.
 // Diagnostics: BINPICK_BENCH_DEBUG (per-instance scores before/after ICP),
 // _NMS (instances lost in overlap suppression and who took their points),
@@ -137,6 +138,7 @@ int main(int argc, char** argv) {
   DetectConfig config;
   config.threads = 2;
   if (const char* e = std::getenv("BINPICK_BENCH_THREADS")) config.threads = std::atoi(e);
+  if (std::getenv("BINPICK_BENCH_FAST")) config = WithFastSearch(config);
   if (const char* e = std::getenv("BINPICK_BENCH_STRIDE")) config.reference_stride = std::atoi(e);
   if (const char* e = std::getenv("BINPICK_BENCH_PAIR_REL")) config.pair_sampling_rel = std::atof(e);
   if (const char* e = std::getenv("BINPICK_BENCH_PAIR_RADIUS")) config.pair_radius_rel = std::atof(e);

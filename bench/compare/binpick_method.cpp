@@ -16,7 +16,7 @@ double MsSince(std::chrono::steady_clock::time_point t0) {
 
 class BinpickMethod final : public Method {
  public:
-  explicit BinpickMethod(int threads) : threads_(threads) {}
+  BinpickMethod(int threads, bool fast) : threads_(threads), fast_(fast) {}
 
   double Train(const std::vector<MethodObject>& objects) override {
     const auto t0 = std::chrono::steady_clock::now();
@@ -39,6 +39,7 @@ class BinpickMethod final : public Method {
     for (const PartModel& m : models_) models.push_back(&m);
     DetectConfig dc;
     dc.threads = threads_;
+    if (fast_) dc = WithFastSearch(dc);
     SceneOutput out;
     out.normals_ms = -1;
     auto t0 = std::chrono::steady_clock::now();
@@ -95,12 +96,15 @@ class BinpickMethod final : public Method {
 
  private:
   int threads_;
+  bool fast_;  // WithFastSearch (binpick-fast)
   std::vector<PartModel> models_;
   std::vector<int> obj_ids_;
 };
 
 }  // namespace
 
-std::unique_ptr<Method> MakeBinpickMethod(int threads) { return std::make_unique<BinpickMethod>(threads); }
+std::unique_ptr<Method> MakeBinpickMethod(int threads, bool fast) {
+  return std::make_unique<BinpickMethod>(threads, fast);
+}
 
 }  // namespace binpick::bench

@@ -59,7 +59,7 @@ using nlohmann::json;
 const auto kProcessStart = std::chrono::steady_clock::now();
 
 struct WorkerOptions {
-  std::string method = "binpick";  // binpick | ppf-sample | ppf-tuned | ppf-0.05
+  std::string method = "binpick";  // binpick | binpick-fast | ppf-sample | ppf-tuned | ppf-0.05
   std::string kind = "bop";        // bop | uwa
   std::string root, uwa_model, uwa_scene, icbin_dir;
   int peer_count = 10;
@@ -71,12 +71,13 @@ struct WorkerOptions {
 
 std::unique_ptr<Method> MakeMethod(const std::string& name, int threads) {
   if (name == "binpick") return MakeBinpickMethod(threads);
+  if (name == "binpick-fast") return MakeBinpickMethod(threads, true);
   if (name == "ppf-sample" || name == "ppf-tuned" || name == "ppf-0.05") {
     auto m = MakeOpenCvPpfMethod(name.substr(4));
     if (!m) throw UsageError("binpick_compare was built without BINPICK_WITH_OPENCV_CONTRIB; '" + name + "' is not available");
     return m;
   }
-  throw UsageError("unknown method '" + name + "' (binpick, ppf-sample, ppf-tuned, ppf-0.05)");
+  throw UsageError("unknown method '" + name + "' (binpick, binpick-fast, ppf-sample, ppf-tuned, ppf-0.05)");
 }
 
 long VmHwmKb() {
@@ -155,7 +156,8 @@ struct MethodSpec {
   int threads = 2;
   int max_scenes = 0;  // 0 = every scene of the suite
   double timeout_s = 0;  // this child's limit; 0 = the Options' default for its kind
-  std::string Label() const { return method + (method == "binpick" ? " (" + std::to_string(threads) + "T)" : ""); }
+  bool Ours() const { return method.rfind("binpick", 0) == 0; }
+  std::string Label() const { return method + (Ours() ? " (" + std::to_string(threads) + "T)" : ""); }
 };
 
 struct SuiteSpec {
@@ -197,7 +199,8 @@ std::vector<SuiteSpec> PlanSuites(const Options& o) {
     s.group = "main";
     s.part = part;
     s.scenes = main_scenes;
-    s.methods = {{"binpick", 2}, {"binpick", 1}};
+    // binpick-fast: WithFastSearch (`binpick detect --fast`).
+    s.methods = {{"binpick", 2}, {"binpick", 1}, {"binpick-fast", 2}};
     // OpenCV's trainModel cannot train these CAD parts at the sample's 0.025
     // in bounded time (README.md, "Peers"): the sample setting runs on the first
     // part only, to show it (one scene, stopped at the limit); the tuned one on
@@ -240,7 +243,7 @@ std::vector<SuiteSpec> PlanSuites(const Options& o) {
     s.root = (fs::path(o.data) / "lmo").string();
     // ppf-sample is not run: its 0.025 sampling does not train LM-O's models in
     // bounded time either (README.md, "Peers").
-    s.methods = {{"binpick", 2}};
+    s.methods = {{"binpick", 2}, {"binpick-fast", 2}};
     if (ocv) s.methods.push_back({"ppf-tuned", 2});
     suites.push_back(s);
   }
@@ -249,7 +252,7 @@ std::vector<SuiteSpec> PlanSuites(const Options& o) {
     s.name = "uwa-rs1";
     s.group = "uwa";
     s.kind = "uwa";
-    s.methods = {{"binpick", 2}};
+    s.methods = {{"binpick", 2}, {"binpick-fast", 2}};
     // The sample's own model and scene: both settings.
     if (ocv) s.methods.push_back({"ppf-sample", 2});
     if (ocv) s.methods.push_back({"ppf-tuned", 2});
@@ -260,7 +263,7 @@ std::vector<SuiteSpec> PlanSuites(const Options& o) {
     s.name = "icbin-cups";
     s.group = "icbin";
     s.kind = "icbin";
-    s.methods = {{"binpick", 2}};
+    s.methods = {{"binpick", 2}, {"binpick-fast", 2}};
     if (ocv) s.methods.push_back({"ppf-tuned", 2});
     suites.push_back(s);
   }
@@ -356,7 +359,7 @@ MethodRun RunChild(const SuiteSpec& s, const MethodSpec& m, const Options& o) {
   rusage ru{};
   MethodRun r;
   const double limit_s = m.timeout_s > 0 && o.timeout_s <= 0 ? m.timeout_s
-                       : m.method == "binpick"        ? o.binpick_timeout_s
+                       : m.Ours()                     ? o.binpick_timeout_s
                                               : (o.timeout_s > 0 ? o.timeout_s : (o.quick ? 150.0 : 240.0));
   for (;;) {
     const pid_t done = wait4(pid, &status, WNOHANG, &ru);
@@ -880,7 +883,7 @@ void WriteReport(const Options& o, const std::vector<SuiteResult>& results, doub
   WriteAccuracyTable(md, results, "main");
   // Targets.
   std::map<std::string, Totals> totals;
-  std::vector<double> bp_median;
+  std::vector<double> bp_median, fast_median;
   for (const SuiteResult& s : results) {
     if (s.spec.group != "main") continue;
     const RunMetrics* ref = Find(s, "binpick (2T)");
@@ -892,6 +895,7 @@ void WriteReport(const Options& o, const std::vector<SuiteResult>& results, doub
       t.targets += m.targets, t.tp += m.recall * m.targets, t.est += m.judged, t.tp_est += m.precision * m.judged;
       if (ref) t.latency_ratio.push_back(m.median_ms / ref->median_ms);
       if (m.label == "binpick (2T)") bp_median.push_back(m.median_ms);
+      if (m.label == "binpick-fast (2T)") fast_median.push_back(m.median_ms);
     }
   }
   md << "\nOver all simulated parts above (recall over all GT with visib ≥ 0.5, precision over all judged instances, "
@@ -1008,6 +1012,11 @@ void WriteReport(const Options& o, const std::vector<SuiteResult>& results, doub
   md << "- Median end-to-end latency (detect + pick), 640x480, 25 parts, 2 threads: median over parts "
      << Fmt(bp_lat) << " ms (target ≤ 50 ms): **" << (std::isfinite(bp_lat) ? (bp_lat <= 50 ? "met" : "missed") : "not measured")
      << "**.\n";
+  if (!fast_median.empty()) {
+    const double fast_lat = Median(fast_median);
+    md << "- The same with the fast search (binpick-fast, `--fast`): median over parts " << Fmt(fast_lat)
+       << " ms (target ≤ 50 ms): **" << (fast_lat <= 50 ? "met" : "missed") << "**.\n";
+  }
   for (const SuiteResult& s : results)
     for (const RunMetrics& m : s.runs)
       if (m.timed_out)

@@ -83,7 +83,7 @@ class Method {
 };
 
 // binpick: TrainFromMesh/TrainFromCloud, Detect, then PlanPicks (when a bin is known).
-std::unique_ptr<Method> MakeBinpickMethod(int threads);
+std::unique_ptr<Method> MakeBinpickMethod(int threads, bool fast = false);  // fast: WithFastSearch
 
 // OpenCV contrib ppf_match_3d. "sample": the parameters of OpenCV's own
 // samples/cpp/ppf_load_match.cpp; "tuned": see opencv_method.cpp.

@@ -122,6 +122,7 @@ nlohmann::json ResultJson(const DetectResult& r) {
              {"scene_points", r.support_plane->points}};
   return {{"instances", inst},
           {"scene_points", r.scene_points},
+          {"search", r.fast_search ? "fast" : "default"},
           {"support_plane", plane},
           {"warnings", r.warnings},
           {"timings_ms",
@@ -349,7 +350,9 @@ const Registrar kDetect{
           ->capture_default_str();
       app.add_flag("--fast", o->fast,
                    "Fast search: a coarse first pass (every 24th point votes, the best 350 clusters refined) and a "
-                   "dense second pass over what it leaves; about half the time, more parts read end for end")
+                   "dense second pass over what it leaves; about half the time on a bin, more parts read end for "
+                   "end; a whole frame the reference budget thins anyway gets the default search (\"search\" in "
+                   "the result)")
           ->excludes(stride)
           ->excludes(refined)
           ->excludes(by_votes);

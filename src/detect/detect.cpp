@@ -390,19 +390,39 @@ std::vector<Detection> SuppressOverlaps(std::vector<Candidate> candidates, const
 }
 
 DetectConfig WithFastSearch(DetectConfig base) {
-  base.reference_stride = 24;
-  base.max_hypotheses = 500;
-  base.refined_clusters = 200;
-  base.refined_by_votes = 150;
-  base.second_pass = true;
-  base.second_pass_reference_stride = 4;
-  base.second_pass_max_hypotheses = 500;
-  base.min_references = 300;
+  base.fast_search = DetectConfig::FastSearch{};
   return base;
 }
 
-DetectResult Detect(const DetectScene& scene, const std::vector<const PartModel*>& models, const DetectConfig& config,
-                    const DetectRoi& roi) {
+namespace {
+
+// The search settings for a scene of `voting_samples` samples: the fast
+// search's in place of the configured ones when it is asked for and the
+// reference budget leaves its coarse pass something to save.
+DetectConfig ResolveSearch(DetectConfig config, std::size_t voting_samples, bool& fast) {
+  fast = false;
+  if (!config.fast_search) return config;
+  const DetectConfig::FastSearch f = *config.fast_search;
+  config.fast_search.reset();
+  const std::size_t coarse_refs = voting_samples / std::size_t(std::max(1, f.reference_stride));
+  if (config.max_references > 0 && coarse_refs > std::size_t(config.max_references)) return config;
+  config.reference_stride = f.reference_stride;
+  config.max_hypotheses = f.max_hypotheses;
+  config.refined_clusters = f.refined_clusters;
+  config.refined_by_votes = f.refined_by_votes;
+  config.second_pass = true;
+  config.second_pass_reference_stride = f.second_pass_reference_stride;
+  config.second_pass_max_hypotheses = f.second_pass_max_hypotheses;
+  config.min_references = f.min_references;
+  fast = true;
+  return config;
+}
+
+}  // namespace
+
+DetectResult Detect(const DetectScene& scene, const std::vector<const PartModel*>& models,
+                    const DetectConfig& requested, const DetectRoi& roi) {
+  DetectConfig config = requested;
   const auto t_total = Clock::now();
   DetectResult result;
   if (models.empty()) throw InputError("models", "no model given to detect");
@@ -440,6 +460,7 @@ DetectResult Detect(const DetectScene& scene, const std::vector<const PartModel*
     }
   }
   const ScenePoints& voting_base = result.support_plane ? off_plane : prepared.samples;
+  config = ResolveSearch(config, voting_base.size(), result.fast_search);
   result.timings.preprocess_ms = MsSince(t0);
 
   std::vector<Candidate> candidates;

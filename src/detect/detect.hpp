@@ -397,6 +397,26 @@ struct DetectConfig {
   // one scoring less may be replaced by a better plate reading.
   double plate_known_score = 0.9;
 
+  // --- Fast search (WithFastSearch; CLI --fast) ---
+  // A coarse first pass and a dense second one over what it leaves
+  // unexplained, with these settings in place of the ones above, on a scene
+  // whose references max_references does not thin at the coarse stride
+  // (a bin). On one that it does (a whole frame without a bin ROI: the LM-O
+  // frame has about 4900 references at stride 24 against a budget of 3000)
+  // the coarse pass votes with as many references as the default search and
+  // saves no voting, while its screening loses parts (LM-O AR 0.353 against
+  // 0.571), so the search configured above runs there.
+  struct FastSearch {
+    int reference_stride = 24;
+    int max_hypotheses = 500;
+    int refined_clusters = 200;
+    int refined_by_votes = 150;
+    int second_pass_reference_stride = 4;
+    int second_pass_max_hypotheses = 500;
+    int min_references = 300;
+  };
+  std::optional<FastSearch> fast_search;
+
   int threads = 0;  // 0 = all cores; results do not depend on it
 };
 
@@ -449,6 +469,9 @@ struct DetectResult {
   std::size_t scene_points = 0;     // after ROI and subsampling
   std::optional<SupportPlane> support_plane;  // found without an ROI box (DetectConfig::support_plane_min_fraction)
   std::vector<std::string> warnings;  // data, not log lines (e.g. "ROI holds only 12 valid points")
+  // The fast search ran (DetectConfig::fast_search asked for it and the
+  // reference budget left it something to save).
+  bool fast_search = false;
 };
 
 // ---------------------------------------------------------------------------
@@ -766,21 +789,20 @@ std::vector<Detection> SearchPlatesOnSupport(const OrganizedScene& scene, const 
                                              const PlateSupport& support, const DetectRoi& roi,
                                              const DetectConfig& config, const std::vector<Vec3d>& known = {});
 
-// The fast search: `base` with a coarse first pass and a dense second one.
-// The first pass votes with every 24th scene sample (reference_stride) and
-// refines only its 200 best clusters by their unrefined score and the 150
-// with the most votes (refined_clusters, refined_by_votes) of at most 500
-// (max_hypotheses); the second pass searches the samples that leaves
-// unexplained with every 4th, 500 clusters (second_pass_*). A pass with
-// fewer than 300 references votes at the stride that gives that many
-// (min_references: a single part, a nearly empty bin). On the simulated
-// 30-part bins (72 bins) it takes 0.53x the default's time (median over the
-// six parts 103-109 against 196-200 ms) for the same recall (0.953) and
-// precision (0.982 against 0.984), but reads more rods end for end and discs
-// face down (symmetric ADD > 0.2 d: 52 against 32 instances, cards aside),
-// and a whole frame without a bin ROI draws other reference points
-// (max_references): on the LM-O frame AR 0.353 (0.353-0.578 at strides 8-28)
-// against 0.571 by default (BENCHMARKS.md). CLI: --fast.
+// The fast search (DetectConfig::fast_search): `base` with a coarse first
+// pass and a dense second one. The first pass votes with every 24th scene
+// sample and refines only its 200 best clusters by their unrefined score and
+// the 150 with the most votes of at most 500; the second pass searches the
+// samples that leaves unexplained with every 4th, 500 clusters. A pass with
+// fewer than 300 references votes at the stride that gives that many (a
+// single part, a nearly empty bin). On a scene the reference budget would
+// thin at stride 24 anyway (a whole frame), `base`'s own search runs. On the
+// simulated 30-part bins (72 bins, one reference per orbit of a continuous
+// symmetry) it takes about 0.53x the default's time (median over the six
+// parts 94-97 against 180-186 ms) for about the same recall (0.953 against
+// 0.956) and precision (0.982 against 0.985), but reads more rods end for end
+// and discs face down (symmetric ADD > 0.2 d: 50 against 27 instances, cards
+// aside; BENCHMARKS.md). CLI: --fast.
 DetectConfig WithFastSearch(DetectConfig base);
 
 // The full pipeline. Throws InputError for bad input (see PrepareScene) and

@@ -232,5 +232,37 @@ TEST(DetectSimScreening, RefiningOnlyTheBestScoredClustersStillFindsTheWellVisib
   }
 }
 
+// The fast search runs where its coarse first pass saves references: on a
+// bin. Where the reference budget (max_references) would thin the coarse
+// pass's references too, as on a whole frame, the configured search runs
+// instead, and the result is the default search's to the bit.
+TEST(DetectSimFastSearch, RunsOnlyWhereTheReferenceBudgetLeavesItSomethingToSave) {
+  TrainConfig tc;
+  tc.threads = 2;
+  const PartModel model = TrainFromMesh(sim::MakeBuiltinPart("tee"), tc, "tee");
+  const BinCase c = MakeBin("tee", 10, 3);
+  const DetectResult by_default = Detect(c.scene, {&model}, SearchConfig(false), c.roi);
+  const DetectResult fast = Detect(c.scene, {&model}, SearchConfig(true), c.roi);
+  EXPECT_FALSE(by_default.fast_search);
+  EXPECT_TRUE(fast.fast_search);
+  ASSERT_GT(by_default.scene_points, 24u * 60u);
+  // A budget under the coarse pass's references: a whole frame's situation.
+  DetectConfig budget = SearchConfig(false);
+  budget.max_references = int(by_default.scene_points / 24 / 2);
+  const DetectResult plain = Detect(c.scene, {&model}, budget, c.roi);
+  const DetectResult asked_fast = Detect(c.scene, {&model}, WithFastSearch(budget), c.roi);
+  EXPECT_FALSE(asked_fast.fast_search);
+  ASSERT_EQ(asked_fast.instances.size(), plain.instances.size());
+  for (std::size_t i = 0; i < plain.instances.size(); ++i) {
+    EXPECT_EQ(asked_fast.instances[i].score, plain.instances[i].score);
+    EXPECT_TRUE(asked_fast.instances[i].T_camera_object.isApprox(plain.instances[i].T_camera_object, 0));
+  }
+  // On the bin itself the two searches differ (another reference set).
+  bool differ = fast.instances.size() != by_default.instances.size();
+  for (std::size_t i = 0; !differ && i < fast.instances.size(); ++i)
+    differ = fast.instances[i].score != by_default.instances[i].score;
+  EXPECT_TRUE(differ);
+}
+
 }  // namespace
 }  // namespace binpick
