@@ -464,29 +464,46 @@ DetectResult Detect(const DetectScene& scene, const std::vector<const PartModel*
   result.timings.preprocess_ms = MsSince(t0);
 
   std::vector<Candidate> candidates;
-  for (std::size_t mi = 0; mi < models.size(); ++mi) {
-    std::vector<Candidate> found = ModelCandidates(prepared, tree, *models[mi], mi, voting_base, step,
-                                                   config.max_hypotheses, roi, config, result.timings);
-    std::move(found.begin(), found.end(), std::back_inserter(candidates));
+  ScenePoints rest;
+  bool search_rest = false;
+  for (;;) {
+    candidates.clear();
+    for (std::size_t mi = 0; mi < models.size(); ++mi) {
+      std::vector<Candidate> found = ModelCandidates(prepared, tree, *models[mi], mi, voting_base, step,
+                                                     config.max_hypotheses, roi, config, result.timings);
+      std::move(found.begin(), found.end(), std::back_inserter(candidates));
+    }
+    // 6b. Second pass: the scene samples the instances found so far explain
+    // are removed and the rest is searched again, when the first pass
+    // explained most of the scene (a bin, not one part found in a cluttered
+    // scan: searching that again repeats the first pass at its full cost), and
+    // not for plate-like parts (a plate fits any flat patch the first pass left).
+    search_rest = false;
+    if (config.second_pass && !candidates.empty()) {
+      const std::vector<Detection> first = SuppressOverlaps(candidates, config);
+      rest = UnexplainedSamples(prepared, tree, result.support_plane, first, models, config);
+      search_rest =
+          rest.size() >= 2 && double(rest.size()) <= config.second_pass_max_rest_fraction * double(voting_base.size());
+    }
+    // The fast search's coarse first pass leaves parts to the dense second
+    // one; where that does not run (nothing found, or most of the scene left
+    // unexplained: one part in a cluttered scan) the configured search
+    // runs instead.
+    if (!result.fast_search || search_rest) break;
+    config = requested;
+    config.fast_search.reset();
+    result.fast_search = false;
   }
-  // 6b. Second pass: the scene samples the instances found so far explain
-  // are removed and the rest is searched again, when the first pass
-  // explained most of the scene (a bin, not one part found in a cluttered
-  // scan: searching that again repeats the first pass at its full cost), and
-  // not for plate-like parts (a plate fits any flat patch the first pass left).
-  if (config.second_pass && !candidates.empty()) {
-    const std::vector<Detection> first = SuppressOverlaps(candidates, config);
-    const ScenePoints rest = UnexplainedSamples(prepared, tree, result.support_plane, first, models, config);
+  if (search_rest) {
     DetectConfig second = config;
     if (config.second_pass_reference_stride > 0) second.reference_stride = config.second_pass_reference_stride;
-    if (rest.size() >= 2 && double(rest.size()) <= config.second_pass_max_rest_fraction * double(voting_base.size()))
-      for (std::size_t mi = 0; mi < models.size(); ++mi) {
-        if (models[mi]->IsPlateLike()) continue;
-        std::vector<Candidate> found = ModelCandidates(prepared, tree, *models[mi], mi, rest, step,
-                                                       config.second_pass_max_hypotheses, roi, second, result.timings);
-        for (Candidate& c : found) c.pass = 1;
-        std::move(found.begin(), found.end(), std::back_inserter(candidates));
-      }
+    for (std::size_t mi = 0; mi < models.size(); ++mi) {
+      if (models[mi]->IsPlateLike()) continue;
+      std::vector<Candidate> found = ModelCandidates(prepared, tree, *models[mi], mi, rest, step,
+                                                     config.second_pass_max_hypotheses, roi, second, result.timings);
+      for (Candidate& c : found) c.pass = 1;
+      std::move(found.begin(), found.end(), std::back_inserter(candidates));
+    }
   }
 
   // 7. Multiple instances and part types: NMS by claimed scene points.

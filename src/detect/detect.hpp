@@ -405,7 +405,11 @@ struct DetectConfig {
   // frame has about 4900 references at stride 24 against a budget of 3000)
   // the coarse pass votes with as many references as the default search and
   // saves no voting, while its screening loses parts (LM-O AR 0.353 against
-  // 0.571), so the search configured above runs there.
+  // 0.571), so the search configured above runs there. It also runs, after
+  // the coarse pass, where no second pass follows (nothing found, or more
+  // than second_pass_max_rest_fraction of the scene left unexplained: one
+  // part in a cluttered scan; the coarse pass alone missed the UWA
+  // parasaurolophus), at the cost of both passes.
   struct FastSearch {
     int reference_stride = 24;
     int max_hypotheses = 500;
@@ -796,7 +800,8 @@ std::vector<Detection> SearchPlatesOnSupport(const OrganizedScene& scene, const 
 // samples that leaves unexplained with every 4th, 500 clusters. A pass with
 // fewer than 300 references votes at the stride that gives that many (a
 // single part, a nearly empty bin). On a scene the reference budget would
-// thin at stride 24 anyway (a whole frame), `base`'s own search runs. On the
+// thin at stride 24 anyway (a whole frame), and where the second pass does
+// not run (DetectConfig::fast_search), `base`'s own search runs. On the
 // simulated 30-part bins (72 bins, one reference per orbit of a continuous
 // symmetry) it takes about 0.53x the default's time (median over the six
 // parts 94-97 against 180-186 ms) for about the same recall (0.953 against

@@ -83,6 +83,14 @@ TEST(Cli, TrainThenInfoShowsTheSameModel) {
   EXPECT_EQ(jt["points"], ji["points"]);
   // A flat ring is continuously symmetric about its axis.
   EXPECT_NE(ji.dump().find("continuous"), std::string::npos) << ji.dump();
+  // By default its point pairs have one reference per orbit of that symmetry;
+  // with --orbit-references none every sample is one.
+  const auto every = RunCli("--json --threads 2 train ring --orbit-references none --out " + tmp / "every.bpm");
+  ASSERT_EQ(every.exit_code, 0) << every.err;
+  const json je = json::parse(every.out);
+  EXPECT_EQ(je["points"], jt["points"]);
+  EXPECT_LT(10 * jt["ppf_references"].get<int>(), je["ppf_references"].get<int>()) << jt.dump() << je.dump();
+  EXPECT_EQ(RunCli("train ring --orbit-references sideways --out " + tmp / "x.bpm").exit_code, 2);
 
   // A corrupt model file is bad input, named in the message.
   {
