@@ -41,7 +41,7 @@ namespace fs = std::filesystem;
 
 struct PickOptions {
   std::vector<std::string> models;
-  std::string depth, K, gripper = "suction", bin, hand_eye, out, overlay, bop, split = "test";
+  std::string depth, K, gripper = "auto", bin, hand_eye, out, overlay, bop, split = "test";
   std::string strategy = "highest,occlusion-free,score";
   double depth_scale = 1.0;
   bool full_search = false;
@@ -86,9 +86,12 @@ Pose3d ReadHandEye(const std::string& path) {
   return PoseFromJson(j["T_base_camera"], path, "T_base_camera");
 }
 
-PickConfig Finish(const PickOptions& o, const GlobalOptions& g) {
+// --gripper auto: suction when every part has a flat patch for the cup, else two fingers.
+PickConfig Finish(const PickOptions& o, const GlobalOptions& g, const std::vector<const PartModel*>& models) {
   PickConfig cfg = o.config;
-  cfg.gripper = LoadGripper(o.gripper);
+  const std::string gripper = o.gripper == "auto" ? DefaultGripperPresetFor(models) : o.gripper;
+  if (o.gripper == "auto") LogInfo("gripper: " + gripper + " (--gripper auto)");
+  cfg.gripper = LoadGripper(gripper);
   cfg.strategy = ParseStrategy(o.strategy);
   if (!o.bin.empty()) cfg.bin = ReadBinJson(o.bin);
   if (!o.hand_eye.empty()) cfg.T_base_camera = ReadHandEye(o.hand_eye);
@@ -109,11 +112,11 @@ int RunImage(const PickOptions& o, const GlobalOptions& g) {
   if (o.depth.empty()) throw UsageError("--depth d.png is required");
   if (o.K.empty()) throw UsageError("--depth needs --K fx,fy,cx,cy");
   if (o.out.empty()) throw UsageError("--out picks.json is required");
-  const PickConfig cfg = Finish(o, g);
   std::vector<PartModel> models;
   for (const std::string& p : o.models) models.push_back(ReadModel(p));
   std::vector<const PartModel*> ptrs;
   for (const PartModel& m : models) ptrs.push_back(&m);
+  const PickConfig cfg = Finish(o, g, ptrs);
   DetectScene scene;
   scene.depth = io::ReadDepthImage(o.depth, o.depth_scale);
   scene.K = ParseK(o.K, scene.depth->width, scene.depth->height);
@@ -133,7 +136,6 @@ int RunImage(const PickOptions& o, const GlobalOptions& g) {
 // of the split searched, the ranked picks and rejections written per image.
 int RunBop(const PickOptions& o, const GlobalOptions& g) {
   if (o.out.empty()) throw UsageError("--out picks.json is required");
-  const PickConfig cfg = Finish(o, g);
   const io::BopDatasetIndex index = io::IndexBopDataset(o.bop, o.split);
   const io::BopCamera cam = io::ReadBopCamera((fs::path(o.bop) / "camera.json").string());
   const auto info = io::ReadModelsInfo((fs::path(o.bop) / "models" / "models_info.json").string());
@@ -148,6 +150,7 @@ int RunBop(const PickOptions& o, const GlobalOptions& g) {
   }
   std::vector<const PartModel*> ptrs;
   for (const PartModel& m : models) ptrs.push_back(&m);
+  const PickConfig cfg = Finish(o, g, ptrs);
   nlohmann::json images = nlohmann::json::array();
   for (const auto& [scene_id, ims] : index.images) {
     const std::string dir = io::BopSceneDir(o.bop, index.split, scene_id);
@@ -170,7 +173,7 @@ int RunBop(const PickOptions& o, const GlobalOptions& g) {
                             {"score", x.score}, {"code", ToString(x.code)}, {"reason", x.reason},
                             {"T_camera_object", PoseToJson(x.T_camera_object)}});
       images.push_back({{"scene_id", scene_id}, {"im_id", im}, {"strategy", r.strategy}, {"picks", picks},
-                        {"rejected", rejected}, {"time_ms", r.timings.total_ms}});
+                        {"rejected", rejected}, {"depth_noise_mm", r.depth_noise_mm}, {"time_ms", r.timings.total_ms}});
       LogInfo("scene " + std::to_string(scene_id) + " image " + std::to_string(im) + ": " + std::to_string(r.picks.size()) +
               " pick(s), " + std::to_string(r.rejected.size()) + " rejected");
     }
@@ -185,7 +188,7 @@ const Registrar kPick{
     [](CLI::App& app, const GlobalOptions& g) -> Action {
       auto o = std::make_shared<PickOptions>();
       AddModelAndDepthOptions(app, o->models, o->depth, o->K, o->depth_scale);
-      app.add_option("--gripper", o->gripper, "Gripper preset (suction, two-finger) or gripper JSON file")->capture_default_str();
+      app.add_option("--gripper", o->gripper, "Gripper preset (auto: suction when every part has a flat patch, else two-finger; suction, two-finger) or gripper JSON file")->capture_default_str();
       auto* bin = app.add_option("--bin", o->bin, "Bin JSON (T_camera_bin, inner_size_mm); detected from the depth image when absent");
       app.add_flag("!--no-bin", o->config.detect_bin,
                    "No bin: parts on a table, a pallet or heaped above a low box's rim; none is detected and no walls are checked")
@@ -213,8 +216,7 @@ const Registrar kPick{
           ->capture_default_str();
       app.add_flag("!--keep-grasp-approach", o->config.reaim_parallel_grasps,
                    "Never turn a jaw grasp beyond --max-tilt-deg about its closing axis towards the vertical");
-      app.add_option("--depth-noise-mm", o->config.depth_noise_mm, "Sensor depth noise (1 sigma) widening every depth tolerance")
-          ->capture_default_str();
+      app.add_option("--depth-noise-mm", o->config.depth_noise_mm, "Sensor depth noise (1 sigma, mm) widening every depth tolerance; default: measured on the depth image");
       app.add_option("--s-min", o->config.layers.s_min, "Layer search: S_min (seed 000 Algorithm 1)")->capture_default_str();
       app.add_option("--delta-mm", o->config.layers.delta_mm, "Layer search: band widening Delta")->capture_default_str();
       app.add_flag("--full-search", o->full_search, "Detect in the whole bin at once instead of layer by layer");

@@ -1,5 +1,6 @@
 add_library(binpick_core
   camera.cpp
+  depth_noise.cpp
   memory.cpp
   mesh.cpp
   point_cloud.cpp

@@ -15,8 +15,13 @@ namespace binpick {
 
 struct GraspConfig {
   double cup_radius_mm = 10.0;         // suction cup radius
-  double flat_tolerance_mm = 0.5;      // max deviation of the patch from its plane
-  double max_normal_deviation_deg = 10.0;  // of any patch normal from the grasp normal
+  // The cup seals where the patch under it deviates from its tangent plane by
+  // at most this (a bellows lip follows a cylinder of 35 mm radius or more:
+  // a sag of r^2 / 2R) with normals within max_normal_deviation_deg: the
+  // same bounds as the scene's support check (PickConfig::max_flatness_mm,
+  // max_support_normal_deg).
+  double flat_tolerance_mm = 1.5;
+  double max_normal_deviation_deg = 20.0;
   std::size_t max_suction = 64;
   double max_jaw_width_mm = 80.0;
   double min_jaw_width_mm = 1.0;

@@ -2,6 +2,7 @@
 
 #include <Eigen/Eigenvalues>
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdio>
 #include <limits>
@@ -53,6 +54,34 @@ void FitPlane(const std::vector<Vec3d>& pts, Vec3d& normal, Vec3d& centroid, dou
   normal = es.eigenvectors().col(0);
   if (normal.z() > 0) normal = -normal;
   rms = std::sqrt(std::max(0.0, es.eigenvalues()(0)) / double(std::max<std::size_t>(pts.size(), 1)));
+}
+
+// The fraction of the rim band (between the outer rectangle `o` and the inner
+// one `i`, each {x0, x1, y0, y1} along ax / ay from c0 in the plane with
+// normal n) whose pixels lie on the plane, among those measured in the image
+// at the plane or below it; pixels above it (a part standing over the rim)
+// are not counted. Cells of about 2 % of the band's perimeter.
+double RimCoverage(const DepthImage& depth, const CameraIntrinsics& K, const Vec3d& c0, const Vec3d& n, const Vec3d& ax,
+                   const Vec3d& ay, const std::array<double, 4>& o, const std::array<double, 4>& i, double tol_mm) {
+  const double perimeter = 2 * ((o[1] - o[0]) + (o[3] - o[2]));
+  const double cell = std::max(1.0, perimeter / 200);
+  std::size_t on = 0, counted = 0;
+  for (double a = o[0] + 0.5 * cell; a < o[1]; a += cell)
+    for (double b = o[2] + 0.5 * cell; b < o[3]; b += cell) {
+      if (a > i[0] && a < i[1] && b > i[2] && b < i[3]) continue;  // the open inside
+      const Vec3d p = c0 + a * ax + b * ay;
+      if (p.z() <= 0) continue;
+      const int u = int(std::lround(K.fx * p.x() / p.z() + K.cx)), v = int(std::lround(K.fy * p.y() / p.z() + K.cy));
+      if (!depth.Contains(u, v)) continue;
+      const double z = depth.at(u, v);
+      if (!(z > 0)) continue;
+      const Vec3d q((u - K.cx) * z / K.fx, (v - K.cy) * z / K.fy, z);
+      const double h = (q - c0).dot(n);  // + towards the camera
+      if (h > tol_mm) continue;
+      ++counted;
+      on += h >= -tol_mm;
+    }
+  return counted ? double(on) / double(counted) : 0.0;
 }
 
 }  // namespace
@@ -188,6 +217,18 @@ BinDetectResult DetectBin(const DepthImage& depth, const CameraIntrinsics& K, co
   }
   const double wall = 0.25 * ((ix0 - x0) + (x1 - ix1) + (iy0 - y0) + (y1 - iy1));
   const Vec3d rim_centre = c0 + 0.5 * (ix0 + ix1) * ax + 0.5 * (iy0 + iy1) * ay;
+  // A rim is one continuous band at one height: the top faces of a pile (cups
+  // heaped on a table) also give a plane near the camera with a gap inside,
+  // but their band is broken by gaps down to what lies below.
+  res.rim_coverage = RimCoverage(depth, K, c0, n, ax, ay, {x0, x1, y0, y1}, {ix0, ix1, iy0, iy1},
+                                 config.plane_tolerance_mm);
+  if (res.rim_coverage < config.min_rim_coverage) {
+    char buf[160];
+    std::snprintf(buf, sizeof buf, "the nearest plane's ring is no continuous rim (%.0f %% of its band at its height, %.0f %% needed)",
+                  100 * res.rim_coverage, 100 * config.min_rim_coverage);
+    res.message = buf;
+    return res;
+  }
   // 3. The floor: the farthest well-populated level below the rim inside the inner rectangle.
   std::vector<Vec3d> inside;
   std::vector<double> below;

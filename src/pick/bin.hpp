@@ -56,12 +56,17 @@ struct BinDetectConfig {
   // large planes: a 2.3 MP frame read at every 3rd pixel fits them as well,
   // in a ninth of the time, and min_floor_points then counts as at 640 x 480.
   std::size_t max_pixels = 400000;
+  // Of the rim band's pixels measured at the rim plane or below it, the
+  // fraction on the plane: a bin's rim is one continuous band, the tops of a
+  // heap of parts are not.
+  double min_rim_coverage = 0.7;
 };
 struct BinDetectResult {
   std::optional<BinModel> bin;      // empty when no bin was found
   std::string message;              // why not, or a summary when found
   double rim_rms_mm = 0;            // plane-fit residual of the rim inliers
   double floor_rms_mm = 0;
+  double rim_coverage = 0;          // BinDetectConfig::min_rim_coverage
   std::size_t rim_inliers = 0, floor_inliers = 0;
 };
 // Throws InputError when the depth image size does not match K.

@@ -3,6 +3,7 @@
 #include <cmath>
 
 #include "core/error.hpp"
+#include "model/part_model.hpp"
 
 namespace binpick {
 namespace {
@@ -119,6 +120,12 @@ GripperModel GripperPreset(const std::string& name) {
   if (name == "suction") return SuctionGripperPreset();
   if (name == "two-finger") return TwoFingerGripperPreset();
   throw UsageError("unknown gripper preset \"" + name + "\"; known presets: suction, two-finger (or a gripper JSON file)");
+}
+
+std::string DefaultGripperPresetFor(const std::vector<const PartModel*>& models) {
+  for (const PartModel* m : models)
+    if (m && m->grasps.suction.empty()) return "two-finger";
+  return "suction";
 }
 
 std::vector<Vec3d> PrimitiveCorners(const GripperPrimitive& p, double opening_mm) {

@@ -65,6 +65,10 @@ std::vector<std::string> GripperPresetNames();
 bool IsGripperPreset(const std::string& name);
 // Throws UsageError naming the unknown preset and listing the known ones.
 GripperModel GripperPreset(const std::string& name);
+// The preset the parts can be gripped with: "suction" when every one of
+// `models` has suction grasps (a flat patch for the cup), else "two-finger".
+struct PartModel;
+std::string DefaultGripperPresetFor(const std::vector<const PartModel*>& models);
 
 // Triangle-free description helpers for overlays: the 8 corners of the
 // primitive's bounding box in the grasp frame at `opening_mm`.

@@ -80,7 +80,10 @@ DepthFrame MeasureDepthFrame(const PickScene& scene, const std::optional<BinMode
     if (bin) {
       f.floor_z = bin->T_camera_bin.translation().z();
       f.rim_z = (bin->T_camera_bin * Vec3d(0, 0, bin->inner_size_mm.z())).z();
-      f.pile_top_z = f.nearest_z = f.floor_z;
+      // Whatever lies there is within the wall margin of the floor: the
+      // band reaches up to it (a card's top, not cut by the band's edge).
+      f.pile_top_z = f.floor_z;
+      f.nearest_z = (bin->T_camera_bin * Vec3d(0, 0, kWallMarginMm)).z();
     }
     return f;
   }
@@ -126,13 +129,15 @@ PickResult LayeredSearch(const DetectScene& scene, const std::vector<const PartM
   cfg.bin = ResolveBin(ps, config, &bin_detected, &warnings);
   const double bin_ms = Ms(t0, Clock::now());
   cfg.detect_bin = false;
+  bool noise_estimated = false;
+  cfg.depth_noise_mm = ResolveDepthNoise(ps, cfg.bin, config, &noise_estimated);
   const LayerSearchConfig& lc = config.layers;
   const double L = LayerHeight(models, lc);
   const DepthFrame f = MeasureDepthFrame(ps, cfg.bin, lc);
   const double start = lc.start_at_pile_top ? std::max(f.rim_z, f.pile_top_z) : f.rim_z;
   const int n_layers = L > 0 ? std::max(1, int(std::ceil((f.floor_z - start) / L))) : 1;
   const DetectRoi roi_base =
-      cfg.bin ? BinRoi(*cfg.bin, L, lc.floor_margin_mm + 2 * config.depth_noise_mm) : DetectRoi{};
+      cfg.bin ? BinRoi(*cfg.bin, L, lc.floor_margin_mm + 2 * cfg.depth_noise_mm) : DetectRoi{};
 
   DetectResult all;
   std::vector<int> layer_of;
@@ -144,7 +149,7 @@ PickResult LayeredSearch(const DetectScene& scene, const std::vector<const PartM
     st.layer = k;
     // Nothing lies above the top layer: its band reaches up to the nearest
     // surface, and beyond it by the noise that scatters that surface's pixels.
-    const double top = std::min(start, f.nearest_z) - std::max(0.0, lc.top_edge_noise_sigmas) * std::max(0.0, config.depth_noise_mm);
+    const double top = std::min(start, f.nearest_z) - std::max(0.0, lc.top_edge_noise_sigmas) * cfg.depth_noise_mm;
     const double lo = k == 1 ? top : start + (k - 1) * L, hi = start + k * L;
     DetectResult found;
     for (int w = 0;; ++w) {
@@ -189,6 +194,7 @@ PickResult LayeredSearch(const DetectScene& scene, const std::vector<const PartM
     result = PlanPicks(scene, models, all, cfg, layer_of);
   result.layers = std::move(stats);
   result.bin_detected = bin_detected;
+  result.depth_noise_estimated = noise_estimated;
   for (const std::string& w : warnings) result.warnings.insert(result.warnings.begin(), w);
   for (const std::string& w : all.warnings) result.warnings.push_back(w);
   result.timings.bin_ms += bin_ms;
@@ -206,14 +212,17 @@ PickResult FullSearch(const DetectScene& scene, const std::vector<const PartMode
   std::vector<std::string> warnings;
   cfg.bin = ResolveBin(ps, config, &bin_detected, &warnings);
   cfg.detect_bin = false;
+  bool noise_estimated = false;
+  cfg.depth_noise_mm = ResolveDepthNoise(ps, cfg.bin, config, &noise_estimated);
   const DetectRoi roi = cfg.bin ? BinRoi(*cfg.bin, LayerHeight(models, config.layers),
-                                         config.layers.floor_margin_mm + 2 * config.depth_noise_mm)
+                                         config.layers.floor_margin_mm + 2 * cfg.depth_noise_mm)
                                 : DetectRoi{};
   auto t0 = Clock::now();
   const DetectResult found = detect(roi);
   const double detect_ms = Ms(t0, Clock::now());
   PickResult result = PlanPicks(scene, models, found, cfg);
   result.bin_detected = bin_detected;
+  result.depth_noise_estimated = noise_estimated;
   for (const std::string& w : warnings) result.warnings.insert(result.warnings.begin(), w);
   for (const std::string& w : found.warnings) result.warnings.push_back(w);
   result.timings.detect_ms = detect_ms;

@@ -7,6 +7,7 @@
 #include <cmath>
 #include <cstdio>
 #include <limits>
+#include <deque>
 #include <map>
 
 #include "pick/pick.hpp"
@@ -41,6 +42,87 @@ bool InsideEroded(const InstanceRender& r, int u, int v, int e) {
   return e <= 0 || (r.At(u - e, v) > 0 && r.At(u + e, v) > 0 && r.At(u, v - e) > 0 && r.At(u, v + e) > 0);
 }
 
+// Per crop pixel of the silhouette, the distance (8-connected steps) to the
+// nearest pixel outside it (the crop's border counts as outside); 0 outside.
+std::vector<int> OutlineDistance(const InstanceRender& r) {
+  const int w = r.depth.width, h = r.depth.height;
+  std::vector<int> dist(std::size_t(w) * h, -1);
+  std::deque<int> queue;
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x)
+      if (!(r.depth.at(x, y) > 0)) dist[std::size_t(y) * w + x] = 0, queue.push_back(y * w + x);
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x) {
+      int& d = dist[std::size_t(y) * w + x];
+      if (d < 0 && (x == 0 || y == 0 || x == w - 1 || y == h - 1)) d = 1, queue.push_back(y * w + x);
+    }
+  while (!queue.empty()) {
+    const int i = queue.front();
+    queue.pop_front();
+    const int x = i % w, y = i / w;
+    for (int dy = -1; dy <= 1; ++dy)
+      for (int dx = -1; dx <= 1; ++dx) {
+        const int xx = x + dx, yy = y + dy;
+        if (xx < 0 || yy < 0 || xx >= w || yy >= h) continue;
+        int& d = dist[std::size_t(yy) * w + xx];
+        if (d < 0) d = dist[std::size_t(i)] + 1, queue.push_back(yy * w + xx);
+      }
+  }
+  return dist;
+}
+
+struct RegionStats {
+  OccludedRegion region;
+  int min_distance = 0, max_distance = 0;  // to the outline (OutlineDistance)
+  int unexplained = 0;                     // pixels no detection explains
+  std::map<int, int> by_occluder;
+};
+
+// 8-connected regions of occluded pixels (occluder >= -1), in scan order.
+std::vector<RegionStats> GroupRegions(const std::vector<int>& occluder, const std::vector<int>& distance,
+                                      const InstanceRender& r) {
+  const int w = r.depth.width, h = r.depth.height;
+  std::vector<std::uint8_t> seen(occluder.size(), 0);
+  std::vector<RegionStats> out;
+  std::vector<int> stack;
+  for (int start = 0; start < w * h; ++start) {
+    if (occluder[std::size_t(start)] < -1 || seen[std::size_t(start)]) continue;
+    RegionStats st;
+    st.min_distance = std::numeric_limits<int>::max();
+    double su = 0, sv = 0;
+    stack.assign(1, start);
+    seen[std::size_t(start)] = 1;
+    while (!stack.empty()) {
+      const int i = stack.back();
+      stack.pop_back();
+      const int x = i % w, y = i / w;
+      ++st.region.pixels;
+      su += x + r.u0, sv += y + r.v0;
+      st.min_distance = std::min(st.min_distance, distance[std::size_t(i)]);
+      st.max_distance = std::max(st.max_distance, distance[std::size_t(i)]);
+      const int who = occluder[std::size_t(i)];
+      if (who >= 0)
+        ++st.by_occluder[who];
+      else
+        ++st.unexplained;
+      for (int dy = -1; dy <= 1; ++dy)
+        for (int dx = -1; dx <= 1; ++dx) {
+          const int xx = x + dx, yy = y + dy;
+          if (xx < 0 || yy < 0 || xx >= w || yy >= h) continue;
+          const int j = yy * w + xx;
+          if (occluder[std::size_t(j)] >= -1 && !seen[std::size_t(j)]) seen[std::size_t(j)] = 1, stack.push_back(j);
+        }
+    }
+    st.region.u = su / st.region.pixels, st.region.v = sv / st.region.pixels;
+    int best = 0;
+    for (const auto& [who, n] : st.by_occluder)
+      if (n > best) best = n, st.region.occluder = who;
+    if (2 * best < st.region.pixels) st.region.occluder = -1;
+    out.push_back(std::move(st));
+  }
+  return out;
+}
+
 }  // namespace
 
 OcclusionEstimate EstimateOcclusion(const PickScene& scene, const std::vector<InstanceRender>& renders, int target,
@@ -54,11 +136,16 @@ OcclusionEstimate EstimateOcclusion(const PickScene& scene, const std::vector<In
   const int e = std::max(0, config.occlusion_edge_erosion_px);
   const float in_front = InFrontMargin(config);
   const std::vector<int> others = OverlappingRenders(renders, target);
-  std::map<int, int> by_occluder;
-  for (int y = 0; y < rt.depth.height; ++y) {
-    for (int x = 0; x < rt.depth.width; ++x) {
+  const int w = rt.depth.width, h = rt.depth.height;
+  // Per crop pixel: the detection explaining it when occluded (-1 none), -2 not occluded.
+  std::vector<int> occluder(std::size_t(w) * h, -2);
+  double depth_sum = 0;
+  int depth_n = 0;
+  for (int y = 0; y < h; ++y) {
+    for (int x = 0; x < w; ++x) {
       const float d = rt.depth.at(x, y);
       if (!(d > 0)) continue;
+      depth_sum += d, ++depth_n;
       const int u = x + rt.u0, v = y + rt.v0;
       // The silhouette's rim (pose error, mixed pixels) counts where the
       // measurement is not behind the target: a part resting on the
@@ -73,6 +160,7 @@ OcclusionEstimate EstimateOcclusion(const PickScene& scene, const std::vector<In
       }
       if (rim && z > d + tol) continue;
       ++occ.silhouette_pixels;
+      int& who = occluder[std::size_t(y) * w + x];
       if (z > d + tol) {
         ++occ.behind_pixels;
       } else if (z >= d - tol) {
@@ -80,42 +168,46 @@ OcclusionEstimate EstimateOcclusion(const PickScene& scene, const std::vector<In
         // part lying on it (a 2-4 mm plate) looks the same: the pixel is that
         // part's when another detection's surface lies in front of the
         // target's there and explains the measurement better.
-        int who = -1;
         float best = std::abs(z - d);
         for (int j : others) {
           const float dj = renders[j].At(u, v);
-          if (dj > 0 && dj < d - in_front && std::abs(dj - z) < best) {
-            best = std::abs(dj - z);
-            who = j;
-          }
+          if (dj > 0 && dj < d - in_front && std::abs(dj - z) < best) best = std::abs(dj - z), who = j;
         }
-        if (who >= 0) {
-          ++occ.occluded_pixels;
-          ++by_occluder[who];
-        } else {
-          ++occ.visible_pixels;
-        }
+        if (who < 0) ++occ.visible_pixels, who = -2;
       } else {
-        ++occ.occluded_pixels;
-        int who = -1;
+        who = -1;
         float best = own_tol;
         for (int j : others) {
           const float dj = renders[j].At(u, v);
-          if (dj > 0 && dj < d && std::abs(dj - z) <= best) {
-            best = std::abs(dj - z);
-            who = j;
-          }
+          if (dj > 0 && dj < d && std::abs(dj - z) <= best) best = std::abs(dj - z), who = j;
         }
-        if (who >= 0)
-          ++by_occluder[who];
-        else
-          ++occ.unexplained_pixels;
       }
     }
   }
-  if (occ.silhouette_pixels > 0) occ.occluded_fraction = double(occ.occluded_pixels) / occ.silhouette_pixels;
+  // The band along the outline, in pixels at the part's mean depth.
+  const double z_mean = depth_n ? depth_sum / depth_n : 1000.0;
+  const int band = std::max(e + 1, int(std::ceil(std::max(0.0, config.occlusion_rim_mm) * scene.K.fx / z_mean)));
+  std::map<int, int> by_occluder;
+  for (RegionStats& r : GroupRegions(occluder, OutlineDistance(rt), rt)) {
+    if (r.region.occluder < 0 && r.max_distance <= band)
+      r.region.counted = false, r.region.ignored_as = "rim";
+    else if (r.region.occluder < 0 && r.min_distance > band &&
+             r.region.pixels <= config.max_interior_occlusion * occ.silhouette_pixels)
+      r.region.counted = false, r.region.ignored_as = "interior";
+    if (r.region.counted) {
+      occ.occluded_pixels += r.region.pixels;
+      occ.unexplained_pixels += r.unexplained;
+      for (const auto& [who, n] : r.by_occluder) by_occluder[who] += n;
+    } else {
+      occ.ignored_pixels += r.region.pixels;
+    }
+    occ.regions.push_back(std::move(r.region));
+  }
+  std::stable_sort(occ.regions.begin(), occ.regions.end(),
+                   [](const OccludedRegion& a, const OccludedRegion& b) { return a.pixels > b.pixels; });
   for (const auto& [who, n] : by_occluder)
     if (n > occ.main_occluder_pixels) occ.main_occluder = who, occ.main_occluder_pixels = n;
+  if (occ.silhouette_pixels > 0) occ.occluded_fraction = double(occ.occluded_pixels) / occ.silhouette_pixels;
   return occ;
 }
 

@@ -81,10 +81,21 @@ struct PickConfig {
   double max_occlusion = 0.05;            // occluded fraction of the instance's silhouette above which it is rejected
   // Sensor depth noise (1 sigma, mm, at the working distance). Every depth
   // tolerance below is widened by 2 sigma (flatness and support by 2.5 sigma
-  // plus sigma: a plane seen through the noise). 0 = an ideal sensor.
-  double depth_noise_mm = 0;
+  // plus sigma: a plane seen through the noise). Negative: measured on the
+  // depth image (EstimateDepthNoise over the bin's pixels, or the whole image
+  // without a bin; PickResult::depth_noise_mm). 0 = an ideal sensor.
+  double depth_noise_mm = -1;
   double occlusion_tolerance_mm = 3;      // observed nearer than the model surface by more = occluded
   int occlusion_edge_erosion_px = 1;      // silhouette rim: counted only where not seen behind the target (pose error, mixed pixels)
+  // Occluded pixels count in connected regions, as something lying on the
+  // part: a region that no other detection explains and that is confined to
+  // this band along the silhouette's outline is the real part differing from
+  // its CAD model or the pose's lateral error (a cup's rim a few mm wider),
+  // not an occluder. An unexplained region off the outline (a recess the
+  // sensor smooths over) counts only beyond max_interior_occlusion of the
+  // silhouette.
+  double occlusion_rim_mm = 4;
+  double max_interior_occlusion = 0.1;
   // A detected part level with the target's surface (within the tolerance)
   // covers it where its rendered surface lies in front of the target's by
   // more than this many depth_noise_mm (at least 1 mm) and explains the
@@ -189,16 +200,30 @@ enum class RejectCode {
 };
 std::string ToString(RejectCode c);  // "low_score", "occluded", ...
 
+// A connected region of the silhouette where the scene lies in front of the part.
+struct OccludedRegion {
+  int pixels = 0;
+  double u = 0, v = 0;        // centroid, image pixels
+  int occluder = -1;          // the detection explaining most of it; -1 = none
+  // Whether it counts as occlusion, and why not: unexplained and "rim"
+  // (within occlusion_rim_mm of the outline) or "interior" (off the outline,
+  // under max_interior_occlusion).
+  bool counted = true;
+  std::string ignored_as;
+};
+
 struct OcclusionEstimate {
   int silhouette_pixels = 0;  // rendered pixels of the instance (after erosion) with valid observed depth
   int visible_pixels = 0;     // observed within tolerance of the model surface
-  int occluded_pixels = 0;    // observed nearer than the model surface
+  int occluded_pixels = 0;    // observed nearer than the model surface, in regions that count (OccludedRegion::counted)
   int behind_pixels = 0;      // observed farther (free-space violation)
   int missing_pixels = 0;     // rendered, no observed depth
   double occluded_fraction = 0;  // occluded / silhouette (0 when silhouette is empty)
   int main_occluder = -1;     // detection index covering most occluded pixels; -1 = none or unexplained
   int main_occluder_pixels = 0;
   int unexplained_pixels = 0;  // occluded pixels no other detection explains
+  int ignored_pixels = 0;      // nearer than the model surface in regions that do not count
+  std::vector<OccludedRegion> regions;  // largest first
 };
 
 // A candidate grasp in the scene.
@@ -293,6 +318,8 @@ struct PickResult {
   std::vector<LayerStats> layers;     // layered search only
   PickTimings timings;
   std::vector<std::string> warnings;
+  double depth_noise_mm = 0;          // the sensor noise the tolerances used (1 sigma, mm)
+  bool depth_noise_estimated = false; // measured on the depth image (PickConfig::depth_noise_mm < 0)
 };
 
 // ---- The scene as pick planning sees it ----------------------------------
@@ -323,6 +350,10 @@ InstanceRender RenderDetection(const PartModel& model, const Pose3d& T_camera_ob
 // is nearest the observed depth there. The silhouette's rim
 // (occlusion_edge_erosion_px) counts only where the measurement is not behind
 // the target's surface (seen behind, a rim pixel has the background mixed in).
+// Occluded pixels are then grouped into 8-connected regions; a region counts
+// unless no other detection explains it and it lies within occlusion_rim_mm
+// of the outline, or off the outline and under max_interior_occlusion of the
+// silhouette (OccludedRegion).
 OcclusionEstimate EstimateOcclusion(const PickScene& scene, const std::vector<InstanceRender>& renders, int target,
                                     const PickConfig& config);
 // "occluded 35 % by instance 7" / "... by unexplained scene points".
@@ -443,6 +474,13 @@ BinPenetration MeasureBinPenetration(const PartModel& model, const Pose3d& T_cam
 // after every clear one, and picks in a pose conflict after those (in the same
 // order among themselves).
 void RankPicks(std::vector<Pick>& picks, const std::vector<RankTerm>& terms);
+
+// The sensor noise to plan with: config.depth_noise_mm when >= 0, else
+// EstimateDepthNoise on the scene's depth, over the pixels inside `bin`'s
+// walls when given (the pile, not the world around it) and the whole image
+// when that measures nothing. Sets *estimated. Never negative.
+double ResolveDepthNoise(const PickScene& scene, const std::optional<BinModel>& bin, const PickConfig& config,
+                         bool* estimated = nullptr);
 
 // ---- Orchestrators -------------------------------------------------------
 // `detections.instances[i].model_index` indexes `models`. `layers` (optional,

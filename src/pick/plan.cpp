@@ -265,8 +265,9 @@ BinPenetration MeasureBinPenetration(const PartModel& model, const Pose3d& T_cam
 }
 
 PickResult PlanPicks(const DetectScene& detect_scene, const std::vector<const PartModel*>& models,
-                     const DetectResult& detections, const PickConfig& config, const std::vector<int>& layers) {
+                     const DetectResult& detections, const PickConfig& given_config, const std::vector<int>& layers) {
   const auto t_start = Clock::now();
+  PickConfig config = given_config;
   config.gripper.Validate("PickConfig.gripper");
   if (config.bin) config.bin->Validate("PickConfig.bin");
   for (std::size_t i = 0; i < detections.instances.size(); ++i) {
@@ -284,6 +285,8 @@ PickResult PlanPicks(const DetectScene& detect_scene, const std::vector<const Pa
   auto t0 = Clock::now();
   result.bin = ResolveBin(scene, config, &result.bin_detected, &result.warnings);
   result.timings.bin_ms = Ms(t0, Clock::now());
+  config.depth_noise_mm = result.depth_noise_mm =
+      ResolveDepthNoise(scene, result.bin, given_config, &result.depth_noise_estimated);
   const std::size_t n = detections.instances.size();
   // The scene as instances: renders and pixel ownership.
   t0 = Clock::now();

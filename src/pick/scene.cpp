@@ -5,6 +5,7 @@
 #include <limits>
 #include <vector>
 
+#include "core/depth_noise.hpp"
 #include "core/error.hpp"
 #include "core/render.hpp"
 #include "pick/pick.hpp"
@@ -20,6 +21,30 @@ PickScene MakePickScene(const DetectScene& scene) {
   out.K = *scene.K;
   out.cloud = BackProject(out.depth, out.K);  // throws on a size mismatch
   return out;
+}
+
+double ResolveDepthNoise(const PickScene& scene, const std::optional<BinModel>& bin, const PickConfig& config,
+                         bool* estimated) {
+  if (estimated) *estimated = config.depth_noise_mm < 0;
+  if (config.depth_noise_mm >= 0) return config.depth_noise_mm;
+  DepthNoiseEstimate est;
+  if (bin) {
+    // The pixels inside the walls' footprint, from the floor to the rim.
+    Mask inside(scene.depth.width, scene.depth.height, 0);
+    const Pose3d T_bin_camera = bin->T_camera_bin.inverse();
+    for (int v = 0; v < scene.depth.height; ++v)
+      for (int u = 0; u < scene.depth.width; ++u) {
+        const Vec3f& p = scene.cloud.positions[std::size_t(v) * scene.cloud.width + std::size_t(u)];
+        if (!PointCloud::IsValid(p)) continue;
+        const Vec3d q = T_bin_camera * p.cast<double>();
+        if (std::abs(q.x()) <= 0.5 * bin->inner_size_mm.x() && std::abs(q.y()) <= 0.5 * bin->inner_size_mm.y() &&
+            q.z() > -bin->floor_thickness_mm && q.z() <= bin->inner_size_mm.z())
+          inside.at(u, v) = 255;
+      }
+    est = EstimateDepthNoise(scene.depth, inside);
+  }
+  if (!est.valid()) est = EstimateDepthNoise(scene.depth);
+  return est.valid() ? est.sigma_mm : 0.0;
 }
 
 namespace {

@@ -140,6 +140,7 @@ struct TestScene {
   PickConfig Config() const {
     PickConfig c;
     c.bin = bin;
+    c.depth_noise_mm = 0;  // rendered exactly: an ideal sensor
     return c;
   }
 };

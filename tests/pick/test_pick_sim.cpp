@@ -38,10 +38,10 @@ void ExpectTopPickIsSound(const SimCase& c, const PartModel& model, const PickRe
   EXPECT_TRUE(g.Holds()) << label << ": the jaws hold only " << g.jaw_hold_mm << " mm of the part";
 }
 
+// The sensor noise is left to be measured on the depth, as a user runs it.
 PickConfig SimPickConfig(const SimCase& c) {
   PickConfig cfg;
   cfg.bin = c.bin_model;
-  cfg.depth_noise_mm = c.noise_sigma_mm;
   cfg.threads = 2;
   return cfg;
 }
@@ -61,6 +61,10 @@ TEST(PickSim, TopPickIsCorrectUnoccludedAndCollisionFree) {
     const PickConfig cfg = SimPickConfig(c);
     const PickResult r = LayeredSearch(c.Scene(), {&model}, SimDetectConfig(), cfg);
     ExpectTopPickIsSound(c, model, r, cfg, part + " seed " + std::to_string(seed));
+    // The noise measured on the depth: the preset's axial sigma at mid-bin
+    // with its disparity quantisation (2.85 mm steps at 1 m, 0.8 mm sigma).
+    EXPECT_TRUE(r.depth_noise_estimated);
+    EXPECT_NEAR(r.depth_noise_mm, std::hypot(c.noise_sigma_mm, 0.8), 0.3 * c.noise_sigma_mm) << part;
   }
 }
 

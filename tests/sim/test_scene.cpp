@@ -1,6 +1,7 @@
 // Ground-truth consistency of rendered scenes, and the noise model.
 #include <gtest/gtest.h>
 
+#include "core/depth_noise.hpp"
 #include "core/render.hpp"
 #include "sim/simulate.hpp"
 
@@ -108,6 +109,26 @@ TEST(Scene, NoiseModelIsDeterministicAndBounded) {
   NoiseModel none;
   none.enabled = false;
   EXPECT_EQ(ApplySensorNoise(a.depth, a.normals, f.cam.K, none, r1).data, a.depth.data);
+}
+
+// The sensor noise read back from a simulated bin: the preset's axial sigma
+// at the measured depth combined with its disparity quantisation, for the
+// preset's noise scaled down and up.
+TEST(Scene, NoiseIsEstimatedFromTheSimulatedDepth) {
+  const auto& f = F();
+  const SceneImage a = RenderSceneImage(f.bin, f.T_camera_world, f.cam.K);
+  for (double scale : {0.5, 1.0, 2.0}) {
+    NoiseModel m = f.cam.noise;
+    m.sigma_a_mm *= scale, m.sigma_b_per_mm *= scale;
+    std::mt19937_64 rng(11);
+    const DepthNoiseEstimate e = EstimateDepthNoise(ApplySensorNoise(a.depth, a.normals, f.cam.K, m, rng));
+    ASSERT_TRUE(e.valid());
+    const double z = e.depth_mm;
+    const double axial = m.sigma_a_mm + m.sigma_b_per_mm * (z - m.sigma_z0_mm) * (z - m.sigma_z0_mm);
+    const double step = z * z / (m.quant_fb_mm_px * m.disparity_subpixel);
+    const double expected = std::sqrt(axial * axial + step * step / 12);
+    EXPECT_NEAR(e.sigma_mm, expected, 0.2 * expected) << "noise x" << scale << " at " << z << " mm";
+  }
 }
 
 TEST(Scene, ShadowFallsBesideARaisedBoxOnTheProjectorSide) {
