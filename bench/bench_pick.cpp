@@ -19,7 +19,7 @@
 // BINPICK_BENCH_JAW_SHIFT (max_jaw_shift_mm), BINPICK_BENCH_NEIGHBOUR_SAMPLES
 // (min_neighbour_samples; a large number turns CheckGripperClearsNeighbours off),
 // BINPICK_BENCH_MAX_CONFLICT (max_pose_conflict), BINPICK_BENCH_OWN_HALO (own_point_halo_mm), BINPICK_BENCH_FLOOR_MARGIN
-// (layers.floor_margin_mm); DetectConfig: BINPICK_BENCH_NEARSYM=0
+// (layers.floor_margin_steps); DetectConfig: BINPICK_BENCH_NEARSYM=0
 // (resolve_near_symmetries off), BINPICK_BENCH_SECOND=0 (second_pass off), BINPICK_BENCH_STRIDE
 // (reference_stride); TrainConfig: BINPICK_BENCH_VOTE_FACTOR
 // (voting_step_factor);
@@ -335,7 +335,7 @@ int Run(int argc, char** argv) {
       if (const char* e = std::getenv("BINPICK_BENCH_NEIGHBOUR_SAMPLES")) cfg.min_neighbour_samples = std::atoi(e);
       if (const char* e = std::getenv("BINPICK_BENCH_MAX_CONFLICT")) cfg.max_pose_conflict = std::atof(e);
       if (const char* e = std::getenv("BINPICK_BENCH_OWN_HALO")) cfg.own_point_halo_mm = std::atof(e);
-      if (const char* e = std::getenv("BINPICK_BENCH_FLOOR_MARGIN")) cfg.layers.floor_margin_mm = std::atof(e);
+      if (const char* e = std::getenv("BINPICK_BENCH_FLOOR_MARGIN")) cfg.layers.floor_margin_steps = std::atof(e);
       DetectConfig dc;
       if (const char* e = std::getenv("BINPICK_BENCH_NEARSYM")) dc.resolve_near_symmetries = std::atoi(e) != 0;
       if (const char* e = std::getenv("BINPICK_BENCH_SECOND")) dc.second_pass = std::atoi(e) != 0;

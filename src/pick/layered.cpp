@@ -30,6 +30,14 @@ double LayerHeight(const std::vector<const PartModel*>& models, const LayerSearc
   return L;
 }
 
+// How far above the floor the detection ROI starts (LayerSearchConfig::floor_margin_steps).
+double FloorMargin(const std::vector<const PartModel*>& models, const LayerSearchConfig& lc, double noise_mm) {
+  double step = 0;
+  for (const PartModel* m : models)
+    if (m && m->sampling_step > 0) step = step > 0 ? std::min(step, m->sampling_step) : m->sampling_step;
+  return std::max(0.0, lc.floor_margin_steps) * step + 2 * noise_mm;
+}
+
 // Depth range [top, bottom] (camera z, mm) the pile can occupy, and the pile's top.
 struct DepthFrame {
   double rim_z = 0;    // C - H
@@ -137,7 +145,7 @@ PickResult LayeredSearch(const DetectScene& scene, const std::vector<const PartM
   const double start = lc.start_at_pile_top ? std::max(f.rim_z, f.pile_top_z) : f.rim_z;
   const int n_layers = L > 0 ? std::max(1, int(std::ceil((f.floor_z - start) / L))) : 1;
   const DetectRoi roi_base =
-      cfg.bin ? BinRoi(*cfg.bin, L, lc.floor_margin_mm + 2 * cfg.depth_noise_mm) : DetectRoi{};
+      cfg.bin ? BinRoi(*cfg.bin, L, FloorMargin(models, lc, cfg.depth_noise_mm)) : DetectRoi{};
 
   DetectResult all;
   std::vector<int> layer_of;
@@ -215,7 +223,7 @@ PickResult FullSearch(const DetectScene& scene, const std::vector<const PartMode
   bool noise_estimated = false;
   cfg.depth_noise_mm = ResolveDepthNoise(ps, cfg.bin, config, &noise_estimated);
   const DetectRoi roi = cfg.bin ? BinRoi(*cfg.bin, LayerHeight(models, config.layers),
-                                         config.layers.floor_margin_mm + 2 * cfg.depth_noise_mm)
+                                         FloorMargin(models, config.layers, cfg.depth_noise_mm))
                                 : DetectRoi{};
   auto t0 = Clock::now();
   const DetectResult found = detect(roi);

@@ -71,7 +71,11 @@ struct LayerSearchConfig {
   // them (Kinect, sigma 1.9 mm) for it to be read rolled 25 deg about its run.
   double top_edge_noise_sigmas = 3;
   bool stop_at_first_pick = true;  // stop after the first layer that yields a feasible pick with clear clearance
-  double floor_margin_mm = 5;      // the detection ROI starts this far (+ 2 sigma noise) above the floor (BinRoi)
+  // The detection ROI starts this many sampling steps of the finest model
+  // (+ 2 sigma of noise) above the floor (BinRoi): the floor's own samples
+  // stay out of voting, and a part lying on the floor keeps most of its
+  // surface inside (a 9 mm pin under a fixed 5 mm margin kept a 4 mm sliver).
+  double floor_margin_steps = 1.5;
 };
 
 struct PickConfig {
