@@ -803,3 +803,50 @@ TEST(PlanPicks, DetectsTheBinWhenNoneIsGiven) {
 
 }  // namespace
 }  // namespace binpick::test
+
+namespace binpick::test {
+namespace {
+
+// The real part differs from its CAD along the rim: a lip `lip_mm` wide and
+// 6 mm tall (twice the occlusion tolerance) stands along the long edges of
+// the top face, inside the CAD's outline. Scene rendered from the real part,
+// detection and planning with the CAD.
+PickResult PlanOnPartWithLip(float lip_mm, const PartModel& cad, PartModel& real) {
+  real = cad;
+  AppendMesh(real.mesh, BoxMesh(Vec3f(60, lip_mm, 6), Vec3f(0, 20 - lip_mm / 2, 13)));
+  AppendMesh(real.mesh, BoxMesh(Vec3f(60, lip_mm, 6), Vec3f(0, -20 + lip_mm / 2, 13)));
+  TestScene ts;
+  ts.models = {&cad, &real};
+  ts.Add(1, Vec3d(0, 0, 10));
+  DetectResult det = ts.Detections();
+  det.instances[0].model_index = 0;
+  det.instances[0].part = cad.name;
+  return PlanPicks(ts.Scene(), ts.models, det, ts.Config());
+}
+
+// A 2 mm lip (3 mm at 1 px = 1.67 mm) stays within occlusion_rim_mm of the
+// outline: the CAD mismatch is no occluder, and the part is picked, the lip
+// reported as an ignored rim region.
+TEST(PlanPicks, AThinRimDisagreementIsNotOcclusion) {
+  const PartModel cad = BoxPart(Vec3f(60, 40, 20));
+  PartModel real;
+  const PickResult r = PlanOnPartWithLip(2, cad, real);
+  ASSERT_EQ(r.picks.size(), 1u) << (r.rejected.empty() ? "" : r.rejected[0].reason);
+  EXPECT_EQ(r.picks[0].occluded_fraction, 0.0);
+}
+
+// The same lip 12 mm wide reaches far past the band: something stands on the
+// part, and it is rejected as occluded by unexplained scene points, about
+// the lips' share of the top face (2 x 12 / 40).
+TEST(PlanPicks, AWideRegionInFrontAlongTheRimIsOcclusion) {
+  const PartModel cad = BoxPart(Vec3f(60, 40, 20));
+  PartModel real;
+  const PickResult r = PlanOnPartWithLip(12, cad, real);
+  ASSERT_EQ(r.rejected.size(), 1u);
+  EXPECT_EQ(r.rejected[0].code, RejectCode::kOccluded) << r.rejected[0].reason;
+  EXPECT_NE(r.rejected[0].reason.find("unexplained"), std::string::npos) << r.rejected[0].reason;
+  EXPECT_NEAR(r.rejected[0].occluded_fraction, 24.0 / 40.0, 0.08);
+}
+
+}  // namespace
+}  // namespace binpick::test
