@@ -263,6 +263,7 @@ struct Pick {
   std::string part;
   double score = 0;
   double occluded_fraction = 0;
+  std::vector<OccludedRegion> occlusion_regions;  // where the scene lies in front of it (EstimateOcclusion), largest first
   int layer = 0;                      // 1 = top layer of a layered search; 0 = whole-bin search
   SceneGrasp grasp;
   Pose3d T_camera_object = Pose3d::Identity();
@@ -290,6 +291,7 @@ struct Rejection {
   std::string part;
   double score = 0;
   double occluded_fraction = 0;
+  std::vector<OccludedRegion> occlusion_regions;  // where the scene lies in front of it (EstimateOcclusion), largest first
   int layer = 0;
   RejectCode code = RejectCode::kLowScore;
   std::string reason;                 // "occluded 35 % by instance 7", "approach tilt 52° > 40°"

@@ -216,6 +216,22 @@ BinModel ReadBinJson(const std::string& path) { return BinFromJson(ParseFile(pat
 
 void WriteBinJson(const std::string& path, const BinModel& bin) { io::WriteFileAtomic(path, BinToJson(bin).dump(2) + "\n"); }
 
+namespace {
+// The largest regions where the scene lies in front of a part: what the occlusion test judged.
+json RegionsToJson(const std::vector<OccludedRegion>& regions) {
+  json out = json::array();
+  for (std::size_t k = 0; k < regions.size() && k < 5; ++k) {
+    const OccludedRegion& r = regions[k];
+    out.push_back(json{{"pixels", r.pixels},
+                       {"centroid_px", {r.u, r.v}},
+                       {"occluder", r.occluder},
+                       {"counted", r.counted},
+                       {"ignored_as", r.counted ? json(nullptr) : json(r.ignored_as)}});
+  }
+  return out;
+}
+}  // namespace
+
 json PickResultToJson(const PickResult& r) {
   json picks = json::array();
   for (std::size_t k = 0; k < r.picks.size(); ++k) {
@@ -226,6 +242,7 @@ json PickResultToJson(const PickResult& r) {
             {"model_index", p.model_index},
             {"score", p.score},
             {"occluded_fraction", p.occluded_fraction},
+            {"occlusion_regions", RegionsToJson(p.occlusion_regions)},
             {"layer", p.layer},
             {"grasp_index", p.grasp.grasp_index},
             {"grasp_type", p.grasp.kind == GripperType::kSuction ? "suction" : "parallel"},
@@ -255,6 +272,7 @@ json PickResultToJson(const PickResult& r) {
                             {"model_index", x.model_index},
                             {"score", x.score},
                             {"occluded_fraction", x.occluded_fraction},
+                            {"occlusion_regions", RegionsToJson(x.occlusion_regions)},
                             {"layer", x.layer},
                             {"code", ToString(x.code)},
                             {"reason", x.reason},

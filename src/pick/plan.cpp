@@ -117,6 +117,7 @@ Outcome EvaluateInstance(const Context& cx, int i, int layer) {
   const OcclusionEstimate occ = EstimateOcclusion(cx.scene, cx.renders, i, cfg);
   out.occlusion_ms = Ms(t0, Clock::now());
   rej.occluded_fraction = occ.occluded_fraction;
+  rej.occlusion_regions = occ.regions;
   if (occ.silhouette_pixels == 0) {
     rej.code = RejectCode::kOutsideImage, rej.reason = "no observed depth on the instance's silhouette";
     return out;
@@ -217,6 +218,7 @@ Outcome EvaluateInstance(const Context& cx, int i, int layer) {
     Pick p;
     p.instance = i, p.model_index = det.model_index, p.part = rej.part, p.score = det.score;
     p.occluded_fraction = occ.occluded_fraction, p.layer = layer, p.grasp = g;
+    p.occlusion_regions = occ.regions;
     p.T_camera_object = det.T_camera_object;
     p.T_camera_grasp = g.T_camera_grasp;
     p.T_camera_pregrasp = g.T_camera_grasp * Pose3d(Eigen::Translation3d(0, 0, -cfg.gripper.approach_distance_mm));

@@ -833,6 +833,11 @@ TEST(PlanPicks, AThinRimDisagreementIsNotOcclusion) {
   const PickResult r = PlanOnPartWithLip(2, cad, real);
   ASSERT_EQ(r.picks.size(), 1u) << (r.rejected.empty() ? "" : r.rejected[0].reason);
   EXPECT_EQ(r.picks[0].occluded_fraction, 0.0);
+  ASSERT_FALSE(r.picks[0].occlusion_regions.empty());  // what was judged, and why it does not count
+  for (const OccludedRegion& g : r.picks[0].occlusion_regions) {
+    EXPECT_FALSE(g.counted);
+    EXPECT_EQ(g.ignored_as, "rim");
+  }
 }
 
 // The same lip 12 mm wide reaches far past the band: something stands on the
