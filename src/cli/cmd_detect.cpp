@@ -28,6 +28,8 @@
 #include "io/mesh_io.hpp"
 #include "model/model_file.hpp"
 #include "model/train.hpp"
+#include "pick/pick.hpp"
+#include "pick/pick_json.hpp"
 
 namespace binpick::cli {
 namespace {
@@ -36,7 +38,7 @@ namespace fs = std::filesystem;
 
 struct DetectOptions {
   std::vector<std::string> models;
-  std::string depth, cloud, gray, K, bin, out, overlay, bop, targets, split = "test";
+  std::string depth, cloud, gray, K, bin, out, overlay, bop, targets, split = "test", roi;
   double depth_scale = 1.0;
   double min_depth_mm = 0, max_depth_mm = 0;
   bool fast = false;
@@ -44,7 +46,7 @@ struct DetectOptions {
 };
 
 
-DetectRoi ReadBinJson(const std::string& path) {
+DetectRoi ReadBinJson(const std::string& path, double min_step_mm) {
   nlohmann::json j;
   try {
     j = nlohmann::json::parse(io::ReadFileBytes(path));
@@ -64,6 +66,13 @@ DetectRoi ReadBinJson(const std::string& path) {
     return out;
   };
   if (!j.is_object()) throw InputError(path, "expected a JSON object");
+  if (j.contains("T_camera_bin")) {
+    // The bin JSON of `binpick bin detect` and `binpick pick --bin`: its inner
+    // volume from 1.5 sampling steps of the finest model above the floor (the
+    // pick planner's default floor margin) up to the rim.
+    if (j.contains("T_camera_box")) throw InputError(path, "give either a bin (T_camera_bin) or a box (T_camera_box), not both");
+    roi = BinRoi(BinFromJson(j, path), 0, LayerSearchConfig{}.floor_margin_steps * min_step_mm);
+  }
   if (j.contains("min_depth_mm")) roi.min_depth_mm = number(j["min_depth_mm"], "min_depth_mm");
   if (j.contains("max_depth_mm")) roi.max_depth_mm = number(j["max_depth_mm"], "max_depth_mm");
   if (j.contains("T_camera_box") != j.contains("size_mm"))
@@ -186,9 +195,10 @@ void WriteOverlay(const std::string& path, const DetectScene& scene, const std::
 
 // The region of interest of --bin, --min-depth-mm and --max-depth-mm (the
 // depth band overrides the bin file's).
-DetectRoi RoiFromOptions(const DetectOptions& o) {
+// `min_step_mm`: the finest sampling step of the models searched.
+DetectRoi RoiFromOptions(const DetectOptions& o, double min_step_mm) {
   DetectRoi roi;
-  if (!o.bin.empty()) roi = ReadBinJson(o.bin);
+  if (!o.bin.empty()) roi = ReadBinJson(o.bin, min_step_mm);
   if (o.min_depth_mm > 0) roi.min_depth_mm = o.min_depth_mm;
   if (o.max_depth_mm > 0) roi.max_depth_mm = o.max_depth_mm;
   return roi;
@@ -214,7 +224,14 @@ int RunSingle(const DetectOptions& o, const GlobalOptions& g) {
   }
   DetectConfig config = o.fast ? WithFastSearch(o.config) : o.config;
   config.threads = g.threads;
-  const DetectResult r = Detect(scene, ptrs, config, RoiFromOptions(o));
+  double min_step = 0;
+  for (const PartModel& m : models) min_step = min_step > 0 ? std::min(min_step, m.sampling_step) : m.sampling_step;
+  DetectRoi roi = RoiFromOptions(o, min_step);
+  if (!o.roi.empty()) {
+    if (!scene.depth) throw UsageError("--roi needs --depth (a pixel rectangle of the depth image)");
+    roi.pixels = ParseRoiRect(o.roi, scene.depth->width, scene.depth->height);
+  }
+  const DetectResult r = Detect(scene, ptrs, config, roi);
   const nlohmann::json j = ResultJson(r);
   io::WriteFileAtomic(o.out, j.dump(2) + "\n");
   if (!o.overlay.empty()) WriteOverlay(o.overlay, scene, ptrs, r);
@@ -266,7 +283,9 @@ int RunBop(const DetectOptions& o, const GlobalOptions& g) {
   std::vector<io::BopResult> results;
   DetectConfig config = o.fast ? WithFastSearch(o.config) : o.config;
   config.threads = g.threads;
-  const DetectRoi roi = RoiFromOptions(o);  // the same for every image of the dataset
+  double min_step = 0;
+  for (const auto& [obj, m] : models) min_step = min_step > 0 ? std::min(min_step, m.sampling_step) : m.sampling_step;
+  const DetectRoi roi = RoiFromOptions(o, min_step);  // the same for every image of the dataset
   std::map<int, std::map<int, io::BopSceneCamera>> cameras;
   for (const auto& [key, objs] : wanted) {
     const auto [scene_id, im_id] = key;
@@ -319,7 +338,7 @@ const Registrar kDetect{
       AddModelAndDepthOptions(app, o->models, o->depth, o->K, o->depth_scale);
       app.add_option("--gray", o->gray, "Gray or colour image for --overlay");
       app.add_option("--cloud", o->cloud, "Unorganized scene cloud (.ply or .pcd, mm) instead of --depth");
-      app.add_option("--bin", o->bin, "Bin ROI JSON (T_camera_box, size_mm, min_depth_mm, max_depth_mm)");
+      app.add_option("--bin", o->bin, "Bin JSON from `binpick bin detect` (T_camera_bin, inner_size_mm), or a search box (T_camera_box, size_mm); min_depth_mm, max_depth_mm");
       app.add_option("--min-depth-mm", o->min_depth_mm, "Depth band: nearest depth kept (0 = no limit)");
       app.add_option("--max-depth-mm", o->max_depth_mm, "Depth band: farthest depth kept (0 = no limit)");
       app.add_option("--min-score", o->config.min_score, "Reject instances scoring below this")->capture_default_str();
@@ -379,6 +398,7 @@ const Registrar kDetect{
           ->check(CLI::Range(0.0, 1.0))
           ->capture_default_str();
       app.add_option("--overlay", o->overlay, "Write a PNG with the found parts drawn over the image");
+      app.add_option("--roi", o->roi, "Search only the pixels x,y,w,h of the depth image (where the bin is)");
       app.add_option("--bop", o->bop, "BOP dataset root: detect in every target image");
       app.add_option("--targets", o->targets, "BOP targets file (default: DIR/test_targets_bop19.json when present)");
       app.add_option("--split", o->split, "BOP split")->capture_default_str();

@@ -41,7 +41,7 @@ namespace fs = std::filesystem;
 
 struct PickOptions {
   std::vector<std::string> models;
-  std::string depth, K, gripper = "auto", bin, hand_eye, out, overlay, bop, split = "test";
+  std::string depth, K, gripper = "auto", bin, hand_eye, out, overlay, bop, split = "test", roi;
   std::string strategy = "highest,occlusion-free,score";
   double depth_scale = 1.0;
   bool full_search = false;
@@ -116,10 +116,11 @@ int RunImage(const PickOptions& o, const GlobalOptions& g) {
   for (const std::string& p : o.models) models.push_back(ReadModel(p));
   std::vector<const PartModel*> ptrs;
   for (const PartModel& m : models) ptrs.push_back(&m);
-  const PickConfig cfg = Finish(o, g, ptrs);
+  PickConfig cfg = Finish(o, g, ptrs);
   DetectScene scene;
   scene.depth = io::ReadDepthImage(o.depth, o.depth_scale);
   scene.K = ParseK(o.K, scene.depth->width, scene.depth->height);
+  if (!o.roi.empty()) cfg.roi_px = ParseRoiRect(o.roi, scene.depth->width, scene.depth->height);
   const PickResult r = Search(scene, ptrs, o, cfg, g);
   const nlohmann::json j = PickResultToJson(r);
   io::WriteFileAtomic(o.out, j.dump(2) + "\n");
@@ -150,7 +151,8 @@ int RunBop(const PickOptions& o, const GlobalOptions& g) {
   }
   std::vector<const PartModel*> ptrs;
   for (const PartModel& m : models) ptrs.push_back(&m);
-  const PickConfig cfg = Finish(o, g, ptrs);
+  PickConfig cfg = Finish(o, g, ptrs);
+  if (!o.roi.empty()) cfg.roi_px = ParseRoiRect(o.roi, cam.K.width, cam.K.height);
   nlohmann::json images = nlohmann::json::array();
   for (const auto& [scene_id, ims] : index.images) {
     const std::string dir = io::BopSceneDir(o.bop, index.split, scene_id);
@@ -224,6 +226,7 @@ const Registrar kPick{
                    "Fast detection search (see binpick detect --fast): about half the time, more parts read end for end");
       app.add_option("--out", o->out, "Ranked picks and rejections (JSON)");
       app.add_option("--overlay", o->overlay, "PNG: chosen grasp green, other picks yellow, rejected parts red");
+      app.add_option("--roi", o->roi, "Search only the pixels x,y,w,h for the bin and the parts (collisions still see the whole image)");
       app.add_option("--bop", o->bop, "BOP dataset root: plan picks for every image of --split");
       app.add_option("--split", o->split, "BOP split")->capture_default_str();
       return [o, &g]() -> int { return o->bop.empty() ? RunImage(*o, g) : RunBop(*o, g); };

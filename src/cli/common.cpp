@@ -77,19 +77,27 @@ ProgressFn ProgressBar::AsCallback() {
   return [this](double f, std::string_view stage) { Update(f, stage); };
 }
 
-CameraIntrinsics ParseK(const std::string& s, int width, int height) {
+namespace {
+// Comma-separated numbers of an option's value; `whole` demands integers.
+std::vector<double> ParseNumberList(const std::string& option, const std::string& s, bool whole) {
   std::vector<double> v;
   std::stringstream ss(s);
   std::string item;
   while (std::getline(ss, item, ',')) {
     try {
       std::size_t used = 0;
-      v.push_back(std::stod(item, &used));
+      v.push_back(whole ? double(std::stoi(item, &used)) : std::stod(item, &used));
       if (used != item.size()) throw std::invalid_argument(item);
     } catch (const std::exception&) {
-      throw UsageError("--K '" + s + "': '" + item + "' is not a number");
+      throw UsageError(option + " '" + s + "': '" + item + "' is not a " + (whole ? "whole number of pixels" : "number"));
     }
   }
+  return v;
+}
+}  // namespace
+
+CameraIntrinsics ParseK(const std::string& s, int width, int height) {
+  const std::vector<double> v = ParseNumberList("--K", s, false);
   if (v.size() != 4 && v.size() != 6) throw UsageError("--K '" + s + "': expected fx,fy,cx,cy (pixels), optionally ,width,height");
   CameraIntrinsics K;
   K.fx = v[0], K.fy = v[1], K.cx = v[2], K.cy = v[3], K.width = width, K.height = height;
@@ -98,6 +106,16 @@ CameraIntrinsics ParseK(const std::string& s, int width, int height) {
                                 " image but the depth image is " + std::to_string(width) + "x" + std::to_string(height));
   K.Validate("--K");
   return K;
+}
+
+PixelRect ParseRoiRect(const std::string& s, int width, int height) {
+  const std::vector<double> v = ParseNumberList("--roi", s, true);
+  if (v.size() != 4) throw UsageError("--roi '" + s + "': expected x,y,w,h (pixels)");
+  const PixelRect r{int(v[0]), int(v[1]), int(v[2]), int(v[3])};
+  if (r.w <= 0 || r.h <= 0 || r.x < 0 || r.y < 0 || r.x + r.w > width || r.y + r.h > height)
+    throw UsageError("--roi '" + s + "': not a rectangle of positive size inside the " + std::to_string(width) + "x" +
+                     std::to_string(height) + " image");
+  return r;
 }
 
 void PrintJson(const nlohmann::json& j) { std::cout << j.dump(2) << std::endl; }

@@ -56,6 +56,8 @@ class ProgressBar {
 // size. Throws UsageError for a malformed value, InputError when the optional
 // size disagrees with the image or the intrinsics are invalid.
 CameraIntrinsics ParseK(const std::string& s, int width, int height);
+// --roi x,y,w,h (pixels): within the image, positive size; throws UsageError.
+PixelRect ParseRoiRect(const std::string& s, int width, int height);
 
 // Prints JSON to stdout (pretty, with a trailing newline).
 void PrintJson(const nlohmann::json& j);

@@ -26,4 +26,10 @@ using GrayImage = Image<std::uint8_t>;
 // Binary mask: 0 = outside, 255 = inside (BOP convention for mask PNGs).
 using Mask = Image<std::uint8_t>;
 
+// An axis-aligned rectangle of pixels [x, x + w) x [y, y + h).
+struct PixelRect {
+  int x = 0, y = 0, w = 0, h = 0;
+  bool Contains(int u, int v) const { return u >= x && v >= y && u < x + w && v < y + h; }
+};
+
 }  // namespace binpick

@@ -47,6 +47,9 @@ struct DetectRoi {
   // lying on the floor inside that margin are searched on it
   // (DetectConfig::plates_on_support). 0 = the box's face is the support.
   double support_below_box_mm = 0;
+  // Only these pixels are searched (organized input; a user who knows where
+  // the bin is in the image). Verification still sees the whole image.
+  std::optional<PixelRect> pixels;
 };
 
 // All detection parameters. Defaults live here and nowhere else. Lengths

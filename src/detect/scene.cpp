@@ -39,6 +39,8 @@ void ValidateRoi(const DetectRoi& roi) {
     throw InputError("roi", "depth band limits must be finite and >= 0 (0 = no limit)");
   if (roi.max_depth_mm > 0 && roi.min_depth_mm >= roi.max_depth_mm)
     throw InputError("roi", "min_depth_mm must be below max_depth_mm");
+  if (roi.pixels && (roi.pixels->w <= 0 || roi.pixels->h <= 0))
+    throw InputError("roi", "the pixel rectangle must have a positive width and height");
   if (roi.T_camera_box) {
     if (!roi.box_size.allFinite() || (roi.box_size.array() <= 0).any())
       throw InputError("roi", "box_size must be three positive finite extents in mm");
@@ -113,6 +115,7 @@ Mask SelectRoi(const DepthImage& depth, const CameraIntrinsics& K, const DetectR
     for (int u = 0; u < depth.width; ++u) {
       const float z = depth.at(u, v);
       if (!(z > 0) || !std::isfinite(z) || !InDepthBand(z, roi)) continue;
+      if (roi.pixels && !roi.pixels->Contains(u, v)) continue;
       if (roi.T_camera_box && !InBox(K.Unproject(u, v, z), T_box_camera, half)) continue;
       mask.at(u, v) = 255;
     }
@@ -363,7 +366,7 @@ PreparedScene PrepareScene(const DetectScene& scene, const DetectRoi& roi, doubl
     org.roi = SelectRoi(depth, K, roi, config.threads);
     DetectRoi box_only = roi;
     box_only.min_depth_mm = box_only.max_depth_mm = 0;
-    org.in_box = roi.min_depth_mm > 0 || roi.max_depth_mm > 0 ? SelectRoi(depth, K, box_only, config.threads) : org.roi;
+    org.in_box = roi.min_depth_mm > 0 || roi.max_depth_mm > 0 || roi.pixels ? SelectRoi(depth, K, box_only, config.threads) : org.roi;
     // Back-projection by rows (each row writes its own pixels), then the ROI
     // depths in row-major order for the median.
     org.points = Image<Vec3f>(depth.width, depth.height, Vec3f::Constant(kNaN));

@@ -114,6 +114,7 @@ BinDetectResult DetectBin(const DepthImage& depth, const CameraIntrinsics& K, co
     for (int u = 0; u < depth.width; u += s) {
       const float z = depth.at(u, v);
       if (!(z > 0) || !std::isfinite(z)) continue;
+      if (config.pixels && !config.pixels->Contains(u, v)) continue;
       valid.push_back(Vec3f(float((u - K.cx) * z * ifx), float((v - K.cy) * z * ify), z).cast<double>());
     }
   if (valid.size() < 100) {

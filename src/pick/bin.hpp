@@ -56,6 +56,8 @@ struct BinDetectConfig {
   // large planes: a 2.3 MP frame read at every 3rd pixel fits them as well,
   // in a ninth of the time, and min_floor_points then counts as at 640 x 480.
   std::size_t max_pixels = 400000;
+  // Only these pixels are read (PickConfig::roi_px); none: the whole image.
+  std::optional<PixelRect> pixels;
   // Of the rim band's pixels measured at the rim plane or below it, the
   // fraction on the plane: a bin's rim is one continuous band, the tops of a
   // heap of parts are not.

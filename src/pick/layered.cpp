@@ -30,6 +30,11 @@ double LayerHeight(const std::vector<const PartModel*>& models, const LayerSearc
   return L;
 }
 
+DetectRoi WithPixels(DetectRoi roi, const std::optional<PixelRect>& pixels) {
+  roi.pixels = pixels;
+  return roi;
+}
+
 // How far above the floor the detection ROI starts (LayerSearchConfig::floor_margin_steps).
 double FloorMargin(const std::vector<const PartModel*>& models, const LayerSearchConfig& lc, double noise_mm) {
   double step = 0;
@@ -145,7 +150,7 @@ PickResult LayeredSearch(const DetectScene& scene, const std::vector<const PartM
   const double start = lc.start_at_pile_top ? std::max(f.rim_z, f.pile_top_z) : f.rim_z;
   const int n_layers = L > 0 ? std::max(1, int(std::ceil((f.floor_z - start) / L))) : 1;
   const DetectRoi roi_base =
-      cfg.bin ? BinRoi(*cfg.bin, L, FloorMargin(models, lc, cfg.depth_noise_mm)) : DetectRoi{};
+      WithPixels(cfg.bin ? BinRoi(*cfg.bin, L, FloorMargin(models, lc, cfg.depth_noise_mm)) : DetectRoi{}, config.roi_px);
 
   DetectResult all;
   std::vector<int> layer_of;
@@ -222,9 +227,10 @@ PickResult FullSearch(const DetectScene& scene, const std::vector<const PartMode
   cfg.detect_bin = false;
   bool noise_estimated = false;
   cfg.depth_noise_mm = ResolveDepthNoise(ps, cfg.bin, config, &noise_estimated);
-  const DetectRoi roi = cfg.bin ? BinRoi(*cfg.bin, LayerHeight(models, config.layers),
-                                         FloorMargin(models, config.layers, cfg.depth_noise_mm))
-                                : DetectRoi{};
+  const DetectRoi roi = WithPixels(cfg.bin ? BinRoi(*cfg.bin, LayerHeight(models, config.layers),
+                                                    FloorMargin(models, config.layers, cfg.depth_noise_mm))
+                                           : DetectRoi{},
+                                  config.roi_px);
   auto t0 = Clock::now();
   const DetectResult found = detect(roi);
   const double detect_ms = Ms(t0, Clock::now());

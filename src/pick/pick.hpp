@@ -180,6 +180,9 @@ struct PickConfig {
   int clearance_hole_window_px = 1;
   GripperModel gripper = SuctionGripperPreset();
   std::optional<BinModel> bin;            // none: detected from the depth image when detect_bin is set
+  // Only these pixels are searched for the bin and the parts (CLI --roi);
+  // collisions are still checked against the whole image.
+  std::optional<PixelRect> roi_px;
   bool detect_bin = true;
   BinDetectConfig bin_detect;
   Pose3d T_base_camera = Pose3d::Identity();

@@ -38,7 +38,9 @@ std::optional<BinModel> ResolveBin(const PickScene& scene, const PickConfig& con
   if (detected) *detected = false;
   if (config.bin) return config.bin;
   if (!config.detect_bin) return std::nullopt;
-  BinDetectResult r = DetectBin(scene.depth, scene.K, config.bin_detect);
+  BinDetectConfig bc = config.bin_detect;
+  if (config.roi_px) bc.pixels = config.roi_px;
+  BinDetectResult r = DetectBin(scene.depth, scene.K, bc);
   if (!r.bin) {
     if (warnings) warnings->push_back("no bin given and none detected (" + r.message + "); bin walls are not checked");
     return std::nullopt;

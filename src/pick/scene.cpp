@@ -43,6 +43,12 @@ double ResolveDepthNoise(const PickScene& scene, const std::optional<BinModel>& 
       }
     est = EstimateDepthNoise(scene.depth, inside);
   }
+  if (!est.valid() && config.roi_px) {
+    Mask inside(scene.depth.width, scene.depth.height, 0);
+    for (int v = 0; v < scene.depth.height; ++v)
+      for (int u = 0; u < scene.depth.width; ++u) inside.at(u, v) = config.roi_px->Contains(u, v) ? 255 : 0;
+    est = EstimateDepthNoise(scene.depth, inside);
+  }
   if (!est.valid()) est = EstimateDepthNoise(scene.depth);
   return est.valid() ? est.sigma_mm : 0.0;
 }

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <filesystem>
+#include <fstream>
 #include <nlohmann/json.hpp>
 
 #include "cli/cli_runner.hpp"
@@ -196,3 +197,40 @@ TEST(Cli, DetectBopModeUsesTheDatasetsSymmetries) {
   EXPECT_NE(again.err.find("symmetries differ"), std::string::npos) << again.err;
   EXPECT_EQ(discrete(), 1);
 }
+
+namespace binpick::test {
+namespace {
+
+// A bin taught once: `bin detect` writes the simulated bin (floor 1000 mm
+// from the camera, 400 x 300 x 200 mm inside by default), and detect and pick
+// read the same file; --roi restricts both and is checked against the image.
+TEST(Cli, BinDetectWritesTheBinThatDetectAndPickRead) {
+  TempDir tmp;
+  const std::string ds = tmp / "ds";
+  ASSERT_EQ(RunCli("--seed 5 sim --part ring --count 4 --scenes 1 --camera kinect-640x480 --out " + ds).exit_code, 0);
+  const std::string depth = ds + "/test/000000/depth/000000.png";
+  const std::string K = "--K 585.6,585.6,319.5,239.5 --depth-scale 0.1";
+  const std::string bin = tmp / "bin.json";
+  const auto found = RunCli("bin detect --depth " + depth + " " + K + " --out " + bin);
+  ASSERT_EQ(found.exit_code, 0) << found.err;
+  std::ifstream in(bin);
+  const nlohmann::json j = nlohmann::json::parse(in);
+  ASSERT_TRUE(j.contains("T_camera_bin"));
+  EXPECT_NEAR(j["T_camera_bin"]["t"][2].get<double>(), 1000.0, 10.0);  // Kinect noise: 2 mm sigma, 2.85 mm disparity steps
+  const std::string model = tmp / "ring.bpm";
+  ASSERT_EQ(RunCli("train ring --out " + model).exit_code, 0);
+  const auto det = RunCli("detect --model " + model + " --depth " + depth + " " + K + " --bin " + bin + " --out " + (tmp / "d.json"));
+  EXPECT_EQ(det.exit_code, 0) << det.err;
+  const auto pick = RunCli("pick --model " + model + " --depth " + depth + " " + K + " --bin " + bin + " --roi 100,60,440,360 --out " + (tmp / "p.json"));
+  EXPECT_EQ(pick.exit_code, 0) << pick.err;
+  const auto bad = RunCli("pick --model " + model + " --depth " + depth + " " + K + " --roi 600,400,100,100 --out " + (tmp / "q.json"));
+  EXPECT_EQ(bad.exit_code, 2);
+  EXPECT_NE(bad.err.find("--roi"), std::string::npos) << bad.err;
+  // A frame without a bin: a clear error, nothing written.
+  const std::string flat = tmp / "flat.png";
+  ASSERT_EQ(RunCli("bin detect --depth " + depth + " " + K + " --roi 0,0,40,40 --out " + flat + ".json").exit_code, 3);
+  EXPECT_FALSE(std::filesystem::exists(flat + ".json"));
+}
+
+}  // namespace
+}  // namespace binpick::test
