@@ -1,6 +1,6 @@
 // `binpick eval clear`: pick until the bin is empty, in simulation (eval/bin_clearing.hpp).
 //   binpick eval clear --part bracket --bins 20 --count 30 --camera kinect-640x480 --seed 1
-//                      [--max-failures 3] [--gripper suction|parallel|file.json] [--report DIR]
+//                      [--max-failures 3] [--gripper auto|suction|parallel|file.json] [--report DIR]
 // A thin adapter: options in, RunBinClearing(), a table (or --json) out.
 #include <cstdio>
 #include <filesystem>
@@ -19,7 +19,7 @@ namespace {
 
 struct ClearOptions {
   std::string part = "bracket";
-  std::string gripper = "suction";
+  std::string gripper = "auto";
   std::string report;
   double tilt_deg = 0;
   bool no_noise = false;
@@ -100,8 +100,9 @@ void PrintTable(const eval::BinClearingResult& r) {
   std::printf("%4s %6d %6d %8d %6d %7d %6d %8d %8d %5d %7.1f%%  %d of %zu bins emptied\n", "all", r.parts, r.cycles_total,
               r.attempts, r.successes, r.failed_picks, r.empty_cycles, r.retries, r.cleared, r.left, 100 * r.success_rate,
               r.bins_emptied, r.bins.size());
-  std::printf("pick success rate %.1f %% (%d of %d picks), parts cleared %.1f %% (%.1f per bin)\n", 100 * r.success_rate,
-              r.successes, r.attempts, 100 * r.clear_rate, r.mean_cleared_per_bin);
+  std::printf("parts cleared %.1f %% (%d of %d, %.1f per bin), %d of %zu bins emptied; pick success rate %.1f %% (%d of %d picks tried)\n",
+              100 * r.clear_rate, r.cleared, r.parts, r.mean_cleared_per_bin, r.bins_emptied, r.bins.size(),
+              100 * r.success_rate, r.successes, r.attempts);
   std::printf("perception per cycle (detect + plan): median %.0f ms, mean %.0f ms (detect median %.0f ms, plan median %.0f ms); training %.0f ms\n",
               r.perception.median_ms, r.perception.mean_ms, r.detect.median_ms, r.plan.median_ms, r.train_ms);
   std::printf("failed cycles: %s\n", Counts(r.failures).c_str());
@@ -119,7 +120,8 @@ int RunClear(ClearOptions& o, const GlobalOptions& g) {
   } else {
     sim::MakeBuiltinPart(o.part);  // throws UsageError listing the built-in parts
   }
-  cfg.pick.gripper = LoadGripper(o.gripper == "parallel" ? "two-finger" : o.gripper);
+  cfg.choose_gripper = o.gripper == "auto";
+  if (!cfg.choose_gripper) cfg.pick.gripper = LoadGripper(o.gripper == "parallel" ? "two-finger" : o.gripper);
   cfg.camera_tilt_deg = o.tilt_deg;
   cfg.sensor_noise = !o.no_noise;
   cfg.seed = g.seed;
@@ -151,7 +153,7 @@ const Registrar kEvalClear{
       app.add_option("--camera", o->config.camera, "Camera preset")->capture_default_str();
       app.add_option("--max-failures", o->config.max_consecutive_failures, "Stop a bin after this many failed cycles in a row")
           ->check(CLI::Range(1, 1000))->capture_default_str();
-      app.add_option("--gripper", o->gripper, "suction, parallel (two-finger) or a gripper JSON file")->capture_default_str();
+      app.add_option("--gripper", o->gripper, "auto (suction when the part has a flat patch for the cup, else two-finger), suction, parallel (two-finger) or a gripper JSON file")->capture_default_str();
       app.add_option("--adi-k", o->config.adi_k, "A pick's pose is correct when ADI <= k * diameter")->capture_default_str();
       app.add_option("--tilt-deg", o->tilt_deg, "Random camera tilt per bin, up to this angle")->capture_default_str();
       app.add_option("--scale", o->config.resolution_scale, "Image resolution relative to the preset (0.5 = half)")

@@ -49,11 +49,6 @@ void Validate(const BinClearingConfig& c) {
   if (!(c.gt_surface_step_mm > 0)) throw UsageError("bin clearing: the GT surface step must be positive");
 }
 
-// Axial noise sigma of the preset at depth z (noise.hpp, effect 4 at normal incidence).
-double NoiseSigmaMm(const sim::NoiseModel& n, double z_mm) {
-  return n.sigma_a_mm + n.sigma_b_per_mm * (z_mm - n.sigma_z0_mm) * (z_mm - n.sigma_z0_mm);
-}
-
 std::string Histogram(const std::map<std::string, int>& counts) {
   std::vector<std::pair<std::string, int>> v(counts.begin(), counts.end());
   std::stable_sort(v.begin(), v.end(), [](const auto& a, const auto& b) { return a.second > b.second; });
@@ -299,9 +294,16 @@ Prepared Prepare(const BinClearingConfig& config, const ProgressFn& progress) {
   TrainConfig tc = config.train;
   tc.threads = config.threads;
   tc.seed = StreamSeed(config.seed, 0, 0);
-  // The model's grasps must fit the gripper that executes them.
-  if (config.pick.gripper.type == GripperType::kSuction) tc.suction_cup_radius_mm = config.pick.gripper.cup_radius_mm;
-  else tc.max_jaw_width_mm = config.pick.gripper.max_opening_mm;
+  // The model's grasps must fit the gripper that executes them (either
+  // preset's when the gripper is chosen for the part).
+  if (config.choose_gripper) {
+    tc.suction_cup_radius_mm = SuctionGripperPreset().cup_radius_mm;
+    tc.max_jaw_width_mm = TwoFingerGripperPreset().max_opening_mm;
+  } else if (config.pick.gripper.type == GripperType::kSuction) {
+    tc.suction_cup_radius_mm = config.pick.gripper.cup_radius_mm;
+  } else {
+    tc.max_jaw_width_mm = config.pick.gripper.max_opening_mm;
+  }
   const auto t0 = Clock::now();
   ProgressFn train_progress;
   if (progress) train_progress = [&](double f, std::string_view) { progress(0.05 * f, "train"); };
@@ -340,9 +342,7 @@ ClearingBin ClearOneBin(const BinClearingConfig& config, const Prepared& p, int 
   PickConfig pc = config.pick;
   pc.bin = bin_model;
   pc.threads = config.threads;
-  pc.depth_noise_mm = config.sensor_noise && p.preset.noise.enabled
-                          ? NoiseSigmaMm(p.preset.noise, p.preset.mounting_distance_mm - 0.5 * config.bin.inner_size_mm.z())
-                          : 0.0;
+  // The depth noise is measured on each capture (PickConfig::depth_noise_mm < 0), as a cell would.
   DetectConfig dc = config.detect;
   dc.threads = config.threads;
   sim::SceneImageConfig ic;
@@ -422,9 +422,11 @@ ClearingBin ClearOneBin(const BinClearingConfig& config, const Prepared& p, int 
 
 }  // namespace
 
-BinClearingResult RunBinClearing(const BinClearingConfig& config, const ProgressFn& progress) {
-  Validate(config);
-  const Prepared p = Prepare(config, progress);
+BinClearingResult RunBinClearing(const BinClearingConfig& given, const ProgressFn& progress) {
+  Validate(given);
+  const Prepared p = Prepare(given, progress);
+  BinClearingConfig config = given;
+  if (config.choose_gripper) config.pick.gripper = GripperPreset(DefaultGripperPresetFor({&p.model}));
   BinClearingResult res;
   res.part = p.part.name;
   res.camera = p.preset.name;
@@ -522,11 +524,11 @@ Report BinClearingReport(const BinClearingConfig& config, const BinClearingResul
 
   rep.Heading("Summary");
   rep.Table({"quantity", "value"},
-            {{"pick success rate", Percent(r.success_rate) + " (" + std::to_string(r.successes) + " of " +
-                                       std::to_string(r.attempts) + " picks)"},
-             {"parts cleared", std::to_string(r.cleared) + " of " + std::to_string(r.parts) + " (" +
+            {{"parts cleared (clear rate)", std::to_string(r.cleared) + " of " + std::to_string(r.parts) + " (" +
                                    Percent(r.clear_rate) + ", " + Fixed(r.mean_cleared_per_bin) + " per bin)"},
              {"bins emptied", std::to_string(r.bins_emptied) + " of " + std::to_string(r.bins.size())},
+             {"pick success rate (of the picks tried)", Percent(r.success_rate) + " (" + std::to_string(r.successes) + " of " +
+                                       std::to_string(r.attempts) + " picks)"},
              {"perception cycles", std::to_string(r.cycles_total)},
              {"cycles without a feasible pick", std::to_string(r.empty_cycles)},
              {"retries", std::to_string(r.retries)},

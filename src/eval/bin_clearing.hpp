@@ -56,9 +56,14 @@ struct BinClearingConfig {
   std::uint64_t seed = 1;                 // every bin, capture and training draw derives from it
   int max_consecutive_failures = 3;       // N: stop a bin after this many failed cycles in a row
   bool full_search = false;               // one whole-bin detection instead of LayeredSearch (seed 000 Alg. 1)
-  // Pick planning; the bin (known to the cell) and the depth noise of the
-  // preset at mid-bin depth are filled in per bin. Default gripper: suction.
+  // Pick planning; the bin (known to the cell) is filled in per bin, the
+  // depth noise is measured on each capture (PickConfig::depth_noise_mm < 0)
+  // as in a cell. Default gripper: suction.
   PickConfig pick;
+  // The gripper chosen for the part (CLI --gripper auto): suction when the
+  // trained part has a flat patch for the suction preset's cup, else the
+  // two-finger preset (DefaultGripperPresetFor); pick.gripper is ignored.
+  bool choose_gripper = false;
   DetectConfig detect;
   // Training; suction_cup_radius_mm / max_jaw_width_mm are taken from the gripper.
   TrainConfig train;

@@ -323,6 +323,21 @@ TEST(BinClearing, TinyBinRunsToEmpty) {
   }
 }
 
+// --gripper auto: a ring has no flat patch for the suction cup, so the
+// two-finger preset is chosen, and the little pile is cleared with it.
+TEST(BinClearing, TheGripperIsChosenForThePart) {
+  BinClearingConfig cfg = TinyConfig(2);
+  cfg.part = "ring";
+  cfg.choose_gripper = true;
+  const BinClearingResult r = RunBinClearing(cfg);
+  EXPECT_EQ(r.gripper, TwoFingerGripperPreset().name);
+  ASSERT_EQ(r.bins.size(), 1u);
+  EXPECT_GT(r.cleared, 0) << r.bins[0].stop_reason;
+  ExpectCountsAddUp(r);
+  cfg.part = "disc";
+  EXPECT_EQ(RunBinClearing(cfg).gripper, SuctionGripperPreset().name);
+}
+
 TEST(BinClearing, StopsAfterNConsecutiveFailures) {
   BinClearingConfig cfg = TinyConfig(2);
   cfg.pick.min_score = 1.01;  // no detection scores above 1: nothing is ever pickable
