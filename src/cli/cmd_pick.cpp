@@ -175,7 +175,8 @@ int RunBop(const PickOptions& o, const GlobalOptions& g) {
                             {"score", x.score}, {"code", ToString(x.code)}, {"reason", x.reason},
                             {"T_camera_object", PoseToJson(x.T_camera_object)}});
       images.push_back({{"scene_id", scene_id}, {"im_id", im}, {"strategy", r.strategy}, {"picks", picks},
-                        {"rejected", rejected}, {"depth_noise_mm", r.depth_noise_mm}, {"time_ms", r.timings.total_ms}});
+                        {"rejected", rejected}, {"depth_noise_mm", r.depth_noise_mm},
+                        {"advice", {{"action", ToString(r.advice.action)}, {"reason", r.advice.reason}}}, {"time_ms", r.timings.total_ms}});
       LogInfo("scene " + std::to_string(scene_id) + " image " + std::to_string(im) + ": " + std::to_string(r.picks.size()) +
               " pick(s), " + std::to_string(r.rejected.size()) + " rejected");
     }

@@ -77,8 +77,9 @@ void WritePickOverlay(const std::string& path, const DetectScene& scene, const P
 }
 
 void PrintPickTable(const PickResult& r) {
-  std::printf("strategy %s; %zu pick(s), %zu rejected; %.0f ms (detect %.0f ms)\n", r.strategy.c_str(), r.picks.size(),
-              r.rejected.size(), r.timings.total_ms, r.timings.detect_ms);
+  std::printf("strategy %s; %zu pick(s), %zu rejected; %.0f ms (detect %.0f ms); next: %s (%s)\n", r.strategy.c_str(),
+              r.picks.size(), r.rejected.size(), r.timings.total_ms, r.timings.detect_ms, ToString(r.advice.action).c_str(),
+              r.advice.reason.c_str());
   std::printf("%4s %8s %-14s %6s %6s %5s %7s %6s  %s\n", "rank", "instance", "part", "score", "occl%", "layer", "tilt", "yaw",
               "T_camera_grasp t (mm)");
   for (std::size_t k = 0; k < r.picks.size(); ++k) {

@@ -212,6 +212,7 @@ PickResult LayeredSearch(const DetectScene& scene, const std::vector<const PartM
   for (const std::string& w : all.warnings) result.warnings.push_back(w);
   result.timings.bin_ms += bin_ms;
   result.timings.detect_ms = detect_ms;
+  result.advice = AdviseCell(result);
   result.timings.total_ms = Ms(t_start, Clock::now());
   return result;
 }

@@ -312,6 +312,19 @@ struct LayerStats {
   double detect_ms = 0, plan_ms = 0;
 };
 
+// What the cell should do next (seed 004's recovery states).
+enum class CellAction {
+  kPick,    // a feasible pick exists: take the first
+  kEmpty,   // nothing was detected: the bin is empty, or its parts are not the model's
+  kRescan,  // parts were seen but not well enough (low scores, tight clearances, conflicting poses): look again, from another view
+  kStir,    // parts were found but none can be taken (covered, against the walls, no reachable grasp): stir the bin
+};
+std::string ToString(CellAction a);  // "pick", "empty", "rescan", "stir"
+struct CellAdvice {
+  CellAction action = CellAction::kEmpty;
+  std::string reason;  // words, e.g. "7 of 9 parts occluded, 2 against the wall"
+};
+
 struct PickTimings {
   double bin_ms = 0, occlusion_ms = 0, grasps_ms = 0, collision_ms = 0, rank_ms = 0, detect_ms = 0, total_ms = 0;
 };
@@ -327,6 +340,7 @@ struct PickResult {
   std::vector<LayerStats> layers;     // layered search only
   PickTimings timings;
   std::vector<std::string> warnings;
+  CellAdvice advice;                  // AdviseCell: what to do with this result
   double depth_noise_mm = 0;          // the sensor noise the tolerances used (1 sigma, mm)
   bool depth_noise_estimated = false; // measured on the depth image (PickConfig::depth_noise_mm < 0)
 };
@@ -477,6 +491,14 @@ struct BinPenetration {
   double floor_mm = 0, wall_mm = 0;
 };
 BinPenetration MeasureBinPenetration(const PartModel& model, const Pose3d& T_camera_object, const BinModel& bin);
+
+// What the cell should do with a result: pick when there is a pick; else,
+// from the rejections, rescan when most parts were rejected for how well they
+// were seen (a low score, an image border) or every pick is tight or in a
+// pose conflict, stir when they were rejected for where they lie (occluded,
+// against a wall or the floor, no reachable grasp), empty when nothing was
+// detected.
+CellAdvice AdviseCell(const PickResult& result);
 
 // Orders picks by the weighted, normalised terms (higher rank_value first;
 // ties by instance index) and fills rank_value; picks with tight_clearance go

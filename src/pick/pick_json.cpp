@@ -294,6 +294,7 @@ json PickResultToJson(const PickResult& r) {
          {"rejected", rejected},
          {"layers", layers},
          {"bin_detected", r.bin_detected},
+         {"advice", json{{"action", ToString(r.advice.action)}, {"reason", r.advice.reason}}},
          {"depth_noise", json{{"sigma_mm", r.depth_noise_mm}, {"source", r.depth_noise_estimated ? "estimated" : "given"}}},
          {"warnings", r.warnings},
          {"timings_ms", json{{"bin", r.timings.bin_ms},

@@ -319,6 +319,7 @@ PickResult PlanPicks(const DetectScene& detect_scene, const std::vector<const Pa
   RankPicks(result.picks, config.strategy);
   if (config.max_picks > 0 && result.picks.size() > config.max_picks) result.picks.resize(config.max_picks);
   result.timings.rank_ms = Ms(t0, Clock::now());
+  result.advice = AdviseCell(result);
   result.timings.total_ms = Ms(t_start, Clock::now());
   return result;
 }

@@ -2,6 +2,7 @@
 // (003 / 004), detection score, closest to the bin centre. Each term is
 // normalised to [0, 1] over the candidates (1 = best), so weights combine them.
 #include <algorithm>
+#include <map>
 #include <cstdio>
 #include <limits>
 
@@ -66,6 +67,51 @@ void RankPicks(std::vector<Pick>& picks, const std::vector<RankTerm>& terms) {
     if (a.rank_value != b.rank_value) return a.rank_value > b.rank_value;
     return a.instance < b.instance;
   });
+}
+
+std::string ToString(CellAction a) {
+  switch (a) {
+    case CellAction::kPick: return "pick";
+    case CellAction::kEmpty: return "empty";
+    case CellAction::kRescan: return "rescan";
+    case CellAction::kStir: return "stir";
+  }
+  return "?";
+}
+
+CellAdvice AdviseCell(const PickResult& r) {
+  CellAdvice a;
+  const bool clear = std::any_of(r.picks.begin(), r.picks.end(),
+                                 [](const Pick& p) { return !p.tight_clearance && p.conflicting_instance < 0; });
+  if (clear) {
+    a.action = CellAction::kPick;
+    a.reason = std::to_string(r.picks.size()) + " feasible pick(s)";
+    return a;
+  }
+  if (r.rejected.empty() && r.picks.empty()) {
+    a.action = CellAction::kEmpty;
+    a.reason = "nothing detected";
+    return a;
+  }
+  std::map<std::string, int> counts;
+  int seen_badly = 0;
+  for (const Rejection& x : r.rejected) {
+    ++counts[ToString(x.code)];
+    seen_badly += x.code == RejectCode::kLowScore || x.code == RejectCode::kOutsideImage;
+  }
+  std::string words;
+  for (const auto& [code, n] : counts) words += (words.empty() ? "" : ", ") + std::to_string(n) + " " + code;
+  if (!r.picks.empty()) {
+    a.action = CellAction::kRescan;
+    a.reason = std::to_string(r.picks.size()) + " pick(s), all tight or in a pose conflict" + (words.empty() ? "" : "; rejected: " + words);
+  } else if (2 * seen_badly > int(r.rejected.size())) {
+    a.action = CellAction::kRescan;
+    a.reason = "parts seen too poorly to pick: " + words;
+  } else {
+    a.action = CellAction::kStir;
+    a.reason = "no part can be taken where it lies: " + words;
+  }
+  return a;
 }
 
 }  // namespace binpick

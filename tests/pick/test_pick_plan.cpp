@@ -855,3 +855,34 @@ TEST(PlanPicks, AWideRegionInFrontAlongTheRimIsOcclusion) {
 
 }  // namespace
 }  // namespace binpick::test
+
+namespace binpick::test {
+namespace {
+
+// What the cell is told to do: pick, rescan, stir or nothing left.
+TEST(AdviseCell, SaysWhatTheCellShouldDoNext) {
+  PickResult r;
+  EXPECT_EQ(AdviseCell(r).action, CellAction::kEmpty);
+  Rejection covered;
+  covered.code = RejectCode::kOccluded;
+  Rejection wall;
+  wall.code = RejectCode::kHitsBinWall;
+  r.rejected = {covered, covered, wall};
+  const CellAdvice stir = AdviseCell(r);
+  EXPECT_EQ(stir.action, CellAction::kStir);
+  EXPECT_NE(stir.reason.find("2 occluded"), std::string::npos) << stir.reason;
+  Rejection faint;
+  faint.code = RejectCode::kLowScore;
+  r.rejected = {faint, faint, wall};
+  EXPECT_EQ(AdviseCell(r).action, CellAction::kRescan);
+  Pick tight;
+  tight.tight_clearance = true;
+  r.picks = {tight};
+  EXPECT_EQ(AdviseCell(r).action, CellAction::kRescan);
+  r.picks.push_back(Pick{});
+  EXPECT_EQ(AdviseCell(r).action, CellAction::kPick);
+  EXPECT_EQ(ToString(CellAction::kStir), "stir");
+}
+
+}  // namespace
+}  // namespace binpick::test
