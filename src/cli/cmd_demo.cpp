@@ -153,7 +153,7 @@ int RunDemo(const DemoOptions& o, const GlobalOptions& g) {
   std::printf("%s\n", check.c_str());
 
   io::WriteFileAtomic(o.out + "/picks.json", PickResultToJson(r).dump(2) + "\n");
-  WritePickOverlay(o.out + "/overlay.png", scene, r, pc);
+  WritePickOverlay(o.out + "/overlay.png", scene, r, pc, models);
   io::WriteDepthPng(o.out + "/depth.png", depth, 0.1);
   io::WriteFileAtomic(o.out + "/index.html", HtmlPage(o, r, check));
   std::printf("wrote %s/{picks.json, overlay.png, depth.png, index.html}\n", o.out.c_str());

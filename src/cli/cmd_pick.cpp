@@ -124,7 +124,7 @@ int RunImage(const PickOptions& o, const GlobalOptions& g) {
   const PickResult r = Search(scene, ptrs, o, cfg, g);
   const nlohmann::json j = PickResultToJson(r);
   io::WriteFileAtomic(o.out, j.dump(2) + "\n");
-  if (!o.overlay.empty()) WritePickOverlay(o.overlay, scene, r, cfg);
+  if (!o.overlay.empty()) WritePickOverlay(o.overlay, scene, r, cfg, ptrs);
   for (const std::string& w : r.warnings) LogWarn(w);
   if (g.json)
     PrintJson(j);
