@@ -207,6 +207,7 @@ PickResult LayeredSearch(const DetectScene& scene, const std::vector<const PartM
     result = PlanPicks(scene, models, all, cfg, layer_of);
   result.layers = std::move(stats);
   result.bin_detected = bin_detected;
+  result.depth_noise_mm = cfg.depth_noise_mm;
   result.depth_noise_estimated = noise_estimated;
   for (const std::string& w : warnings) result.warnings.insert(result.warnings.begin(), w);
   for (const std::string& w : all.warnings) result.warnings.push_back(w);
@@ -237,6 +238,7 @@ PickResult FullSearch(const DetectScene& scene, const std::vector<const PartMode
   const double detect_ms = Ms(t0, Clock::now());
   PickResult result = PlanPicks(scene, models, found, cfg);
   result.bin_detected = bin_detected;
+  result.depth_noise_mm = cfg.depth_noise_mm;
   result.depth_noise_estimated = noise_estimated;
   for (const std::string& w : warnings) result.warnings.insert(result.warnings.begin(), w);
   for (const std::string& w : found.warnings) result.warnings.push_back(w);

@@ -186,9 +186,14 @@ TEST(LayeredSearch, EmptyBinEndsWithNoPicks) {
   ts.models = {&box};
   const DetectScene scene = ts.Scene();
   BandDetector det(ts);
-  const PickResult r = LayeredSearch(scene, ts.models, std::ref(det), ts.Config());
+  PickConfig cfg = ts.Config();
+  cfg.depth_noise_mm = 1.5;
+  const PickResult r = LayeredSearch(scene, ts.models, std::ref(det), cfg);
   EXPECT_TRUE(r.picks.empty());
   EXPECT_LE(det.calls, 10);
+  EXPECT_EQ(r.advice.action, CellAction::kEmpty);
+  EXPECT_EQ(r.depth_noise_mm, 1.5);  // reported even when no layer had a pick
+  EXPECT_FALSE(r.depth_noise_estimated);
 }
 
 }  // namespace
