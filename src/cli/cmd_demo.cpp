@@ -116,10 +116,7 @@ int RunDemo(const DemoOptions& o, const GlobalOptions& g) {
   bm.inner_size_mm = bin.bin.inner_size_mm;
   bm.wall_thickness_mm = bin.bin.wall_thickness_mm;
   pc.bin = bm;
-  // Depth tolerances follow the sensor's noise at the middle of the bin.
-  const double z = preset.mounting_distance_mm - 0.5 * bin.bin.inner_size_mm.z();
-  const sim::NoiseModel& nm = preset.noise;
-  pc.depth_noise_mm = nm.sigma_a_mm + nm.sigma_b_per_mm * (z - nm.sigma_z0_mm) * (z - nm.sigma_z0_mm);
+  // Depth tolerances follow the sensor's noise, measured on the depth (PickConfig::depth_noise_mm).
   DetectConfig dc;
   dc.threads = g.threads;
   const std::vector<const PartModel*> models{&model};
