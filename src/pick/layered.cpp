@@ -54,7 +54,9 @@ struct DepthFrame {
 constexpr double kSurfaceStepMm = 5;  // neighbouring pixels of one surface differ by less than this in depth
 constexpr double kWallMarginMm = 5;   // points this close to the walls' or the floor's plane are the bin's
 
-DepthFrame MeasureDepthFrame(const PickScene& scene, const std::optional<BinModel>& bin, const LayerSearchConfig& lc) {
+// Only the pixels inside `roi` (when given) are the pile's.
+DepthFrame MeasureDepthFrame(const PickScene& scene, const std::optional<BinModel>& bin, const LayerSearchConfig& lc,
+                             const std::optional<PixelRect>& roi) {
   DepthFrame f;
   std::vector<float> zs;
   zs.reserve(scene.cloud.positions.size());
@@ -65,7 +67,7 @@ DepthFrame MeasureDepthFrame(const PickScene& scene, const std::optional<BinMode
   for (int v = 0; v < H; ++v) {
     for (int u = 0; u < W; ++u) {
       const Vec3f& p = c.positions[std::size_t(v) * c.width + std::size_t(u)];
-      if (!PointCloud::IsValid(p)) continue;
+      if (!PointCloud::IsValid(p) || (roi && !roi->Contains(u, v))) continue;
       // A pixel on a surface: its 4-neighbours measured within a few mm of it.
       // Mixed pixels along the rim's edge float between the rim and what lies
       // below it and would set the pile top at the rim.
@@ -146,7 +148,7 @@ PickResult LayeredSearch(const DetectScene& scene, const std::vector<const PartM
   cfg.depth_noise_mm = ResolveDepthNoise(ps, cfg.bin, config, &noise_estimated);
   const LayerSearchConfig& lc = config.layers;
   const double L = LayerHeight(models, lc);
-  const DepthFrame f = MeasureDepthFrame(ps, cfg.bin, lc);
+  const DepthFrame f = MeasureDepthFrame(ps, cfg.bin, lc, config.roi_px);
   const double start = lc.start_at_pile_top ? std::max(f.rim_z, f.pile_top_z) : f.rim_z;
   const int n_layers = L > 0 ? std::max(1, int(std::ceil((f.floor_z - start) / L))) : 1;
   const DetectRoi roi_base =
