@@ -207,7 +207,10 @@ OcclusionEstimate EstimateOcclusion(const PickScene& scene, const std::vector<In
                    [](const OccludedRegion& a, const OccludedRegion& b) { return a.pixels > b.pixels; });
   for (const auto& [who, n] : by_occluder)
     if (n > occ.main_occluder_pixels) occ.main_occluder = who, occ.main_occluder_pixels = n;
-  if (occ.silhouette_pixels > 0) occ.occluded_fraction = double(occ.occluded_pixels) / occ.silhouette_pixels;
+  if (occ.silhouette_pixels > 0) {
+    occ.occluded_fraction = double(occ.occluded_pixels) / occ.silhouette_pixels;
+    occ.seen_through_fraction = double(occ.behind_pixels) / occ.silhouette_pixels;
+  }
   return occ;
 }
 

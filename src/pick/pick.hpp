@@ -100,6 +100,17 @@ struct PickConfig {
   // silhouette.
   double occlusion_rim_mm = 4;
   double max_interior_occlusion = 0.1;
+  // The scene seen through the part: silhouette pixels (less the eroded rim)
+  // whose measurement lies farther than the occlusion tolerance behind the
+  // rendered surface. A part in view cannot be seen through, so beyond this
+  // fraction of the silhouette the pose is wrong (a reading laid across
+  // neighbouring parts or hovering over the floor) and the instance is
+  // rejected. Correct picks showed at most 0.5 % on fresh bracket bins and
+  // 2.3 % on the real IC-BIN cups (CAD wider than the cup), wrong readings of
+  // brackets 5-12 % (docs/experiments/user-defaults.md). Not off the 4 mm rim
+  // band as occlusion is: a wrong reading is seen through mostly near its
+  // outline.
+  double max_seen_through = 0.05;
   // A detected part level with the target's surface (within the tolerance)
   // covers it where its rendered surface lies in front of the target's by
   // more than this many depth_noise_mm (at least 1 mm) and explains the
@@ -203,7 +214,7 @@ struct PickConfig {
 // Why an instance (or one of its grasps) was rejected.
 enum class RejectCode {
   kLowScore, kOccluded, kNoGrasps, kTilt, kSuctionSupport, kSuctionFlatness, kJawWidth, kJawBlocked,
-  kHitsBinWall, kHitsBinFloor, kHitsInstance, kHitsScene, kOutsideImage, kOutsideBin,
+  kHitsBinWall, kHitsBinFloor, kHitsInstance, kHitsScene, kOutsideImage, kOutsideBin, kSeenThrough,
 };
 std::string ToString(RejectCode c);  // "low_score", "occluded", ...
 
@@ -226,6 +237,7 @@ struct OcclusionEstimate {
   int behind_pixels = 0;      // observed farther (free-space violation)
   int missing_pixels = 0;     // rendered, no observed depth
   double occluded_fraction = 0;  // occluded / silhouette (0 when silhouette is empty)
+  double seen_through_fraction = 0;  // behind / silhouette
   int main_occluder = -1;     // detection index covering most occluded pixels; -1 = none or unexplained
   int main_occluder_pixels = 0;
   int unexplained_pixels = 0;  // occluded pixels no other detection explains
@@ -266,6 +278,7 @@ struct Pick {
   std::string part;
   double score = 0;
   double occluded_fraction = 0;
+  double seen_through_fraction = 0;   // of the silhouette, the scene seen behind the part (EstimateOcclusion)
   std::vector<OccludedRegion> occlusion_regions;  // where the scene lies in front of it (EstimateOcclusion), largest first
   int layer = 0;                      // 1 = top layer of a layered search; 0 = whole-bin search
   SceneGrasp grasp;
@@ -294,6 +307,7 @@ struct Rejection {
   std::string part;
   double score = 0;
   double occluded_fraction = 0;
+  double seen_through_fraction = 0;   // of the silhouette, the scene seen behind the part (EstimateOcclusion)
   std::vector<OccludedRegion> occlusion_regions;  // where the scene lies in front of it (EstimateOcclusion), largest first
   int layer = 0;
   RejectCode code = RejectCode::kLowScore;

@@ -29,6 +29,7 @@ std::string ToString(RejectCode c) {
     case RejectCode::kHitsScene: return "hits_scene";
     case RejectCode::kOutsideImage: return "outside_image";
     case RejectCode::kOutsideBin: return "outside_bin";
+    case RejectCode::kSeenThrough: return "seen_through";
   }
   return "?";
 }
@@ -119,9 +120,16 @@ Outcome EvaluateInstance(const Context& cx, int i, int layer) {
   const OcclusionEstimate occ = EstimateOcclusion(cx.scene, cx.renders, i, cfg);
   out.occlusion_ms = Ms(t0, Clock::now());
   rej.occluded_fraction = occ.occluded_fraction;
+  rej.seen_through_fraction = occ.seen_through_fraction;
   rej.occlusion_regions = occ.regions;
   if (occ.silhouette_pixels == 0) {
     rej.code = RejectCode::kOutsideImage, rej.reason = "no observed depth on the instance's silhouette";
+    return out;
+  }
+  if (occ.seen_through_fraction > cfg.max_seen_through) {
+    std::snprintf(buf, sizeof buf, "scene seen through %.0f %% of the part (pose in free space)",
+                  100.0 * occ.seen_through_fraction);
+    rej.code = RejectCode::kSeenThrough, rej.reason = buf;
     return out;
   }
   if (occ.occluded_fraction > cfg.max_occlusion) {
@@ -219,7 +227,7 @@ Outcome EvaluateInstance(const Context& cx, int i, int layer) {
     if (!clear && tight) continue;
     Pick p;
     p.instance = i, p.model_index = det.model_index, p.part = rej.part, p.score = det.score;
-    p.occluded_fraction = occ.occluded_fraction, p.layer = layer, p.grasp = g;
+    p.occluded_fraction = occ.occluded_fraction, p.seen_through_fraction = occ.seen_through_fraction, p.layer = layer, p.grasp = g;
     p.occlusion_regions = occ.regions;
     p.T_camera_object = det.T_camera_object;
     p.T_camera_grasp = g.T_camera_grasp;

@@ -853,6 +853,54 @@ TEST(PlanPicks, AWideRegionInFrontAlongTheRimIsOcclusion) {
   EXPECT_NEAR(r.rejected[0].occluded_fraction, 24.0 / 40.0, 0.08);
 }
 
+// A reading slid 24 mm along the part's 60 mm length hangs over the bin
+// floor, 20 mm below its top face: the sensor sees through that share of it.
+// Such a pose is wrong whatever its score, and is rejected as seen through,
+// with the fraction the oracle (renders of the pose and of the scene) gives.
+// The true pose is seen through nowhere, and a reading 1 mm off stays within
+// the tolerance.
+TEST(PlanPicks, APoseTheSceneIsSeenThroughIsRejected) {
+  Fixture f;
+  f.ts.Add(0, Vec3d(0, 0, 10));
+  const DetectScene scene = f.ts.Scene();
+  const PickConfig cfg = f.ts.Config();
+  const auto plan_at = [&](const Vec3d& offset_bin) {
+    DetectResult det = f.ts.Detections();
+    det.instances[0].T_camera_object = f.ts.bin.T_camera_bin * Pose3d(Eigen::Translation3d(offset_bin)) *
+                                       f.ts.parts[0].T_bin_object;
+    return std::make_pair(PlanPicks(scene, f.ts.models, det, cfg), det.instances[0].T_camera_object);
+  };
+  const auto [exact, T_exact] = plan_at(Vec3d::Zero());
+  ASSERT_EQ(exact.picks.size(), 1u) << (exact.rejected.empty() ? "" : exact.rejected[0].reason);
+  EXPECT_EQ(exact.picks[0].seen_through_fraction, 0.0);
+  const auto [near, T_near] = plan_at(Vec3d(1, 0, 0));
+  ASSERT_EQ(near.picks.size(), 1u) << (near.rejected.empty() ? "" : near.rejected[0].reason);
+  EXPECT_LT(near.picks[0].seen_through_fraction, cfg.max_seen_through);
+
+  const auto [slid, T_slid] = plan_at(Vec3d(24, 0, 0));
+  ASSERT_EQ(slid.rejected.size(), 1u);
+  EXPECT_EQ(slid.rejected[0].code, RejectCode::kSeenThrough) << slid.rejected[0].reason;
+  const RenderOutput r = RenderDepth({{&f.box.mesh, T_slid}}, f.ts.K);
+  const double tol = cfg.occlusion_tolerance_mm + 2 * cfg.depth_noise_mm;
+  // Over the silhouette less its 1-pixel rim where that is seen behind
+  // (occlusion_edge_erosion_px: mixed pixels at a true outline).
+  int sil = 0, through = 0;
+  const int W = r.depth.width;
+  for (int v = 1; v + 1 < r.depth.height; ++v)
+    for (int u = 1; u + 1 < W; ++u) {
+      const float d = r.depth.at(u, v);
+      if (!(d > 0)) continue;
+      const bool rim = !(r.depth.at(u - 1, v) > 0 && r.depth.at(u + 1, v) > 0 && r.depth.at(u, v - 1) > 0 &&
+                         r.depth.at(u, v + 1) > 0);
+      const bool behind = scene.depth->at(u, v) > d + tol;
+      if (rim && behind) continue;
+      ++sil;
+      through += behind;
+    }
+  EXPECT_NEAR(double(through) / sil, 24.0 / 60.0, 0.05);
+  EXPECT_NEAR(slid.rejected[0].seen_through_fraction, double(through) / sil, 0.01);
+}
+
 }  // namespace
 }  // namespace binpick::test
 
