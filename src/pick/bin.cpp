@@ -84,88 +84,11 @@ double RimCoverage(const DepthImage& depth, const CameraIntrinsics& K, const Vec
   return counted ? double(on) / double(counted) : 0.0;
 }
 
-}  // namespace
-
-TriangleMesh MakeBinMesh(const BinModel& bin) {
-  TriangleMesh mesh;
-  const float sx = float(bin.inner_size_mm.x()), sy = float(bin.inner_size_mm.y()), sz = float(bin.inner_size_mm.z());
-  const float t = float(bin.wall_thickness_mm), ft = float(bin.floor_thickness_mm);
-  AppendBox(mesh, Vec3f(-sx / 2 - t, -sy / 2 - t, -ft), Vec3f(sx / 2 + t, sy / 2 + t, 0));
-  AppendBox(mesh, Vec3f(sx / 2, -sy / 2 - t, 0), Vec3f(sx / 2 + t, sy / 2 + t, sz));
-  AppendBox(mesh, Vec3f(-sx / 2 - t, -sy / 2 - t, 0), Vec3f(-sx / 2, sy / 2 + t, sz));
-  AppendBox(mesh, Vec3f(-sx / 2, sy / 2, 0), Vec3f(sx / 2, sy / 2 + t, sz));
-  AppendBox(mesh, Vec3f(-sx / 2, -sy / 2 - t, 0), Vec3f(sx / 2, -sy / 2, sz));
-  return mesh;
-}
-
-BinDetectResult DetectBin(const DepthImage& depth, const CameraIntrinsics& K, const BinDetectConfig& config) {
+// Steps 2 and 3 on one ring of rim points: its rectangle, the rim's
+// continuity, and the floor inside it.
+BinDetectResult FitBinToRing(const std::vector<Vec3d>& ring, const std::vector<Vec3d>& valid, const DepthImage& depth,
+                             const CameraIntrinsics& K, const BinDetectConfig& config) {
   BinDetectResult res;
-  if (depth.width != K.width || depth.height != K.height || depth.data.size() != std::size_t(depth.width) * depth.height)
-    throw InputError("depth", "depth image is " + std::to_string(depth.width) + "x" + std::to_string(depth.height) +
-                                  " but the intrinsics are for " + std::to_string(K.width) + "x" + std::to_string(K.height));
-  int s = 1;
-  while (config.max_pixels > 0 &&
-         std::size_t((depth.width + s - 1) / s) * std::size_t((depth.height + s - 1) / s) > config.max_pixels)
-    ++s;
-  // Back-projected as BackProject does it, every s-th pixel.
-  std::vector<Vec3d> valid;
-  const double ifx = 1.0 / K.fx, ify = 1.0 / K.fy;
-  for (int v = 0; v < depth.height; v += s)
-    for (int u = 0; u < depth.width; u += s) {
-      const float z = depth.at(u, v);
-      if (!(z > 0) || !std::isfinite(z)) continue;
-      if (config.pixels && !config.pixels->Contains(u, v)) continue;
-      valid.push_back(Vec3f(float((u - K.cx) * z * ifx), float((v - K.cy) * z * ify), z).cast<double>());
-    }
-  if (valid.size() < 100) {
-    res.message = "fewer than 100 valid depth pixels";
-    return res;
-  }
-  // 1. The rim: a RANSAC plane over the nearest points.
-  std::vector<double> zs;
-  zs.reserve(valid.size());
-  for (const Vec3d& p : valid) zs.push_back(p.z());
-  const double z_cut = Quantile(zs, config.nearest_fraction);
-  std::vector<Vec3d> near;
-  for (const Vec3d& p : valid)
-    if (p.z() <= z_cut) near.push_back(p);
-  const std::size_t stride = std::max<std::size_t>(1, near.size() / 20000);
-  std::vector<Vec3d> cand;
-  for (std::size_t i = 0; i < near.size(); i += stride) cand.push_back(near[i]);
-  if (cand.size() < 3) {
-    res.message = "too few points near the camera";
-    return res;
-  }
-  std::mt19937 rng(static_cast<std::mt19937::result_type>(config.seed));
-  std::uniform_int_distribution<std::size_t> pick(0, cand.size() - 1);
-  const double cos_tilt = std::cos(config.max_tilt_deg * M_PI / 180.0);
-  std::size_t best_count = 0;
-  Vec3d best_n = Vec3d::Zero(), best_p = Vec3d::Zero();
-  for (int it = 0; it < config.ransac_iterations; ++it) {
-    const Vec3d &a = cand[pick(rng)], &b = cand[pick(rng)], &c = cand[pick(rng)];
-    Vec3d n = (b - a).cross(c - a);
-    if (n.norm() < 1e-9) continue;
-    n.normalize();
-    if (std::abs(n.z()) < cos_tilt) continue;
-    std::size_t count = 0;
-    for (const Vec3d& p : cand) count += std::abs((p - a).dot(n)) <= config.plane_tolerance_mm;
-    if (count > best_count) best_count = count, best_n = n, best_p = a;
-  }
-  if (best_count == 0) {
-    res.message = "no plane facing the camera among the nearest points";
-    return res;
-  }
-  std::vector<Vec3d> ring;
-  for (const Vec3d& p : near)
-    if (std::abs((p - best_p).dot(best_n)) <= config.plane_tolerance_mm) ring.push_back(p);
-  if (double(ring.size()) < config.min_ring_fraction * double(valid.size())) {
-    res.message = "the nearest plane holds too few points to be a bin rim";
-    return res;
-  }
-  if (double(ring.size()) > 0.6 * double(valid.size())) {
-    res.message = "one plane fills most of the view: no bin rim";
-    return res;
-  }
   Vec3d n, c0;
   FitPlane(ring, n, c0, res.rim_rms_mm);
   res.rim_inliers = ring.size();
@@ -284,6 +207,166 @@ BinDetectResult DetectBin(const DepthImage& depth, const CameraIntrinsics& K, co
                 res.floor_inliers, res.floor_rms_mm);
   res.message = buf;
   return res;
+}
+
+// The rim plane's points split into rings connected in the image (pixel
+// grid of step s, neighbours up to two steps apart): one per bin when several
+// bins stand in view, largest first.
+std::vector<std::vector<Vec3d>> RingComponents(const std::vector<Vec3d>& ring, const CameraIntrinsics& K, int s) {
+  const int gw = (K.width + s - 1) / s, gh = (K.height + s - 1) / s;
+  std::vector<int> cell(std::size_t(gw) * gh, -1);
+  for (std::size_t i = 0; i < ring.size(); ++i) {
+    const Vec3d& p = ring[i];
+    const int u = int(std::lround(K.fx * p.x() / p.z() + K.cx)) / s, v = int(std::lround(K.fy * p.y() / p.z() + K.cy)) / s;
+    if (u >= 0 && v >= 0 && u < gw && v < gh) cell[std::size_t(v) * gw + u] = int(i);
+  }
+  std::vector<int> label(cell.size(), -1);
+  std::vector<std::vector<Vec3d>> out;
+  std::vector<int> stack;
+  for (std::size_t start = 0; start < cell.size(); ++start) {
+    if (cell[start] < 0 || label[start] >= 0) continue;
+    const int id = int(out.size());
+    out.emplace_back();
+    label[start] = id;
+    stack.assign(1, int(start));
+    while (!stack.empty()) {
+      const int c = stack.back();
+      stack.pop_back();
+      out.back().push_back(ring[std::size_t(cell[std::size_t(c)])]);
+      const int x = c % gw, y = c / gw;
+      for (int dy = -2; dy <= 2; ++dy)
+        for (int dx = -2; dx <= 2; ++dx) {
+          const int xx = x + dx, yy = y + dy;
+          if (xx < 0 || yy < 0 || xx >= gw || yy >= gh) continue;
+          const std::size_t j = std::size_t(yy) * gw + xx;
+          if (cell[j] >= 0 && label[j] < 0) label[j] = id, stack.push_back(int(j));
+        }
+    }
+  }
+  std::stable_sort(out.begin(), out.end(), [](const auto& a, const auto& b) { return a.size() > b.size(); });
+  return out;
+}
+
+// Points inside the bin's inner footprint standing clear of its floor: what
+// the bin holds.
+std::size_t PointsHeld(const BinModel& bin, const std::vector<Vec3d>& valid, double tol_mm) {
+  const Pose3d T_bin_camera = bin.T_camera_bin.inverse();
+  std::size_t n = 0;
+  for (const Vec3d& p : valid) {
+    const Vec3d q = T_bin_camera * p;
+    n += std::abs(q.x()) < 0.5 * bin.inner_size_mm.x() && std::abs(q.y()) < 0.5 * bin.inner_size_mm.y() &&
+         q.z() > 2 * tol_mm && q.z() < bin.inner_size_mm.z();
+  }
+  return n;
+}
+
+}  // namespace
+
+TriangleMesh MakeBinMesh(const BinModel& bin) {
+  TriangleMesh mesh;
+  const float sx = float(bin.inner_size_mm.x()), sy = float(bin.inner_size_mm.y()), sz = float(bin.inner_size_mm.z());
+  const float t = float(bin.wall_thickness_mm), ft = float(bin.floor_thickness_mm);
+  AppendBox(mesh, Vec3f(-sx / 2 - t, -sy / 2 - t, -ft), Vec3f(sx / 2 + t, sy / 2 + t, 0));
+  AppendBox(mesh, Vec3f(sx / 2, -sy / 2 - t, 0), Vec3f(sx / 2 + t, sy / 2 + t, sz));
+  AppendBox(mesh, Vec3f(-sx / 2 - t, -sy / 2 - t, 0), Vec3f(-sx / 2, sy / 2 + t, sz));
+  AppendBox(mesh, Vec3f(-sx / 2, sy / 2, 0), Vec3f(sx / 2, sy / 2 + t, sz));
+  AppendBox(mesh, Vec3f(-sx / 2, -sy / 2 - t, 0), Vec3f(sx / 2, -sy / 2, sz));
+  return mesh;
+}
+
+BinDetectResult DetectBin(const DepthImage& depth, const CameraIntrinsics& K, const BinDetectConfig& config) {
+  BinDetectResult res;
+  if (depth.width != K.width || depth.height != K.height || depth.data.size() != std::size_t(depth.width) * depth.height)
+    throw InputError("depth", "depth image is " + std::to_string(depth.width) + "x" + std::to_string(depth.height) +
+                                  " but the intrinsics are for " + std::to_string(K.width) + "x" + std::to_string(K.height));
+  int s = 1;
+  while (config.max_pixels > 0 &&
+         std::size_t((depth.width + s - 1) / s) * std::size_t((depth.height + s - 1) / s) > config.max_pixels)
+    ++s;
+  // Back-projected as BackProject does it, every s-th pixel.
+  std::vector<Vec3d> valid;
+  const double ifx = 1.0 / K.fx, ify = 1.0 / K.fy;
+  for (int v = 0; v < depth.height; v += s)
+    for (int u = 0; u < depth.width; u += s) {
+      const float z = depth.at(u, v);
+      if (!(z > 0) || !std::isfinite(z)) continue;
+      if (config.pixels && !config.pixels->Contains(u, v)) continue;
+      valid.push_back(Vec3f(float((u - K.cx) * z * ifx), float((v - K.cy) * z * ify), z).cast<double>());
+    }
+  if (valid.size() < 100) {
+    res.message = "fewer than 100 valid depth pixels";
+    return res;
+  }
+  // 1. The rim: a RANSAC plane over the nearest points.
+  std::vector<double> zs;
+  zs.reserve(valid.size());
+  for (const Vec3d& p : valid) zs.push_back(p.z());
+  const double z_cut = Quantile(zs, config.nearest_fraction);
+  std::vector<Vec3d> near;
+  for (const Vec3d& p : valid)
+    if (p.z() <= z_cut) near.push_back(p);
+  const std::size_t stride = std::max<std::size_t>(1, near.size() / 20000);
+  std::vector<Vec3d> cand;
+  for (std::size_t i = 0; i < near.size(); i += stride) cand.push_back(near[i]);
+  if (cand.size() < 3) {
+    res.message = "too few points near the camera";
+    return res;
+  }
+  std::mt19937 rng(static_cast<std::mt19937::result_type>(config.seed));
+  std::uniform_int_distribution<std::size_t> pick(0, cand.size() - 1);
+  const double cos_tilt = std::cos(config.max_tilt_deg * M_PI / 180.0);
+  std::size_t best_count = 0;
+  Vec3d best_n = Vec3d::Zero(), best_p = Vec3d::Zero();
+  for (int it = 0; it < config.ransac_iterations; ++it) {
+    const Vec3d &a = cand[pick(rng)], &b = cand[pick(rng)], &c = cand[pick(rng)];
+    Vec3d n = (b - a).cross(c - a);
+    if (n.norm() < 1e-9) continue;
+    n.normalize();
+    if (std::abs(n.z()) < cos_tilt) continue;
+    std::size_t count = 0;
+    for (const Vec3d& p : cand) count += std::abs((p - a).dot(n)) <= config.plane_tolerance_mm;
+    if (count > best_count) best_count = count, best_n = n, best_p = a;
+  }
+  if (best_count == 0) {
+    res.message = "no plane facing the camera among the nearest points";
+    return res;
+  }
+  std::vector<Vec3d> ring;
+  for (const Vec3d& p : near)
+    if (std::abs((p - best_p).dot(best_n)) <= config.plane_tolerance_mm) ring.push_back(p);
+  if (double(ring.size()) < config.min_ring_fraction * double(valid.size())) {
+    res.message = "the nearest plane holds too few points to be a bin rim";
+    return res;
+  }
+  if (double(ring.size()) > 0.6 * double(valid.size())) {
+    res.message = "one plane fills most of the view: no bin rim";
+    return res;
+  }
+  res = FitBinToRing(ring, valid, depth, K, config);
+  if (res.bin) return res;
+  // Several bins in view (a kitting rack): their rims share the plane, and
+  // the plane's ring is none of them. Each ring connected in the image is
+  // tried alone; when two or more are bins (walls at least
+  // min_wall_height_rel of their shorter side high: the top face of a part
+  // tilted in a pile is a flat "bin" a few mm deep), the one holding the most
+  // points above its floor is taken. Otherwise the whole ring's reason stands:
+  // one ring alone is no rack, and no more a bin than the whole was.
+  std::optional<BinDetectResult> held;
+  std::size_t held_points = 0;
+  int bins_seen = 0;
+  for (const std::vector<Vec3d>& component : RingComponents(ring, K, s)) {
+    if (double(component.size()) < config.min_ring_fraction * double(valid.size())) break;
+    BinDetectResult r = FitBinToRing(component, valid, depth, K, config);
+    if (!r.bin) continue;
+    const Vec3d size = r.bin->inner_size_mm;
+    if (size.z() < config.min_wall_height_rel * std::min(size.x(), size.y())) continue;
+    ++bins_seen;
+    const std::size_t n = PointsHeld(*r.bin, valid, config.plane_tolerance_mm);
+    if (!held || n > held_points) held = std::move(r), held_points = n;
+  }
+  if (bins_seen < 2) return res;
+  held->message += "; the one of " + std::to_string(bins_seen) + " bins in view holding the most";
+  return *held;
 }
 
 }  // namespace binpick

@@ -62,6 +62,9 @@ struct BinDetectConfig {
   // fraction on the plane: a bin's rim is one continuous band, the tops of a
   // heap of parts are not.
   double min_rim_coverage = 0.7;
+  // With several bins in view, a ring counts as one of them only with walls
+  // at least this fraction of its shorter inner side high.
+  double min_wall_height_rel = 0.15;
 };
 struct BinDetectResult {
   std::optional<BinModel> bin;      // empty when no bin was found

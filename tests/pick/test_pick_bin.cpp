@@ -4,6 +4,7 @@
 #include "core/error.hpp"
 #include "core/render.hpp"
 #include "pick/bin.hpp"
+#include "pick/pick.hpp"
 #include "pick_test_util.hpp"
 
 namespace binpick::test {
@@ -64,6 +65,57 @@ TEST(DetectBin, NothingLikeABinGivesAnEmptyResult) {
   DepthImage empty(640, 480, 0.0f);
   EXPECT_FALSE(DetectBin(empty, K).bin.has_value());
   EXPECT_THROW(DetectBin(DepthImage(10, 10, 1.0f), K), InputError);
+}
+
+// Several bins in view (a kitting rack): three bins side by side on one
+// floor, 40 mm apart, the camera above the middle one and the parts in the
+// left one. Their rims share one plane whose ring is no bin; the left bin's
+// own ring is, and it holds the parts. Picks are planned in it, none
+// rejected for walls of a bin that does not hold them.
+TEST(DetectBin, WithSeveralBinsInViewTakesTheOneHoldingTheParts) {
+  PartModel box = BoxPart(Vec3f(60, 40, 20));
+  TestScene ts;
+  ts.models = {&box};
+  ts.render_bin = false;
+  ts.bin.inner_size_mm = Vec3d(180, 300, 120);
+  const Pose3d T_camera_middle = ts.bin.T_camera_bin;
+  std::vector<BinModel> bins(3, ts.bin);
+  for (int k = 0; k < 3; ++k)
+    bins[std::size_t(k)].T_camera_bin = T_camera_middle * Pose3d(Eigen::Translation3d(220.0 * (k - 1), 0, 0));
+  ts.bin = bins[0];  // the parts lie in the left bin
+  ts.Add(0, Vec3d(0, 40, 10));
+  ts.Add(0, Vec3d(-20, -60, 10), RotZ(30));
+  ts.Add(0, Vec3d(30, -10, 30), RotZ(80));
+  DetectScene scene = ts.Scene();
+  std::vector<TriangleMesh> meshes;
+  for (const BinModel& b : bins) meshes.push_back(MakeBinMesh(b));
+  std::vector<RenderInstance> ri;
+  for (std::size_t k = 0; k < bins.size(); ++k) ri.push_back({&meshes[k], bins[k].T_camera_bin});
+  for (std::size_t i = 0; i < ts.parts.size(); ++i) ri.push_back({&box.mesh, ts.T_camera_object(int(i))});
+  scene.depth = RenderDepth(ri, ts.K).depth;
+
+  const BinDetectResult found = DetectBin(*scene.depth, ts.K);
+  ASSERT_TRUE(found.bin.has_value()) << found.message;
+  ExpectBinNear(*found.bin, bins[0]);
+  EXPECT_NE(found.message.find("of 3 bins in view"), std::string::npos) << found.message;
+  // The parts in the middle bin instead: that one is taken.
+  std::vector<RenderInstance> ri_middle(ri.begin(), ri.begin() + 3);
+  std::vector<Pose3d> moved;
+  for (std::size_t i = 0; i < ts.parts.size(); ++i) moved.push_back(bins[1].T_camera_bin * ts.parts[i].T_bin_object);
+  for (const Pose3d& T : moved) ri_middle.push_back({&box.mesh, T});
+  const BinDetectResult middle = DetectBin(RenderDepth(ri_middle, ts.K).depth, ts.K);
+  ASSERT_TRUE(middle.bin.has_value()) << middle.message;
+  ExpectBinNear(*middle.bin, bins[1]);
+
+  PickConfig cfg = ts.Config();
+  cfg.bin.reset();
+  cfg.detect_bin = true;
+  const PickResult r = PlanPicks(scene, ts.models, ts.Detections(), cfg);
+  EXPECT_FALSE(r.picks.empty());
+  for (const Rejection& x : r.rejected)
+    EXPECT_NE(x.code, RejectCode::kHitsBinWall) << x.reason;
+  for (const Rejection& x : r.rejected)
+    EXPECT_NE(x.code, RejectCode::kOutsideBin) << x.reason;
 }
 
 TEST(BinModel, MeshIsClosedBoxesAroundTheInnerVolume) {
