@@ -64,14 +64,6 @@ void CheckUnits(const PartModel& m, std::size_t index, const PreparedScene& prep
   }
 }
 
-// How far (mm) the model's surface reaches below the floor at this pose.
-double FloorPenetration(const PartModel& model, const Pose3d& T_camera_object, const Floor3d& floor) {
-  double deepest = 0;
-  for (const Vec3f& p : model.samples.positions)
-    deepest = std::max(deepest, floor.offset - floor.up.dot(T_camera_object * p.cast<double>()));
-  return deepest;
-}
-
 // A candidate dropped for `winner`: kept as one of its alternatives when it
 // is the same part, verified, close in rank and turned away from the winner
 // and from the alternatives kept so far. Not capped here: symmetric
@@ -206,7 +198,7 @@ std::vector<Candidate> ModelCandidates(const PreparedScene& prepared, const std:
         d.icp_rms_mm = fit.rms_mm;
       }
     }
-    if (floor && FloorPenetration(model, d.T_camera_object, *floor) > max_penetration) v.score = 0;
+    if (floor && detect_internal::FloorPenetration(model, d.T_camera_object, *floor) > max_penetration) v.score = 0;
     d.score = v.score;
     d.visible_fraction = v.visible_fraction;
     d.free_space_violation = v.free_space_violation;
@@ -516,10 +508,13 @@ DetectResult Detect(const DetectScene& scene, const std::vector<const PartModel*
   // 8. Near-symmetric readings, judged by the rendered depth.
   if (prepared.organized && config.resolve_near_symmetries) {
     t0 = Clock::now();
+    // What the parts lie on: the ROI box's floor, else the scene's support plane.
+    std::optional<Floor3d> support = RoiSupport(roi);
+    if (!support && result.support_plane) support = Floor3d{result.support_plane->normal, result.support_plane->offset, 2};
     ParallelFor(result.instances.size(), config.threads, [&](std::size_t i) {
       Detection& d = result.instances[i];
       const PartModel& model = *models[std::size_t(d.model_index)];
-      if (!ResolveNearSymmetries(*prepared.organized, model, d, config)) return;
+      if (!ResolveNearSymmetries(*prepared.organized, model, d, config, support)) return;
       PruneSymmetricAlternatives(d, model, config);
     }, 1);
     std::stable_sort(result.instances.begin(), result.instances.end(),

@@ -730,12 +730,6 @@ std::vector<DepthAgreement> MeasureDepthAgreement(const OrganizedScene& scene, c
                                                   const std::vector<Pose3d>& poses, double tolerance_mm,
                                                   double violation_sigmas = 0);
 
-// Replaces d's pose by the reading that agrees best with the measured depth
-// (DetectConfig::resolve_near_symmetries) among d's pose and d's pose turned
-// by each of model.near_symmetries, refined. The pose replaced becomes d's
-// first alternative (none when config.max_alternatives is 0 or less; at most
-// that many in all). Returns whether it changed.
-bool ResolveNearSymmetries(const OrganizedScene& scene, const PartModel& model, Detection& d, const DetectConfig& config);
 
 // The ROI box's floor, the box face farthest from the camera: the unit
 // normal `up` towards the camera (into the box), up . x = offset on it, and
@@ -746,6 +740,19 @@ struct Floor3d {
   int axis = 2;
 };
 std::optional<Floor3d> RoiSupport(const DetectRoi& roi);
+
+// Replaces d's pose by the reading that agrees best with the measured depth
+// (DetectConfig::resolve_near_symmetries) among d's pose and d's pose turned
+// by each of model.near_symmetries, refined. With a support (the floor or
+// table the parts lie on), readings whose surface reaches more than
+// config.max_floor_penetration_rel x the diameter below it are impossible:
+// they are not taken, and d's pose, when it is one, gives way to the best
+// possible reading without the margin. The pose replaced becomes d's first
+// alternative (none when config.max_alternatives is 0 or less; at most that
+// many in all). Returns whether it changed.
+bool ResolveNearSymmetries(const OrganizedScene& scene, const PartModel& model, Detection& d, const DetectConfig& config,
+                           const std::optional<Floor3d>& support = std::nullopt);
+
 // The ROI with its box reaching down to the support
 // (DetectRoi::support_below_box_mm); the ROI itself when that is 0.
 DetectRoi SupportBandRoi(const DetectRoi& roi);

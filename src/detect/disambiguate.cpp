@@ -166,7 +166,8 @@ std::vector<DepthAgreement> MeasureDepthAgreement(const OrganizedScene& scene, c
 
 double DepthAgreement::Net(double free_space_weight) const { return fit - free_space_weight * double(violated); }
 
-bool ResolveNearSymmetries(const OrganizedScene& scene, const PartModel& model, Detection& d, const DetectConfig& config) {
+bool ResolveNearSymmetries(const OrganizedScene& scene, const PartModel& model, Detection& d, const DetectConfig& config,
+                           const std::optional<Floor3d>& support) {
   const std::vector<Pose3d>& near = model.near_symmetries;
   if (near.empty()) return false;
   // The readings: the pose, and the pose turned by each near-symmetry and
@@ -176,11 +177,17 @@ bool ResolveNearSymmetries(const OrganizedScene& scene, const PartModel& model, 
   std::vector<double> rms = {d.icp_rms_mm};
   std::vector<VerifyResult> verified(1);
   const LongAxis long_axis = LongAxisOf(model);
+  // Readings that reach through the support (a bracket's upright pushed into
+  // the floor) cannot be: they are neither verified nor rendered.
+  const double max_penetration = config.max_floor_penetration_rel * model.diameter;
+  const auto possible = [&](const Pose3d& T) {
+    return !support || !(max_penetration > 0) || detect_internal::FloorPenetration(model, T, *support) <= max_penetration;
+  };
   for (const Pose3d& S : near) {
     Pose3d turned = d.T_camera_object * S;
     if (long_axis.extent > 0) turned = SlideAlongAxis(scene, model, turned, long_axis, config);
     const IcpResult icp = RefineIcpOrganized(scene, model, turned, config);
-    if (icp.rms_mm < 0) continue;
+    if (icp.rms_mm < 0 || !possible(icp.T_camera_object)) continue;
     VerifyResult v = VerifyOrganized(scene, model, icp.T_camera_object, config);
     if (v.score < std::max(config.min_score, config.near_symmetry_min_score_fraction * d.score)) continue;
     poses.push_back(icp.T_camera_object);
@@ -193,11 +200,14 @@ bool ResolveNearSymmetries(const OrganizedScene& scene, const PartModel& model, 
   const std::vector<DepthAgreement> agree =
       MeasureDepthAgreement(scene, model, poses, tol, config.depth_agreement_violation_sigmas);
   const double fsw = config.depth_agreement_free_space_weight;
-  std::size_t best = 0;
-  for (std::size_t k = 1; k < poses.size(); ++k)
+  // The pose itself through the support: the best possible reading replaces
+  // it, by any lead.
+  const bool pose_possible = possible(d.T_camera_object);
+  std::size_t best = pose_possible ? 0 : 1;
+  for (std::size_t k = best + 1; k < poses.size(); ++k)
     if (agree[k].Net(fsw) > agree[best].Net(fsw)) best = k;
   const double margin = std::max(3.0, config.depth_agreement_margin * double(agree[0].silhouette));
-  if (best == 0 || agree[best].Net(fsw) < agree[0].Net(fsw) + margin)
+  if (pose_possible && (best == 0 || agree[best].Net(fsw) < agree[0].Net(fsw) + margin))
     return false;
   const VerifyResult& v = verified[best];
   const Pose3d previous = d.T_camera_object;

@@ -35,4 +35,7 @@ double PlanarOnlyFactor(const std::vector<Vec3f>& expected_normals, const std::v
 bool OutlineContinuesFlush(const OrganizedScene& scene, const PartModel& model, const Pose3d& T_camera_object,
                            const DetectConfig& config);
 
+// How far (mm) the model's surface reaches below the floor at this pose.
+double FloorPenetration(const PartModel& model, const Pose3d& T_camera_object, const Floor3d& floor);
+
 }  // namespace binpick::detect_internal

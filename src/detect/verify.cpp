@@ -240,6 +240,13 @@ OutlineContrast MeasureOutlineContrast(const OrganizedScene& scene, const PartMo
 
 namespace detect_internal {
 
+double FloorPenetration(const PartModel& model, const Pose3d& T_camera_object, const Floor3d& floor) {
+  double deepest = 0;
+  for (const Vec3f& p : model.samples.positions)
+    deepest = std::max(deepest, floor.offset - floor.up.dot(T_camera_object * p.cast<double>()));
+  return deepest;
+}
+
 bool OutlineContinuesFlush(const OrganizedScene& scene, const PartModel& model, const Pose3d& T_camera_object,
                            const DetectConfig& config) {
   if (!(config.max_flush_outline_fraction < 1)) return false;

@@ -387,7 +387,107 @@ Pose3d SelfAlign(const PartModel& model, const PointIndex& index, Pose3d S) {
   return S;
 }
 
+
+// The largest planar face of the samples, with the face opposite it when the
+// part is a plate there (a bracket's base plate, both sides): its samples,
+// its centroid and its axes (normal first, then the in-plane principal axes,
+// longest first). Empty when no face holds min_fraction of the samples.
+struct PlanarFace {
+  std::vector<std::uint32_t> samples;
+  Vec3d centre = Vec3d::Zero();
+  Vec3d axes[3] = {Vec3d::UnitZ(), Vec3d::UnitX(), Vec3d::UnitY()};
+};
+
+PlanarFace LargestPlanarFace(const PartModel& model, double min_fraction) {
+  PlanarFace best;
+  const auto& P = model.samples.positions;
+  const auto& N = model.samples.normals;
+  const double step = model.sampling_step;
+  const float cos_face = float(std::cos(10.0 * M_PI / 180.0));
+  const std::size_t stride = std::max<std::size_t>(1, P.size() / 100);
+  std::vector<std::uint32_t> members;
+  for (std::size_t i = 0; i < P.size(); i += stride) {
+    const Vec3f m = N[i];
+    const float h0 = m.dot(P[i]);
+    // Samples on the plane through sample i with its normal, and on the
+    // parallel plane facing away from it (the plate's other side).
+    members.clear();
+    std::vector<float> opposite;
+    for (std::size_t j = 0; j < P.size(); ++j) {
+      const float c = m.dot(N[j]);
+      if (c >= cos_face && std::abs(m.dot(P[j]) - h0) <= float(step)) members.push_back(std::uint32_t(j));
+      else if (c <= -cos_face && m.dot(P[j]) < h0) opposite.push_back(m.dot(P[j]));
+    }
+    if (members.size() <= best.samples.size()) continue;
+    // The nearest opposite plane holding as many samples, within 3 steps on either side of the thickest level.
+    if (!opposite.empty()) {
+      const float h1 = *std::max_element(opposite.begin(), opposite.end());
+      std::size_t back = 0;
+      for (std::size_t j = 0; j < P.size(); ++j)
+        back += m.dot(N[j]) <= -cos_face && std::abs(m.dot(P[j]) - h1) <= float(step);
+      if (back * 2 >= members.size())
+        for (std::size_t j = 0; j < P.size(); ++j)
+          if (m.dot(N[j]) <= -cos_face && std::abs(m.dot(P[j]) - h1) <= float(step)) members.push_back(std::uint32_t(j));
+    }
+    if (members.size() <= best.samples.size()) continue;
+    best.samples = members;
+    best.axes[0] = m.cast<double>().normalized();
+  }
+  if (double(best.samples.size()) < min_fraction * double(P.size())) return PlanarFace{};
+  // The normal: the members' mean normal (the back side's turned), not one
+  // sample's; the in-plane axes: the principal axes of the members across it.
+  Vec3d n = Vec3d::Zero();
+  for (std::uint32_t j : best.samples) {
+    const Vec3d nj = N[j].cast<double>();
+    n += nj.dot(best.axes[0]) >= 0 ? nj : Vec3d(-nj);
+  }
+  n.normalize();
+  Vec3d c = Vec3d::Zero();
+  for (std::uint32_t j : best.samples) c += P[j].cast<double>();
+  c /= double(best.samples.size());
+  Mat3d cov = Mat3d::Zero();
+  for (std::uint32_t j : best.samples) {
+    Vec3d d = P[j].cast<double>() - c;
+    d -= d.dot(n) * n;
+    cov += d * d.transpose();
+  }
+  const Eigen::SelfAdjointEigenSolver<Mat3d> eig(cov);
+  best.axes[0] = n;
+  best.axes[1] = (eig.eigenvectors().col(2) - eig.eigenvectors().col(2).dot(n) * n).normalized();
+  best.axes[2] = n.cross(best.axes[1]).normalized();
+  // The centre: the middle of the face's extent along each in-plane axis
+  // (the samples' mean follows the sampling's unevenness and the holes).
+  double lo[2] = {1e300, 1e300}, hi[2] = {-1e300, -1e300};
+  for (std::uint32_t j : best.samples) {
+    const Vec3d d = P[j].cast<double>() - c;
+    for (int k = 0; k < 2; ++k) lo[k] = std::min(lo[k], d.dot(best.axes[k + 1])), hi[k] = std::max(hi[k], d.dot(best.axes[k + 1]));
+  }
+  best.centre = c + 0.5 * (lo[0] + hi[0]) * best.axes[1] + 0.5 * (lo[1] + hi[1]) * best.axes[2];
+  return best;
+}
+
+// Fraction of the face's samples that T maps within a sampling step of one
+// of the face's samples with a normal within 45 degrees.
+double FaceOverlap(const PartModel& model, const PlanarFace& face, const Pose3d& T) {
+  std::vector<Vec3f> pts;
+  for (std::uint32_t j : face.samples) pts.push_back(model.samples.positions[j]);
+  const PointIndex index(pts);
+  const float tol2 = float(model.sampling_step * model.sampling_step);
+  const float cos_max = float(std::cos(45.0 * M_PI / 180.0));
+  const Pose3f Tf = T.cast<float>();
+  std::size_t hit = 0;
+  for (std::uint32_t j : face.samples) {
+    std::uint32_t k = 0;
+    float d2 = 0;
+    if (!index.Nearest(Tf * model.samples.positions[j], k, d2) || d2 > tol2) continue;
+    hit += (Tf.linear() * model.samples.normals[j]).dot(model.samples.normals[face.samples[k]]) >= cos_max;
+  }
+  return face.samples.empty() ? 0.0 : double(hit) / double(face.samples.size());
+}
 }  // namespace
+
+constexpr double kMinFaceFraction = 0.3;  // of the samples, on the largest face (with its back)
+constexpr double kMinFaceOverlap = 0.8;   // of the face's samples, mapped onto the face
 
 std::vector<Pose3d> FindNearSymmetries(const PartModel& model, double min_overlap) {
   std::vector<Pose3d> out;
@@ -430,6 +530,20 @@ std::vector<Pose3d> FindNearSymmetries(const PartModel& model, double min_overla
       for (const Pose3d& o : out) repeated |= IsSymmetricRotation(model.symmetries, o.linear().transpose() * S.linear(), min_angle);
       if (!repeated) out.push_back(S);
     }
+  // The half turns of the largest planar face about its own axes: a view that
+  // shows mostly that face (a bracket's base plate, its holes symmetric) tells
+  // them from the pose only by what little else it shows, however much of the
+  // whole part they move.
+  const PlanarFace face = LargestPlanarFace(model, kMinFaceFraction);
+  for (const Vec3d& a : face.axes) {
+    if (face.samples.empty()) break;
+    const Pose3d S = RotationAboutLine(a, face.centre, M_PI);
+    if (IsSymmetricRotation(model.symmetries, S.linear(), min_angle)) continue;
+    if (FaceOverlap(model, face, S) < kMinFaceOverlap) continue;
+    bool repeated = false;
+    for (const Pose3d& o : out) repeated |= IsSymmetricRotation(model.symmetries, o.linear().transpose() * S.linear(), min_angle);
+    if (!repeated) out.push_back(S);
+  }
   return out;
 }
 

@@ -64,8 +64,13 @@ bool IsSymmetricRotation(const Symmetries& symmetries, const Mat3d& R_rel, doubl
 // parallel lines (a tee's run, off its centroid), refined by aligning the
 // samples to themselves. Longest axis and half turns first. Deterministic.
 // The default overlap keeps the rod's flips and rolls, the disc's flip and
-// the tee's rolls about its run, and leaves out the bracket's half turns
-// (0.54: they cost found brackets on the simulated bins, BENCHMARKS.md).
+// the tee's rolls about its run; the bracket's half turns of the whole part
+// (0.54) stay out. Then the half turns of the largest planar face (with the
+// face opposite it when the part is a plate there: a bracket's base plate)
+// about its normal and its in-plane principal axes, through the face's
+// middle, when the face holds 30 % of the samples and a turn maps 80 % of
+// the face onto itself: a view of mostly that face cannot tell them apart by
+// the face, however much of the rest they move.
 std::vector<Pose3d> FindNearSymmetries(const PartModel& model, double min_overlap = 0.55);
 
 // The samples PPF voting needs as reference points, 1 to keep (Drost 2010

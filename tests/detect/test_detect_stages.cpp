@@ -663,10 +663,31 @@ TEST(DetectStages, NearSymmetriesAreTheTurnsThatNearlyMapThePartOntoItself) {
     EXPECT_LT(std::hypot(on_axis.y(), on_axis.z()), tee.sampling_step) << on_axis.transpose();
   }
   // Every half and quarter turn of the ring and the card is a symmetry or
-  // moves most of it; none of the bracket's comes close enough.
+  // moves most of it.
   EXPECT_TRUE(Model("ring").near_symmetries.empty());
   EXPECT_TRUE(Model("card").near_symmetries.empty());
-  EXPECT_TRUE(Model("bracket").near_symmetries.empty());
+  // The bracket (base plate 60 x 40 x 4 in x-y at z = -15..-11, upright at
+  // x = -30..-26): no turn of the whole part comes close, but its base plate,
+  // the largest face with its back, maps onto itself under its three half
+  // turns (its holes symmetric about both its axes but for their offset
+  // along x). A view of mostly the plate cannot tell those readings apart by
+  // the plate: each is one near-symmetry, about a line through the plate's
+  // middle (x, y = 0, z = -13), whatever it does to the upright.
+  const PartModel& bracket = Model("bracket");
+  ASSERT_EQ(bracket.near_symmetries.size(), 3u);
+  bool about[3] = {false, false, false};
+  for (const Pose3d& S : bracket.near_symmetries) {
+    const Eigen::AngleAxisd aa(S.linear());
+    EXPECT_NEAR(aa.angle(), M_PI, 0.05);
+    int k = 0;
+    aa.axis().cwiseAbs().maxCoeff(&k);
+    EXPECT_GT(std::abs(aa.axis()[k]), 0.99) << aa.axis().transpose();
+    about[k] = true;
+    // The plate's middle stays within a sampling step of itself.
+    const Vec3d middle(0, 0, -13);
+    EXPECT_LT((S * middle - middle).norm(), 1.5 * bracket.sampling_step) << (S * middle).transpose();
+  }
+  EXPECT_TRUE(about[0] && about[1] && about[2]);
 }
 
 // A rod lying across the view, collar (z 20..28 in its frame, 4 mm proud of
@@ -752,6 +773,51 @@ TEST(DetectStages, ARodReadEndForEndAndDisplacedAlongItsAxisIsTurnedBackAndSlidI
   ASSERT_TRUE(ResolveNearSymmetries(*prep.organized, model, d, config));
   EXPECT_LT((d.T_camera_object * collar - T_true * collar).norm(), 4.0);
   EXPECT_GT((d.T_camera_object.linear() * Vec3d::UnitZ()).dot(T_true.linear() * Vec3d::UnitZ()), 0.99);
+}
+
+// A bracket on the floor (DepthScene's, at 560 mm), its base plate down and
+// the upright standing straight up towards the camera, in depth with 2 mm of
+// noise (a Kinect-class sensor): the view shows the plate and the upright's
+// 4 mm edge. Turned about the base plate's long axis (one of its
+// near-symmetries) the plate lies where it was and the upright points down
+// through the floor; at this noise the rendered depth alone does not tell
+// the two apart. With the floor known (the support), that reading cannot
+// be: it gives way to the possible one, and the truth stays as it is.
+TEST(DetectStages, AReadingThroughTheSupportGivesWayToThePossibleOne) {
+  const PartModel& model = Model("bracket");
+  const CameraIntrinsics K = TestCamera(640, 480, 600);
+  const TriangleMesh mesh = sim::MakeBuiltinPart("bracket");
+  // Object +z (the upright) towards the camera (camera -z), the plate's far edge on the floor.
+  const Pose3d T_true = MakePose(M_PI, 0, 0.3, Vec3d(10, -5, 0));
+  Pose3d T = T_true;
+  double lowest = -1e9;  // the plate's farthest point on the floor
+  for (const Vec3f& p : mesh.vertices) lowest = std::max(lowest, (T_true * p.cast<double>()).z());
+  T.translation().z() = 560 - lowest;
+  const DetectScene scene = DepthScene({{&mesh, T}}, K, 2.0);
+  DetectConfig config;
+  config.threads = 2;
+  config.min_score = 0.3;
+  const PreparedScene prep = PrepareScene(scene, {}, model.sampling_step, config);
+  Floor3d floor;
+  floor.up = Vec3d(0, 0, -1);
+  floor.offset = -560;  // up . x = offset on the floor (z = 560)
+  // The turn about the plate's long axis: the near-symmetry closest to a
+  // half turn about x.
+  Pose3d turn = Pose3d::Identity();
+  for (const Pose3d& S : model.near_symmetries)
+    if (std::abs(Eigen::AngleAxisd(S.linear()).axis().x()) > 0.99) turn = S;
+  ASSERT_FALSE(turn.isApprox(Pose3d::Identity()));
+  Detection d;
+  d.T_camera_object = RefineIcpOrganized(*prep.organized, model, T * turn, config).T_camera_object;
+  d.icp_rms_mm = 0.5;
+  const Vec3d upright_top(-28, 0, 15);  // the upright's free edge
+  ASSERT_GT((d.T_camera_object * upright_top).z(), 560 + 10);  // through the floor
+  ASSERT_TRUE(ResolveNearSymmetries(*prep.organized, model, d, config, floor));
+  EXPECT_LT((d.T_camera_object * upright_top - T * upright_top).norm(), 4.0);
+  Detection right;
+  right.T_camera_object = T;
+  right.icp_rms_mm = 0.5;
+  EXPECT_FALSE(ResolveNearSymmetries(*prep.organized, model, right, config, floor));
 }
 
 TEST(DetectStages, SensorNoiseAloneDoesNotPutAPosesPixelsBehindIt) {
