@@ -150,7 +150,11 @@ int RunDemo(const DemoOptions& o, const GlobalOptions& g) {
   std::printf("%s\n", check.c_str());
 
   io::WriteFileAtomic(o.out + "/picks.json", PickResultToJson(r).dump(2) + "\n");
-  WritePickOverlay(o.out + "/overlay.png", scene, r, pc, models);
+  // Over the simulated camera's gray image, as over a real cell's.
+  io::RgbImage gray;
+  gray.width = image.gray.width, gray.height = image.gray.height;
+  for (const std::uint8_t g : image.gray.data) gray.data.insert(gray.data.end(), {g, g, g});
+  WritePickOverlay(o.out + "/overlay.png", scene, r, pc, models, gray);
   io::WriteDepthPng(o.out + "/depth.png", depth, 0.1);
   io::WriteFileAtomic(o.out + "/index.html", HtmlPage(o, r, check));
   std::printf("wrote %s/{picks.json, overlay.png, depth.png, index.html}\n", o.out.c_str());

@@ -1,6 +1,6 @@
 // `binpick detect`: every visible part in a depth image or cloud.
 //   binpick detect --model part.bpm [--model other.bpm] --depth d.png --K fx,fy,cx,cy [--depth-scale s]
-//                  [--bin bin.json] [--gray g.png] [--overlay o.png] --out result.json
+//                  [--bin bin.json] [--overlay o.png [--rgb c.png]] --out result.json
 //   binpick detect --model part.bpm --cloud scene.ply|pcd --out result.json
 //   binpick detect --bop DIR [--targets test_targets_bop19.json] [--split test] [--bin bin.json]
 //                  [--min-depth-mm a] [--max-depth-mm b] --out results.csv   (one ROI for every image)
@@ -20,6 +20,7 @@
 
 #include "cli/bop_models.hpp"
 #include "cli/command.hpp"
+#include "cli/overlay.hpp"
 #include "core/error.hpp"
 #include "detect/detect.hpp"
 #include "io/atomic_file.hpp"
@@ -145,52 +146,23 @@ nlohmann::json ResultJson(const DetectResult& r) {
             {"total", t.total_ms}}}};
 }
 
-// Model samples of every instance projected over the gray (or depth) image,
-// coloured from red (score 0) to green (score 1).
+// Each instance's model contour (its silhouette and depth edges at its pose),
+// coloured from red (score 0) to green (score 1), with its rank, over the
+// colour or gray image (--rgb) or the depth in gray.
 void WriteOverlay(const std::string& path, const DetectScene& scene, const std::vector<const PartModel*>& models,
-                  const DetectResult& r) {
+                  const DetectResult& r, const std::optional<io::RgbImage>& background) {
   if (!scene.depth || !scene.K) throw UsageError("--overlay needs a depth image (not a cloud)");
-  const DepthImage& depth = *scene.depth;
-  io::RgbImage img;
-  img.width = depth.width;
-  img.height = depth.height;
-  img.data.assign(std::size_t(img.width) * img.height * 3, 0);
-  const bool gray = scene.gray && scene.gray->width == depth.width && scene.gray->height == depth.height;
-  float zmin = 1e30f, zmax = 0;
-  for (float z : depth.data)
-    if (z > 0) {
-      zmin = std::min(zmin, z);
-      zmax = std::max(zmax, z);
-    }
-  for (std::size_t i = 0; i < depth.data.size(); ++i) {
-    std::uint8_t v = 0;
-    if (gray) v = scene.gray->data[i];
-    else if (depth.data[i] > 0 && zmax > zmin) v = std::uint8_t(230 - 200 * (depth.data[i] - zmin) / (zmax - zmin));
-    img.data[i * 3] = img.data[i * 3 + 1] = img.data[i * 3 + 2] = v;
-  }
+  Canvas cv = CanvasOver(*scene.depth, background);
   const CameraIntrinsics& K = *scene.K;
-  for (const Detection& d : r.instances) {
-    const PartModel& m = *models[std::size_t(d.model_index)];
+  for (std::size_t k = r.instances.size(); k-- > 0;) {
+    const Detection& d = r.instances[k];
     const double s = std::clamp(d.score, 0.0, 1.0);
-    const std::uint8_t red = std::uint8_t(255 * (1 - s)), green = std::uint8_t(255 * s);
-    for (std::size_t i = 0; i < m.samples.size(); ++i) {
-      const Vec3d p = d.T_camera_object * m.samples.positions[i].cast<double>();
-      const Vec3d n = d.T_camera_object.linear() * m.samples.normals[i].cast<double>();
-      if (n.dot(p) >= 0) continue;
-      const auto uv = K.Project(p);
-      if (!uv) continue;
-      const int u = int(std::lround((*uv)[0])), v = int(std::lround((*uv)[1]));
-      for (int dv = 0; dv <= 1; ++dv)
-        for (int du = 0; du <= 1; ++du) {
-          if (u + du < 0 || v + dv < 0 || u + du >= img.width || v + dv >= img.height) continue;
-          const std::size_t k = (std::size_t(v + dv) * img.width + (u + du)) * 3;
-          img.data[k] = red;
-          img.data[k + 1] = green;
-          img.data[k + 2] = 40;
-        }
-    }
+    const Colour c{(unsigned char)(255 * (1 - s)), (unsigned char)(255 * s), 40};
+    cv.Contour(*models[std::size_t(d.model_index)], d.T_camera_object, K, c);
+    if (const auto uv = K.Project(d.T_camera_object.translation()))
+      cv.Number(int((*uv)[0]) + 6, int((*uv)[1]) - 12, int(k) + 1, c);
   }
-  io::WriteRgbPng(path, img);
+  io::WriteRgbPng(path, cv.img);
 }
 
 // The region of interest of --bin, --min-depth-mm and --max-depth-mm (the
@@ -218,7 +190,7 @@ int RunSingle(const DetectOptions& o, const GlobalOptions& g) {
     if (!(o.depth_scale > 0) || !std::isfinite(o.depth_scale)) throw UsageError("--depth-scale must be positive");
     scene.depth = io::ReadDepthImage(o.depth, o.depth_scale);
     scene.K = ParseK(o.K, scene.depth->width, scene.depth->height);
-    if (!o.gray.empty()) scene.gray = io::ReadGrayImage(o.gray);
+    if (!o.gray.empty() && o.overlay.empty()) throw UsageError("--rgb is the background of --overlay: give --overlay o.png too");
   } else {
     scene.cloud = io::ReadPointCloud(o.cloud);
   }
@@ -231,10 +203,12 @@ int RunSingle(const DetectOptions& o, const GlobalOptions& g) {
     if (!scene.depth) throw UsageError("--roi needs --depth (a pixel rectangle of the depth image)");
     roi.pixels = ParseRoiRect(o.roi, scene.depth->width, scene.depth->height);
   }
+  std::optional<io::RgbImage> background;
+  if (!o.gray.empty()) background = ReadOverlayBackground(o.gray, *scene.depth);  // before detecting: a bad file fails fast
   const DetectResult r = Detect(scene, ptrs, config, roi);
   const nlohmann::json j = ResultJson(r);
   io::WriteFileAtomic(o.out, j.dump(2) + "\n");
-  if (!o.overlay.empty()) WriteOverlay(o.overlay, scene, ptrs, r);
+  if (!o.overlay.empty()) WriteOverlay(o.overlay, scene, ptrs, r, background);
   for (const std::string& w : r.warnings) LogWarn(w);
   if (g.json) PrintJson(j);
   else {
@@ -336,7 +310,7 @@ const Registrar kDetect{
     [](CLI::App& app, const GlobalOptions& g) -> Action {
       auto o = std::make_shared<DetectOptions>();
       AddModelAndDepthOptions(app, o->models, o->depth, o->K, o->depth_scale);
-      app.add_option("--gray", o->gray, "Gray or colour image for --overlay");
+      app.add_option("--rgb,--gray", o->gray, "Colour or gray image registered with the depth: the background of --overlay (default: the depth in gray)");
       app.add_option("--cloud", o->cloud, "Unorganized scene cloud (.ply or .pcd, mm) instead of --depth");
       app.add_option("--bin", o->bin, "Bin JSON from `binpick bin detect` (T_camera_bin, inner_size_mm), or a search box (T_camera_box, size_mm); min_depth_mm, max_depth_mm");
       app.add_option("--min-depth-mm", o->min_depth_mm, "Depth band: nearest depth kept (0 = no limit)");

@@ -22,6 +22,7 @@
 
 #include "cli/bop_models.hpp"
 #include "cli/command.hpp"
+#include "cli/overlay.hpp"
 #include "cli/pick_output.hpp"
 #include "core/error.hpp"
 #include "detect/detect.hpp"
@@ -41,7 +42,7 @@ namespace fs = std::filesystem;
 
 struct PickOptions {
   std::vector<std::string> models;
-  std::string depth, K, gripper = "auto", bin, hand_eye, out, overlay, bop, split = "test", roi;
+  std::string depth, K, gripper = "auto", bin, hand_eye, out, overlay, rgb, bop, split = "test", roi;
   std::string strategy = "highest,occlusion-free,score";
   double depth_scale = 1.0;
   bool full_search = false;
@@ -112,6 +113,7 @@ int RunImage(const PickOptions& o, const GlobalOptions& g) {
   if (o.depth.empty()) throw UsageError("--depth d.png is required");
   if (o.K.empty()) throw UsageError("--depth needs --K fx,fy,cx,cy");
   if (o.out.empty()) throw UsageError("--out picks.json is required");
+  if (!o.rgb.empty() && o.overlay.empty()) throw UsageError("--rgb is the background of --overlay: give --overlay o.png too");
   std::vector<PartModel> models;
   for (const std::string& p : o.models) models.push_back(ReadModel(p));
   std::vector<const PartModel*> ptrs;
@@ -121,10 +123,12 @@ int RunImage(const PickOptions& o, const GlobalOptions& g) {
   scene.depth = io::ReadDepthImage(o.depth, o.depth_scale);
   scene.K = ParseK(o.K, scene.depth->width, scene.depth->height);
   if (!o.roi.empty()) cfg.roi_px = ParseRoiRect(o.roi, scene.depth->width, scene.depth->height);
+  std::optional<io::RgbImage> background;
+  if (!o.rgb.empty()) background = ReadOverlayBackground(o.rgb, *scene.depth);  // before planning: a bad file fails fast
   const PickResult r = Search(scene, ptrs, o, cfg, g);
   const nlohmann::json j = PickResultToJson(r);
   io::WriteFileAtomic(o.out, j.dump(2) + "\n");
-  if (!o.overlay.empty()) WritePickOverlay(o.overlay, scene, r, cfg, ptrs);
+  if (!o.overlay.empty()) WritePickOverlay(o.overlay, scene, r, cfg, ptrs, background);
   for (const std::string& w : r.warnings) LogWarn(w);
   if (g.json)
     PrintJson(j);
@@ -227,6 +231,7 @@ const Registrar kPick{
                    "Fast detection search (see binpick detect --fast): about half the time, more parts read end for end");
       app.add_option("--out", o->out, "Ranked picks and rejections (JSON)");
       app.add_option("--overlay", o->overlay, "PNG: chosen grasp green, other picks yellow, rejected parts red");
+      app.add_option("--rgb", o->rgb, "Colour or gray image registered with the depth: the background of --overlay (default: the depth in gray)");
       app.add_option("--roi", o->roi, "Search only the pixels x,y,w,h for the bin and the parts (collisions still see the whole image)");
       app.add_option("--bop", o->bop, "BOP dataset root: plan picks for every image of --split");
       app.add_option("--split", o->split, "BOP split")->capture_default_str();

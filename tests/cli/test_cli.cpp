@@ -2,6 +2,8 @@
 // --json output, and the train/info/sim/parts round trips.
 #include <gtest/gtest.h>
 
+#include "io/image_io.hpp"
+
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
@@ -230,6 +232,42 @@ TEST(Cli, BinDetectWritesTheBinThatDetectAndPickRead) {
   const std::string flat = tmp / "flat.png";
   ASSERT_EQ(RunCli("bin detect --depth " + depth + " " + K + " --roi 0,0,40,40 --out " + flat + ".json").exit_code, 3);
   EXPECT_FALSE(std::filesystem::exists(flat + ".json"));
+}
+
+// Overlays a person can judge: contours over the camera's own image. The
+// simulated gray image is the background of pick's and detect's overlays
+// (70 % bright, so the contours stand out); an image of another size is a
+// clear error naming it, before anything is written; --rgb alone is a usage error.
+TEST(Cli, OverlaysAreDrawnOverTheGivenImage) {
+  TempDir tmp;
+  const std::string ds = tmp / "ds";
+  ASSERT_EQ(RunCli("--seed 6 sim --part ring --count 3 --scenes 1 --camera kinect-640x480 --out " + ds).exit_code, 0);
+  const std::string depth = ds + "/test/000000/depth/000000.png", gray = ds + "/test/000000/gray/000000.png";
+  const std::string K = "--K 585.6,585.6,319.5,239.5 --depth-scale 0.1";
+  const std::string model = tmp / "ring.bpm";
+  ASSERT_EQ(RunCli("train ring --out " + model).exit_code, 0);
+  const io::RgbImage g = io::ReadRgbImage(gray);
+  for (const std::string cmd : {"pick", "detect"}) {
+    const std::string ov = tmp / (cmd + ".png"), out = tmp / (cmd + ".json");
+    const auto r = RunCli(cmd + " --model " + model + " --depth " + depth + " " + K + " --rgb " + gray + " --overlay " + ov +
+                          " --out " + out);
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    const io::RgbImage o = io::ReadRgbImage(ov);
+    ASSERT_EQ(o.width, g.width);
+    ASSERT_EQ(o.height, g.height);
+    // The top-left corner lies outside the bin, far from any contour.
+    for (int i = 0; i < 3; ++i) EXPECT_NEAR(o.data[std::size_t(i)], 0.7 * g.data[std::size_t(i)], 1.0) << cmd;
+    // A background of another size.
+    const std::string small = tmp / "small.png";
+    io::WriteGrayPng(small, GrayImage(64, 48, 128));
+    const std::string out2 = tmp / (cmd + "2.json");
+    const auto bad = RunCli(cmd + " --model " + model + " --depth " + depth + " " + K + " --rgb " + small + " --overlay " +
+                            (tmp / "x.png") + " --out " + out2);
+    EXPECT_EQ(bad.exit_code, 3) << bad.err;
+    EXPECT_NE(bad.err.find("small.png"), std::string::npos) << bad.err;
+    EXPECT_FALSE(std::filesystem::exists(out2));
+    EXPECT_EQ(RunCli(cmd + " --model " + model + " --depth " + depth + " " + K + " --rgb " + gray + " --out " + out2).exit_code, 2);
+  }
 }
 
 }  // namespace
