@@ -215,6 +215,7 @@ std::vector<Candidate> ModelCandidates(const PreparedScene& prepared, const std:
   DetectConfig fine = config;
   fine.verify_tolerance_rel *= 0.5;
   fine.verify_pixel_radius = 0;
+  fine.verify_pixel_radius_min_mm = 0;
   ParallelFor(refined.size(), config.threads, [&](std::size_t i) {
     Candidate& c = refined[i];
     if (c.detection.score < config.min_score) return;

@@ -212,6 +212,14 @@ struct DetectConfig {
   // pixels within this radius (explained when any agrees; free space only when
   // all are farther): tolerance for a projection off by a pixel.
   int verify_pixel_radius = 1;
+  // ... and within at least this many millimetres at the part's depth (up to
+  // 8 pixels): the real part, its CAD model and the pose agree laterally to
+  // about a millimetre, whatever the pixel size. At 640 x 480 and 1 m a pixel
+  // is 1.7 mm and nothing changes; at 2 MP and 0.5 m (0.27 mm pixels) the CAD
+  // rims of steel pins 6 mm across, a pixel off, fell on the floor beside
+  // them for 10-20 % of their points, and the ROI on the WRS pin bin found 2
+  // instances (27 with the millimetre).
+  double verify_pixel_radius_min_mm = 1.0;
   // Weight of a model point explained only by scene pixels outside the ROI box
   // (typically the bin floor under the box's floor margin): a flat floor
   // explains any part-shaped hypothesis lying on it, yet a thin part lying on

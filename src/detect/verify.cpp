@@ -279,7 +279,9 @@ VerifyResult VerifyOrganized(const OrganizedScene& scene, const PartModel& model
   const int W = scene.depth.width, H = scene.depth.height;
   const int cell = scene.claim_cell_px > 0 ? scene.claim_cell_px : ClaimCellPixels(scene, model.sampling_step);
   const int cells_w = (W + cell - 1) / cell;
-  const int radius = std::clamp(config.verify_pixel_radius, 0, 3);
+  const double centre_z = std::max(1.0, double((T * centre).z()));
+  const int radius = std::clamp(
+      std::max(config.verify_pixel_radius, int(std::lround(config.verify_pixel_radius_min_mm * scene.K.fx / centre_z))), 0, 8);
   int violations = 0, occluded = 0, facing = 0;
   double weighted_explained = 0;
   const double outside_weight = std::clamp(config.outside_box_weight, 0.0, 1.0);

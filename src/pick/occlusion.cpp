@@ -139,6 +139,7 @@ OcclusionEstimate EstimateOcclusion(const PickScene& scene, const std::vector<In
   const int w = rt.depth.width, h = rt.depth.height;
   // Per crop pixel: the detection explaining it when occluded (-1 none), -2 not occluded.
   std::vector<int> occluder(std::size_t(w) * h, -2);
+  std::vector<int> behind;  // crop pixels seen behind the target (off the eroded rim)
   double depth_sum = 0;
   int depth_n = 0;
   for (int y = 0; y < h; ++y) {
@@ -162,7 +163,7 @@ OcclusionEstimate EstimateOcclusion(const PickScene& scene, const std::vector<In
       ++occ.silhouette_pixels;
       int& who = occluder[std::size_t(y) * w + x];
       if (z > d + tol) {
-        ++occ.behind_pixels;
+        behind.push_back(y * w + x);
       } else if (z >= d - tol) {
         // Level with the target's surface within the tolerance, yet a thin
         // part lying on it (a 2-4 mm plate) looks the same: the pixel is that
@@ -187,8 +188,11 @@ OcclusionEstimate EstimateOcclusion(const PickScene& scene, const std::vector<In
   // The band along the outline, in pixels at the part's mean depth.
   const double z_mean = depth_n ? depth_sum / depth_n : 1000.0;
   const int band = std::max(e + 1, int(std::ceil(std::max(0.0, config.occlusion_rim_mm) * scene.K.fx / z_mean)));
+  const std::vector<int> distance = OutlineDistance(rt);
+  const int see_band = int(std::lround(std::max(0.0, config.seen_through_rim_mm) * scene.K.fx / z_mean));
+  for (const int i : behind) occ.behind_pixels += see_band <= e || distance[std::size_t(i)] > see_band;
   std::map<int, int> by_occluder;
-  for (RegionStats& r : GroupRegions(occluder, OutlineDistance(rt), rt)) {
+  for (RegionStats& r : GroupRegions(occluder, distance, rt)) {
     if (r.region.occluder < 0 && r.max_distance <= band)
       r.region.counted = false, r.region.ignored_as = "rim";
     else if (r.region.occluder < 0 && r.min_distance > band &&

@@ -111,6 +111,12 @@ struct PickConfig {
   // band as occlusion is: a wrong reading is seen through mostly near its
   // outline.
   double max_seen_through = 0.05;
+  // The scene seen behind the rim counts only this far (mm) inside the
+  // outline and beyond the eroded pixel (the lateral agreement of part, CAD
+  // and pose, as DetectConfig::verify_pixel_radius_min_mm): 1 pixel at 640 x
+  // 480, 4 at a Zivid's 0.27 mm, where correct pins were seen through 8-16 %
+  // along their rims.
+  double seen_through_rim_mm = 1.0;
   // A detected part level with the target's surface (within the tolerance)
   // covers it where its rendered surface lies in front of the target's by
   // more than this many depth_noise_mm (at least 1 mm) and explains the

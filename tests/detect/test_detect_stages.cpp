@@ -820,6 +820,40 @@ TEST(DetectStages, AReadingThroughTheSupportGivesWayToThePossibleOne) {
   EXPECT_FALSE(ResolveNearSymmetries(*prep.organized, model, right, config, floor));
 }
 
+// Verification compares a model point with the pixels within a millimetre of
+// its projection, whatever the pixel size. A rod (12 mm across) read 0.8 mm
+// to the side of its true place: at 2 MP and 0.5 m (0.28 mm pixels) one
+// pixel's neighbourhood puts its rim over the floor beside it, a few percent
+// of its points in free space, where the millimetre finds the rod; at
+// 640 x 480 and 1 m a pixel is 1.7 mm, and the millimetre changes nothing.
+TEST(DetectStages, TheVerificationNeighbourhoodCoversAMillimetreAtAnyResolution) {
+  const PartModel& model = Model("rod");
+  const TriangleMesh mesh = sim::MakeBuiltinPart("rod");
+  for (const bool high : {true, false}) {
+    const CameraIntrinsics K = high ? TestCamera(1944, 1200, 1800) : TestCamera(640, 480, 585);
+    const double z = high ? 500 : 540;  // in front of DepthScene's floor at 560 mm
+    const Pose3d T_true = MakePose(0, M_PI / 2, 0.3, Vec3d(5, 0, z));
+    const DetectScene scene = DepthScene({{&mesh, T_true}}, K, 0.0);
+    DetectConfig config;
+    config.threads = 2;
+    const PreparedScene prep = PrepareScene(scene, {}, model.sampling_step, config);
+    Pose3d off = T_true;
+    off.translation() += 0.8 * (T_true.linear() * Vec3d::UnitY());  // across the rod's axis (object z), in the image
+    DetectConfig one_pixel = config;
+    one_pixel.verify_pixel_radius_min_mm = 0;
+    const VerifyResult mm = VerifyOrganized(*prep.organized, model, off, config);
+    const VerifyResult px = VerifyOrganized(*prep.organized, model, off, one_pixel);
+    if (high) {
+      EXPECT_GT(px.free_space_violation, 0.02) << px.score;
+      EXPECT_LT(mm.free_space_violation, 0.2 * px.free_space_violation) << mm.score;
+      EXPECT_GT(mm.score, px.score + 0.05);
+    } else {
+      EXPECT_EQ(mm.explained, px.explained);
+      EXPECT_EQ(mm.score, px.score);
+    }
+  }
+}
+
 TEST(DetectStages, SensorNoiseAloneDoesNotPutAPosesPixelsBehindIt) {
   // A tee at its true pose in depth with 2 mm of per-pixel noise, judged at
   // a 1.5 mm tolerance (what the fit of voxel-averaged samples gives): at the
