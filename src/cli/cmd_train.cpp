@@ -108,7 +108,8 @@ PartModel Train(const TrainOptions& o, const GlobalOptions& g) {
   const ProgressFn progress = bar.AsCallback();
   const std::string name = o.name.empty() ? Stem(o.input) : o.name;
   const std::string ext = io::LowerExtension(o.input);
-  const bool exists = std::filesystem::exists(o.input);
+  // A folder of that name (a dataset called "disc") does not hide the built-in part.
+  const bool exists = std::filesystem::exists(o.input) && !std::filesystem::is_directory(o.input);
 
   std::optional<std::string> unit_warning;
   PartModel model;
@@ -123,7 +124,7 @@ PartModel Train(const TrainOptions& o, const GlobalOptions& g) {
   }
 #endif
   if (!exists) {
-    std::string msg = "no such file";
+    std::string msg = std::filesystem::is_directory(o.input) ? "is a folder, not a mesh, cloud or depth image" : "no such file";
 #ifdef BINPICK_TRAIN_HAS_BUILTIN_PARTS
     msg += " and not a built-in part (built-in parts:";
     for (const auto& p : sim::BuiltinParts()) msg += " " + p.name;

@@ -107,6 +107,22 @@ TEST(Cli, TrainThenInfoShowsTheSameModel) {
 // A built-in part trains with its exact symmetries (the tee's half turn, which
 // detection misses on the mesh); a mesh file with those a models_info.json
 // entry declares.
+// A folder named like a built-in part (a dataset written to ./ring) does not
+// hide the part; any other folder is named as one in the error.
+TEST(Cli, TrainTakesABuiltInPartWhateverFolderBearsItsName) {
+  TempDir tmp;
+  std::filesystem::create_directories(tmp.path / "ring");
+  const std::filesystem::path here = std::filesystem::current_path();
+  std::filesystem::current_path(tmp.path);
+  const auto train = RunCli("--threads 2 train ring --out ring.bpm");
+  const auto folder = RunCli("train ring/ --out x.bpm");
+  std::filesystem::current_path(here);
+  EXPECT_EQ(train.exit_code, 0) << train.err;
+  EXPECT_TRUE(std::filesystem::exists(tmp.path / "ring.bpm"));
+  EXPECT_EQ(folder.exit_code, 3);
+  EXPECT_NE(folder.err.find("is a folder"), std::string::npos) << folder.err;
+}
+
 TEST(Cli, TrainTakesDeclaredSymmetries) {
   TempDir tmp;
   const auto builtin = RunCli("--json --threads 2 train tee --out " + tmp / "tee.bpm");

@@ -787,6 +787,32 @@ TEST(PlanPicks, ResultDoesNotDependOnTheThreadCount) {
   for (std::size_t i = 0; i < r1.rejected.size(); ++i) EXPECT_EQ(r1.rejected[i].reason, r4.rejected[i].reason);
 }
 
+// A camera that does not look straight down: mounted 25 deg off the bin's
+// vertical, 1 m from the floor centre. A box lying flat on the floor is still
+// taken from straight above in the bin's frame (approach along the bin's
+// down, tilt 0, at its top face's centre), not along the optical axis, and
+// the same holds when the bin is detected from the tilted view.
+TEST(PlanPicks, ATiltedCameraStillPicksAlongTheBinsVertical) {
+  Fixture f;
+  f.ts.bin.T_camera_bin = Pose3d(Eigen::Translation3d(0, 0, 1000)) *
+                          Pose3d(Eigen::AngleAxisd(25 * kDeg, Vec3d::UnitX())) *
+                          Pose3d(Eigen::AngleAxisd(M_PI, Vec3d::UnitX()));
+  const int a = f.ts.Add(0, Vec3d(20, -30, 10), RotZ(15));
+  for (const bool detect_bin : {false, true}) {
+    PickConfig cfg = f.ts.Config();
+    if (detect_bin) cfg.bin.reset(), cfg.detect_bin = true;
+    const PickResult r = PlanPicks(f.ts.Scene(), f.ts.models, f.ts.Detections(), cfg);
+    const Pick* p = FindPick(r, a);
+    ASSERT_NE(p, nullptr) << (r.rejected.empty() ? "" : r.rejected[0].reason);
+    const Vec3d down = -f.ts.bin.UpInCamera();
+    EXPECT_GT(p->T_camera_grasp.linear().col(2).dot(down), std::cos(1.0 * kDeg)) << detect_bin;
+    EXPECT_LT(p->grasp.tilt_rad, 1.0 * kDeg);
+    const Vec3d top = f.ts.bin.T_camera_bin * Vec3d(20, -30, 20);
+    EXPECT_LT((p->T_camera_grasp.translation() - top).norm(), detect_bin ? 3.0 : 1e-6);
+    EXPECT_NEAR(p->height_mm, 10.0, detect_bin ? 3.0 : 1e-6);
+  }
+}
+
 TEST(PlanPicks, DetectsTheBinWhenNoneIsGiven) {
   Fixture f;
   const int a = f.ts.Add(0, Vec3d(150, 0, 40), RotY(30));
