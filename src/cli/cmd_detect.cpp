@@ -134,6 +134,7 @@ nlohmann::json ResultJson(const DetectResult& r) {
           {"scene_points", r.scene_points},
           {"search", r.fast_search ? "fast" : "default"},
           {"support_plane", plane},
+          {"other_planes", r.other_planes},
           {"warnings", r.warnings},
           {"timings_ms",
            {{"preprocess", t.preprocess_ms},

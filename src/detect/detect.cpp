@@ -1,6 +1,8 @@
 // The detection orchestrator (see detect.hpp for the stage order) and the
 // final multi-instance, multi-model non-maximum suppression.
 #include <algorithm>
+#include <array>
+#include <unordered_map>
 #include <chrono>
 #include <cmath>
 #include <numeric>
@@ -229,6 +231,50 @@ std::vector<Candidate> ModelCandidates(const PreparedScene& prepared, const std:
   return out;
 }
 
+// The samples flagged in `on` that form the largest piece connected at
+// `link_mm` (grid cells of that size, 26 neighbours).
+std::vector<std::uint32_t> LargestConnectedPiece(const ScenePoints& samples, const std::vector<std::uint8_t>& on,
+                                                 double link_mm) {
+  std::unordered_map<std::int64_t, std::vector<std::uint32_t>> grid;
+  const auto key = [](std::int64_t x, std::int64_t y, std::int64_t z) { return (x * 73856093) ^ (y * 19349663) ^ (z * 83492791); };
+  const auto cell_of = [&](const Vec3f& p) {
+    return std::array<std::int64_t, 3>{std::int64_t(std::floor(p.x() / link_mm)), std::int64_t(std::floor(p.y() / link_mm)),
+                                       std::int64_t(std::floor(p.z() / link_mm))};
+  };
+  for (std::uint32_t i = 0; i < samples.size(); ++i)
+    if (on[i]) {
+      const auto c = cell_of(samples.positions[i]);
+      grid[key(c[0], c[1], c[2])].push_back(i);
+    }
+  std::vector<std::uint8_t> seen(samples.size(), 0);
+  std::vector<std::uint32_t> best, piece, stack;
+  const float link2 = float(link_mm * link_mm);
+  for (std::uint32_t s = 0; s < samples.size(); ++s) {
+    if (!on[s] || seen[s]) continue;
+    piece.clear();
+    stack.assign(1, s);
+    seen[s] = 1;
+    while (!stack.empty()) {
+      const std::uint32_t i = stack.back();
+      stack.pop_back();
+      piece.push_back(i);
+      const auto c = cell_of(samples.positions[i]);
+      for (int dx = -1; dx <= 1; ++dx)
+        for (int dy = -1; dy <= 1; ++dy)
+          for (int dz = -1; dz <= 1; ++dz) {
+            const auto it = grid.find(key(c[0] + dx, c[1] + dy, c[2] + dz));
+            if (it == grid.end()) continue;
+            for (const std::uint32_t j : it->second)
+              if (!seen[j] && (samples.positions[j] - samples.positions[i]).squaredNorm() <= link2)
+                seen[j] = 1, stack.push_back(j);
+          }
+    }
+    if (piece.size() > best.size()) best = piece;
+  }
+  std::sort(best.begin(), best.end());
+  return best;
+}
+
 // The scene samples that no instance explains, the support plane's left out
 // as for the voting: on depth images those outside the cells the instances
 // claim (VerifyOrganized), grown by second_pass_grow_cells (a part's rim
@@ -441,18 +487,49 @@ DetectResult Detect(const DetectScene& scene, const std::vector<const PartModel*
   if (!prepared.organized) tree.emplace(prepared.samples.positions);
   // Without an ROI box, the scene's supporting plane votes no more.
   ScenePoints off_plane;
+  SupportPlane excluded;  // the samples of every plane kept out of the voting
   if (!roi.T_camera_box) {
     double largest = 0;
     for (const PartModel* m : models) largest = std::max(largest, m->diameter);
-    result.support_plane =
-        FindSupportPlane(prepared.samples, step, config.support_plane_min_area_rel * largest * largest, config);
-    if (result.support_plane) {
-      off_plane = WithoutPlane(prepared.samples, *result.support_plane);
-      if (prepared.organized)
+    const double min_area = config.support_plane_min_area_rel * largest * largest;
+    result.support_plane = FindSupportPlane(prepared.samples, step, min_area, config);
+    // Then the other planes too large to be a part's face (a bin's inner
+    // walls seen by a tilted camera, a wall behind a table): a flat face
+    // matches them as it matches the floor.
+    excluded.on_plane.assign(prepared.samples.size(), 0);
+    if (result.support_plane) excluded.on_plane = result.support_plane->on_plane;
+    DetectConfig any_share = config;
+    any_share.support_plane_min_fraction = 1e-9;
+    for (int k = 0; k < config.max_other_planes; ++k) {
+      std::vector<std::uint32_t> index;
+      for (std::size_t i = 0; i < prepared.samples.size(); ++i)
+        if (!excluded.on_plane[i]) index.push_back(std::uint32_t(i));
+      ScenePoints left;
+      left.towards_sensor = prepared.samples.towards_sensor;
+      for (const std::uint32_t i : index) {
+        left.positions.push_back(prepared.samples.positions[i]);
+        left.normals.push_back(prepared.samples.normals[i]);
+        if (!prepared.samples.edge.empty()) left.edge.push_back(prepared.samples.edge[i]);
+      }
+      std::optional<SupportPlane> wall = FindSupportPlane(left, step, min_area, any_share);
+      if (!wall) break;
+      // Its largest connected piece only: the top faces of parts lying level
+      // side by side (discs on a floor) are one plane too, but apart.
+      const std::vector<std::uint32_t> piece = LargestConnectedPiece(left, wall->on_plane, 1.5 * step);
+      if (double(piece.size()) * step * step * config.scene_sampling_rel * config.scene_sampling_rel < min_area) break;
+      for (const std::uint32_t j : piece) excluded.on_plane[index[j]] = 1, ++excluded.points;
+      if (prepared.organized) ExcludePlaneFromBox(*prepared.organized, *wall, config.support_plane_margin_rel * step);
+      ++result.other_planes;
+    }
+    if (result.support_plane || result.other_planes > 0) {
+      excluded.points += result.support_plane ? result.support_plane->points : 0;
+      off_plane = WithoutPlane(prepared.samples, excluded);
+      if (prepared.organized && result.support_plane)
         ExcludePlaneFromBox(*prepared.organized, *result.support_plane, config.support_plane_margin_rel * step);
     }
   }
-  const ScenePoints& voting_base = result.support_plane ? off_plane : prepared.samples;
+  const bool planes_out = result.support_plane || result.other_planes > 0;
+  const ScenePoints& voting_base = planes_out ? off_plane : prepared.samples;
   config = ResolveSearch(config, voting_base.size(), result.fast_search);
   result.timings.preprocess_ms = MsSince(t0);
 
@@ -474,7 +551,8 @@ DetectResult Detect(const DetectScene& scene, const std::vector<const PartModel*
     search_rest = false;
     if (config.second_pass && !candidates.empty()) {
       const std::vector<Detection> first = SuppressOverlaps(candidates, config);
-      rest = UnexplainedSamples(prepared, tree, result.support_plane, first, models, config);
+      rest = UnexplainedSamples(prepared, tree, planes_out ? std::optional<SupportPlane>(excluded) : std::nullopt, first,
+                                models, config);
       search_rest =
           rest.size() >= 2 && double(rest.size()) <= config.second_pass_max_rest_fraction * double(voting_base.size());
     }

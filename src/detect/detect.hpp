@@ -84,6 +84,15 @@ struct DetectConfig {
   double support_plane_margin_rel = 1.0;
   double support_plane_normal_deg = 25.0;
   double support_plane_min_area_rel = 4.0;
+  // After it, up to this many more planes of that area (any share of the
+  // samples, the largest piece connected at 1.5 steps: level tops of parts
+  // side by side are one plane but apart) are kept out of the voting and
+  // explain as it does. A tilted camera sees a bin's inner walls obliquely:
+  // on fresh disc bins seen 2-13 deg off the vertical, discs fitted into a
+  // wall took AR from 0.836 (untilted) to 0.483, and 0.565 with this; on the
+  // IC-BIN frame 20 cups are found where there were 33, 15 of them plausible
+  // against 17 (docs/experiments/user-defaults.md).
+  int max_other_planes = 3;
 
   // --- Voting (Drost 2010 §3.3; Hinterstoisser 2016; Vidal 2018) ---
   // Every k-th sample of the voting scene (the scene resampled at the
@@ -483,6 +492,7 @@ struct DetectResult {
   DetectTimings timings;
   std::size_t scene_points = 0;     // after ROI and subsampling
   std::optional<SupportPlane> support_plane;  // found without an ROI box (DetectConfig::support_plane_min_fraction)
+  int other_planes = 0;  // further planes kept out of the voting (DetectConfig::max_other_planes)
   std::vector<std::string> warnings;  // data, not log lines (e.g. "ROI holds only 12 valid points")
   // The fast search ran (DetectConfig::fast_search asked for it and the
   // reference budget left it something to save).

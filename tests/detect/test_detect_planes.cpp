@@ -47,5 +47,52 @@ TEST(DetectPlanes, APlaneIsNeverMatched) {
   }
 }
 
+// A camera tilted 25 deg over a floor with a tall wall standing on it, seen
+// obliquely (a bin's inner wall), and three discs lying on the floor. Only
+// one plane is the support; the wall, too large to be a part's face, is kept
+// out of the voting as well, and no disc is fitted into it.
+TEST(DetectPlanes, AWallSeenObliquelyIsKeptOutOfTheVotingToo) {
+  const CameraIntrinsics K = test::TestCamera(320, 240, 300);
+  static const TriangleMesh floor = sim::MakeBox(Vec3f(2000, 2000, 20));
+  static const TriangleMesh wall = sim::MakeBox(Vec3f(20, 2000, 500));
+  const TriangleMesh disc = sim::MakeBuiltinPart("disc");
+  // The floor's top (+z) towards the camera, turned 25 deg about the camera's y axis.
+  const Pose3d T_camera_floor = Pose3d(Eigen::Translation3d(0, 0, 800)) *
+                                Pose3d(Eigen::AngleAxisd(25 * M_PI / 180, Vec3d::UnitY())) *
+                                Pose3d(Eigen::AngleAxisd(M_PI, Vec3d::UnitX()));
+  const Pose3d T_floor_wall(Eigen::Translation3d(-160, 0, 260));
+  std::vector<RenderInstance> scene_parts = {{&floor, T_camera_floor}, {&wall, T_camera_floor * T_floor_wall}};
+  std::vector<Pose3d> truth;
+  for (const Vec3d& at : {Vec3d(40, -60, 10), Vec3d(60, 50, 10), Vec3d(-40, 10, 10)}) {
+    truth.push_back(T_camera_floor * Pose3d(Eigen::Translation3d(at)));
+    scene_parts.push_back({&disc, truth.back()});
+  }
+  DepthImage d = test::RenderTestDepth(scene_parts, K, 1.0);
+  DetectScene scene;
+  scene.depth = d;
+  scene.K = K;
+  TrainConfig tc;
+  const PartModel model = TrainFromMesh(disc, tc, "disc");
+  DetectConfig dc;
+  dc.threads = 2;
+  const DetectResult r = Detect(scene, {&model}, dc);
+  EXPECT_GE(r.other_planes, 1);
+  const Vec3d wall_normal = (T_camera_floor * T_floor_wall).linear() * Vec3d::UnitX();
+  const double wall_offset = wall_normal.dot((T_camera_floor * T_floor_wall).translation()) + 10;  // its face towards the discs
+  int in_wall = 0, found = 0;
+  for (const Detection& det : r.instances) {
+    const Vec3d c = det.T_camera_object.translation();
+    in_wall += std::abs(wall_normal.dot(c) - wall_offset) < 15;
+    for (const Pose3d& T : truth) found += (c - T.translation()).norm() < 5;
+  }
+  EXPECT_EQ(in_wall, 0) << r.instances.size() << " instances";
+  EXPECT_EQ(found, 3);
+  // Which is what the rule is for: with the support alone kept out, the
+  // wall is tiled with discs.
+  DetectConfig one_plane = dc;
+  one_plane.max_other_planes = 0;
+  EXPECT_GT(Detect(scene, {&model}, one_plane).instances.size(), 10u);
+}
+
 }  // namespace
 }  // namespace binpick

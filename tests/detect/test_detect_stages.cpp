@@ -602,6 +602,7 @@ TEST(DetectStages, WithoutAnRoiTheFloorPlaneNeitherVotesNorClaims) {
   // floor) take every cluster and the rings are lost.
   DetectConfig no_plane = config;
   no_plane.support_plane_min_fraction = 0;
+  no_plane.max_other_planes = 0;  // else the floor is kept out as one of the other planes
   const DetectResult without = Detect(scene, {&model}, no_plane);
   EXPECT_FALSE(without.support_plane.has_value());
   std::size_t right = 0;
