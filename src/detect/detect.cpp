@@ -500,7 +500,9 @@ DetectResult Detect(const DetectScene& scene, const std::vector<const PartModel*
     if (result.support_plane) excluded.on_plane = result.support_plane->on_plane;
     DetectConfig any_share = config;
     any_share.support_plane_min_fraction = 1e-9;
-    for (int k = 0; k < config.max_other_planes; ++k) {
+    // Off with the support plane (support_plane_min_fraction 0).
+    const int other_planes = config.support_plane_min_fraction > 0 ? config.max_other_planes : 0;
+    for (int k = 0; k < other_planes; ++k) {
       std::vector<std::uint32_t> index;
       for (std::size_t i = 0; i < prepared.samples.size(); ++i)
         if (!excluded.on_plane[i]) index.push_back(std::uint32_t(i));
