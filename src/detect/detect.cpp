@@ -506,13 +506,7 @@ DetectResult Detect(const DetectScene& scene, const std::vector<const PartModel*
       std::vector<std::uint32_t> index;
       for (std::size_t i = 0; i < prepared.samples.size(); ++i)
         if (!excluded.on_plane[i]) index.push_back(std::uint32_t(i));
-      ScenePoints left;
-      left.towards_sensor = prepared.samples.towards_sensor;
-      for (const std::uint32_t i : index) {
-        left.positions.push_back(prepared.samples.positions[i]);
-        left.normals.push_back(prepared.samples.normals[i]);
-        if (!prepared.samples.edge.empty()) left.edge.push_back(prepared.samples.edge[i]);
-      }
+      const ScenePoints left = WithoutPlane(prepared.samples, excluded);  // in the order of `index`
       std::optional<SupportPlane> wall = FindSupportPlane(left, step, min_area, any_share);
       if (!wall) break;
       // Its largest connected piece only: the top faces of parts lying level
