@@ -1,6 +1,6 @@
 // `binpick eval clear`: pick until the bin is empty, in simulation (eval/bin_clearing.hpp).
 //   binpick eval clear --part bracket --bins 20 --count 30 --camera kinect-640x480 --seed 1
-//                      [--max-failures 3] [--gripper auto|suction|parallel|file.json] [--report DIR]
+//                      [--max-failures 3] [--max-stirs 3] [--gripper auto|suction|parallel|file.json] [--report DIR]
 // A thin adapter: options in, RunBinClearing(), a table (or --json) out.
 #include <cstdio>
 #include <filesystem>
@@ -43,7 +43,7 @@ nlohmann::json ResultJson(const eval::BinClearingResult& r, bool per_cycle) {
     bins.push_back({{"bin", b.bin}, {"seed", b.seed}, {"requested", b.requested}, {"parts", b.parts},
                     {"cycles", b.cycles}, {"attempts", b.attempts}, {"successes", b.successes},
                     {"failed_picks", b.failed_picks}, {"empty_cycles", b.empty_cycles}, {"retries", b.retries},
-                    {"cleared", b.cleared}, {"left", b.left}, {"emptied", b.emptied},
+                    {"stirs", b.stirs}, {"spilled", b.spilled}, {"cleared", b.cleared}, {"left", b.left}, {"emptied", b.emptied},
                     {"success_rate", b.success_rate}, {"stop_reason", b.stop_reason}, {"left_behind", b.left_behind}});
   nlohmann::json j{{"part", r.part},
                    {"camera", r.camera},
@@ -63,6 +63,8 @@ nlohmann::json ResultJson(const eval::BinClearingResult& r, bool per_cycle) {
                    {"failed_picks", r.failed_picks},
                    {"empty_cycles", r.empty_cycles},
                    {"retries", r.retries},
+                   {"stirs", r.stirs},
+                   {"spilled", r.spilled},
                    {"success_rate", r.success_rate},
                    {"clear_rate", r.clear_rate},
                    {"mean_cleared_per_bin", r.mean_cleared_per_bin},
@@ -76,7 +78,7 @@ nlohmann::json ResultJson(const eval::BinClearingResult& r, bool per_cycle) {
   if (per_cycle) {
     nlohmann::json cycles = nlohmann::json::array();
     for (const eval::ClearingCycle& c : r.cycles)
-      cycles.push_back({{"bin", c.bin}, {"cycle", c.cycle}, {"parts_in_bin", c.parts_in_bin}, {"retry", c.retry},
+      cycles.push_back({{"bin", c.bin}, {"cycle", c.cycle}, {"parts_in_bin", c.parts_in_bin}, {"retry", c.retry}, {"stirred", c.stirred},
                         {"outcome", eval::ToString(c.outcome)}, {"reason", c.reason}, {"gt_instance", c.gt_instance},
                         {"adi_mm", c.adi_mm}, {"visib_fract", c.visib_fract}, {"layer", c.layer}, {"score", c.score},
                         {"detections", c.detections}, {"feasible_picks", c.feasible_picks},
@@ -89,16 +91,16 @@ nlohmann::json ResultJson(const eval::BinClearingResult& r, bool per_cycle) {
 void PrintTable(const eval::BinClearingResult& r) {
   std::printf("bin clearing: %zu bin(s) of %s, %s %dx%d, gripper %s, strategy %s\n", r.bins.size(), r.part.c_str(),
               r.camera.c_str(), r.image_width, r.image_height, r.gripper.c_str(), r.strategy.c_str());
-  std::printf("%4s %6s %6s %8s %6s %7s %6s %8s %8s %5s %8s  %s\n", "bin", "parts", "cycles", "attempts", "picked", "failed",
-              "empty", "retries", "cleared", "left", "success", "stop");
+  std::printf("%4s %6s %6s %8s %6s %7s %6s %8s %6s %8s %5s %8s  %s\n", "bin", "parts", "cycles", "attempts", "picked", "failed",
+              "empty", "retries", "stirs", "cleared", "left", "success", "stop");
   for (const eval::ClearingBin& b : r.bins) {
-    std::printf("%4d %6d %6d %8d %6d %7d %6d %8d %8d %5d %7.1f%%  %s", b.bin, b.parts, b.cycles, b.attempts, b.successes,
-                b.failed_picks, b.empty_cycles, b.retries, b.cleared, b.left, 100 * b.success_rate, b.stop_reason.c_str());
+    std::printf("%4d %6d %6d %8d %6d %7d %6d %8d %6d %8d %5d %7.1f%%  %s", b.bin, b.parts, b.cycles, b.attempts, b.successes,
+                b.failed_picks, b.empty_cycles, b.retries, b.stirs, b.cleared, b.left, 100 * b.success_rate, b.stop_reason.c_str());
     if (!b.left_behind.empty()) std::printf("; left behind: %s", Counts(b.left_behind).c_str());
     std::printf("\n");
   }
-  std::printf("%4s %6d %6d %8d %6d %7d %6d %8d %8d %5d %7.1f%%  %d of %zu bins emptied\n", "all", r.parts, r.cycles_total,
-              r.attempts, r.successes, r.failed_picks, r.empty_cycles, r.retries, r.cleared, r.left, 100 * r.success_rate,
+  std::printf("%4s %6d %6d %8d %6d %7d %6d %8d %6d %8d %5d %7.1f%%  %d of %zu bins emptied\n", "all", r.parts, r.cycles_total,
+              r.attempts, r.successes, r.failed_picks, r.empty_cycles, r.retries, r.stirs, r.cleared, r.left, 100 * r.success_rate,
               r.bins_emptied, r.bins.size());
   std::printf("parts cleared %.1f %% (%d of %d, %.1f per bin), %d of %zu bins emptied; pick success rate %.1f %% (%d of %d picks tried)\n",
               100 * r.clear_rate, r.cleared, r.parts, r.mean_cleared_per_bin, r.bins_emptied, r.bins.size(),
@@ -106,6 +108,7 @@ void PrintTable(const eval::BinClearingResult& r) {
   std::printf("perception per cycle (detect + plan): median %.0f ms, mean %.0f ms (detect median %.0f ms, plan median %.0f ms); training %.0f ms\n",
               r.perception.median_ms, r.perception.mean_ms, r.detect.median_ms, r.plan.median_ms, r.train_ms);
   std::printf("failed cycles: %s\n", Counts(r.failures).c_str());
+  if (r.stirs > 0) std::printf("stirs: %d (no part could be taken where it lay), %d part(s) tossed out of the bin\n", r.stirs, r.spilled);
   std::printf("left behind: %s\n", Counts(r.left_behind).c_str());
 }
 
@@ -153,6 +156,8 @@ const Registrar kEvalClear{
       app.add_option("--camera", o->config.camera, "Camera preset")->capture_default_str();
       app.add_option("--max-failures", o->config.max_consecutive_failures, "Stop a bin after this many failed cycles in a row")
           ->check(CLI::Range(1, 1000))->capture_default_str();
+      app.add_option("--max-stirs", o->config.max_stirs_in_a_row, "When no part can be taken where it lies, stir the bin and look again, up to this many times in a row (0: the cell cannot stir)")
+          ->capture_default_str()->check(CLI::Range(0, 100));
       app.add_option("--gripper", o->gripper, "auto (suction when the part has a flat patch for the cup, else two-finger), suction, parallel (two-finger) or a gripper JSON file")->capture_default_str();
       app.add_option("--adi-k", o->config.adi_k, "A pick's pose is correct when ADI <= k * diameter")->capture_default_str();
       app.add_option("--tilt-deg", o->tilt_deg, "Random camera tilt per bin, up to this angle")->capture_default_str();

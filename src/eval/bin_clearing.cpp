@@ -34,12 +34,13 @@ std::uint64_t Mix(std::uint64_t x) {
 std::uint64_t StreamSeed(std::uint64_t seed, std::uint64_t stream, std::uint64_t index) {
   return Mix(Mix(Mix(seed) ^ stream) ^ index);
 }
-constexpr std::uint64_t kBinStream = 1, kCameraStream = 2, kNoiseStream = 3;
+constexpr std::uint64_t kBinStream = 1, kCameraStream = 2, kNoiseStream = 3, kStirStream = 4;
 
 void Validate(const BinClearingConfig& c) {
   if (c.count < 1) throw UsageError("bin clearing: count must be at least 1 part per bin");
   if (c.bins < 1) throw UsageError("bin clearing: bins must be at least 1");
   if (c.max_consecutive_failures < 1) throw UsageError("bin clearing: max consecutive failures must be at least 1");
+  if (c.max_stirs_in_a_row < 0) throw UsageError("bin clearing: max stirs in a row must be at least 0");
   if (!(c.resolution_scale > 0 && c.resolution_scale <= 4))
     throw UsageError("bin clearing: resolution scale must be in (0, 4]");
   if (!(c.camera_tilt_deg >= 0 && c.camera_tilt_deg < 60)) throw UsageError("bin clearing: camera tilt must be in [0, 60) degrees");
@@ -350,7 +351,7 @@ ClearingBin ClearOneBin(const BinClearingConfig& config, const Prepared& p, int 
   ic.threads = config.threads;
   const std::vector<const PartModel*> models{&p.model};
 
-  int consecutive_failures = 0;
+  int consecutive_failures = 0, stirs_in_a_row = 0;
   for (int cycle = 0;; ++cycle) {
     const sim::SimBin& pile = simulation.bin();
     if (pile.instances.empty()) {
@@ -403,11 +404,24 @@ ClearingBin ClearOneBin(const BinClearingConfig& config, const Prepared& p, int 
     if (j.outcome == PickOutcome::kSuccess) {
       ++out.successes;
       consecutive_failures = 0;
+      stirs_in_a_row = 0;
       simulation.RemoveAndSettle(j.gt_instance);
       if (progress) progress(double(out.successes) / double(std::max(1, out.parts)), "clear");
       continue;
     }
     if (j.outcome != PickOutcome::kNoPick) ++out.failed_picks;
+    // No part can be taken where it lies: the cell stirs the bin, as the
+    // planner advises (seed 004's recovery), and looks again.
+    if (j.outcome == PickOutcome::kNoPick && r.advice.action == CellAction::kStir && stirs_in_a_row < config.max_stirs_in_a_row) {
+      ++stirs_in_a_row;
+      ++out.stirs;
+      cycles.back().stirred = true;
+      const int before = int(simulation.bin().instances.size());
+      simulation.StirAndSettle(StreamSeed(config.seed, kStirStream, (std::uint64_t(b) << 32) | std::uint64_t(cycle)));
+      out.spilled += before - int(simulation.bin().instances.size());
+      consecutive_failures = 0;
+      continue;
+    }
     if (++consecutive_failures >= config.max_consecutive_failures) {
       out.stop_reason = std::to_string(consecutive_failures) + " consecutive failures (last: " + j.reason + ")";
       out.left_behind = ClassifyLeftBehind(r, j, p.model, gt, config.adi_k);
@@ -471,6 +485,8 @@ BinClearingResult RunBinClearing(const BinClearingConfig& given, const ProgressF
     res.failed_picks += b.failed_picks;
     res.empty_cycles += b.empty_cycles;
     res.retries += b.retries;
+    res.stirs += b.stirs;
+    res.spilled += b.spilled;
     res.bins_emptied += b.emptied;
     for (const auto& [why, n] : b.left_behind) res.left_behind[why] += n;
   }
@@ -520,7 +536,8 @@ Report BinClearingReport(const BinClearingConfig& config, const BinClearingResul
                 " x diameter of a GT part, that part is at least " + Percent(config.min_visib_fract) +
                 " visible with nothing above the gripper's footprint, and the swept gripper is clear of the other parts "
                 "and the bin. A bin stops when empty or after " + std::to_string(config.max_consecutive_failures) +
-                " failed cycles in a row. Seed " + std::to_string(config.seed) + ".");
+                " failed cycles in a row; when no part can be taken where it lies the bin is stirred, up to " +
+                std::to_string(config.max_stirs_in_a_row) + " times in a row. Seed " + std::to_string(config.seed) + ".");
 
   rep.Heading("Summary");
   rep.Table({"quantity", "value"},
@@ -532,6 +549,7 @@ Report BinClearingReport(const BinClearingConfig& config, const BinClearingResul
              {"perception cycles", std::to_string(r.cycles_total)},
              {"cycles without a feasible pick", std::to_string(r.empty_cycles)},
              {"retries", std::to_string(r.retries)},
+             {"stirs (no part could be taken where it lay)", std::to_string(r.stirs) + (r.spilled ? ", " + std::to_string(r.spilled) + " part(s) tossed out of the bin" : "")},
              {"perception per cycle (detect + plan)",
               "median " + Fixed(r.perception.median_ms, 0) + " ms, mean " + Fixed(r.perception.mean_ms, 0) + " ms"},
              {"training", Fixed(r.train_ms, 0) + " ms (once)"},
@@ -543,9 +561,9 @@ Report BinClearingReport(const BinClearingConfig& config, const BinClearingResul
   for (const ClearingBin& b : r.bins)
     rows.push_back({std::to_string(b.bin), std::to_string(b.parts), std::to_string(b.cycles), std::to_string(b.attempts),
                     std::to_string(b.successes), std::to_string(b.failed_picks), std::to_string(b.empty_cycles),
-                    std::to_string(b.retries), std::to_string(b.left), Percent(b.success_rate), b.stop_reason,
+                    std::to_string(b.retries), std::to_string(b.stirs), std::to_string(b.left), Percent(b.success_rate), b.stop_reason,
                     b.left_behind.empty() ? "" : CountsText(b.left_behind)});
-  rep.Table({"bin", "parts", "cycles", "picks", "succeeded", "failed", "no pick", "retries", "left", "success",
+  rep.Table({"bin", "parts", "cycles", "picks", "succeeded", "failed", "no pick", "retries", "stirs", "left", "success",
              "stopped", "left behind"},
             rows);
 

@@ -7,7 +7,8 @@
 //     TrainFromMesh (once) -> per bin: BinSimulation (drop and settle) -> repeat:
 //       RenderSceneImage -> ApplySensorNoise -> LayeredSearch (detect + plan)
 //       -> JudgePick (pose, occlusion, collisions against the GT geometry)
-//       -> success: RemoveAndSettle | failure: retry on a fresh capture of the same pile
+//       -> success: RemoveAndSettle | no part can be taken where it lies: StirAndSettle
+//       | failure: retry on a fresh capture of the same pile
 //     until the bin is empty or max_consecutive_failures failures in a row.
 //
 // A top pick succeeds when all of these hold (issue 7, step 2):
@@ -55,6 +56,11 @@ struct BinClearingConfig {
   bool sensor_noise = true;               // the preset's noise model; false = clean depth
   std::uint64_t seed = 1;                 // every bin, capture and training draw derives from it
   int max_consecutive_failures = 3;       // N: stop a bin after this many failed cycles in a row
+  // When the planner advises a stir (CellAction::kStir: parts found, none can
+  // be taken where it lies), the bin is stirred (sim::BinSimulation::StirAndSettle)
+  // and captured again, as a cell would, up to this many times without a
+  // successful pick in between; a stir is not a failure. 0 = never stir.
+  int max_stirs_in_a_row = 3;
   bool full_search = false;               // one whole-bin detection instead of LayeredSearch (seed 000 Alg. 1)
   // Pick planning; the bin (known to the cell) is filled in per bin, the
   // depth noise is measured on each capture (PickConfig::depth_noise_mm < 0)
@@ -97,6 +103,7 @@ struct ClearingCycle {
   int cycle = 0;               // 0-based within the bin
   int parts_in_bin = 0;        // before this cycle
   bool retry = false;          // this cycle re-captures the pile after a failure
+  bool stirred = false;        // no pick; the bin was stirred after this cycle
   PickOutcome outcome = PickOutcome::kNoPick;
   std::string reason;          // words: "wrong pose: ADI 9.1 mm > 6.0 mm", "no feasible pick: 3 occluded, 1 tilt"
   int gt_instance = -1;        // the GT part the top pick matched (index into the bin's instances at that time)
@@ -121,8 +128,10 @@ struct ClearingBin {
   int failed_picks = 0;
   int empty_cycles = 0;        // cycles without a feasible pick
   int retries = 0;             // cycles that re-captured after a failure
+  int stirs = 0;               // times the bin was stirred (max_stirs_in_a_row)
+  int spilled = 0;             // parts a stir tossed out of the bin (not cleared)
   int cleared = 0;             // == successes
-  int left = 0;                // parts still in the bin at the end (parts - cleared)
+  int left = 0;                // parts still in the bin at the end (parts - cleared - spilled)
   bool emptied = false;
   double success_rate = 0;     // successes / attempts (0 when no attempt)
   std::string stop_reason;     // "bin empty" or "3 consecutive failures (last: ...)"
@@ -147,7 +156,7 @@ struct BinClearingResult {
   std::vector<ClearingCycle> cycles;    // every cycle of every bin, in order
   // Totals over the bins.
   int parts = 0, cleared = 0, left = 0;
-  int cycles_total = 0, attempts = 0, successes = 0, failed_picks = 0, empty_cycles = 0, retries = 0;
+  int cycles_total = 0, attempts = 0, successes = 0, failed_picks = 0, empty_cycles = 0, retries = 0, stirs = 0, spilled = 0;
   int bins_emptied = 0;
   double success_rate = 0;              // successes / attempts
   double clear_rate = 0;                // cleared / parts

@@ -165,6 +165,21 @@ int BinPhysics::AddPart(const CollisionShapeSpec& spec, double volume_mm3, const
   return int(impl_->bodies.size()) - 1;
 }
 
+void BinPhysics::Stir(std::mt19937_64& rng) {
+  std::uniform_real_distribution<double> unit(-1.0, 1.0), up(0.5, 1.0);
+  for (auto& b : impl_->bodies) {
+    if (!b) continue;
+    // Drawn in a fixed order per body, so the same seed gives the same toss.
+    const double vx = unit(rng), vy = unit(rng), vz = up(rng);
+    const Vec3d spin(unit(rng), unit(rng), unit(rng));
+    const Vec3d v(vx * impl_->config.stir_sideways_mm_s, vy * impl_->config.stir_sideways_mm_s, vz * impl_->config.stir_up_mm_s);
+    b->activate(true);
+    b->setLinearVelocity(ToBt(v));
+    const Vec3d w = spin * impl_->config.stir_spin_rad_s;
+    b->setAngularVelocity(btVector3(btScalar(w.x()), btScalar(w.y()), btScalar(w.z())));
+  }
+}
+
 void BinPhysics::Step(double seconds) {
   const int n = int(std::lround(seconds / impl_->config.time_step_s));
   const btScalar dt = btScalar(impl_->config.time_step_s);

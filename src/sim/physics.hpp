@@ -5,6 +5,7 @@
 // tolerances are tuned for objects of 0.1..10 units); the conversion stays in
 // physics.cpp.
 #include <memory>
+#include <random>
 #include <vector>
 
 #include "core/mesh.hpp"
@@ -33,6 +34,12 @@ struct PhysicsConfig {
   double friction = 0.8;
   double restitution = 0.05;
   double density_kg_mm3 = 7.85e-6;          // steel
+  // Stir (a cell's recovery when no part can be taken where it lies, seed
+  // 004): every part is tossed with a random upward and sideways speed and
+  // spin, drawn uniformly up to these, and the pile settles again.
+  double stir_up_mm_s = 800;                // up to about 33 mm high
+  double stir_sideways_mm_s = 150;
+  double stir_spin_rad_s = 30;
 };
 
 struct SettleResult {
@@ -52,6 +59,9 @@ class BinPhysics {
   int AddPart(const CollisionShapeSpec& shape, double volume_mm3, const Pose3d& T_world_object);
   // Steps until every body is at rest (see PhysicsConfig) or the time cap.
   SettleResult Settle();
+  // Tosses every part (PhysicsConfig::stir_*), speeds drawn from `rng`; call
+  // Settle() after it.
+  void Stir(std::mt19937_64& rng);
   // Steps a fixed time regardless of motion.
   void Step(double seconds);
   void RemovePart(int id);

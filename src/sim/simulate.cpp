@@ -165,6 +165,14 @@ void BinSimulation::RemoveAndSettle(int index) {
   bin_.max_penetration_mm = physics_->MaxPenetrationMm();
 }
 
+void BinSimulation::StirAndSettle(std::uint64_t seed) {
+  std::mt19937_64 rng(seed);
+  physics_->Stir(rng);
+  bin_.at_rest = physics_->Settle().at_rest;
+  RefreshPoses();
+  bin_.max_penetration_mm = physics_->MaxPenetrationMm();
+}
+
 SimBin SimulateBin(const SimConfig& config, const ProgressFn& progress) { return BinSimulation(config, progress).bin(); }
 
 }  // namespace binpick::sim

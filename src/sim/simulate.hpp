@@ -85,6 +85,9 @@ class BinSimulation {
   // Removes instance `index` (into bin().instances; later indices shift down)
   // and lets the pile settle again, as after a pick.
   void RemoveAndSettle(int index);
+  // Stirs the pile (BinPhysics::Stir, speeds drawn from `seed`) and lets it
+  // settle; parts tossed out of the bin leave `instances` (removed_outside).
+  void StirAndSettle(std::uint64_t seed);
 
  private:
   void RefreshPoses();

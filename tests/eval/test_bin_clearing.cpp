@@ -264,9 +264,10 @@ void ExpectCountsAddUp(const BinClearingResult& r) {
     EXPECT_EQ(b.cycles, b.successes + b.failed_picks + b.empty_cycles) << "bin " << b.bin;
     EXPECT_EQ(b.attempts, b.successes + b.failed_picks);
     EXPECT_EQ(b.cleared, b.successes);
-    EXPECT_EQ(b.left, b.parts - b.cleared);
-    // Every failure but a bin's last is followed by a retry.
-    EXPECT_EQ(b.retries, b.failed_picks + b.empty_cycles - (b.emptied ? 0 : 1));
+    EXPECT_EQ(b.left, b.parts - b.cleared - b.spilled);
+    // Every failure but a bin's last is followed by a retry, or by a stir.
+    EXPECT_EQ(b.retries, b.failed_picks + b.empty_cycles - b.stirs - (b.emptied ? 0 : 1));
+    EXPECT_LE(b.stirs, b.empty_cycles);
     int left_explained = 0;
     for (const auto& [why, n] : b.left_behind) left_explained += n;
     EXPECT_EQ(left_explained, b.left);
@@ -275,7 +276,7 @@ void ExpectCountsAddUp(const BinClearingResult& r) {
   EXPECT_EQ(int(r.cycles.size()), cycles);
   EXPECT_EQ(r.cycles_total, cycles);
   EXPECT_EQ(r.perception.samples, cycles);
-  EXPECT_EQ(r.cleared + r.left, r.parts);
+  EXPECT_EQ(r.cleared + r.left + r.spilled, r.parts);
   int failures = 0;
   for (const auto& [why, n] : r.failures) failures += n;
   EXPECT_EQ(failures, r.failed_picks + r.empty_cycles);
@@ -357,6 +358,35 @@ TEST(BinClearing, StopsAfterNConsecutiveFailures) {
   // Every detected part was rejected for its score; the rest were not detected.
   for (const auto& [why, n] : b.left_behind)
     EXPECT_TRUE(why == "low_score" || why == "not detected" || why == "buried (visible < 10 %)") << why;
+}
+
+// A cell that finds parts but can take none where they lie stirs the bin and
+// looks again (seed 004's recovery): here the discs must be taken straight
+// down (0.5 degrees of tilt at most), so that most lie out of reach.
+TEST(BinClearing, APileNoPartOfWhichCanBeTakenIsStirred) {
+  BinClearingConfig cfg = TinyConfig(2);
+  cfg.pick.max_tilt_deg = 0.5;
+  cfg.max_stirs_in_a_row = 2;
+  const BinClearingResult r = RunBinClearing(cfg);
+  ASSERT_EQ(r.bins.size(), 1u);
+  const ClearingBin& b = r.bins[0];
+  EXPECT_GT(b.stirs, 0) << b.stop_reason;
+  EXPECT_EQ(r.stirs, b.stirs);
+  ExpectCountsAddUp(r);
+  int in_a_row = 0;
+  for (const ClearingCycle& c : r.cycles) {
+    if (c.stirred) {
+      EXPECT_EQ(c.outcome, PickOutcome::kNoPick);
+      EXPECT_LE(++in_a_row, cfg.max_stirs_in_a_row);
+    }
+    if (c.outcome == PickOutcome::kSuccess) in_a_row = 0;
+  }
+  // A cell that cannot stir gives up after the failures in a row instead.
+  cfg.max_stirs_in_a_row = 0;
+  const BinClearingResult still = RunBinClearing(cfg);
+  EXPECT_EQ(still.stirs, 0);
+  for (const ClearingCycle& c : still.cycles) EXPECT_FALSE(c.stirred);
+  ExpectCountsAddUp(still);
 }
 
 // The CLI adapter: `binpick --json eval clear` on the tiny bin prints the

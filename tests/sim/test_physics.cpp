@@ -2,6 +2,8 @@
 // RemoveAndSettle.
 #include <gtest/gtest.h>
 
+#include <cstdio>
+
 #include "core/error.hpp"
 #include "sim/simulate.hpp"
 
@@ -66,6 +68,27 @@ TEST(Physics, RemoveAndSettleTakesOnePartOut) {
   EXPECT_EQ(sim.bin().instances.size() + std::size_t(sim.bin().removed_outside), n - 1);
   ExpectSettled(sim.bin());
   EXPECT_THROW(sim.RemoveAndSettle(100), UsageError);
+}
+
+// A stir tosses the parts: the pile settles again, inside the bin, with the
+// parts turned (a third of them at least, by more than 20 deg); the same seed
+// gives the same pile.
+TEST(Physics, StirAndSettleTurnsThePartsOver) {
+  BinSimulation a(SmallBin("bracket", 6, 7)), b(SmallBin("bracket", 6, 7));
+  const SimBin before = a.bin();
+  a.StirAndSettle(99);
+  b.StirAndSettle(99);
+  ExpectSettled(a.bin());
+  ASSERT_EQ(a.bin().instances.size(), before.instances.size());  // a toss of about 33 mm leaves none outside
+  ASSERT_EQ(a.bin().instances.size(), b.bin().instances.size());
+  int turned = 0;
+  for (std::size_t i = 0; i < a.bin().instances.size(); ++i) {
+    EXPECT_EQ(a.bin().instances[i].T_world_object.matrix(), b.bin().instances[i].T_world_object.matrix());
+    const Mat3d R = before.instances[i].T_world_object.linear().transpose() * a.bin().instances[i].T_world_object.linear();
+    turned += Eigen::AngleAxisd(R).angle() > 20.0 * M_PI / 180.0;
+  }
+  EXPECT_GE(3 * turned, int(a.bin().instances.size()));
+  std::printf("[ info ] %d of %zu parts turned by more than 20 deg\n", turned, a.bin().instances.size());
 }
 
 TEST(Physics, PartLargerThanTheBinIsRejected) {
