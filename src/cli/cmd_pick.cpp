@@ -87,10 +87,11 @@ Pose3d ReadHandEye(const std::string& path) {
   return PoseFromJson(j["T_base_camera"], path, "T_base_camera");
 }
 
-// --gripper auto: suction when every part has a flat patch for the cup, else two fingers.
+// --gripper auto: suction when every part has a flat patch for the cup that faces up in most of its
+// resting poses, else two fingers.
 PickConfig Finish(const PickOptions& o, const GlobalOptions& g, const std::vector<const PartModel*>& models) {
   PickConfig cfg = o.config;
-  const std::string gripper = o.gripper == "auto" ? DefaultGripperPresetFor(models) : o.gripper;
+  const std::string gripper = o.gripper == "auto" ? DefaultGripperPresetFor(models, o.config.max_tilt_deg * M_PI / 180) : o.gripper;
   if (o.gripper == "auto") LogInfo("gripper: " + gripper + " (--gripper auto)");
   cfg.gripper = LoadGripper(gripper);
   cfg.strategy = ParseStrategy(o.strategy);

@@ -19,8 +19,10 @@
 #include "io/mesh_io.hpp"
 #include "model/grasps.hpp"
 #include "model/model_file.hpp"
+#include "model/resting.hpp"
 #include "model/symmetry.hpp"
 #include "model/train.hpp"
+#include "pick/pick.hpp"
 #include "model/units.hpp"
 #if __has_include("sim/parts.hpp")
 #include "sim/parts.hpp"
@@ -318,6 +320,17 @@ int PrintModelSummary(const PartModel& m, const std::string& path, bool json) {
   s << "\n";
   s << "grasps      " << m.grasps.suction.size() << " suction, " << m.grasps.parallel.size() << " parallel-jaw"
     << (m.grasps.user_defined ? " (user file)" : " (generated)") << "\n";
+  // How it lies on a floor (or the top of a pile), and which grasps reach it
+  // there: what --gripper auto chooses by.
+  if (!m.mesh.faces.empty()) {
+    const std::vector<RestingPose> rest = RestingPoses(m.mesh);
+    const double tilt = PickConfig{}.max_tilt_deg;
+    const GraspCoverage c = RestingGraspCoverage(m, rest, tilt * M_PI / 180);
+    char buf[200];
+    std::snprintf(buf, sizeof buf, "resting     %zu stable poses (most likely %.0f %%); reachable from above within %.0f deg: suction %.0f %%, parallel %.0f %%\n",
+                  rest.size(), rest.empty() ? 0.0 : 100 * rest[0].probability, tilt, 100 * c.suction, 100 * c.parallel);
+    s << buf;
+  }
   for (const auto& w : m.warnings) s << "warning     " << w << "\n";
   if (m.train_seconds > 0) s << "time        " << m.train_seconds << " s\n";
   std::cout << s.str();

@@ -440,7 +440,8 @@ BinClearingResult RunBinClearing(const BinClearingConfig& given, const ProgressF
   Validate(given);
   const Prepared p = Prepare(given, progress);
   BinClearingConfig config = given;
-  if (config.choose_gripper) config.pick.gripper = GripperPreset(DefaultGripperPresetFor({&p.model}));
+  if (config.choose_gripper)
+    config.pick.gripper = GripperPreset(DefaultGripperPresetFor({&p.model}, config.pick.max_tilt_deg * M_PI / 180));
   BinClearingResult res;
   res.part = p.part.name;
   res.camera = p.preset.name;

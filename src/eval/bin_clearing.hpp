@@ -67,8 +67,9 @@ struct BinClearingConfig {
   // as in a cell. Default gripper: suction.
   PickConfig pick;
   // The gripper chosen for the part (CLI --gripper auto): suction when the
-  // trained part has a flat patch for the suction preset's cup, else the
-  // two-finger preset (DefaultGripperPresetFor); pick.gripper is ignored.
+  // trained part has a flat patch for the suction preset's cup that faces up
+  // in most of its resting poses, else the two-finger preset
+  // (DefaultGripperPresetFor); pick.gripper is ignored.
   bool choose_gripper = false;
   DetectConfig detect;
   // Training; suction_cup_radius_mm / max_jaw_width_mm are taken from the gripper.

@@ -7,8 +7,12 @@ add_library(binpick_model
   grasps.cpp
   units.cpp
   model_file.cpp
+  resting.cpp
   train.cpp)
 add_library(binpick::model ALIAS binpick_model)
 target_link_libraries(binpick_model
   PUBLIC binpick::core binpick::io nlohmann_json::nlohmann_json
-  PRIVATE nanoflann::nanoflann binpick::warnings)
+  PRIVATE nanoflann::nanoflann LinearMath binpick::warnings)
+# Bullet's convex hull (resting.cpp): third-party headers, included as system headers.
+target_include_directories(binpick_model SYSTEM PRIVATE ${BULLET_ROOT_DIR}/${BULLET_INCLUDE_DIRS})
+target_compile_definitions(binpick_model PRIVATE ${BULLET_DEFINITIONS})

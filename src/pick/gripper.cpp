@@ -4,6 +4,7 @@
 
 #include "core/error.hpp"
 #include "model/part_model.hpp"
+#include "model/resting.hpp"
 
 namespace binpick {
 namespace {
@@ -122,9 +123,14 @@ GripperModel GripperPreset(const std::string& name) {
   throw UsageError("unknown gripper preset \"" + name + "\"; known presets: suction, two-finger (or a gripper JSON file)");
 }
 
-std::string DefaultGripperPresetFor(const std::vector<const PartModel*>& models) {
-  for (const PartModel* m : models)
-    if (m && m->grasps.suction.empty()) return "two-finger";
+std::string DefaultGripperPresetFor(const std::vector<const PartModel*>& models, double max_tilt_rad) {
+  for (const PartModel* m : models) {
+    if (!m) continue;
+    if (m->grasps.suction.empty()) return "two-finger";
+    if (m->mesh.faces.empty()) continue;
+    const GraspCoverage c = RestingGraspCoverage(*m, RestingPoses(m->mesh), max_tilt_rad);
+    if (c.suction < kMinSuctionCoverage && c.parallel > c.suction) return "two-finger";
+  }
   return "suction";
 }
 

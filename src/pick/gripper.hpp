@@ -66,9 +66,14 @@ bool IsGripperPreset(const std::string& name);
 // Throws UsageError naming the unknown preset and listing the known ones.
 GripperModel GripperPreset(const std::string& name);
 // The preset the parts can be gripped with: "suction" when every one of
-// `models` has suction grasps (a flat patch for the cup), else "two-finger".
+// `models` has suction grasps (a flat patch for the cup) that reach it from
+// above, within max_tilt_rad, in at least kMinSuctionCoverage of its resting
+// poses (RestingGraspCoverage; the bare "has a flat patch" for a model without
+// a mesh), else "two-finger". A part whose only flat patch is the face it
+// rests on (LM-O's ape: 0 % of its resting poses) is taken with the jaws.
 struct PartModel;
-std::string DefaultGripperPresetFor(const std::vector<const PartModel*>& models);
+inline constexpr double kMinSuctionCoverage = 0.5;
+std::string DefaultGripperPresetFor(const std::vector<const PartModel*>& models, double max_tilt_rad = 40.0 * M_PI / 180.0);
 
 // Triangle-free description helpers for overlays: the 8 corners of the
 // primitive's bounding box in the grasp frame at `opening_mm`.

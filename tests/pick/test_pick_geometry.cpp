@@ -8,6 +8,8 @@
 #include <random>
 
 #include "core/error.hpp"
+#include "model/part_model.hpp"
+#include "model/test_meshes.hpp"
 #include "pick/gripper.hpp"
 #include "pick/sweep.hpp"
 
@@ -219,6 +221,34 @@ TEST(Gripper, PresetsValidateAndBadDescriptionsThrow) {
   g = TwoFingerGripperPreset();
   g.max_opening_mm = 0;
   EXPECT_THROW(g.Validate(), InputError);
+}
+
+// --gripper auto: suction only when the cup reaches the part from above in
+// most of its resting poses. A plate whose one flat patch is its bottom face
+// (it rests on it) is taken with the jaws; with a patch on each large face it
+// takes the cup; a part without any takes the jaws; one without a mesh (a
+// scanned segment) takes the cup when it has a patch.
+TEST(Gripper, AutoTakesTheCupOnlyWhereItReachesThePartAsItLies) {
+  PartModel m;
+  m.mesh = testing::Box(60, 40, 20);
+  SuctionGrasp bottom;
+  bottom.position = Vec3f(0, 0, -10), bottom.approach = Vec3f::UnitZ();
+  ParallelGrasp across;
+  across.closing_axis = Vec3f::UnitX(), across.approach = -Vec3f::UnitZ(), across.width_mm = 60;
+  m.grasps.suction = {bottom};
+  m.grasps.parallel = {across};
+  EXPECT_EQ(DefaultGripperPresetFor({&m}), "two-finger");  // 32 % of its poses
+  SuctionGrasp top = bottom;
+  top.position = Vec3f(0, 0, 10), top.approach = -Vec3f::UnitZ();
+  m.grasps.suction.push_back(top);
+  EXPECT_EQ(DefaultGripperPresetFor({&m}), "suction");  // 65 %
+  PartModel scanned = m;
+  scanned.mesh = TriangleMesh{};
+  scanned.grasps.suction = {bottom};
+  EXPECT_EQ(DefaultGripperPresetFor({&scanned}), "suction");
+  PartModel no_patch = m;
+  no_patch.grasps.suction.clear();
+  EXPECT_EQ(DefaultGripperPresetFor({&m, &no_patch}), "two-finger");
 }
 
 }  // namespace
