@@ -49,14 +49,20 @@ struct DepthFrame {
   double floor_z = 0;  // C
   double pile_top_z = 0;
   double nearest_z = 0;  // the top_layer_pixels-th nearest in-bin pixel on a surface
+  double occupied_mm2 = 0;  // bin: the area of the surfaces standing above the floor margin
 };
 
+// A bin is not empty while surfaces of at least this times the smallest
+// part's squared diameter stand above its floor margin (the bracket: 600 mm^2,
+// a 25 x 25 mm patch; the floor margin is about 4 sigma of noise, so the
+// floor's own pixels above it cover a few tens of mm^2).
+constexpr double kOccupiedFractionOfPart = 0.1;
 constexpr double kSurfaceStepMm = 5;  // neighbouring pixels of one surface differ by less than this in depth
 constexpr double kWallMarginMm = 5;   // points this close to the walls' or the floor's plane are the bin's
 
 // Only the pixels inside `roi` (when given) are the pile's.
 DepthFrame MeasureDepthFrame(const PickScene& scene, const std::optional<BinModel>& bin, const LayerSearchConfig& lc,
-                             const std::optional<PixelRect>& roi) {
+                             const std::optional<PixelRect>& roi, double floor_margin_mm) {
   DepthFrame f;
   std::vector<float> zs;
   zs.reserve(scene.cloud.positions.size());
@@ -85,6 +91,10 @@ DepthFrame MeasureDepthFrame(const PickScene& scene, const std::optional<BinMode
         if (q.z() < kWallMarginMm || std::abs(q.x()) > 0.5 * bin->inner_size_mm.x() - kWallMarginMm ||
             std::abs(q.y()) > 0.5 * bin->inner_size_mm.y() - kWallMarginMm)
           continue;
+        if (q.z() > floor_margin_mm) {
+          const double footprint = double(p.z()) / std::min(scene.K.fx, scene.K.fy);
+          f.occupied_mm2 += footprint * footprint;
+        }
       }
       zs.push_back(p.z());
     }
@@ -148,7 +158,7 @@ PickResult LayeredSearch(const DetectScene& scene, const std::vector<const PartM
   cfg.depth_noise_mm = ResolveDepthNoise(ps, cfg.bin, config, &noise_estimated);
   const LayerSearchConfig& lc = config.layers;
   const double L = LayerHeight(models, lc);
-  const DepthFrame f = MeasureDepthFrame(ps, cfg.bin, lc, config.roi_px);
+  const DepthFrame f = MeasureDepthFrame(ps, cfg.bin, lc, config.roi_px, FloorMargin(models, lc, cfg.depth_noise_mm));
   const double start = lc.start_at_pile_top ? std::max(f.rim_z, f.pile_top_z) : f.rim_z;
   const int n_layers = L > 0 ? std::max(1, int(std::ceil((f.floor_z - start) / L))) : 1;
   const DetectRoi roi_base =
@@ -205,6 +215,48 @@ PickResult LayeredSearch(const DetectScene& scene, const std::vector<const PartM
     const bool clear_pick = std::any_of(result.picks.begin(), result.picks.end(), [](const Pick& p) { return !p.tight_clearance && p.conflicting_instance < 0; });
     if (clear_pick && lc.stop_at_first_pick) break;
   }
+  // Nothing clear to pick: a part lying flat on the floor may be thinner than
+  // the floor margin. The bottom layer once more, down to the floor.
+  const auto has_clear_pick = [](const PickResult& r) {
+    return std::any_of(r.picks.begin(), r.picks.end(), [](const Pick& p) { return !p.tight_clearance && p.conflicting_instance < 0; });
+  };
+  const double floor_margin = FloorMargin(models, lc, cfg.depth_noise_mm);
+  LayerSearchConfig floor_lc = lc;
+  floor_lc.floor_margin_steps = lc.floor_pass_margin_steps;
+  const double floor_pass_margin = FloorMargin(models, floor_lc, cfg.depth_noise_mm);
+  if (cfg.bin && floor_pass_margin < floor_margin && !(result.detections.size() == all.instances.size() && has_clear_pick(result))) {
+    LayerStats st;
+    st.layer = n_layers + 1;
+    DetectRoi roi = WithPixels(BinRoi(*cfg.bin, L, floor_pass_margin), config.roi_px);
+    roi.min_depth_mm = std::max(1.0, start + (n_layers - 1) * L);
+    roi.max_depth_mm = f.floor_z + L;
+    st.min_depth_mm = roi.min_depth_mm, st.max_depth_mm = roi.max_depth_mm;
+    t0 = Clock::now();
+    const Mask band = SelectRoi(ps.depth, ps.K, SupportBandRoi(roi));
+    const bool empty_band = std::none_of(band.data.begin(), band.data.end(), [](std::uint8_t m) { return m != 0; });
+    const DetectResult found = empty_band ? DetectResult{} : detect(roi);
+    st.detect_ms = Ms(t0, Clock::now());
+    detect_ms += st.detect_ms;
+    st.detections = found.instances.size();
+    std::size_t added = 0;
+    for (const Detection& d : found.instances) {
+      st.best_score = std::max(st.best_score, d.score);
+      bool dup = false;
+      for (const Detection& e : all.instances) dup |= SameInstance(d, e, models);
+      if (dup) continue;
+      all.instances.push_back(d);
+      layer_of.push_back(st.layer);
+      ++added;
+    }
+    for (const std::string& w : found.warnings) all.warnings.push_back("floor pass: " + w);
+    if (added > 0) {
+      t0 = Clock::now();
+      result = PlanPicks(scene, models, all, cfg, layer_of);
+      st.plan_ms = Ms(t0, Clock::now());
+      st.feasible_picks = result.picks.size();
+    }
+    stats.push_back(st);
+  }
   if (!lc.stop_at_first_pick || result.detections.size() != all.instances.size())
     result = PlanPicks(scene, models, all, cfg, layer_of);
   result.layers = std::move(stats);
@@ -216,6 +268,19 @@ PickResult LayeredSearch(const DetectScene& scene, const std::vector<const PartM
   result.timings.bin_ms += bin_ms;
   result.timings.detect_ms = detect_ms;
   result.advice = AdviseCell(result);
+  // Nothing detected in a bin that is not empty (a part standing on edge
+  // against a wall, in a pose the model does not match as it lies): stir.
+  double d_min = 0;
+  for (const PartModel* m : models)
+    if (m && m->diameter > 0) d_min = d_min > 0 ? std::min(d_min, m->diameter) : m->diameter;
+  if (result.advice.action == CellAction::kEmpty && cfg.bin && d_min > 0 &&
+      f.occupied_mm2 >= kOccupiedFractionOfPart * d_min * d_min) {
+    result.advice.action = CellAction::kStir;
+    char buf[160];
+    std::snprintf(buf, sizeof buf, "nothing detected, but %.0f mm^2 of the bin stand above its floor: parts the model does not match as they lie",
+                  f.occupied_mm2);
+    result.advice.reason = buf;
+  }
   result.timings.total_ms = Ms(t_start, Clock::now());
   return result;
 }

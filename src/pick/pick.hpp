@@ -76,6 +76,13 @@ struct LayerSearchConfig {
   // stay out of voting, and a part lying on the floor keeps most of its
   // surface inside (a 9 mm pin under a fixed 5 mm margin kept a 4 mm sliver).
   double floor_margin_steps = 1.5;
+  // When no layer gave a clear pick, the bottom layer is searched once more
+  // with the ROI starting only this many steps (+ 2 sigma) above the floor: a
+  // part lying flat on the floor, thinner than the margin (a 4 mm disc plate
+  // under 8 mm), is found there. Not the default margin, which keeps the
+  // floor's samples out of every layer's voting (at 0.5 steps, stacked cards
+  // read wrong: simulated card bins, top-1 2/4 -> 0/4).
+  double floor_pass_margin_steps = 0.5;
 };
 
 struct PickConfig {

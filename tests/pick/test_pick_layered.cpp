@@ -196,5 +196,20 @@ TEST(LayeredSearch, EmptyBinEndsWithNoPicks) {
   EXPECT_FALSE(r.depth_noise_estimated);
 }
 
+// Parts in the bin, none detected (a detector that matches nothing as they
+// lie): the bin is not empty, and the cell is told to stir it.
+TEST(LayeredSearch, ABinWhosePartsAreNotRecognisedIsStirredNotCalledEmpty) {
+  const Pile pile;
+  const DetectScene scene = pile.ts.Scene();
+  PickConfig cfg = pile.Config();
+  cfg.depth_noise_mm = 1.5;
+  int calls = 0;
+  const PickResult r = LayeredSearch(scene, pile.ts.models, [&](const DetectRoi&) { ++calls; return DetectResult{}; }, cfg);
+  EXPECT_GT(calls, 0);
+  EXPECT_TRUE(r.detections.empty());
+  EXPECT_EQ(r.advice.action, CellAction::kStir) << r.advice.reason;
+  EXPECT_NE(r.advice.reason.find("nothing detected"), std::string::npos) << r.advice.reason;
+}
+
 }  // namespace
 }  // namespace binpick::test

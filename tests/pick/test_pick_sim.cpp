@@ -89,6 +89,27 @@ TEST(PickSim, ALoneCardOnTheFloorIsPicked) {
   EXPECT_EQ(r.layers.size(), 1u);
 }
 
+// A disc alone on the bin floor, its 4 mm plate flat on it, with sensor noise:
+// the floor margin (1.5 steps + 2 sigma, about 8 mm) leaves only its hub to
+// vote, and no layer finds it; the floor pass (0.5 steps) does.
+TEST(PickSim, ADiscLyingAloneOnTheFloorIsFound) {
+  const PartModel& model = TrainedModel("disc");
+  const SimCase c = MakeSimCase("disc", 1, 2);
+  ASSERT_EQ(c.bin.instances.size(), 1u);
+  const Pose3d& T = c.bin.instances[0].T_world_object;
+  ASSERT_GT(T.linear().col(2).z(), 0.99) << "the disc should lie flat, hub up";
+  ASSERT_LT(T.translation().z(), 1.0) << "the disc should lie on the floor";
+  PickConfig cfg = SimPickConfig(c);
+  const PickResult r = LayeredSearch(c.Scene(), {&model}, SimDetectConfig(), cfg);
+  ExpectTopPickIsSound(c, model, r, cfg, "disc alone on the floor");
+  ASSERT_FALSE(r.picks.empty());
+  ASSERT_FALSE(r.layers.empty());
+  EXPECT_EQ(r.picks[0].layer, r.layers.back().layer) << "found by the floor pass";
+  // Without the floor pass it is not found.
+  cfg.layers.floor_pass_margin_steps = cfg.layers.floor_margin_steps;
+  EXPECT_TRUE(LayeredSearch(c.Scene(), {&model}, SimDetectConfig(), cfg).picks.empty());
+}
+
 // Bin 1036 of bench_pick's rods: a neighbour lying with its end 6 mm above the
 // floor beside the best-scoring rod is detected 2 mm off along its axis. With
 // the sweep margin alone (1 mm) a finger's corner passes the neighbour's model
