@@ -92,6 +92,25 @@ ClearanceUncertainty MeasurementUncertainty(const PickConfig& config, const Came
   return u;
 }
 
+namespace {
+
+CheckOutcome BinClearance(const std::vector<detail::SweptPrimitive>& prims, const Pose3d& T_camera_grasp, const BinModel& bin) {
+  for (const auto& sp : prims) {
+    const detail::BinContact c = detail::SweptBinContact(sp, T_camera_grasp, bin);
+    if (c == detail::BinContact::kWall)
+      return {false, RejectCode::kHitsBinWall, "gripper hits bin wall (" + sp.primitive->name + ")", 0};
+    if (c == detail::BinContact::kFloor)
+      return {false, RejectCode::kHitsBinFloor, "gripper hits bin floor (" + sp.primitive->name + ")", 0};
+  }
+  return {true, RejectCode::kHitsBinWall, "", 0};
+}
+
+}  // namespace
+
+CheckOutcome CheckBinClearance(const Pose3d& T_camera_grasp, double opening_mm, const BinModel& bin, const PickConfig& config) {
+  return BinClearance(detail::PrepareAll(config.gripper, false, opening_mm, config.sweep_margin_mm), T_camera_grasp, bin);
+}
+
 CheckOutcome CheckCollisions(const PickScene& scene, const Image<std::int32_t>& owner, int target,
                              const Pose3d& T_camera_grasp, double opening_mm, const std::optional<BinModel>& bin,
                              const PickConfig& config, const ClearanceUncertainty& uncertainty) {
@@ -99,13 +118,8 @@ CheckOutcome CheckCollisions(const PickScene& scene, const Image<std::int32_t>& 
   const std::vector<detail::SweptPrimitive> prims = detail::PrepareAll(g, false, opening_mm, config.sweep_margin_mm);
   // 1. Bin walls and floor, analytically.
   if (bin) {
-    for (const auto& sp : prims) {
-      const detail::BinContact c = detail::SweptBinContact(sp, T_camera_grasp, *bin);
-      if (c == detail::BinContact::kWall)
-        return {false, RejectCode::kHitsBinWall, "gripper hits bin wall (" + sp.primitive->name + ")", 0};
-      if (c == detail::BinContact::kFloor)
-        return {false, RejectCode::kHitsBinFloor, "gripper hits bin floor (" + sp.primitive->name + ")", 0};
-    }
+    const CheckOutcome walls = BinClearance(prims, T_camera_grasp, *bin);
+    if (!walls.ok) return walls;
   }
   // 2. Scene points, the target's own and the bin's excluded.
   const std::vector<detail::SweptPrimitive> wide =

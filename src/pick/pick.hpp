@@ -270,6 +270,11 @@ struct SceneGrasp {
   // Parallel: the model's approach was beyond the tilt limit and is turned
   // about the closing axis to the direction nearest the vertical (same contacts and width).
   bool reaimed = false;
+  // Parallel: the approach turned about the closing axis by this from the one
+  // nearest the vertical (kApproachTurnsDeg, within the tilt limit), tried
+  // after every grasp's own approach and only when one of those met a bin
+  // wall: the hand leans away from it over the same contacts. 0 = not turned.
+  double approach_turn_rad = 0;
   // Parallel: how far the grasp was backed off along its approach so that the
   // fingers clear the bin floor (LiftGraspOffFloor); 0 = at the model's contacts.
   double lift_mm = 0;
@@ -462,6 +467,10 @@ double JawOpening(const GripperModel& gripper, double width_mm);
 Image<std::int32_t> AssignPixels(const PickScene& scene, const std::vector<InstanceRender>& renders,
                                  const PickConfig& config);
 
+// The gripper swept from the pre-grasp pose to the grasp pose against the
+// bin's walls and floor, analytically (the first test of CheckCollisions, and
+// a cheap one: PlanPicks runs it before the contact checks).
+CheckOutcome CheckBinClearance(const Pose3d& T_camera_grasp, double opening_mm, const BinModel& bin, const PickConfig& config);
 // The gripper swept from the pre-grasp pose to the grasp pose against the
 // scene cloud (the target's own pixels excluded) and the bin's walls and floor.
 CheckOutcome CheckCollisions(const PickScene& scene, const Image<std::int32_t>& owner, int target,

@@ -262,7 +262,8 @@ json PickResultToJson(const PickResult& r) {
     if (p.grasp.kind == GripperType::kSuction)
       pj["support_fraction"] = p.support_fraction, pj["flatness_mm"] = p.flatness_mm;
     else
-      pj["width_mm"] = p.grasp.width_mm, pj["approach_turned_to_vertical"] = p.grasp.reaimed, pj["lift_mm"] = p.grasp.lift_mm,
+      pj["width_mm"] = p.grasp.width_mm, pj["approach_turned_to_vertical"] = p.grasp.reaimed && p.grasp.approach_turn_rad == 0,
+      pj["approach_turn_deg"] = p.grasp.approach_turn_rad * 180 / M_PI, pj["lift_mm"] = p.grasp.lift_mm,
       pj["jaw_shift_mm"] = p.grasp.jaw_shift_mm;
     picks.push_back(pj);
   }

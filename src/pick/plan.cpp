@@ -164,7 +164,10 @@ Outcome EvaluateInstance(const Context& cx, int i, int layer) {
     out.grasps_ms = Ms(t0, Clock::now());
     return out;
   }
+  // Every grasp's own approach first, best quality first; then the turned approaches, least turned first.
   std::stable_sort(reachable.begin(), reachable.end(), [](const SceneGrasp& a, const SceneGrasp& b) {
+    const double ta = std::abs(a.approach_turn_rad), tb = std::abs(b.approach_turn_rad);
+    if (ta != tb) return ta < tb;
     if (a.quality != b.quality) return a.quality > b.quality;
     return a.tilt_rad < b.tilt_rad;
   });
@@ -176,7 +179,11 @@ Outcome EvaluateInstance(const Context& cx, int i, int layer) {
   int best_stage = -1;
   CheckOutcome best_fail;
   std::optional<Pick> tight;
+  bool wall_in_the_way = false;
   for (SceneGrasp g : reachable) {
+    // The turned approaches lean the hand away from a wall: tried only when a
+    // grasp's own approach met one.
+    if (g.approach_turn_rad != 0 && !wall_in_the_way) break;
     ++rej.grasps_tried;
     if (g.kind == GripperType::kParallel) {
       if (cx.bin) {
@@ -187,6 +194,16 @@ Outcome EvaluateInstance(const Context& cx, int i, int layer) {
     }
     double support = -1, flat = -1, opening = 0;
     auto tc = Clock::now();
+    // The bin first: analytic, and the cheapest test.
+    if (cx.bin) {
+      const CheckOutcome walls = CheckBinClearance(g.T_camera_grasp, g.kind == GripperType::kParallel ? JawOpening(cfg.gripper, g.width_mm) : 0.0, *cx.bin, cfg);
+      if (!walls.ok) {
+        out.collision_ms += Ms(tc, Clock::now());
+        wall_in_the_way |= walls.code == RejectCode::kHitsBinWall;
+        if (best_stage < 1) best_stage = 1, best_fail = walls;
+        continue;
+      }
+    }
     CheckOutcome contact;
     if (g.kind == GripperType::kSuction) {
       contact = CheckSuctionSupport(cx.scene, g.T_camera_grasp, cfg, &support, &flat);
@@ -211,6 +228,7 @@ Outcome EvaluateInstance(const Context& cx, int i, int layer) {
     const CheckOutcome coll = CheckCollisions(cx.scene, cx.owner, i, g.T_camera_grasp, opening, cx.bin, cfg);
     out.collision_ms += Ms(tc, Clock::now());
     if (!coll.ok) {
+      wall_in_the_way |= coll.code == RejectCode::kHitsBinWall;
       if (best_stage < 1) best_stage = 1, best_fail = coll;
       continue;
     }

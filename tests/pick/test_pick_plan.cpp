@@ -813,6 +813,38 @@ TEST(PlanPicks, ATiltedCameraStillPicksAlongTheBinsVertical) {
   }
 }
 
+// Jaws across a block lying 15 mm from the +x wall, closing parallel to it:
+// from straight above the wrist (35 mm radius) meets the wall; the same
+// contacts from an approach turned about the closing axis, leaning away from
+// the wall within the tilt limit, clear it.
+TEST(PlanPicks, APartByTheWallIsTakenWithTheHandLeaningAwayFromIt) {
+  PartModel block = BoxPart(Vec3f(20, 40, 20), "block");
+  SampleMeshSurface(block);
+  TestScene ts;
+  ts.models = {&block};
+  const int a = ts.Add(0, Vec3d(175, 0, 10));
+  PickConfig cfg = ts.Config();
+  cfg.gripper = TwoFingerGripperPreset();
+  const PickResult r = PlanPicks(ts.Scene(), ts.models, ts.Detections(), cfg);
+  const Pick* p = FindPick(r, a);
+  ASSERT_NE(p, nullptr) << (r.rejected.empty() ? "" : r.rejected[0].reason);
+  EXPECT_NE(p->grasp.approach_turn_rad, 0.0);
+  EXPECT_LE(p->grasp.tilt_rad, cfg.max_tilt_deg * kDeg + 1e-9);
+  EXPECT_GT(p->grasp.tilt_rad, 10 * kDeg);
+  // Descending towards +x: the hand comes from the side away from the wall.
+  const Vec3d approach_bin = ts.bin.T_camera_bin.linear().transpose() * p->T_camera_grasp.linear().col(2);
+  EXPECT_GT(approach_bin.x(), 0.2);
+  // The same contacts: the jaws close along the bin's y.
+  const Vec3d closing_bin = ts.bin.T_camera_bin.linear().transpose() * p->T_camera_grasp.linear().col(0);
+  EXPECT_GT(std::abs(closing_bin.y()), 0.99);
+  // Held to the vertical, it is out of reach because of the wall.
+  cfg.max_tilt_deg = 5;
+  const PickResult straight = PlanPicks(ts.Scene(), ts.models, ts.Detections(), cfg);
+  const Rejection* rej = FindRejection(straight, a);
+  ASSERT_NE(rej, nullptr);
+  EXPECT_EQ(rej->code, RejectCode::kHitsBinWall) << rej->reason;
+}
+
 TEST(PlanPicks, DetectsTheBinWhenNoneIsGiven) {
   Fixture f;
   const int a = f.ts.Add(0, Vec3d(150, 0, 40), RotY(30));
