@@ -26,6 +26,7 @@ struct SimOptions {
   double wall_mm = sim::BinGeometry{}.wall_thickness_mm;
   double distance_mm = 0;
   double tilt_deg = 0;
+  double offset_mm = 0;
   std::string out;
   bool overwrite = false;
 };
@@ -68,7 +69,8 @@ const Registrar kSim{"sim", "Simulate bins of parts and write a BOP dataset", []
   app.add_option("--bin", o->bin, "Bin inner size XxYxZ in mm")->capture_default_str();
   app.add_option("--wall-mm", o->wall_mm, "Bin wall thickness, mm")->check(CLI::PositiveNumber)->capture_default_str();
   app.add_option("--distance-mm", o->distance_mm, "Camera height above the floor, mm (0 = the preset's)")->check(CLI::NonNegativeNumber);
-  app.add_option("--tilt-deg", o->tilt_deg, "Random camera tilt up to this angle, degrees")->check(CLI::Range(0.0, 79.0));
+  app.add_option("--camera-tilt-deg,--tilt-deg", o->tilt_deg, "Random camera tilt (the optical axis off the vertical) up to this angle, degrees")->check(CLI::Range(0.0, 79.0));
+  app.add_option("--camera-offset-mm", o->offset_mm, "Random sideways camera offset (the bin off the image centre) up to this, mm")->check(CLI::NonNegativeNumber);
   app.add_option("--out", o->out, "Output dataset folder")->required();
   app.add_flag("--overwrite", o->overwrite, "Replace a dataset already in --out");
   return [o, &g]() -> int {
@@ -82,6 +84,7 @@ const Registrar kSim{"sim", "Simulate bins of parts and write a BOP dataset", []
     c.noise = o->noise != "none";
     c.camera_distance_mm = o->distance_mm;
     c.max_tilt_deg = o->tilt_deg;
+    c.max_offset_mm = o->offset_mm;
     c.scenes = o->scenes;
     c.overwrite = o->overwrite;
     c.threads = g.threads;

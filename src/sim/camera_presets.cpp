@@ -98,7 +98,7 @@ CameraPreset FindCameraPreset(const std::string& name) {
   throw UsageError("unknown camera preset '" + name + "'; known presets: " + known);
 }
 
-Pose3d TopDownCameraPose(double distance_mm, double max_tilt_rad, std::mt19937_64& rng) {
+Pose3d TopDownCameraPose(double distance_mm, double max_tilt_rad, std::mt19937_64& rng, double max_offset_mm) {
   Pose3d T_world_camera = Pose3d::Identity();
   Mat3d R;
   R.col(0) = Vec3d::UnitX();
@@ -112,6 +112,11 @@ Pose3d TopDownCameraPose(double distance_mm, double max_tilt_rad, std::mt19937_6
     const double tilt = max_tilt_rad * uni(rng);
     const Eigen::AngleAxisd orbit(tilt, Vec3d(std::cos(azimuth), std::sin(azimuth), 0));
     T_world_camera = Pose3d(orbit) * T_world_camera;  // orbit about the floor centre
+  }
+  if (max_offset_mm > 0) {
+    std::uniform_real_distribution<double> uni(0.0, 1.0);
+    const double r = max_offset_mm * std::sqrt(uni(rng)), azimuth = 2 * M_PI * uni(rng);
+    T_world_camera.translation() += Vec3d(r * std::cos(azimuth), r * std::sin(azimuth), 0);
   }
   return T_world_camera;
 }

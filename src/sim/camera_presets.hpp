@@ -27,7 +27,10 @@ CameraPreset FindCameraPreset(const std::string& name);
 // Camera above the bin floor centre at `distance_mm`, looking straight down
 // (camera z = -world z, camera x = world x, camera y = -world y), then tilted
 // about a random horizontal axis through the floor centre by an angle drawn
-// uniformly from [0, max_tilt_rad] (0: exactly top-down; no random draw).
-Pose3d TopDownCameraPose(double distance_mm, double max_tilt_rad, std::mt19937_64& rng);
+// uniformly from [0, max_tilt_rad] (0: exactly top-down; no random draw),
+// then moved sideways (parallel to the floor, its orientation kept) by an
+// offset drawn uniformly over the disc of radius max_offset_mm, so that the
+// bin lies off the image centre (0: no draw).
+Pose3d TopDownCameraPose(double distance_mm, double max_tilt_rad, std::mt19937_64& rng, double max_offset_mm = 0);
 
 }  // namespace binpick::sim

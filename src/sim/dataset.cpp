@@ -102,8 +102,8 @@ DatasetSummary WriteBopDataset(const DatasetConfig& config, const std::string& r
   if (config.scenes < 1) throw InputError("scenes", "need at least one scene");
   if (config.sim.parts.empty()) throw InputError("parts", "no parts to simulate");
   if (!(config.depth_scale > 0)) throw InputError("depth_scale", "must be positive (mm per PNG unit)");
-  if (config.camera_distance_mm < 0 || config.max_tilt_deg < 0 || config.max_tilt_deg >= 80)
-    throw InputError("camera", "distance must be >= 0 mm and tilt in [0, 80) degrees");
+  if (config.camera_distance_mm < 0 || config.max_tilt_deg < 0 || config.max_tilt_deg >= 80 || !(config.max_offset_mm >= 0))
+    throw InputError("camera", "distance and offset must be >= 0 mm and tilt in [0, 80) degrees");
   const double distance = config.camera_distance_mm > 0 ? config.camera_distance_mm : preset.mounting_distance_mm;
   if (distance <= config.sim.bin.inner_size_mm.z())
     throw InputError("camera", "the camera (" + std::to_string(distance) + " mm above the floor) must be above the bin walls");
@@ -126,7 +126,7 @@ DatasetSummary WriteBopDataset(const DatasetConfig& config, const std::string& r
       models_written = true;
     }
     std::mt19937_64 rng(sc.seed ^ 0x9e3779b97f4a7c15ULL);
-    const Pose3d T_world_camera = TopDownCameraPose(distance, config.max_tilt_deg * M_PI / 180, rng);
+    const Pose3d T_world_camera = TopDownCameraPose(distance, config.max_tilt_deg * M_PI / 180, rng, config.max_offset_mm);
     const Pose3d T_camera_world = T_world_camera.inverse();
     SceneImageConfig ic;
     ic.threads = config.threads;

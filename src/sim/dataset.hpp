@@ -20,6 +20,7 @@ struct DatasetConfig {
   std::string camera = "kinect-640x480";  // a CameraPresets() name
   double camera_distance_mm = 0;          // camera above the floor; 0 = the preset's mounting distance
   double max_tilt_deg = 0;                // random tilt of the top-down camera, up to this
+  double max_offset_mm = 0;               // random sideways offset of the camera (the bin off the image centre), up to this
   bool noise = true;                      // false: clean depth (--noise none)
   int scenes = 1;
   std::string split = "test";

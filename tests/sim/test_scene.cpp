@@ -1,6 +1,9 @@
 // Ground-truth consistency of rendered scenes, and the noise model.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cmath>
+
 #include "core/depth_noise.hpp"
 #include "core/render.hpp"
 #include "sim/simulate.hpp"
@@ -156,6 +159,45 @@ TEST(Scene, ShadowFallsBesideARaisedBoxOnTheProjectorSide) {
   for (int u = 0; u < 640; ++u) lost += a.depth.at(u, 240) > 0 && n.at(u, 240) == 0;
   EXPECT_GT(lost, 3);
   EXPECT_LT(lost, 100);
+}
+
+// Camera placement (binpick sim --camera-tilt-deg, --camera-offset-mm): the
+// optical axis off the vertical by at most the tilt, the camera moved
+// sideways by at most the offset, so that the floor centre leaves the image
+// centre; the same seed, the same pose; without either, no random draw.
+TEST(Scene, TheCameraTiltsAndMovesOffTheBinCentreWithinItsBounds) {
+  const double max_tilt = 25 * M_PI / 180, max_offset = 100, distance = 1000;
+  const CameraPreset cam = FindCameraPreset("kinect-640x480");
+  std::mt19937_64 rng(7);
+  double largest_tilt = 0, largest_offset = 0, largest_shift_px = 0;
+  for (int i = 0; i < 50; ++i) {
+    std::mt19937_64 replay = rng;
+    const Pose3d T_world_camera = TopDownCameraPose(distance, max_tilt, rng, max_offset);
+    EXPECT_TRUE(T_world_camera.isApprox(TopDownCameraPose(distance, max_tilt, replay, max_offset)));
+    const double tilt = std::acos(std::clamp(-T_world_camera.linear().col(2).z(), -1.0, 1.0));
+    EXPECT_LE(tilt, max_tilt + 1e-9);
+    largest_tilt = std::max(largest_tilt, tilt);
+    const Vec3d centre_cam = T_world_camera.inverse() * Vec3d::Zero();
+    const double u = cam.K.fx * centre_cam.x() / centre_cam.z(), v = cam.K.fy * centre_cam.y() / centre_cam.z();
+    largest_shift_px = std::max(largest_shift_px, std::hypot(u, v));
+  }
+  EXPECT_GT(largest_tilt, 15 * M_PI / 180);
+  // Straight down, the offset alone: the camera is at most max_offset off the vertical through the floor centre.
+  for (int i = 0; i < 50; ++i) {
+    const Pose3d T = TopDownCameraPose(distance, 0, rng, max_offset);
+    EXPECT_NEAR(T.translation().z(), distance, 1e-9);
+    const double offset = T.translation().head<2>().norm();
+    EXPECT_LE(offset, max_offset + 1e-9);
+    largest_offset = std::max(largest_offset, offset);
+    EXPECT_TRUE(T.linear().isApprox(TopDownCameraPose(distance, 0, rng).linear()));
+  }
+  EXPECT_GT(largest_offset, 50);
+  EXPECT_GT(largest_shift_px, 0.05 * cam.K.fx);  // the bin off the image centre by tens of pixels
+  // Neither: exactly above the floor centre, and nothing drawn from the generator.
+  std::mt19937_64 a(3), b(3);
+  const Pose3d T = TopDownCameraPose(distance, 0, a, 0);
+  EXPECT_TRUE(T.translation().isApprox(Vec3d(0, 0, distance)));
+  EXPECT_EQ(a(), b());
 }
 
 }  // namespace
