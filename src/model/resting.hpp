@@ -25,7 +25,7 @@ struct RestingPose {
 };
 
 // The stable resting poses of the mesh's convex hull about its centre of mass
-// (the solid's when the mesh is closed, else the surface's), most likely
+// (the solid's when the mesh encloses a positive volume, else the surface's), most likely
 // first; probabilities sum to 1. Empty for a mesh with fewer than four
 // non-coplanar vertices.
 std::vector<RestingPose> RestingPoses(const TriangleMesh& mesh);
