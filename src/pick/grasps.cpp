@@ -17,9 +17,9 @@ namespace {
 // A jaw grasp beyond the tilt limit is turned towards the vertical only when
 // that changes its approach by more than this.
 constexpr double kReaimMinAngleRad = 5.0 * M_PI / 180.0;
-// The turns about the closing axis tried after a jaw grasp's own approach
-// (SceneGrasp::approach_turn_rad), nearest the vertical first.
-constexpr double kApproachTurnsDeg[] = {15, -15, 30, -30};
+// The turns about the closing axis, either way, tried after a jaw grasp's own
+// approach (SceneGrasp::approach_turn_rad, TurnJawGrasps), least first.
+constexpr double kApproachTurnsDeg[] = {15, 30};
 
 // Any unit vector perpendicular to z.
 Vec3d Perpendicular(const Vec3d& z) {
@@ -108,31 +108,37 @@ std::vector<SceneGrasp> TransformGrasps(const PartModel& model, const Pose3d& T_
           g.reaimed = true;
         }
       }
-      const auto jaws = [&](SceneGrasp s) {
-        s.grasp_index = int(i);
-        s.kind = GripperType::kParallel;
-        s.width_mm = p.width_mm;
-        s.quality = p.quality;
-        return s;
-      };
-      out.push_back(jaws(g));
-      // The same contacts from approaches leaning about the closing axis, within the tilt limit.
-      if (model.grasps.user_defined || !std::isfinite(reaim_tilt_rad)) continue;
-      const Vec3d closing = (R * p.closing_axis.cast<double>()).normalized();
-      const Vec3d z_vertical = ProjectPerp(down, closing);
-      if (z_vertical.isZero()) continue;
-      for (double turn_deg : kApproachTurnsDeg) {
-        const double turn = turn_deg * M_PI / 180.0;
-        const Vec3d zt = Eigen::AngleAxisd(turn, closing) * z_vertical;
-        if (zt.dot(g.T_camera_grasp.linear().col(2)) > std::cos(kReaimMinAngleRad)) continue;  // the grasp's own approach
-        SceneGrasp v = MakeGrasp(centre, zt, closing, down, yaw_reference_camera);
-        if (v.tilt_rad > reaim_tilt_rad) continue;
-        v.reaimed = true;
-        v.approach_turn_rad = turn;
-        out.push_back(jaws(v));
-      }
+      g.grasp_index = int(i);
+      g.kind = GripperType::kParallel;
+      g.width_mm = p.width_mm;
+      g.quality = p.quality;
+      out.push_back(g);
     }
   }
+  return out;
+}
+
+std::vector<SceneGrasp> TurnJawGrasps(const std::vector<SceneGrasp>& grasps, const Vec3d& down_camera,
+                                      const Vec3d& yaw_reference_camera, double max_tilt_rad) {
+  std::vector<SceneGrasp> out;
+  const Vec3d down = down_camera.normalized();
+  for (const double turn_deg : kApproachTurnsDeg)
+    for (const SceneGrasp& g : grasps)
+      for (const double sign : {1.0, -1.0}) {
+        if (g.kind != GripperType::kParallel || g.approach_turn_rad != 0) continue;
+        const Vec3d closing = g.T_camera_grasp.linear().col(0);
+        const Vec3d z_vertical = ProjectPerp(down, closing);
+        if (z_vertical.isZero()) continue;
+        const double turn = sign * turn_deg * M_PI / 180.0;
+        const Vec3d z = Eigen::AngleAxisd(turn, closing) * z_vertical;
+        if (z.dot(g.T_camera_grasp.linear().col(2)) > std::cos(kReaimMinAngleRad)) continue;  // the grasp's own approach
+        SceneGrasp v = MakeGrasp(g.T_camera_grasp.translation(), z, closing, down, yaw_reference_camera);
+        if (v.tilt_rad > max_tilt_rad) continue;
+        v.grasp_index = g.grasp_index, v.kind = g.kind, v.width_mm = g.width_mm, v.quality = g.quality;
+        v.reaimed = true;
+        v.approach_turn_rad = turn;
+        out.push_back(v);
+      }
   return out;
 }
 

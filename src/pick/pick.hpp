@@ -271,9 +271,9 @@ struct SceneGrasp {
   // about the closing axis to the direction nearest the vertical (same contacts and width).
   bool reaimed = false;
   // Parallel: the approach turned about the closing axis by this from the one
-  // nearest the vertical (kApproachTurnsDeg, within the tilt limit), tried
-  // after every grasp's own approach and only when one of those met a bin
-  // wall: the hand leans away from it over the same contacts. 0 = not turned.
+  // nearest the vertical (TurnJawGrasps, within the tilt limit), tried after
+  // every grasp's own approach and only when one of those met a bin wall: the
+  // hand leans away from it over the same contacts. 0 = not turned.
   double approach_turn_rad = 0;
   // Parallel: how far the grasp was backed off along its approach so that the
   // fingers clear the bin floor (LiftGraspOffFloor); 0 = at the model's contacts.
@@ -430,6 +430,12 @@ PoseConflict MeasurePoseConflict(const std::vector<InstanceRender>& renders, int
 // A parallel grasp (not from a user's grasp file) whose approach is more than
 // `reaim_tilt_rad` from `down_camera` is turned about its closing axis to the
 // approach nearest `down_camera` (SceneGrasp::reaimed); infinity = never.
+// The jaw grasps of `grasps` (as TransformGrasps gave them) from approaches
+// turned about their closing axes by 15 and then 30 deg, either way, from the
+// one nearest `down_camera`, within max_tilt_rad (SceneGrasp::approach_turn_rad):
+// least turned first, then in the order given.
+std::vector<SceneGrasp> TurnJawGrasps(const std::vector<SceneGrasp>& grasps, const Vec3d& down_camera,
+                                      const Vec3d& yaw_reference_camera, double max_tilt_rad);
 std::vector<SceneGrasp> TransformGrasps(const PartModel& model, const Pose3d& T_camera_object, GripperType type,
                                         const Vec3d& down_camera, const Vec3d& yaw_reference_camera,
                                         double reaim_tilt_rad = std::numeric_limits<double>::infinity());

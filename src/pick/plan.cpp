@@ -164,15 +164,16 @@ Outcome EvaluateInstance(const Context& cx, int i, int layer) {
     out.grasps_ms = Ms(t0, Clock::now());
     return out;
   }
-  // Every grasp's own approach first, best quality first; then the turned approaches, least turned first.
   std::stable_sort(reachable.begin(), reachable.end(), [](const SceneGrasp& a, const SceneGrasp& b) {
-    const double ta = std::abs(a.approach_turn_rad), tb = std::abs(b.approach_turn_rad);
-    if (ta != tb) return ta < tb;
     if (a.quality != b.quality) return a.quality > b.quality;
     return a.tilt_rad < b.tilt_rad;
   });
   if (cfg.max_grasps_per_instance > 0 && int(reachable.size()) > cfg.max_grasps_per_instance)
     reachable.resize(std::size_t(cfg.max_grasps_per_instance));
+  // When a grasp's own approach met a bin wall: the same jaw contacts from
+  // approaches leaning away from it, after all of them, within the grasp budget.
+  const bool may_turn = cfg.gripper.type == GripperType::kParallel && cfg.reaim_parallel_grasps && !model.grasps.user_defined;
+  bool turned_added = false;
   // 4. Contact and sweep checks, nominal first: the first grasp that also
   // passes them with the measurement's uncertainty is taken; failing that, the
   // first that passes nominally, marked tight.
@@ -180,10 +181,17 @@ Outcome EvaluateInstance(const Context& cx, int i, int layer) {
   CheckOutcome best_fail;
   std::optional<Pick> tight;
   bool wall_in_the_way = false;
-  for (SceneGrasp g : reachable) {
-    // The turned approaches lean the hand away from a wall: tried only when a
-    // grasp's own approach met one.
-    if (g.approach_turn_rad != 0 && !wall_in_the_way) break;
+  for (std::size_t k = 0;; ++k) {
+    if (k == reachable.size()) {
+      if (turned_added || !wall_in_the_way || !may_turn) break;
+      turned_added = true;
+      std::vector<SceneGrasp> turned = TurnJawGrasps(reachable, cx.down, cx.yaw_ref, max_tilt);
+      if (cfg.max_grasps_per_instance > 0)
+        turned.resize(std::min(turned.size(), std::size_t(std::max(0, cfg.max_grasps_per_instance - int(reachable.size())))));
+      reachable.insert(reachable.end(), turned.begin(), turned.end());
+      if (k == reachable.size()) break;
+    }
+    SceneGrasp g = reachable[k];
     ++rej.grasps_tried;
     if (g.kind == GripperType::kParallel) {
       if (cx.bin) {
