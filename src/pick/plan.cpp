@@ -235,8 +235,7 @@ Outcome EvaluateInstance(const Context& cx, int i, int layer) {
     tc = Clock::now();
     const CheckOutcome coll = CheckCollisions(cx.scene, cx.owner, i, g.T_camera_grasp, opening, cx.bin, cfg);
     out.collision_ms += Ms(tc, Clock::now());
-    if (!coll.ok) {
-      wall_in_the_way |= coll.code == RejectCode::kHitsBinWall;
+    if (!coll.ok) {  // the walls were tested first: scene points
       if (best_stage < 1) best_stage = 1, best_fail = coll;
       continue;
     }
