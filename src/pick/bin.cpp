@@ -209,39 +209,146 @@ BinDetectResult FitBinToRing(const std::vector<Vec3d>& ring, const std::vector<V
   return res;
 }
 
-// The rim plane's points split into rings connected in the image (pixel
-// grid of step s, neighbours up to two steps apart): one per bin when several
-// bins stand in view, largest first.
-std::vector<std::vector<Vec3d>> RingComponents(const std::vector<Vec3d>& ring, const CameraIntrinsics& K, int s) {
-  const int gw = (K.width + s - 1) / s, gh = (K.height + s - 1) / s;
-  std::vector<int> cell(std::size_t(gw) * gh, -1);
-  for (std::size_t i = 0; i < ring.size(); ++i) {
-    const Vec3d& p = ring[i];
-    const int u = int(std::lround(K.fx * p.x() / p.z() + K.cx)) / s, v = int(std::lround(K.fy * p.y() / p.z() + K.cy)) / s;
-    if (u >= 0 && v >= 0 && u < gw && v < gh) cell[std::size_t(v) * gw + u] = int(i);
-  }
-  std::vector<int> label(cell.size(), -1);
-  std::vector<std::vector<Vec3d>> out;
-  std::vector<int> stack;
-  for (std::size_t start = 0; start < cell.size(); ++start) {
-    if (cell[start] < 0 || label[start] >= 0) continue;
-    const int id = int(out.size());
-    out.emplace_back();
-    label[start] = id;
-    stack.assign(1, int(start));
-    while (!stack.empty()) {
-      const int c = stack.back();
-      stack.pop_back();
-      out.back().push_back(ring[std::size_t(cell[std::size_t(c)])]);
-      const int x = c % gw, y = c / gw;
-      for (int dy = -2; dy <= 2; ++dy)
-        for (int dx = -2; dx <= 2; ++dx) {
-          const int xx = x + dx, yy = y + dy;
-          if (xx < 0 || yy < 0 || xx >= gw || yy >= gh) continue;
-          const std::size_t j = std::size_t(yy) * gw + xx;
-          if (cell[j] >= 0 && label[j] < 0) label[j] = id, stack.push_back(int(j));
-        }
+// The openings of the rim plane (every s-th pixel, as read): the connected
+// regions of pixels off the plane (below it, above it or unmeasured) that the
+// plane's band encloses, i.e. that do not reach the image's (or the read
+// rectangle's) border. Each one's ring is the rim around it: the plane's
+// points within ring_mm of it. Bins side by side in a rack share the walls
+// between them, so their rims are one connected band with one opening per
+// bin; bins standing apart each have their own. Largest opening first.
+std::vector<std::vector<Vec3d>> RimOpenings(const DepthImage& depth, const CameraIntrinsics& K, int s,
+                                            const std::optional<PixelRect>& pixels, const Vec3d& n, const Vec3d& c0,
+                                            double tol_mm, double ring_mm, double max_opening_mm) {
+  const int gw = (depth.width + s - 1) / s, gh = (depth.height + s - 1) / s;
+  const auto at = [&](int x, int y) { return std::size_t(y) * std::size_t(gw) + std::size_t(x); };
+  // 1 = on the rim plane, 0 = off it, 2 = not read (outside the rectangle).
+  std::vector<std::uint8_t> cls(std::size_t(gw) * gh, 0);
+  std::vector<Vec3d> pt(cls.size(), Vec3d::Zero());
+  double z_sum = 0;
+  std::size_t z_n = 0;
+  for (int y = 0; y < gh; ++y)
+    for (int x = 0; x < gw; ++x) {
+      const int u = x * s, v = y * s;
+      if (pixels && !pixels->Contains(u, v)) {
+        cls[at(x, y)] = 2;
+        continue;
+      }
+      const float z = depth.at(u, v);
+      if (!(z > 0) || !std::isfinite(z)) continue;
+      const Vec3d p = Vec3f(float((u - K.cx) * z / K.fx), float((v - K.cy) * z / K.fy), z).cast<double>();
+      if (std::abs((p - c0).dot(n)) <= tol_mm) cls[at(x, y)] = 1, pt[at(x, y)] = p, z_sum += p.z(), ++z_n;
     }
+  if (z_n == 0) return {};
+  const double cell_mm = double(s) * (z_sum / double(z_n)) / std::min(K.fx, K.fy);
+  // A rim pixel lost to a glint must not join an opening to the outside: the
+  // rim is closed by one cell first.
+  std::vector<std::uint8_t> rim(cls.size(), 0);
+  for (int y = 0; y < gh; ++y)
+    for (int x = 0; x < gw; ++x) {
+      if (cls[at(x, y)] == 1) {
+        rim[at(x, y)] = 1;
+        continue;
+      }
+      const bool lr = x > 0 && x + 1 < gw && cls[at(x - 1, y)] == 1 && cls[at(x + 1, y)] == 1;
+      const bool ud = y > 0 && y + 1 < gh && cls[at(x, y - 1)] == 1 && cls[at(x, y + 1)] == 1;
+      rim[at(x, y)] = lr || ud;
+    }
+  // Enclosed: rim met along at least kEnclosingRays of 8 directions within
+  // max_opening_mm. A rack bin's front wall may stand lower than its rim (a
+  // sloped lip the hand reaches in over), so an opening is not always closed
+  // all round: its inside still meets the rim on the other three sides in 5
+  // directions or more, the outside beyond the lip in 3 or fewer.
+  constexpr int kEnclosingRays = 5;
+  const int max_cells = int(std::ceil(max_opening_mm / cell_mm));
+  std::vector<std::uint8_t> hits(cls.size(), 0);
+  for (const auto& [dx, dy] : {std::pair{1, 0}, std::pair{-1, 0}, std::pair{0, 1}, std::pair{0, -1}, std::pair{1, 1},
+                               std::pair{-1, -1}, std::pair{1, -1}, std::pair{-1, 1}}) {
+    // Walk each line of the grid in the direction opposite to the ray,
+    // remembering how far back the rim was last seen.
+    const auto walk = [&](int x, int y) {
+      int since = std::numeric_limits<int>::max() / 2;
+      for (; x >= 0 && y >= 0 && x < gw && y < gh; x -= dx, y -= dy) {
+        const std::size_t c = at(x, y);
+        if (rim[c]) {
+          since = 0;
+          continue;
+        }
+        if (cls[c] == 2) since = std::numeric_limits<int>::max() / 2;
+        ++since;
+        hits[c] += since <= max_cells;
+      }
+    };
+    // Starts: every cell on the border the walk begins from.
+    for (int x = 0; x < gw; ++x)
+      for (int y = 0; y < gh; ++y) {
+        const bool start_x = dx == 0 ? false : (dx > 0 ? x == gw - 1 : x == 0);
+        const bool start_y = dy == 0 ? false : (dy > 0 ? y == gh - 1 : y == 0);
+        if (start_x || start_y) walk(x, y);
+      }
+  }
+  std::vector<int> label(cls.size(), -1);
+  std::vector<std::vector<std::size_t>> regions;
+  std::vector<std::size_t> stack;
+  for (std::size_t start = 0; start < cls.size(); ++start) {
+    if (rim[start] || cls[start] == 2 || hits[start] < kEnclosingRays || label[start] >= 0) continue;
+    const int id = int(regions.size());
+    std::vector<std::size_t> cells;
+    bool open = false;  // reaches the border: a bin cut by it, or the outside
+    label[start] = id;
+    stack.assign(1, start);
+    while (!stack.empty()) {
+      const std::size_t c = stack.back();
+      stack.pop_back();
+      cells.push_back(c);
+      const int x = int(c % std::size_t(gw)), y = int(c / std::size_t(gw));
+      open |= x == 0 || y == 0 || x + 1 == gw || y + 1 == gh;
+      for (const auto& [dx, dy] : {std::pair{1, 0}, std::pair{-1, 0}, std::pair{0, 1}, std::pair{0, -1}}) {
+        const int xx = x + dx, yy = y + dy;
+        if (xx < 0 || yy < 0 || xx >= gw || yy >= gh) continue;
+        const std::size_t j = at(xx, yy);
+        if (cls[j] == 2) open = true;
+        if (rim[j] || cls[j] == 2 || hits[j] < kEnclosingRays || label[j] >= 0) continue;
+        label[j] = id;
+        stack.push_back(j);
+      }
+    }
+    regions.push_back(open ? std::vector<std::size_t>{} : std::move(cells));
+  }
+  // The ring of each opening: rim points within ring_mm of it (a distance
+  // transform from the opening, city-block in cells, bounded).
+  const int reach = std::max(1, int(std::ceil(ring_mm / cell_mm)));
+  std::vector<std::vector<Vec3d>> out;
+  std::vector<int> dist(cls.size());
+  for (const auto& cells : regions) {
+    if (cells.size() < 16) continue;
+    int x0 = gw, x1 = -1, y0 = gh, y1 = -1;
+    for (std::size_t c : cells) {
+      const int x = int(c % std::size_t(gw)), y = int(c / std::size_t(gw));
+      x0 = std::min(x0, x), x1 = std::max(x1, x), y0 = std::min(y0, y), y1 = std::max(y1, y);
+    }
+    x0 = std::max(0, x0 - reach), y0 = std::max(0, y0 - reach), x1 = std::min(gw - 1, x1 + reach), y1 = std::min(gh - 1, y1 + reach);
+    for (int y = y0; y <= y1; ++y)
+      for (int x = x0; x <= x1; ++x) dist[at(x, y)] = reach + 1;
+    std::vector<std::size_t> frontier(cells.begin(), cells.end()), next;
+    for (std::size_t c : cells) dist[c] = 0;
+    std::vector<Vec3d> ring;
+    for (int d = 1; d <= reach && !frontier.empty(); ++d) {
+      next.clear();
+      for (std::size_t c : frontier) {
+        const int x = int(c % std::size_t(gw)), y = int(c / std::size_t(gw));
+        for (const auto& [dx, dy] : {std::pair{1, 0}, std::pair{-1, 0}, std::pair{0, 1}, std::pair{0, -1}}) {
+          const int xx = x + dx, yy = y + dy;
+          if (xx < x0 || yy < y0 || xx > x1 || yy > y1) continue;
+          const std::size_t j = at(xx, yy);
+          if (dist[j] <= d || !rim[j]) continue;
+          dist[j] = d;
+          next.push_back(j);
+          if (cls[j] == 1) ring.push_back(pt[j]);
+        }
+      }
+      frontier.swap(next);
+    }
+    out.push_back(std::move(ring));
   }
   std::stable_sort(out.begin(), out.end(), [](const auto& a, const auto& b) { return a.size() > b.size(); });
   return out;
@@ -345,28 +452,33 @@ BinDetectResult DetectBin(const DepthImage& depth, const CameraIntrinsics& K, co
   res = FitBinToRing(ring, valid, depth, K, config);
   if (res.bin) return res;
   // Several bins in view (a kitting rack): their rims share the plane, and
-  // the plane's ring is none of them. Each ring connected in the image is
-  // tried alone; when two or more are bins (walls at least
+  // the plane's ring is none of them. The ring around each opening of the
+  // plane is tried alone; when two or more are bins (walls at least
   // min_wall_height_rel of their shorter side high: the top face of a part
-  // tilted in a pile is a flat "bin" a few mm deep), the one holding the most
-  // points above its floor is taken. Otherwise the whole ring's reason stands:
+  // tilted in a pile is a flat "bin" a few mm deep), all are listed and the
+  // one holding the most points above its floor is taken (the parts' models
+  // choose better: LayeredSearch). Otherwise the whole ring's reason stands:
   // one ring alone is no rack, and no more a bin than the whole was.
-  std::optional<BinDetectResult> held;
-  std::size_t held_points = 0;
-  int bins_seen = 0;
-  for (const std::vector<Vec3d>& component : RingComponents(ring, K, s)) {
-    if (double(component.size()) < config.min_ring_fraction * double(valid.size())) break;
-    BinDetectResult r = FitBinToRing(component, valid, depth, K, config);
+  Vec3d rim_n, rim_c;
+  double rim_rms = 0;
+  FitPlane(ring, rim_n, rim_c, rim_rms);
+  std::vector<std::pair<BinDetectResult, std::size_t>> found;
+  for (const std::vector<Vec3d>& around :
+       RimOpenings(depth, K, s, config.pixels, rim_n, rim_c, config.plane_tolerance_mm, config.opening_ring_mm, config.max_opening_mm)) {
+    if (double(around.size()) < 0.25 * config.min_ring_fraction * double(valid.size())) break;
+    BinDetectResult r = FitBinToRing(around, valid, depth, K, config);
     if (!r.bin) continue;
     const Vec3d size = r.bin->inner_size_mm;
     if (size.z() < config.min_wall_height_rel * std::min(size.x(), size.y())) continue;
-    ++bins_seen;
-    const std::size_t n = PointsHeld(*r.bin, valid, config.plane_tolerance_mm);
-    if (!held || n > held_points) held = std::move(r), held_points = n;
+    const std::size_t held = PointsHeld(*r.bin, valid, config.plane_tolerance_mm);
+    found.emplace_back(std::move(r), held);
   }
-  if (bins_seen < 2) return res;
-  held->message += "; the one of " + std::to_string(bins_seen) + " bins in view holding the most";
-  return *held;
+  if (found.size() < 2) return res;
+  std::stable_sort(found.begin(), found.end(), [](const auto& a, const auto& b) { return a.second > b.second; });
+  BinDetectResult held = found.front().first;
+  for (const auto& [r, n] : found) held.bins_in_view.push_back(*r.bin);
+  held.message += "; the one of " + std::to_string(found.size()) + " bins in view holding the most";
+  return held;
 }
 
 }  // namespace binpick

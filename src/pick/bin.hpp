@@ -65,6 +65,12 @@ struct BinDetectConfig {
   // With several bins in view, a ring counts as one of them only with walls
   // at least this fraction of its shorter inner side high.
   double min_wall_height_rel = 0.15;
+  // With several bins in view, the ring of rim taken around each opening of
+  // the rim plane: wide enough for the rectangle's fit, narrower than the
+  // walls between bins in a rack (a WRS kitting rack: about 15 mm).
+  double opening_ring_mm = 8;
+  // ... and the widest opening a bin has, mm (a 1200 x 800 mm pallet box).
+  double max_opening_mm = 1500;
 };
 struct BinDetectResult {
   std::optional<BinModel> bin;      // empty when no bin was found
@@ -73,6 +79,9 @@ struct BinDetectResult {
   double floor_rms_mm = 0;
   double rim_coverage = 0;          // BinDetectConfig::min_rim_coverage
   std::size_t rim_inliers = 0, floor_inliers = 0;
+  // With several bins in view: all of them, `bin` first (then by the points
+  // they hold); empty when one bin was found alone.
+  std::vector<BinModel> bins_in_view;
 };
 // Throws InputError when the depth image size does not match K.
 BinDetectResult DetectBin(const DepthImage& depth, const CameraIntrinsics& K, const BinDetectConfig& config = {});

@@ -141,19 +141,13 @@ bool SameInstance(const Detection& a, const Detection& b, const std::vector<cons
   return (a.T_camera_object.translation() - b.T_camera_object.translation()).norm() < 0.1 * std::max(d, 1.0);
 }
 
-}  // namespace
-
-PickResult LayeredSearch(const DetectScene& scene, const std::vector<const PartModel*>& models, const DetectFn& detect,
-                         const PickConfig& config) {
-  const auto t_start = Clock::now();
-  const PickScene ps = MakePickScene(scene);
+// Algorithm 1 in one bin (or, without one, in the whole view): config.bin is
+// the bin, config.detect_bin is off. `occupied_mm2` gets what stands above
+// its floor (MeasureDepthFrame).
+PickResult SearchLayers(const DetectScene& scene, const PickScene& ps, const std::vector<const PartModel*>& models,
+                        const DetectFn& detect, const PickConfig& config, double* occupied_mm2) {
   PickConfig cfg = config;
-  bool bin_detected = false;
-  std::vector<std::string> warnings;
   auto t0 = Clock::now();
-  cfg.bin = ResolveBin(ps, config, &bin_detected, &warnings);
-  const double bin_ms = Ms(t0, Clock::now());
-  cfg.detect_bin = false;
   bool noise_estimated = false;
   cfg.depth_noise_mm = ResolveDepthNoise(ps, cfg.bin, config, &noise_estimated);
   const LayerSearchConfig& lc = config.layers;
@@ -260,13 +254,11 @@ PickResult LayeredSearch(const DetectScene& scene, const std::vector<const PartM
   if (!lc.stop_at_first_pick || result.detections.size() != all.instances.size())
     result = PlanPicks(scene, models, all, cfg, layer_of);
   result.layers = std::move(stats);
-  result.bin_detected = bin_detected;
   result.depth_noise_mm = cfg.depth_noise_mm;
   result.depth_noise_estimated = noise_estimated;
-  for (const std::string& w : warnings) result.warnings.insert(result.warnings.begin(), w);
   for (const std::string& w : all.warnings) result.warnings.push_back(w);
-  result.timings.bin_ms += bin_ms;
   result.timings.detect_ms = detect_ms;
+  if (occupied_mm2) *occupied_mm2 = f.occupied_mm2;
   result.advice = AdviseCell(result);
   // Nothing detected in a bin that is not empty (a part standing on edge
   // against a wall, in a pose the model does not match as it lies): stir.
@@ -281,6 +273,131 @@ PickResult LayeredSearch(const DetectScene& scene, const std::vector<const PartM
                   f.occupied_mm2);
     result.advice.reason = buf;
   }
+  return result;
+}
+
+// The image rectangle a bin's inner volume projects to (rim and floor
+// corners), within `roi` when given.
+std::optional<PixelRect> BinPixels(const BinModel& bin, const CameraIntrinsics& K, const std::optional<PixelRect>& roi) {
+  double u0 = 1e30, v0 = 1e30, u1 = -1e30, v1 = -1e30;
+  for (int k = 0; k < 8; ++k) {
+    const Vec3d c = bin.T_camera_bin * Vec3d((k & 1 ? 0.5 : -0.5) * bin.inner_size_mm.x(),
+                                             (k & 2 ? 0.5 : -0.5) * bin.inner_size_mm.y(), k & 4 ? bin.inner_size_mm.z() : 0.0);
+    if (!(c.z() > 0)) return roi;
+    const double u = K.fx * c.x() / c.z() + K.cx, v = K.fy * c.y() / c.z() + K.cy;
+    u0 = std::min(u0, u), u1 = std::max(u1, u), v0 = std::min(v0, v), v1 = std::max(v1, v);
+  }
+  PixelRect r;
+  r.x = std::max(0, int(std::floor(u0)) - 2), r.y = std::max(0, int(std::floor(v0)) - 2);
+  const int x1 = std::min(K.width, int(std::ceil(u1)) + 3), y1 = std::min(K.height, int(std::ceil(v1)) + 3);
+  if (roi) {
+    const int rx1 = std::min(x1, roi->x + roi->w), ry1 = std::min(y1, roi->y + roi->h);
+    r.x = std::max(r.x, roi->x), r.y = std::max(r.y, roi->y);
+    r.w = std::max(0, rx1 - r.x), r.h = std::max(0, ry1 - r.y);
+  } else {
+    r.w = std::max(0, x1 - r.x), r.h = std::max(0, y1 - r.y);
+  }
+  return r;
+}
+
+// How well a bin's instances say it holds the parts: the surface they
+// explain (scene points at their model's sampling step) over the surface
+// standing above its floor. A rack's other bins hold other parts: fits there
+// explain a pulley's rim or a motor's edge, not the pulley or the motor. A
+// bin with less than kOccupiedFractionOfPart of a part above its floor holds
+// nothing.
+double HoldsTheParts(const std::vector<Detection>& detections, const std::vector<const PartModel*>& models,
+                     double occupied_mm2) {
+  double explained = 0, d_min = 0;
+  for (const PartModel* m : models)
+    if (m && m->diameter > 0) d_min = d_min > 0 ? std::min(d_min, m->diameter) : m->diameter;
+  if (!(occupied_mm2 >= kOccupiedFractionOfPart * d_min * d_min) || !(occupied_mm2 > 0)) return 0;
+  for (const Detection& d : detections) {
+    const PartModel* m = d.model_index >= 0 && std::size_t(d.model_index) < models.size() ? models[std::size_t(d.model_index)] : nullptr;
+    if (m) explained += double(d.inlier_count) * m->sampling_step * m->sampling_step;
+  }
+  return std::min(1.0, explained / occupied_mm2);
+}
+
+// Of several bins in view, the one holding the parts: the parts are
+// detected in each (one search over its whole volume), and the bin whose
+// instances explain its content best (HoldsTheParts) is taken. `held` gets
+// each bin's explained fraction, `detect_ms` the time the detections took.
+int ChooseBinHoldingTheParts(const PickScene& ps, const std::vector<const PartModel*>& models, const DetectFn& detect,
+                             const PickConfig& config, const std::vector<BinModel>& bins, std::vector<double>* held,
+                             double* detect_ms) {
+  double best = -1;
+  int chosen = 0;
+  for (std::size_t k = 0; k < bins.size(); ++k) {
+    const BinModel& bin = bins[k];
+    const std::optional<PixelRect> pixels = BinPixels(bin, ps.K, config.roi_px);
+    const double margin = FloorMargin(models, config.layers, ResolveDepthNoise(ps, bin, config, nullptr));
+    const DepthFrame f = MeasureDepthFrame(ps, bin, config.layers, pixels, margin);
+    const auto t0 = Clock::now();
+    const DetectResult found = detect(WithPixels(BinRoi(bin, LayerHeight(models, config.layers), margin), pixels));
+    *detect_ms += Ms(t0, Clock::now());
+    const double h = HoldsTheParts(found.instances, models, f.occupied_mm2);
+    held->push_back(h);
+    if (h > best) best = h, chosen = int(k);
+  }
+  return chosen;
+}
+
+// What both searches start from: the scene, and the bin resolved once.
+struct SearchStart {
+  PickScene ps;
+  PickConfig cfg;  // with the bin resolved (detect_bin off)
+  bool bin_detected = false;
+  std::vector<std::string> warnings;
+  std::vector<BinModel> bins_in_view;
+  double bin_ms = 0;
+};
+SearchStart StartSearch(const DetectScene& scene, const PickConfig& config) {
+  SearchStart s;
+  s.ps = MakePickScene(scene);
+  s.cfg = config;
+  const auto t0 = Clock::now();
+  s.cfg.bin = ResolveBin(s.ps, config, &s.bin_detected, &s.warnings, &s.bins_in_view);
+  s.bin_ms = Ms(t0, Clock::now());
+  s.cfg.detect_bin = false;
+  return s;
+}
+
+}  // namespace
+
+PickResult LayeredSearch(const DetectScene& scene, const std::vector<const PartModel*>& models, const DetectFn& detect,
+                         const PickConfig& config) {
+  const auto t_start = Clock::now();
+  SearchStart start = StartSearch(scene, config);
+  const PickScene& ps = start.ps;
+  PickConfig& cfg = start.cfg;
+  std::vector<std::string>& warnings = start.warnings;
+  const std::vector<BinModel>& bins_in_view = start.bins_in_view;
+  PickResult result;
+  if (bins_in_view.size() < 2) {
+    result = SearchLayers(scene, ps, models, detect, cfg, nullptr);
+  } else {
+    // Several bins in view: Algorithm 1 runs in the one holding the parts.
+    std::vector<double> held;
+    double screen_ms = 0;
+    const int chosen = ChooseBinHoldingTheParts(ps, models, detect, config, bins_in_view, &held, &screen_ms);
+    cfg.bin = bins_in_view[std::size_t(chosen)];
+    cfg.roi_px = BinPixels(*cfg.bin, ps.K, config.roi_px);
+    result = SearchLayers(scene, ps, models, detect, cfg, nullptr);
+    result.timings.detect_ms += screen_ms;
+    result.bin = bins_in_view[std::size_t(chosen)];
+    char buf[200];
+    std::snprintf(buf, sizeof buf, "%zu bins in view: the parts were searched in each, and bin %d (%.0f x %.0f mm) holds them",
+                  bins_in_view.size(), chosen + 1, result.bin->inner_size_mm.x(), result.bin->inner_size_mm.y());
+    std::string msg = buf;
+    msg += " (surface explained:";
+    for (double h : held) std::snprintf(buf, sizeof buf, " %.0f %%", 100 * h), msg += buf;
+    msg += ")";
+    warnings.push_back(msg);
+  }
+  result.bin_detected = start.bin_detected;
+  for (auto it = warnings.rbegin(); it != warnings.rend(); ++it) result.warnings.insert(result.warnings.begin(), *it);
+  result.timings.bin_ms += start.bin_ms;
   result.timings.total_ms = Ms(t_start, Clock::now());
   return result;
 }
@@ -288,12 +405,9 @@ PickResult LayeredSearch(const DetectScene& scene, const std::vector<const PartM
 PickResult FullSearch(const DetectScene& scene, const std::vector<const PartModel*>& models, const DetectFn& detect,
                       const PickConfig& config) {
   const auto t_start = Clock::now();
-  const PickScene ps = MakePickScene(scene);
-  PickConfig cfg = config;
-  bool bin_detected = false;
-  std::vector<std::string> warnings;
-  cfg.bin = ResolveBin(ps, config, &bin_detected, &warnings);
-  cfg.detect_bin = false;
+  SearchStart start = StartSearch(scene, config);
+  const PickScene& ps = start.ps;
+  PickConfig& cfg = start.cfg;
   bool noise_estimated = false;
   cfg.depth_noise_mm = ResolveDepthNoise(ps, cfg.bin, config, &noise_estimated);
   const DetectRoi roi = WithPixels(cfg.bin ? BinRoi(*cfg.bin, LayerHeight(models, config.layers),
@@ -304,10 +418,10 @@ PickResult FullSearch(const DetectScene& scene, const std::vector<const PartMode
   const DetectResult found = detect(roi);
   const double detect_ms = Ms(t0, Clock::now());
   PickResult result = PlanPicks(scene, models, found, cfg);
-  result.bin_detected = bin_detected;
+  result.bin_detected = start.bin_detected;
   result.depth_noise_mm = cfg.depth_noise_mm;
   result.depth_noise_estimated = noise_estimated;
-  for (const std::string& w : warnings) result.warnings.insert(result.warnings.begin(), w);
+  for (const std::string& w : start.warnings) result.warnings.insert(result.warnings.begin(), w);
   for (const std::string& w : found.warnings) result.warnings.push_back(w);
   result.timings.detect_ms = detect_ms;
   result.timings.total_ms = Ms(t_start, Clock::now());

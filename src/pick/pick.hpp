@@ -579,8 +579,11 @@ PickResult FullSearch(const DetectScene& scene, const std::vector<const PartMode
                       const DetectConfig& detect_config, const PickConfig& pick_config);
 
 // The bin to use: config.bin, else DetectBin when config.detect_bin, else none.
+// `bins_in_view` gets every bin detected when several stand in view
+// (BinDetectResult::bins_in_view; the returned one first).
 std::optional<BinModel> ResolveBin(const PickScene& scene, const PickConfig& config, bool* detected = nullptr,
-                                   std::vector<std::string>* warnings = nullptr);
+                                   std::vector<std::string>* warnings = nullptr,
+                                   std::vector<BinModel>* bins_in_view = nullptr);
 // The ROI box of the bin's inner volume (for Detect), from `above_floor_mm` over
 // the floor (the floor plane itself only feeds false matches of flat faces) to
 // `above_rim_mm` over the rim. The floor is its support

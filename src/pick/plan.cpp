@@ -35,8 +35,9 @@ std::string ToString(RejectCode c) {
 }
 
 std::optional<BinModel> ResolveBin(const PickScene& scene, const PickConfig& config, bool* detected,
-                                   std::vector<std::string>* warnings) {
+                                   std::vector<std::string>* warnings, std::vector<BinModel>* bins_in_view) {
   if (detected) *detected = false;
+  if (bins_in_view) bins_in_view->clear();
   if (config.bin) return config.bin;
   if (!config.detect_bin) return std::nullopt;
   BinDetectConfig bc = config.bin_detect;
@@ -47,6 +48,7 @@ std::optional<BinModel> ResolveBin(const PickScene& scene, const PickConfig& con
     return std::nullopt;
   }
   if (detected) *detected = true;
+  if (bins_in_view) *bins_in_view = std::move(r.bins_in_view);
   return r.bin;
 }
 
@@ -208,7 +210,7 @@ Outcome EvaluateInstance(const Context& cx, int i, int layer) {
       if (!walls.ok) {
         out.collision_ms += Ms(tc, Clock::now());
         wall_in_the_way |= walls.code == RejectCode::kHitsBinWall;
-        if (best_stage < 1) best_stage = 1, best_fail = walls;
+        if (best_stage < 0) best_stage = 0, best_fail = walls;
         continue;
       }
     }
@@ -229,14 +231,14 @@ Outcome EvaluateInstance(const Context& cx, int i, int layer) {
     }
     out.grasps_ms += Ms(tc, Clock::now());
     if (!contact.ok) {
-      if (best_stage < 0) best_stage = 0, best_fail = contact;
+      if (best_stage < 1) best_stage = 1, best_fail = contact;
       continue;
     }
     tc = Clock::now();
     const CheckOutcome coll = CheckCollisions(cx.scene, cx.owner, i, g.T_camera_grasp, opening, cx.bin, cfg);
     out.collision_ms += Ms(tc, Clock::now());
     if (!coll.ok) {  // the walls were tested first: scene points
-      if (best_stage < 1) best_stage = 1, best_fail = coll;
+      if (best_stage < 2) best_stage = 2, best_fail = coll;
       continue;
     }
     // With the uncertainty (the suction cup's support is not a clearance: unchanged).

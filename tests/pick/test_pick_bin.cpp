@@ -118,6 +118,73 @@ TEST(DetectBin, WithSeveralBinsInViewTakesTheOneHoldingTheParts) {
     EXPECT_NE(x.code, RejectCode::kOutsideBin) << x.reason;
 }
 
+// A kitting rack (the WRS scan in ../shared/data/wrs-pins): three bins side
+// by side sharing their walls, so that their rims are one connected band, and
+// each bin's front wall lower than its rim, so that no opening of the rim
+// plane is closed all round. Every bin is found, the one holding the parts
+// first; the front edge is where the side walls end.
+TEST(DetectBin, ARackOfBinsSharingTheirWallsWithLowFrontsGivesEveryBin) {
+  PartModel box = BoxPart(Vec3f(60, 40, 20));
+  TestScene ts;
+  ts.models = {&box};
+  ts.render_bin = false;
+  const double sx = 180, sy = 300, sz = 120, wall = 10, front = 40;
+  ts.bin.inner_size_mm = Vec3d(sx, sy, sz);
+  const Pose3d T_camera_middle = ts.bin.T_camera_bin;
+  std::vector<BinModel> bins(3, ts.bin);
+  TriangleMesh rack;
+  for (int k = 0; k < 3; ++k) {
+    bins[std::size_t(k)].T_camera_bin = T_camera_middle * Pose3d(Eigen::Translation3d((sx + wall) * (k - 1), 0, 0));
+    bins[std::size_t(k)].wall_thickness_mm = wall;
+    const float x0 = float((sx + wall) * (k - 1));
+    const auto add = [&](const Vec3f& size, const Vec3f& centre) {
+      const TriangleMesh b = BoxMesh(size, centre);
+      const int base = int(rack.vertices.size());
+      rack.vertices.insert(rack.vertices.end(), b.vertices.begin(), b.vertices.end());
+      for (const Vec3i& f : b.faces) rack.faces.push_back(f + Vec3i::Constant(base));
+    };
+    const float fx = float(sx), fy = float(sy), fz = float(sz), fw = float(wall);
+    add(Vec3f(fx + 2 * fw, fy + 2 * fw, fw), Vec3f(x0, 0, -0.5f * fw));                  // floor
+    add(Vec3f(fw, fy + 2 * fw, fz), Vec3f(x0 - 0.5f * (fx + fw), 0, 0.5f * fz));        // side walls,
+    add(Vec3f(fw, fy + 2 * fw, fz), Vec3f(x0 + 0.5f * (fx + fw), 0, 0.5f * fz));        // shared with the neighbours
+    add(Vec3f(fx, fw, fz), Vec3f(x0, 0.5f * (fy + fw), 0.5f * fz));                     // back wall
+    add(Vec3f(fx, fw, float(front)), Vec3f(x0, -0.5f * (fy + fw), 0.5f * float(front)));  // low front
+  }
+  ts.bin = bins[0];
+  ts.Add(0, Vec3d(0, 40, 10));
+  ts.Add(0, Vec3d(-20, -60, 10), RotZ(30));
+  ts.Add(0, Vec3d(30, -10, 30), RotZ(80));
+  std::vector<RenderInstance> ri{{&rack, T_camera_middle}};
+  for (std::size_t i = 0; i < ts.parts.size(); ++i) ri.push_back({&box.mesh, ts.T_camera_object(int(i))});
+  const DepthImage depth = RenderDepth(ri, ts.K).depth;
+
+  const BinDetectResult found = DetectBin(depth, ts.K);
+  ASSERT_TRUE(found.bin.has_value()) << found.message;
+  ASSERT_EQ(found.bins_in_view.size(), 3u) << found.message;
+  EXPECT_TRUE(found.bins_in_view[0].T_camera_bin.isApprox(found.bin->T_camera_bin));
+  for (const BinModel& truth : bins) {
+    const BinModel* got = nullptr;
+    for (const BinModel& b : found.bins_in_view)
+      if ((b.T_camera_bin.translation() - truth.T_camera_bin.translation()).head<2>().norm() < 0.25 * sx) got = &b;
+    ASSERT_NE(got, nullptr) << "no bin found near " << truth.T_camera_bin.translation().transpose();
+    const Mat3d R = truth.T_camera_bin.linear().transpose() * got->T_camera_bin.linear();
+    EXPECT_GT(R(2, 2), std::cos(1.0 * M_PI / 180));
+    const bool along_x = std::abs(R(0, 0)) > std::abs(R(1, 0));
+    const Vec3d size(along_x ? got->inner_size_mm.x() : got->inner_size_mm.y(),
+                     along_x ? got->inner_size_mm.y() : got->inner_size_mm.x(), got->inner_size_mm.z());
+    // The open front: the box reaches to the side walls' ends, the front wall's thickness further.
+    EXPECT_NEAR(size.x(), sx, 4.0);
+    EXPECT_NEAR(size.y(), sy + 0.5 * wall, 0.5 * wall + 4.0);
+    EXPECT_NEAR(size.z(), sz, 4.0);
+    const Vec3d off = truth.T_camera_bin.inverse() * got->T_camera_bin.translation();
+    EXPECT_LT(std::abs(off.x()), 4.0);
+    EXPECT_LT(std::abs(off.y()), 0.5 * wall + 4.0);
+    EXPECT_LT(std::abs(off.z()), 4.0);
+  }
+  // The bin holding the parts comes first.
+  EXPECT_LT((found.bin->T_camera_bin.translation() - bins[0].T_camera_bin.translation()).head<2>().norm(), 0.25 * sx);
+}
+
 TEST(BinModel, MeshIsClosedBoxesAroundTheInnerVolume) {
   BinModel b;
   b.inner_size_mm = Vec3d(400, 300, 200);

@@ -143,6 +143,76 @@ TEST(PickSim, TheTeeCanBeTakenByItsRun) {
   ExpectTopPickIsSound(c, model, r, cfg, "tee seed 1032");
 }
 
+// A kitting rack of three bins sharing their walls (physics-settled each):
+// tees in the left one, discs in the middle one (more surface, and the bin
+// the camera looks into), rings in the right one. No bin is given: the three
+// are found, the tees are searched in each, and the left bin is the one
+// whose content the tee's fits explain. Every detection lies in it, and the
+// top pick is sound.
+TEST(PickSim, ARackOfBinsIsSearchedInTheBinThatHoldsTheParts) {
+  const PartModel& model = TrainedModel("tee");
+  const std::vector<std::pair<std::string, int>> content{{"tee", 8}, {"disc", 8}, {"ring", 8}};
+  sim::BinGeometry geometry;
+  geometry.inner_size_mm = Vec3d(180, 300, 120);
+  SimCase c;
+  for (std::size_t k = 0; k < content.size(); ++k) {
+    sim::SimConfig sc;
+    sc.bin = geometry;
+    sc.parts.push_back({sim::BuiltinSimPart(content[k].first), content[k].second});
+    sc.seed = 4200 + k;
+    const sim::SimBin b = sim::SimulateBin(sc);
+    const Pose3d T_rack_bin(Eigen::Translation3d((geometry.inner_size_mm.x() + geometry.wall_thickness_mm) * (double(k) - 1), 0, 0));
+    const int type0 = int(c.bin.types.size());
+    c.bin.types.insert(c.bin.types.end(), b.types.begin(), b.types.end());
+    for (sim::SimInstance inst : b.instances) {
+      inst.type += type0;
+      inst.T_world_object = T_rack_bin * inst.T_world_object;
+      c.bin.instances.push_back(inst);
+    }
+    const int base = int(c.bin.bin_mesh.vertices.size());
+    for (const Vec3f& v : b.bin_mesh.vertices) c.bin.bin_mesh.vertices.push_back((T_rack_bin.cast<float>() * v));
+    for (const Vec3i& f : b.bin_mesh.faces) c.bin.bin_mesh.faces.push_back(f + Vec3i::Constant(base));
+    if (k == 0) c.bin.bin = b.bin, c.bin_model.T_camera_bin = T_rack_bin;  // world -> camera below
+  }
+  const int tees = 8;
+  const sim::CameraPreset preset = sim::FindCameraPreset("kinect-640x480");
+  c.K = preset.K.Scaled(preset.K.width / 2, preset.K.height / 2);
+  std::mt19937_64 rng(7);
+  c.T_camera_world = sim::TopDownCameraPose(preset.mounting_distance_mm, 0, rng);
+  sim::SceneImageConfig ic;
+  ic.want_gray = false;
+  c.image = sim::RenderSceneImage(c.bin, c.T_camera_world, c.K, ic);
+  c.depth = sim::ApplySensorNoise(c.image.depth, c.image.normals, c.K, preset.noise, rng);
+  c.bin_model.T_camera_bin = c.T_camera_world * c.bin_model.T_camera_bin;
+  c.bin_model.inner_size_mm = geometry.inner_size_mm;
+  c.bin_model.wall_thickness_mm = geometry.wall_thickness_mm;
+
+  PickConfig cfg;
+  cfg.threads = 2;
+  cfg.gripper = TwoFingerGripperPreset();
+  const PickResult r = LayeredSearch(c.Scene(), {&model}, SimDetectConfig(), cfg);
+  ASSERT_TRUE(r.bin.has_value());
+  // Without the parts' model, the middle bin (discs) holds the most points.
+  const BinDetectResult found = DetectBin(c.depth, c.K);
+  ASSERT_EQ(found.bins_in_view.size(), 3u) << found.message;
+  EXPECT_GT((c.bin_model.T_camera_bin.inverse() * found.bin->T_camera_bin.translation()).head<2>().norm(), 100.0);
+  bool told = false;
+  for (const std::string& w : r.warnings) told |= w.find("3 bins in view") != std::string::npos;
+  EXPECT_TRUE(told) << (r.warnings.empty() ? "" : r.warnings[0]);
+  std::printf("[ info ] %s\n", r.warnings.empty() ? "" : r.warnings[0].c_str());
+  const Vec3d off = c.bin_model.T_camera_bin.inverse() * r.bin->T_camera_bin.translation();
+  EXPECT_LT(off.head<2>().norm(), 10.0) << "the bin taken is not the tees'";
+  int in_tee_bin = 0;
+  for (const Detection& d : r.detections) {
+    const Vec3d p = c.bin_model.T_camera_bin.inverse() * d.T_camera_object.translation();
+    EXPECT_LT(std::abs(p.x()), 0.5 * geometry.inner_size_mm.x() + 5) << "a detection outside the tees' bin";
+    in_tee_bin += std::abs(p.x()) < 0.5 * geometry.inner_size_mm.x();
+  }
+  EXPECT_GE(in_tee_bin, 1);
+  EXPECT_LE(int(r.detections.size()), tees + 2);
+  ExpectTopPickIsSound(c, model, r, cfg, "tees in a rack");
+}
+
 TEST(PickSim, LayerSearchAgreesWithTheFullSearchWhenTheTopIsClear) {
   const PartModel& model = TrainedModel("bracket");
   const SimCase c = MakeSimCase("bracket", 16, 11);
