@@ -23,6 +23,7 @@ struct ClearOptions {
   std::string report;
   double tilt_deg = 0;
   bool no_noise = false;
+  std::string material = "matte";
   bool per_cycle = false;
   eval::BinClearingConfig config;
 };
@@ -127,6 +128,7 @@ int RunClear(ClearOptions& o, const GlobalOptions& g) {
   if (!cfg.choose_gripper) cfg.pick.gripper = LoadGripper(o.gripper == "parallel" ? "two-finger" : o.gripper);
   cfg.camera_tilt_deg = o.tilt_deg;
   cfg.sensor_noise = !o.no_noise;
+  cfg.material = sim::ParseMaterial(o.material);
   cfg.seed = g.seed;
   cfg.threads = g.threads;
   eval::BinClearingResult r;
@@ -154,6 +156,8 @@ const Registrar kEvalClear{
       app.add_option("--bins", o->config.bins, "Bins to clear (each with its own seed)")->check(CLI::Range(1, 10000))
           ->capture_default_str();
       app.add_option("--camera", o->config.camera, "Camera preset")->capture_default_str();
+      app.add_option("--material", o->material, "The parts' material as the sensor sees it: matte, plastic, metal (as for `binpick sim`)")
+          ->check(CLI::IsMember({"matte", "plastic", "metal"}))->capture_default_str();
       app.add_option("--max-failures", o->config.max_consecutive_failures, "Stop a bin after this many failed cycles in a row")
           ->check(CLI::Range(1, 1000))->capture_default_str();
       app.add_option("--max-stirs", o->config.max_stirs_in_a_row, "When no part can be taken where it lies, stir the bin and look again, up to this many times in a row (0: the cell cannot stir)")

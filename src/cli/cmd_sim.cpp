@@ -1,6 +1,7 @@
 // `binpick sim`: simulated bins of parts written as a BOP dataset.
 //   binpick sim --part bracket --count 30 --scenes 10 --camera kinect-640x480 --seed 1 --out DIR
 //   binpick sim --part bracket:10 --part ring:10 --part my_part.ply:5 --out DIR
+//   binpick sim --part rod --material metal --camera zivid-1944x1200 --out DIR
 // A --part without ":COUNT" gets --count parts.
 #include <cstdio>
 #include <memory>
@@ -22,6 +23,7 @@ struct SimOptions {
   int scenes = 1;
   std::string camera = "kinect-640x480";
   std::string noise = "on";
+  std::string material = "matte";
   std::string bin = "400x300x200";
   double wall_mm = sim::BinGeometry{}.wall_thickness_mm;
   double distance_mm = 0;
@@ -66,6 +68,7 @@ const Registrar kSim{"sim", "Simulate bins of parts and write a BOP dataset", []
   app.add_option("--scenes", o->scenes, "Number of scenes (one image each)")->check(CLI::PositiveNumber)->capture_default_str();
   app.add_option("--camera", o->camera, "Camera preset: kinect-640x480, ensenso-n35-1280x1024, zivid-1944x1200")->capture_default_str();
   app.add_option("--noise", o->noise, "'on' (the preset's sensor noise) or 'none' (clean depth)")->check(CLI::IsMember({"on", "none"}))->capture_default_str();
+  app.add_option("--material", o->material, "The parts' material as the depth sensor sees it: matte, plastic (subsurface blur), metal (highlight and grazing dropouts, interreflections beside the parts)")->check(CLI::IsMember({"matte", "plastic", "metal"}))->capture_default_str();
   app.add_option("--bin", o->bin, "Bin inner size XxYxZ in mm")->capture_default_str();
   app.add_option("--wall-mm", o->wall_mm, "Bin wall thickness, mm")->check(CLI::PositiveNumber)->capture_default_str();
   app.add_option("--distance-mm", o->distance_mm, "Camera height above the floor, mm (0 = the preset's)")->check(CLI::NonNegativeNumber);
@@ -82,6 +85,7 @@ const Registrar kSim{"sim", "Simulate bins of parts and write a BOP dataset", []
     c.camera = o->camera;
     sim::FindCameraPreset(c.camera);  // fail before simulating
     c.noise = o->noise != "none";
+    c.material = sim::ParseMaterial(o->material);
     c.camera_distance_mm = o->distance_mm;
     c.max_tilt_deg = o->tilt_deg;
     c.max_offset_mm = o->offset_mm;

@@ -365,6 +365,7 @@ ClearingBin ClearOneBin(const BinClearingConfig& config, const Prepared& p, int 
     if (config.sensor_noise) {
       std::mt19937_64 noise_rng(StreamSeed(config.seed, kNoiseStream, (std::uint64_t(b) << 32) | std::uint64_t(cycle)));
       scene.depth = sim::ApplySensorNoise(image.depth, image.normals, p.K, p.preset.noise, noise_rng);
+      scene.depth = sim::ApplyMaterial(*scene.depth, image, p.K, sim::MaterialResponseFor(config.material), noise_rng);
     } else {
       scene.depth = image.depth;
     }

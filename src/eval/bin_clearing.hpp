@@ -38,6 +38,7 @@
 #include "detect/detect.hpp"
 #include "eval/report.hpp"
 #include "model/part_model.hpp"
+#include "sim/material.hpp"
 #include "pick/pick.hpp"
 #include "sim/simulate.hpp"
 
@@ -54,6 +55,7 @@ struct BinClearingConfig {
   double resolution_scale = 1.0;
   double camera_tilt_deg = 0;             // random orbit of the top-down camera, per bin (sim::TopDownCameraPose)
   bool sensor_noise = true;               // the preset's noise model; false = clean depth
+  sim::Material material = sim::Material::kMatte;  // the parts' material as the sensor sees it (sim/material.hpp), with the noise
   std::uint64_t seed = 1;                 // every bin, capture and training draw derives from it
   int max_consecutive_failures = 3;       // N: stop a bin after this many failed cycles in a row
   // When the planner advises a stir (CellAction::kStir: parts found, none can

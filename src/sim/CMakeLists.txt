@@ -7,6 +7,7 @@ add_library(binpick_sim
   camera_presets.cpp
   scene_render.cpp
   noise.cpp
+  material.cpp
   simulate.cpp
   dataset.cpp)
 add_library(binpick::sim ALIAS binpick_sim)

@@ -130,10 +130,12 @@ DatasetSummary WriteBopDataset(const DatasetConfig& config, const std::string& r
     const Pose3d T_camera_world = T_world_camera.inverse();
     SceneImageConfig ic;
     ic.threads = config.threads;
+    if (config.material == Material::kMetal) ic.specular_part = 0.9, ic.shininess = 60;
     SceneImage image = RenderSceneImage(bin, T_camera_world, preset.K, ic);
     NoiseModel noise = preset.noise;
     noise.enabled = config.noise;
-    const DepthImage depth = ApplySensorNoise(image.depth, image.normals, preset.K, noise, rng);
+    DepthImage depth = ApplySensorNoise(image.depth, image.normals, preset.K, noise, rng);
+    if (config.noise) depth = ApplyMaterial(depth, image, preset.K, MaterialResponseFor(config.material), rng);
     CountValid(depth, image.gt);
     if (progress) progress((scene + 0.9) / config.scenes, "writing");
     WriteScene(io::BopSceneDir(root, config.split, scene), bin, T_camera_world, preset.K, image, depth, config.depth_scale);

@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "core/progress.hpp"
+#include "sim/material.hpp"
 #include "sim/simulate.hpp"
 
 namespace binpick::sim {
@@ -22,6 +23,7 @@ struct DatasetConfig {
   double max_tilt_deg = 0;                // random tilt of the top-down camera, up to this
   double max_offset_mm = 0;               // random sideways offset of the camera (the bin off the image centre), up to this
   bool noise = true;                      // false: clean depth (--noise none)
+  Material material = Material::kMatte;   // the parts' material (sim/material.hpp); applied with the noise
   int scenes = 1;
   std::string split = "test";
   double depth_scale = 0.1;               // mm per depth PNG unit (range up to 6553 mm)
