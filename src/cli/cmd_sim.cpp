@@ -24,6 +24,7 @@ struct SimOptions {
   std::string camera = "kinect-640x480";
   std::string noise = "on";
   std::string material = "matte";
+  double cad_mismatch_pct = 0;
   std::string bin = "400x300x200";
   double wall_mm = sim::BinGeometry{}.wall_thickness_mm;
   double distance_mm = 0;
@@ -69,6 +70,7 @@ const Registrar kSim{"sim", "Simulate bins of parts and write a BOP dataset", []
   app.add_option("--camera", o->camera, "Camera preset: kinect-640x480, ensenso-n35-1280x1024, zivid-1944x1200")->capture_default_str();
   app.add_option("--noise", o->noise, "'on' (the preset's sensor noise) or 'none' (clean depth)")->check(CLI::IsMember({"on", "none"}))->capture_default_str();
   app.add_option("--material", o->material, "The parts' material as the depth sensor sees it: matte, plastic (subsurface blur), metal (highlight and grazing dropouts, interreflections beside the parts)")->check(CLI::IsMember({"matte", "plastic", "metal"}))->capture_default_str();
+  app.add_option("--cad-mismatch", o->cad_mismatch_pct, "Real parts off their CAD: each part type is simulated at a scale drawn per scene within +/- this many percent; models/ keeps the CAD as given")->check(CLI::Range(0.0, 49.0));
   app.add_option("--bin", o->bin, "Bin inner size XxYxZ in mm")->capture_default_str();
   app.add_option("--wall-mm", o->wall_mm, "Bin wall thickness, mm")->check(CLI::PositiveNumber)->capture_default_str();
   app.add_option("--distance-mm", o->distance_mm, "Camera height above the floor, mm (0 = the preset's)")->check(CLI::NonNegativeNumber);
@@ -86,6 +88,7 @@ const Registrar kSim{"sim", "Simulate bins of parts and write a BOP dataset", []
     sim::FindCameraPreset(c.camera);  // fail before simulating
     c.noise = o->noise != "none";
     c.material = sim::ParseMaterial(o->material);
+    c.cad_mismatch_pct = o->cad_mismatch_pct;
     c.camera_distance_mm = o->distance_mm;
     c.max_tilt_deg = o->tilt_deg;
     c.max_offset_mm = o->offset_mm;
@@ -97,7 +100,8 @@ const Registrar kSim{"sim", "Simulate bins of parts and write a BOP dataset", []
     nlohmann::json j = {{"root", s.root}, {"scenes", nlohmann::json::array()}};
     for (const auto& sc : s.scenes) {
       j["scenes"].push_back({{"scene_id", sc.scene_id}, {"requested", sc.requested}, {"settled", sc.settled},
-                             {"removed_outside", sc.removed_outside}, {"at_rest", sc.at_rest}, {"max_penetration_mm", sc.max_penetration_mm}});
+                             {"removed_outside", sc.removed_outside}, {"at_rest", sc.at_rest}, {"max_penetration_mm", sc.max_penetration_mm},
+                             {"part_scale", sc.part_scale}});
       if (sc.removed_outside > 0)
         LogWarn("scene " + std::to_string(sc.scene_id) + ": more parts than fit: " + std::to_string(sc.settled) + " of " +
                 std::to_string(sc.requested) + " settled inside the bin, " + std::to_string(sc.removed_outside) + " fell outside and were removed");

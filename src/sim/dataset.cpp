@@ -102,6 +102,8 @@ DatasetSummary WriteBopDataset(const DatasetConfig& config, const std::string& r
   if (config.scenes < 1) throw InputError("scenes", "need at least one scene");
   if (config.sim.parts.empty()) throw InputError("parts", "no parts to simulate");
   if (!(config.depth_scale > 0)) throw InputError("depth_scale", "must be positive (mm per PNG unit)");
+  if (!(config.cad_mismatch_pct >= 0 && config.cad_mismatch_pct < 50))
+    throw InputError("cad_mismatch", "the CAD mismatch must be in [0, 50) percent");
   if (config.camera_distance_mm < 0 || config.max_tilt_deg < 0 || config.max_tilt_deg >= 80 || !(config.max_offset_mm >= 0))
     throw InputError("camera", "distance and offset must be >= 0 mm and tilt in [0, 80) degrees");
   const double distance = config.camera_distance_mm > 0 ? config.camera_distance_mm : preset.mounting_distance_mm;
@@ -117,12 +119,24 @@ DatasetSummary WriteBopDataset(const DatasetConfig& config, const std::string& r
   for (int scene = 0; scene < config.scenes; ++scene) {
     SimConfig sc = config.sim;
     sc.seed = SceneSeed(config.sim.seed, scene);
+    std::vector<double> scales(sc.parts.size(), 1.0);
+    if (config.cad_mismatch_pct > 0) {
+      std::mt19937_64 mismatch_rng(sc.seed ^ 0x5ca1ab1e0ddba11ULL);
+      std::uniform_real_distribution<double> uni(-1.0, 1.0);
+      for (std::size_t k = 0; k < sc.parts.size(); ++k) {
+        scales[k] = 1.0 + 0.01 * config.cad_mismatch_pct * uni(mismatch_rng);
+        sc.parts[k].type = ScaledSimPart(sc.parts[k].type, scales[k]);
+      }
+    }
     auto scene_progress = [&](double f, std::string_view stage) {
       if (progress) progress((scene + 0.8 * f) / config.scenes, stage);
     };
     const SimBin bin = SimulateBin(sc, scene_progress);
     if (!models_written) {
-      WriteModels(root, bin.types);
+      // The CAD as given, whatever scale the scene's parts were made at.
+      std::vector<SimPartType> cad;
+      for (const PartCount& pc : config.sim.parts) cad.push_back(pc.type);
+      WriteModels(root, cad);
       models_written = true;
     }
     std::mt19937_64 rng(sc.seed ^ 0x9e3779b97f4a7c15ULL);
@@ -151,6 +165,7 @@ DatasetSummary WriteBopDataset(const DatasetConfig& config, const std::string& r
     s.removed_outside = bin.removed_outside;
     s.at_rest = bin.at_rest;
     s.max_penetration_mm = bin.max_penetration_mm;
+    s.part_scale = scales;
     summary.scenes.push_back(s);
   }
   io::WriteTargets((fs::path(root) / "test_targets_bop19.json").string(), targets);

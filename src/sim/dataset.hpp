@@ -24,6 +24,11 @@ struct DatasetConfig {
   double max_offset_mm = 0;               // random sideways offset of the camera (the bin off the image centre), up to this
   bool noise = true;                      // false: clean depth (--noise none)
   Material material = Material::kMatte;   // the parts' material (sim/material.hpp); applied with the noise
+  // CAD mismatch, percent: in each scene every part type is simulated and
+  // rendered at a scale drawn uniformly from [1 - p/100, 1 + p/100] (its own
+  // stream of the scene's seed), while models/ holds the CAD as given: the
+  // real parts of a cell never match their CAD exactly. 0 = exact.
+  double cad_mismatch_pct = 0;
   int scenes = 1;
   std::string split = "test";
   double depth_scale = 0.1;               // mm per depth PNG unit (range up to 6553 mm)
@@ -36,6 +41,7 @@ struct DatasetSceneSummary {
   int requested = 0, settled = 0, removed_outside = 0;
   bool at_rest = false;
   double max_penetration_mm = 0;
+  std::vector<double> part_scale;  // per part type: the scale it was simulated at (cad_mismatch_pct)
 };
 
 struct DatasetSummary {

@@ -84,6 +84,20 @@ SimPartType MeshSimPart(const TriangleMesh& mesh, const std::string& source, std
   return t;
 }
 
+SimPartType ScaledSimPart(const SimPartType& type, double scale) {
+  if (!(scale > 0) || !std::isfinite(scale)) throw InputError("scale", "a part's scale must be a positive number");
+  SimPartType t = type;
+  const float f = float(scale);
+  for (Vec3f& v : t.mesh.vertices) v *= f;
+  for (ConvexPiece& p : t.collision.pieces) {
+    p.T_object_piece.translation() *= scale;
+    p.half_extents *= scale;
+    for (Vec3f& q : p.hull_points) q *= f;
+  }
+  FillDerived(t);
+  return t;
+}
+
 BinSimulation::BinSimulation(const SimConfig& config, const ProgressFn& progress) {
   const BinGeometry& bin = config.bin;
   if (!(bin.inner_size_mm.minCoeff() > 0) || !(bin.wall_thickness_mm > 0))

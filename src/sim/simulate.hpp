@@ -43,6 +43,10 @@ std::optional<PartSymmetries> KnownSymmetries(const SimPartType& type);
 // naming `source` when the mesh has no faces or non-positive volume; returns
 // a warning in `warning` (empty if none) when it is not closed.
 SimPartType MeshSimPart(const TriangleMesh& mesh, const std::string& source, std::string* warning);
+// The same part made `scale` times its size about its origin (mesh, collision
+// pieces and derived values; the name is kept): a real part that does not
+// match its CAD. Throws InputError for a scale that is not positive.
+SimPartType ScaledSimPart(const SimPartType& type, double scale);
 
 struct PartCount {
   SimPartType type;

@@ -7,6 +7,7 @@
 #include <filesystem>
 
 #include "core/error.hpp"
+#include "core/render.hpp"
 #include "io/atomic_file.hpp"
 #include "io/bop.hpp"
 #include "io/image_io.hpp"
@@ -138,6 +139,56 @@ TEST(Dataset, SameSeedGivesIdenticalBytesAndExistingDatasetIsRefused) {
   EXPECT_NO_THROW(WriteBopDataset(c, a.string()));
   fs::remove_all(a);
   fs::remove_all(b);
+}
+
+// --cad-mismatch: each scene's parts are made at a scale within the given
+// percent, while models/ holds the CAD as given. Each instance's full mask is
+// the scaled part's silhouette at its ground-truth pose, not the CAD's.
+TEST(Dataset, TheCadMismatchScalesTheRenderedPartsAndNotTheModelFiles) {
+  const fs::path root = TempDir("mismatch");
+  DatasetConfig c = Small();
+  c.noise = false;
+  c.cad_mismatch_pct = 5;
+  const DatasetSummary s = WriteBopDataset(c, root.string());
+  // The model files are the CAD.
+  for (std::size_t k = 0; k < c.sim.parts.size(); ++k) {
+    const TriangleMesh m = io::ReadMesh(io::BopModelPath(root.string(), int(k) + 1));
+    ASSERT_EQ(m.vertices.size(), c.sim.parts[k].type.mesh.vertices.size());
+    for (std::size_t i = 0; i < m.vertices.size(); ++i)
+      ASSERT_LT((m.vertices[i] - c.sim.parts[k].type.mesh.vertices[i]).norm(), 1e-3f);
+  }
+  const io::BopCamera cam = io::ReadBopCamera((root / "camera.json").string());
+  bool off = false;
+  for (int scene = 0; scene < c.scenes; ++scene) {
+    const std::vector<double>& scale = s.scenes[std::size_t(scene)].part_scale;
+    ASSERT_EQ(scale.size(), c.sim.parts.size());
+    for (double f : scale) {
+      EXPECT_LE(std::abs(f - 1), 0.05);
+      off |= std::abs(f - 1) > 0.005;
+    }
+    const std::string dir = io::BopSceneDir(root.string(), "test", scene);
+    const auto gt = io::ReadSceneGt(dir + "/scene_gt.json").at(0);
+    const auto info = io::ReadSceneGtInfo(dir + "/scene_gt_info.json").at(0);
+    for (std::size_t i = 0; i < gt.size(); ++i) {
+      const int type = gt[i].obj_id - 1;
+      const TriangleMesh& cad = c.sim.parts[std::size_t(type)].type.mesh;
+      const SimPartType made = ScaledSimPart(c.sim.parts[std::size_t(type)].type, scale[std::size_t(type)]);
+      int px_made = 0, px_cad = 0;
+      for (std::int32_t id : RenderDepth({{&made.mesh, gt[i].T_camera_object}}, cam.K).instance.data) px_made += id == 0;
+      for (std::int32_t id : RenderDepth({{&cad, gt[i].T_camera_object}}, cam.K).instance.data) px_cad += id == 0;
+      EXPECT_EQ(info[i].px_count_all, px_made) << "scene " << scene << " instance " << i;
+      if (std::abs(scale[std::size_t(type)] - 1) > 0.01 && px_cad > 500)
+        EXPECT_NE(info[i].px_count_all, px_cad);
+    }
+  }
+  EXPECT_TRUE(off) << "no part type was drawn off its CAD size";
+  // 0 % is the CAD exactly, the same bytes as without the option.
+  DatasetConfig exact = Small();
+  exact.cad_mismatch_pct = 0;
+  const DatasetSummary e = WriteBopDataset(exact, TempDir("mismatch0").string());
+  for (const auto& sc : e.scenes)
+    for (double f : sc.part_scale) EXPECT_EQ(f, 1.0);
+  EXPECT_THROW(ScaledSimPart(c.sim.parts[0].type, 0.0), InputError);
 }
 
 TEST(Dataset, UnknownCameraIsAUsageError) {
