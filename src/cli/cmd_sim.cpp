@@ -25,6 +25,8 @@ struct SimOptions {
   std::string noise = "on";
   std::string material = "matte";
   double cad_mismatch_pct = 0;
+  int bins = 1;
+  bool surroundings = false;
   std::string bin = "400x300x200";
   double wall_mm = sim::BinGeometry{}.wall_thickness_mm;
   double distance_mm = 0;
@@ -71,6 +73,8 @@ const Registrar kSim{"sim", "Simulate bins of parts and write a BOP dataset", []
   app.add_option("--noise", o->noise, "'on' (the preset's sensor noise) or 'none' (clean depth)")->check(CLI::IsMember({"on", "none"}))->capture_default_str();
   app.add_option("--material", o->material, "The parts' material as the depth sensor sees it: matte, plastic (subsurface blur), metal (highlight and grazing dropouts, interreflections beside the parts)")->check(CLI::IsMember({"matte", "plastic", "metal"}))->capture_default_str();
   app.add_option("--cad-mismatch", o->cad_mismatch_pct, "Real parts off their CAD: each part type is simulated at a scale drawn per scene within +/- this many percent; models/ keeps the CAD as given")->check(CLI::Range(0.0, 49.0));
+  app.add_option("--bins", o->bins, "Bins side by side in a rack sharing their walls; the parts lie in one drawn per scene, the camera above it, distractor parts in the others")->check(CLI::Range(1, 9))->capture_default_str();
+  app.add_flag("--surroundings", o->surroundings, "A table under the bins, a wall behind them and distractor parts on the table");
   app.add_option("--bin", o->bin, "Bin inner size XxYxZ in mm")->capture_default_str();
   app.add_option("--wall-mm", o->wall_mm, "Bin wall thickness, mm")->check(CLI::PositiveNumber)->capture_default_str();
   app.add_option("--distance-mm", o->distance_mm, "Camera height above the floor, mm (0 = the preset's)")->check(CLI::NonNegativeNumber);
@@ -89,6 +93,8 @@ const Registrar kSim{"sim", "Simulate bins of parts and write a BOP dataset", []
     c.noise = o->noise != "none";
     c.material = sim::ParseMaterial(o->material);
     c.cad_mismatch_pct = o->cad_mismatch_pct;
+    c.bins = o->bins;
+    c.surroundings = o->surroundings;
     c.camera_distance_mm = o->distance_mm;
     c.max_tilt_deg = o->tilt_deg;
     c.max_offset_mm = o->offset_mm;

@@ -9,6 +9,7 @@
 #include "io/bop.hpp"
 #include "io/image_io.hpp"
 #include "io/mesh_io.hpp"
+#include "sim/mesh_builders.hpp"
 #include "sim/parts.hpp"
 
 namespace binpick::sim {
@@ -65,14 +66,15 @@ void WriteModels(const std::string& root, const std::vector<SimPartType>& types)
   io::WriteModelsInfo((fs::path(root) / "models" / "models_info.json").string(), info);
 }
 
-void WriteScene(const std::string& scene_dir, const SimBin& bin, const Pose3d& T_camera_world, const CameraIntrinsics& K,
-                const SceneImage& image, const DepthImage& depth, double depth_scale) {
+// The first `targets` instances of `bin` are the ground truth (the rest are distractors).
+void WriteScene(const std::string& scene_dir, const SimBin& bin, std::size_t targets, const Pose3d& T_camera_world,
+                const CameraIntrinsics& K, const SceneImage& image, const DepthImage& depth, double depth_scale) {
   for (const char* sub : {"depth", "gray", "mask", "mask_visib"}) fs::create_directories(fs::path(scene_dir) / sub);
   io::WriteDepthPng(io::BopImagePath(scene_dir, "depth", 0), depth, depth_scale);
   io::WriteGrayPng(io::BopImagePath(scene_dir, "gray", 0), image.gray);
   std::vector<io::BopGtInstance> gt;
   std::vector<io::BopGtInfo> info;
-  for (std::size_t i = 0; i < bin.instances.size(); ++i) {
+  for (std::size_t i = 0; i < targets; ++i) {
     io::WriteMaskPng(io::BopMaskPath(scene_dir, "mask", 0, int(i)), image.gt[i].mask);
     io::WriteMaskPng(io::BopMaskPath(scene_dir, "mask_visib", 0, int(i)), image.gt[i].mask_visib);
     gt.push_back({bin.instances[i].type + 1, T_camera_world * bin.instances[i].T_world_object});
@@ -95,6 +97,88 @@ void WriteScene(const std::string& scene_dir, const SimBin& bin, const Pose3d& T
   io::WriteSceneGtInfo((fs::path(scene_dir) / "scene_gt_info.json").string(), {{0, info}});
 }
 
+// The built-in parts that are none of the simulated ones: the distractors.
+std::vector<SimPartType> DistractorTypes(const SimConfig& sim) {
+  std::vector<SimPartType> out;
+  for (const BuiltinPartInfo& b : BuiltinParts()) {
+    bool simulated = false;
+    for (const PartCount& pc : sim.parts) simulated |= pc.type.name == b.name;
+    if (!simulated) out.push_back(BuiltinSimPart(b.name));
+  }
+  return out;
+}
+
+// `what` settled in a bin of `geometry` (its own physics), moved by T_world_bin into `scene`.
+void AddSettled(SimBin& scene, const BinGeometry& geometry, const std::vector<PartCount>& what, std::uint64_t seed,
+                const Pose3d& T_world_bin, bool with_bin_mesh) {
+  SimConfig c;
+  c.bin = geometry;
+  c.parts = what;
+  c.seed = seed;
+  const SimBin b = SimulateBin(c);
+  const int type0 = int(scene.types.size());
+  scene.types.insert(scene.types.end(), b.types.begin(), b.types.end());
+  for (SimInstance inst : b.instances) {
+    inst.type += type0;
+    inst.T_world_object = T_world_bin * inst.T_world_object;
+    scene.instances.push_back(inst);
+  }
+  if (!with_bin_mesh) return;
+  TriangleMesh m = b.bin_mesh;
+  TransformInPlace(m, T_world_bin.cast<float>());
+  AppendMesh(scene.bin_mesh, m);
+}
+
+void AppendBox(TriangleMesh& mesh, const Vec3d& size, const Vec3d& centre) {
+  TriangleMesh b = MakeBox(size.cast<float>());
+  Pose3f T = Pose3f::Identity();
+  T.translation() = centre.cast<float>();
+  TransformInPlace(b, T);
+  AppendMesh(mesh, b);
+}
+
+// DatasetConfig::bins and ::surroundings around the parts' settled bin (its
+// instances stay first: they are the ground truth).
+void AddSurroundings(SimBin& scene, const DatasetConfig& config, std::uint64_t scene_seed) {
+  if (config.bins <= 1 && !config.surroundings) return;
+  std::mt19937_64 rng(scene_seed ^ 0x7ab1e5ace0ffee11ULL);
+  const BinGeometry& g = config.sim.bin;
+  const double pitch = g.inner_size_mm.x() + g.wall_thickness_mm;  // neighbours share a wall
+  const std::vector<SimPartType> distractors = DistractorTypes(config.sim);
+  int count = 0;
+  for (const PartCount& pc : config.sim.parts) count += pc.count;
+  std::size_t next = std::size_t(rng() % std::max<std::size_t>(1, distractors.size()));
+  const auto some_distractors = [&](int n) {
+    std::vector<PartCount> what;
+    if (distractors.empty()) return what;
+    for (int k = 0; k < 2; ++k, ++next) what.push_back({distractors[next % distractors.size()], (n + k) / 2});
+    return what;
+  };
+  int lo = 0, hi = 0;
+  if (config.bins > 1) {
+    const int at = int(rng() % std::uint64_t(config.bins));  // the parts' bin, counted from the left
+    lo = -at, hi = config.bins - 1 - at;
+    for (int j = lo; j <= hi; ++j) {
+      if (j == 0) continue;
+      AddSettled(scene, g, some_distractors(std::max(2, count / 2)), rng(), Pose3d(Eigen::Translation3d(j * pitch, 0, 0)), true);
+    }
+  }
+  if (!config.surroundings) return;
+  const double t = g.wall_thickness_mm;
+  const double x0 = lo * pitch - 0.5 * g.inner_size_mm.x() - t, x1 = hi * pitch + 0.5 * g.inner_size_mm.x() + t;
+  const double y_back = 0.5 * g.inner_size_mm.y() + t;
+  // The table, its top under the bins' floors, and a wall 60 mm behind them, 300 mm above their rims.
+  AppendBox(scene.bin_mesh, Vec3d(x1 - x0 + 2000, 2 * y_back + 2000, 20), Vec3d(0.5 * (x0 + x1), 0, -t - 10));
+  const double wall_h = g.inner_size_mm.z() + 300;
+  AppendBox(scene.bin_mesh, Vec3d(x1 - x0 + 2000, 20, wall_h), Vec3d(0.5 * (x0 + x1), y_back + 70, -t + 0.5 * wall_h));
+  // Clutter on the table in front of the bins: settled in a shallow tray that is not drawn.
+  BinGeometry tray;
+  tray.inner_size_mm = Vec3d(x1 - x0, 160, 40);
+  tray.wall_thickness_mm = 10;
+  AddSettled(scene, tray, some_distractors(4), rng(),
+             Pose3d(Eigen::Translation3d(0.5 * (x0 + x1), -y_back - 100, -t)), false);
+}
+
 }  // namespace
 
 DatasetSummary WriteBopDataset(const DatasetConfig& config, const std::string& root, const ProgressFn& progress) {
@@ -102,6 +186,7 @@ DatasetSummary WriteBopDataset(const DatasetConfig& config, const std::string& r
   if (config.scenes < 1) throw InputError("scenes", "need at least one scene");
   if (config.sim.parts.empty()) throw InputError("parts", "no parts to simulate");
   if (!(config.depth_scale > 0)) throw InputError("depth_scale", "must be positive (mm per PNG unit)");
+  if (config.bins < 1 || config.bins > 9) throw InputError("bins", "between 1 and 9 bins side by side");
   if (!(config.cad_mismatch_pct >= 0 && config.cad_mismatch_pct < 50))
     throw InputError("cad_mismatch", "the CAD mismatch must be in [0, 50) percent");
   if (config.camera_distance_mm < 0 || config.max_tilt_deg < 0 || config.max_tilt_deg >= 80 || !(config.max_offset_mm >= 0))
@@ -131,7 +216,10 @@ DatasetSummary WriteBopDataset(const DatasetConfig& config, const std::string& r
     auto scene_progress = [&](double f, std::string_view stage) {
       if (progress) progress((scene + 0.8 * f) / config.scenes, stage);
     };
-    const SimBin bin = SimulateBin(sc, scene_progress);
+    SimBin bin = SimulateBin(sc, scene_progress);
+    const std::size_t n_targets = bin.instances.size();
+    const SimBin settled = bin;  // the parts' bin alone, for the summary
+    AddSurroundings(bin, config, sc.seed);
     if (!models_written) {
       // The CAD as given, whatever scale the scene's parts were made at.
       std::vector<SimPartType> cad;
@@ -152,19 +240,19 @@ DatasetSummary WriteBopDataset(const DatasetConfig& config, const std::string& r
     if (config.noise) depth = ApplyMaterial(depth, image, preset.K, MaterialResponseFor(config.material), rng);
     CountValid(depth, image.gt);
     if (progress) progress((scene + 0.9) / config.scenes, "writing");
-    WriteScene(io::BopSceneDir(root, config.split, scene), bin, T_camera_world, preset.K, image, depth, config.depth_scale);
+    WriteScene(io::BopSceneDir(root, config.split, scene), bin, n_targets, T_camera_world, preset.K, image, depth, config.depth_scale);
     // BOP19 targets: per object, the instances at least 10 % visible.
     std::map<int, int> visible;
-    for (std::size_t i = 0; i < bin.instances.size(); ++i)
+    for (std::size_t i = 0; i < n_targets; ++i)
       if (image.gt[i].visib_fract >= 0.1) ++visible[bin.instances[i].type + 1];
     for (const auto& [obj_id, n] : visible) targets.push_back({scene, 0, obj_id, n});
     DatasetSceneSummary s;
     s.scene_id = scene;
-    s.requested = bin.requested;
-    s.settled = int(bin.instances.size());
-    s.removed_outside = bin.removed_outside;
-    s.at_rest = bin.at_rest;
-    s.max_penetration_mm = bin.max_penetration_mm;
+    s.requested = settled.requested;
+    s.settled = int(settled.instances.size());
+    s.removed_outside = settled.removed_outside;
+    s.at_rest = settled.at_rest;
+    s.max_penetration_mm = settled.max_penetration_mm;
     s.part_scale = scales;
     summary.scenes.push_back(s);
   }

@@ -29,6 +29,15 @@ struct DatasetConfig {
   // stream of the scene's seed), while models/ holds the CAD as given: the
   // real parts of a cell never match their CAD exactly. 0 = exact.
   double cad_mismatch_pct = 0;
+  // Surroundings (their own stream of each scene's seed; none: the bin alone):
+  //   bins > 1: that many bins side by side in a rack, sharing their walls;
+  //     the parts lie in one of them, drawn per scene (the camera looks into
+  //     it), the others hold distractors: built-in parts other than the
+  //     simulated ones, not in the ground truth;
+  //   surroundings: a table under the bins, a wall behind them and a few
+  //     distractors lying on the table in front of them.
+  int bins = 1;
+  bool surroundings = false;
   int scenes = 1;
   std::string split = "test";
   double depth_scale = 0.1;               // mm per depth PNG unit (range up to 6553 mm)

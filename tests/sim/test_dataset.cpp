@@ -177,8 +177,9 @@ TEST(Dataset, TheCadMismatchScalesTheRenderedPartsAndNotTheModelFiles) {
       for (std::int32_t id : RenderDepth({{&made.mesh, gt[i].T_camera_object}}, cam.K).instance.data) px_made += id == 0;
       for (std::int32_t id : RenderDepth({{&cad, gt[i].T_camera_object}}, cam.K).instance.data) px_cad += id == 0;
       EXPECT_EQ(info[i].px_count_all, px_made) << "scene " << scene << " instance " << i;
-      if (std::abs(scale[std::size_t(type)] - 1) > 0.01 && px_cad > 500)
+      if (std::abs(scale[std::size_t(type)] - 1) > 0.01 && px_cad > 500) {
         EXPECT_NE(info[i].px_count_all, px_cad);
+      }
     }
   }
   EXPECT_TRUE(off) << "no part type was drawn off its CAD size";
@@ -189,6 +190,55 @@ TEST(Dataset, TheCadMismatchScalesTheRenderedPartsAndNotTheModelFiles) {
   for (const auto& sc : e.scenes)
     for (double f : sc.part_scale) EXPECT_EQ(f, 1.0);
   EXPECT_THROW(ScaledSimPart(c.sim.parts[0].type, 0.0), InputError);
+}
+
+// --bins 3 --surroundings: the parts' bin stands in a rack of three sharing
+// their walls, on a table with a wall behind and distractors in the other
+// bins and on the table. Only the parts are ground truth and models; the
+// depth shows the table, the neighbours' rims and their distractors.
+TEST(Dataset, SurroundingsAddNeighbourBinsATableAndDistractorsOutsideTheGroundTruth) {
+  const fs::path root = TempDir("surroundings");
+  DatasetConfig c = Small();
+  c.noise = false;
+  c.bins = 3;
+  c.surroundings = true;
+  const DatasetSummary s = WriteBopDataset(c, root.string());
+  EXPECT_FALSE(fs::exists(io::BopModelPath(root.string(), 3))) << "a distractor was written as a model";
+  const Vec3d inner = c.sim.bin.inner_size_mm;
+  const double wall = c.sim.bin.wall_thickness_mm;
+  for (int scene = 0; scene < c.scenes; ++scene) {
+    const std::string dir = io::BopSceneDir(root.string(), "test", scene);
+    const auto gt = io::ReadSceneGt(dir + "/scene_gt.json").at(0);
+    const auto cams = io::ReadSceneCamera(dir + "/scene_camera.json", 640, 480);
+    const io::BopSceneCamera& cam = cams.at(0);
+    ASSERT_TRUE(cam.T_camera_world.has_value());
+    const Pose3d T_world_camera = cam.T_camera_world->inverse();
+    ASSERT_EQ(int(gt.size()), s.scenes[std::size_t(scene)].settled);
+    for (const auto& g : gt) {
+      const Vec3d p = T_world_camera * g.T_camera_object.translation();
+      EXPECT_LT(std::abs(p.x()), 0.5 * inner.x()) << "a ground-truth part outside the parts' bin";
+      EXPECT_LT(std::abs(p.y()), 0.5 * inner.y());
+    }
+    EXPECT_FALSE(fs::exists(io::BopMaskPath(dir, "mask", 0, int(gt.size()))));
+    const DepthImage depth = io::ReadDepthImage(io::BopImagePath(dir, "depth", 0), c.depth_scale);
+    int table = 0, neighbour_rim = 0, neighbour_content = 0;
+    for (int v = 0; v < depth.height; ++v)
+      for (int u = 0; u < depth.width; ++u) {
+        const float z = depth.at(u, v);
+        if (!(z > 0)) continue;
+        const Vec3d p = T_world_camera * Vec3d((u - cam.K.cx) * z / cam.K.fx, (v - cam.K.cy) * z / cam.K.fy, z);
+        const bool in_rack_y = std::abs(p.y()) < 0.5 * inner.y() + wall;
+        if (!in_rack_y && p.y() < 0 && std::abs(p.z() + wall) < 1.0) ++table;
+        const double bx = std::abs(p.x());
+        const bool beside = bx > 0.5 * inner.x() + wall && bx < 1.5 * inner.x() + wall;  // in a neighbour's footprint
+        if (std::abs(p.z() - inner.z()) < 1.0 && bx > 0.5 * inner.x() - 1 && bx < 0.5 * inner.x() + wall + 1 && in_rack_y)
+          ++neighbour_rim;  // the wall shared with a neighbour
+        if (beside && std::abs(p.y()) < 0.5 * inner.y() - 5 && p.z() > 5 && p.z() < inner.z() - 5) ++neighbour_content;
+      }
+    EXPECT_GT(table, 1000) << "scene " << scene << ": no table in front of the rack";
+    EXPECT_GT(neighbour_rim, 100) << "scene " << scene << ": no shared wall";
+    EXPECT_GT(neighbour_content, 100) << "scene " << scene << ": no distractors in the neighbouring bins";
+  }
 }
 
 TEST(Dataset, UnknownCameraIsAUsageError) {
