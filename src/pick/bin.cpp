@@ -367,6 +367,131 @@ std::size_t PointsHeld(const BinModel& bin, const std::vector<Vec3d>& valid, dou
   return n;
 }
 
+// Steps 2 and 3 with the rim on the plane through plane_p with normal
+// plane_n: its ring among `near`, the bin that ring bounds, and failing that
+// the bins in the plane's openings (several bins in view).
+BinDetectResult BinOnRimPlane(const Vec3d& plane_n, const Vec3d& plane_p, const std::vector<Vec3d>& near,
+                              const std::vector<Vec3d>& valid, const DepthImage& depth, const CameraIntrinsics& K, int s,
+                              const BinDetectConfig& config) {
+  BinDetectResult res;
+  std::vector<Vec3d> ring;
+  for (const Vec3d& p : near)
+    if (std::abs((p - plane_p).dot(plane_n)) <= config.plane_tolerance_mm) ring.push_back(p);
+  if (double(ring.size()) < config.min_ring_fraction * double(valid.size())) {
+    res.message = "the nearest plane holds too few points to be a bin rim";
+    return res;
+  }
+  if (double(ring.size()) > 0.6 * double(valid.size())) {
+    res.message = "one plane fills most of the view: no bin rim";
+    return res;
+  }
+  res = FitBinToRing(ring, valid, depth, K, config);
+  if (res.bin) return res;
+  // Several bins in view (a kitting rack): their rims share the plane, and
+  // the plane's ring is none of them. The ring around each opening of the
+  // plane is tried alone; when two or more are bins (walls at least
+  // min_wall_height_rel of their shorter side high: the top face of a part
+  // tilted in a pile is a flat "bin" a few mm deep), all are listed and the
+  // one holding the most points above its floor is taken (the parts' models
+  // choose better: LayeredSearch). Otherwise the whole ring's reason stands:
+  // one ring alone is no rack, and no more a bin than the whole was.
+  Vec3d rim_n, rim_c;
+  double rim_rms = 0;
+  FitPlane(ring, rim_n, rim_c, rim_rms);
+  std::vector<std::pair<BinDetectResult, std::size_t>> found;
+  for (const std::vector<Vec3d>& around :
+       RimOpenings(depth, K, s, config.pixels, rim_n, rim_c, config.plane_tolerance_mm, config.opening_ring_mm, config.max_opening_mm)) {
+    if (double(around.size()) < 0.25 * config.min_ring_fraction * double(valid.size())) break;
+    BinDetectResult r = FitBinToRing(around, valid, depth, K, config);
+    if (!r.bin) continue;
+    const Vec3d size = r.bin->inner_size_mm;
+    if (size.z() < config.min_wall_height_rel * std::min(size.x(), size.y())) continue;
+    // A gap between a rack and what stands beside it is long and narrow.
+    if (std::max(size.x(), size.y()) > config.max_opening_aspect * std::min(size.x(), size.y())) continue;
+    const std::size_t held = PointsHeld(*r.bin, valid, config.plane_tolerance_mm);
+    found.emplace_back(std::move(r), held);
+  }
+  if (found.empty()) return res;  // one bin alone is found so: its own ring passed every test a bin's does
+  std::stable_sort(found.begin(), found.end(), [](const auto& a, const auto& b) { return a.second > b.second; });
+  BinDetectResult held = found.front().first;
+  for (const auto& [r, n] : found) held.bins_in_view.push_back(*r.bin);
+  held.message += "; the one of " + std::to_string(found.size()) + " bins in view holding the most";
+  return held;
+}
+
+// Candidate rim planes from the levels of what the camera sees: the largest
+// plane facing it (RANSAC, within max_tilt_deg) gives "up"; the heights of
+// the points along it are histogrammed (histogram_bin_mm), and every level
+// holding at least min_ring_fraction / 2 of them, other than that plane
+// itself, is refitted (least squares over its points) and returned, nearest
+// to the camera first, at most rim_levels_tried of them.
+std::vector<std::pair<Vec3d, Vec3d>> RimLevels(const std::vector<Vec3d>& valid, const BinDetectConfig& config) {
+  // Every point counts: a wall seen edge-on spreads over all heights and
+  // makes no level.
+  const std::vector<Vec3d>& facing = valid;
+  const double cos_tilt = std::cos(config.max_tilt_deg * M_PI / 180.0);
+  if (facing.size() < 100) return {};
+  // The largest facing plane.
+  std::vector<Vec3d> cand;
+  const std::size_t stride = std::max<std::size_t>(1, facing.size() / 20000);
+  for (std::size_t i = 0; i < facing.size(); i += stride) cand.push_back(facing[i]);
+  std::mt19937 rng(static_cast<std::mt19937::result_type>(config.seed + 1));
+  std::uniform_int_distribution<std::size_t> pick(0, cand.size() - 1);
+  std::size_t best = 0;
+  Vec3d up = Vec3d::Zero(), base = Vec3d::Zero();
+  for (int it = 0; it < config.ransac_iterations; ++it) {
+    const Vec3d &a = cand[pick(rng)], &b = cand[pick(rng)], &c = cand[pick(rng)];
+    Vec3d n = (b - a).cross(c - a);
+    if (n.norm() < 1e-9) continue;
+    n.normalize();
+    if (std::abs(n.z()) < cos_tilt) continue;
+    std::size_t count = 0;
+    for (const Vec3d& p : cand) count += std::abs((p - a).dot(n)) <= config.plane_tolerance_mm;
+    if (count > best) best = count, up = n.z() < 0 ? n : Vec3d(-n), base = a;  // up: towards the camera
+  }
+  if (best == 0) return {};
+  {  // refined by least squares over its inliers: a degree off tilts a rim 300 mm away by 5 mm
+    std::vector<Vec3d> on;
+    for (const Vec3d& p : facing)
+      if (std::abs((p - base).dot(up)) <= config.plane_tolerance_mm) on.push_back(p);
+    double rms = 0;
+    Vec3d n, c;
+    FitPlane(on, n, c, rms);
+    up = n, base = c;  // FitPlane's normal points towards the camera
+  }
+  // Levels above and below it.
+  std::vector<double> h;
+  h.reserve(facing.size());
+  double lo = 0, hi = 0;
+  for (const Vec3d& p : facing) {
+    h.push_back((p - base).dot(up));
+    lo = std::min(lo, h.back()), hi = std::max(hi, h.back());
+  }
+  const double bin_mm = config.histogram_bin_mm;
+  const int bins = int((hi - lo) / bin_mm) + 2;
+  if (bins > 200000) return {};
+  std::vector<int> hist(std::size_t(bins), 0);
+  for (double x : h) ++hist[std::size_t((x - lo) / bin_mm)];
+  const double need = 0.5 * config.min_ring_fraction * double(valid.size());
+  std::vector<std::pair<Vec3d, Vec3d>> out;
+  for (int k = bins - 1; k >= 0 && int(out.size()) < config.rim_levels_tried; --k) {
+    const int here = hist[std::size_t(k)] + (k > 0 ? hist[std::size_t(k - 1)] : 0);
+    const int above = k + 1 < bins ? hist[std::size_t(k + 1)] + hist[std::size_t(k)] : 0;
+    if (here < need || here < above) continue;  // not a level, or not its peak
+    const double level = lo + (k + 0.0) * bin_mm;
+    if (std::abs(level) < 2 * config.plane_tolerance_mm) continue;  // the largest plane itself: a floor or a table
+    std::vector<Vec3d> on;
+    for (std::size_t i = 0; i < facing.size(); ++i)
+      if (std::abs(h[i] - level) <= config.plane_tolerance_mm) on.push_back(facing[i]);
+    Vec3d n, c;
+    double rms = 0;
+    FitPlane(on, n, c, rms);
+    out.emplace_back(n, c);
+    k -= int(std::ceil(2 * config.plane_tolerance_mm / bin_mm));  // the next level lies clear of this one
+  }
+  return out;
+}
+
 }  // namespace
 
 TriangleMesh MakeBinMesh(const BinModel& bin) {
@@ -438,47 +563,20 @@ BinDetectResult DetectBin(const DepthImage& depth, const CameraIntrinsics& K, co
     res.message = "no plane facing the camera among the nearest points";
     return res;
   }
-  std::vector<Vec3d> ring;
-  for (const Vec3d& p : near)
-    if (std::abs((p - best_p).dot(best_n)) <= config.plane_tolerance_mm) ring.push_back(p);
-  if (double(ring.size()) < config.min_ring_fraction * double(valid.size())) {
-    res.message = "the nearest plane holds too few points to be a bin rim";
-    return res;
+  BinDetectResult first = BinOnRimPlane(best_n, best_p, near, valid, depth, K, s, config);
+  if (first.bin) return first;
+  // A wall or a rack behind the bins can stand nearer than their rims and
+  // fill the nearest points: the levels of the surfaces facing the camera,
+  // measured up from the largest of them (a table, a floor), are tried as
+  // the rim instead, nearest first.
+  for (const auto& [n, p] : RimLevels(valid, config)) {
+    BinDetectResult r = BinOnRimPlane(n, p, valid, valid, depth, K, s, config);
+    if (r.bin) {
+      r.message += "; its rim at the " + std::string("level of the surfaces facing the camera (the nearest points were not on it)");
+      return r;
+    }
   }
-  if (double(ring.size()) > 0.6 * double(valid.size())) {
-    res.message = "one plane fills most of the view: no bin rim";
-    return res;
-  }
-  res = FitBinToRing(ring, valid, depth, K, config);
-  if (res.bin) return res;
-  // Several bins in view (a kitting rack): their rims share the plane, and
-  // the plane's ring is none of them. The ring around each opening of the
-  // plane is tried alone; when two or more are bins (walls at least
-  // min_wall_height_rel of their shorter side high: the top face of a part
-  // tilted in a pile is a flat "bin" a few mm deep), all are listed and the
-  // one holding the most points above its floor is taken (the parts' models
-  // choose better: LayeredSearch). Otherwise the whole ring's reason stands:
-  // one ring alone is no rack, and no more a bin than the whole was.
-  Vec3d rim_n, rim_c;
-  double rim_rms = 0;
-  FitPlane(ring, rim_n, rim_c, rim_rms);
-  std::vector<std::pair<BinDetectResult, std::size_t>> found;
-  for (const std::vector<Vec3d>& around :
-       RimOpenings(depth, K, s, config.pixels, rim_n, rim_c, config.plane_tolerance_mm, config.opening_ring_mm, config.max_opening_mm)) {
-    if (double(around.size()) < 0.25 * config.min_ring_fraction * double(valid.size())) break;
-    BinDetectResult r = FitBinToRing(around, valid, depth, K, config);
-    if (!r.bin) continue;
-    const Vec3d size = r.bin->inner_size_mm;
-    if (size.z() < config.min_wall_height_rel * std::min(size.x(), size.y())) continue;
-    const std::size_t held = PointsHeld(*r.bin, valid, config.plane_tolerance_mm);
-    found.emplace_back(std::move(r), held);
-  }
-  if (found.size() < 2) return res;
-  std::stable_sort(found.begin(), found.end(), [](const auto& a, const auto& b) { return a.second > b.second; });
-  BinDetectResult held = found.front().first;
-  for (const auto& [r, n] : found) held.bins_in_view.push_back(*r.bin);
-  held.message += "; the one of " + std::to_string(found.size()) + " bins in view holding the most";
-  return held;
+  return first;
 }
 
 }  // namespace binpick

@@ -41,7 +41,10 @@ TriangleMesh MakeBinMesh(const BinModel& bin);
 //   2. the rim's rectangle: principal axes of the inlier ring in the plane,
 //      inner edges from the ring's inner boundary on each side;
 //   3. the floor: the farthest well-populated level below the rim inside the
-//      inner rectangle, refined by a least-squares plane.
+//      inner rectangle, refined by a least-squares plane;
+//   4. when the nearest points' plane is no rim: the levels of the surfaces
+//      facing the camera, measured up from the largest of them (a table or
+//      a floor), are tried as the rim instead, nearest first.
 struct BinDetectConfig {
   double max_tilt_deg = 30;         // rim normal vs optical axis
   double plane_tolerance_mm = 3;    // RANSAC inlier distance
@@ -50,6 +53,10 @@ struct BinDetectConfig {
   double min_floor_points = 50;     // points needed on the floor level
   double histogram_bin_mm = 2;      // height histogram resolution for the floor level
   int ransac_iterations = 300;
+  // When the nearest points' plane is no rim (a wall or a rack behind the
+  // bins stands nearer): this many levels of the camera-facing surfaces are
+  // tried as the rim, nearest first (see DetectBin).
+  int rim_levels_tried = 4;
   std::uint64_t seed = 1;
   // Pixels read: every s-th in both directions, s the smallest that keeps
   // (W / s) x (H / s) within this (0 = every pixel). A rim and a floor are
@@ -69,8 +76,10 @@ struct BinDetectConfig {
   // the rim plane: wide enough for the rectangle's fit, narrower than the
   // walls between bins in a rack (a WRS kitting rack: about 15 mm).
   double opening_ring_mm = 8;
-  // ... and the widest opening a bin has, mm (a 1200 x 800 mm pallet box).
+  // ... and the widest opening a bin has, mm (a 1200 x 800 mm pallet box),
+  // and its longest side over its shortest (a gap beside a rack is longer).
   double max_opening_mm = 1500;
+  double max_opening_aspect = 5;
 };
 struct BinDetectResult {
   std::optional<BinModel> bin;      // empty when no bin was found

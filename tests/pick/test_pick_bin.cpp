@@ -185,6 +185,41 @@ TEST(DetectBin, ARackOfBinsSharingTheirWallsWithLowFrontsGivesEveryBin) {
   EXPECT_LT((found.bin->T_camera_bin.translation() - bins[0].T_camera_bin.translation()).head<2>().norm(), 0.25 * sx);
 }
 
+// A bin on a table with a wall behind it that stands 450 mm above the rim
+// and fills more than a quarter of the view: the nearest quarter of the depth is mostly
+// the wall, and the largest plane among it no rim. The levels of what faces
+// the camera, measured up from the table, hold the rim.
+TEST(DetectBin, AWallBehindTheBinNearerThanItsRimDoesNotHideIt) {
+  PartModel box = BoxPart(Vec3f(60, 40, 20));
+  TestScene ts;
+  ts.models = {&box};
+  ts.render_bin = false;
+  ts.bin.inner_size_mm = Vec3d(300, 220, 150);
+  ts.bin.wall_thickness_mm = 10;
+  ts.Add(0, Vec3d(0, 40, 10));
+  ts.Add(0, Vec3d(-60, -50, 10), RotZ(30));
+  const Vec3d in = ts.bin.inner_size_mm;
+  const float t = float(ts.bin.wall_thickness_mm);
+  TriangleMesh scene_mesh = MakeBinMesh(ts.bin);
+  const auto add = [&](const Vec3f& size, const Vec3f& centre) {
+    const TriangleMesh b = BoxMesh(size, centre);
+    const int base = int(scene_mesh.vertices.size());
+    scene_mesh.vertices.insert(scene_mesh.vertices.end(), b.vertices.begin(), b.vertices.end());
+    for (const Vec3i& f : b.faces) scene_mesh.faces.push_back(f + Vec3i::Constant(base));
+  };
+  add(Vec3f(3000, 3000, 20), Vec3f(0, 0, -float(ts.bin.floor_thickness_mm) - 10));            // the table
+  add(Vec3f(3000, 20, float(in.z()) + 450), Vec3f(0, 0.5f * float(in.y()) + t + 20, 0.5f * (float(in.z()) + 450)));  // the wall
+  std::vector<RenderInstance> ri{{&scene_mesh, ts.bin.T_camera_bin}};
+  for (std::size_t i = 0; i < ts.parts.size(); ++i) ri.push_back({&box.mesh, ts.T_camera_object(int(i))});
+  const DepthImage depth = RenderDepth(ri, ts.K).depth;
+  int wall_px = 0, valid = 0;
+  for (float z : depth.data) valid += z > 0, wall_px += z > 0 && z < 1000 - in.z() - 5;
+  ASSERT_GT(wall_px * 4, valid) << "the wall should fill more than the nearest quarter";
+  const BinDetectResult r = DetectBin(depth, ts.K);
+  ASSERT_TRUE(r.bin.has_value()) << r.message;
+  ExpectBinNear(*r.bin, ts.bin);
+}
+
 TEST(BinModel, MeshIsClosedBoxesAroundTheInnerVolume) {
   BinModel b;
   b.inner_size_mm = Vec3d(400, 300, 200);
