@@ -56,7 +56,7 @@ struct BinDetectConfig {
   // When the nearest points' plane is no rim (a wall or a rack behind the
   // bins stands nearer): this many levels of the camera-facing surfaces are
   // tried as the rim, nearest first (see DetectBin).
-  int rim_levels_tried = 4;
+  int rim_levels_tried = 2;
   std::uint64_t seed = 1;
   // Pixels read: every s-th in both directions, s the smallest that keeps
   // (W / s) x (H / s) within this (0 = every pixel). A rim and a floor are
