@@ -27,6 +27,7 @@ struct SimOptions {
   double cad_mismatch_pct = 0;
   int bins = 1;
   bool surroundings = false;
+  bool realism = false;
   std::string bin = "400x300x200";
   double wall_mm = sim::BinGeometry{}.wall_thickness_mm;
   double distance_mm = 0;
@@ -82,7 +83,20 @@ const Registrar kSim{"sim", "Simulate bins of parts and write a BOP dataset", []
   app.add_option("--camera-offset-mm", o->offset_mm, "Random sideways camera offset (the bin off the image centre) up to this, mm")->check(CLI::NonNegativeNumber);
   app.add_option("--out", o->out, "Output dataset folder")->required();
   app.add_flag("--overwrite", o->overwrite, "Replace a dataset already in --out");
-  return [o, &g]() -> int {
+  app.add_flag("--realism", o->realism, "Every hardship of a real cell at once, each unless given: --camera-tilt-deg 20 --camera-offset-mm 50 --bins 3 --surroundings --material metal --cad-mismatch 2");
+  return [o, &g, &app]() -> int {
+    if (o->realism) {
+      // What a real cell shows (issue 35): each only where the user gave no value of their own.
+      const auto unless_given = [&](const char* name, auto& field, auto value) {
+        if (app.count(name) == 0) field = value;
+      };
+      unless_given("--camera-tilt-deg", o->tilt_deg, 20.0);
+      unless_given("--camera-offset-mm", o->offset_mm, 50.0);
+      unless_given("--bins", o->bins, 3);
+      unless_given("--material", o->material, std::string("metal"));
+      unless_given("--cad-mismatch", o->cad_mismatch_pct, 2.0);
+      o->surroundings = true;
+    }
     sim::DatasetConfig c;
     c.sim.bin.inner_size_mm = ParseBin(o->bin);
     c.sim.bin.wall_thickness_mm = o->wall_mm;

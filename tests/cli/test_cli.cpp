@@ -171,6 +171,22 @@ TEST(Cli, SimWritesADatasetAndRefusesToOverwriteIt) {
   EXPECT_EQ(info.exit_code, 0) << info.err;
 }
 
+// --realism turns on every hardship at once, each unless given: the CAD
+// mismatch (2 %) shows in the scenes' part_scale, and an explicit
+// --cad-mismatch 0 keeps the parts at their CAD size.
+TEST(Cli, SimRealismSetsEachHardshipUnlessGiven) {
+  TempDir tmp;
+  const auto real = RunCli("--json --seed 3 sim --part ring --count 3 --scenes 1 --realism --out " + tmp / "a");
+  ASSERT_EQ(real.exit_code, 0) << real.err;
+  const json j = json::parse(real.out);
+  const double scale = j.at("scenes").at(0).at("part_scale").at(0).get<double>();
+  EXPECT_NE(scale, 1.0);
+  EXPECT_LE(std::abs(scale - 1.0), 0.02);
+  const auto exact = RunCli("--json --seed 3 sim --part ring --count 3 --scenes 1 --realism --cad-mismatch 0 --out " + tmp / "b");
+  ASSERT_EQ(exact.exit_code, 0) << exact.err;
+  EXPECT_EQ(json::parse(exact.out).at("scenes").at(0).at("part_scale").at(0).get<double>(), 1.0);
+}
+
 // The BOP mode applies --min-depth-mm / --max-depth-mm (and --bin) to every
 // image, as the single-image mode does: a band beyond the whole simulated bin
 // (floor at 1000 mm) leaves no depth, a clear error naming the image; a band
