@@ -386,6 +386,8 @@ PickResult LayeredSearch(const DetectScene& scene, const std::vector<const PartM
     result = SearchLayers(scene, ps, models, detect, cfg, nullptr);
     result.timings.detect_ms += screen_ms;
     result.bin = bins_in_view[std::size_t(chosen)];
+    result.bins_in_view = bins_in_view;
+    result.bins_explained = held;
     char buf[200];
     std::snprintf(buf, sizeof buf, "%zu bins in view: the parts were searched in each, and bin %d (%.0f x %.0f mm) holds them",
                   bins_in_view.size(), chosen + 1, result.bin->inner_size_mm.x(), result.bin->inner_size_mm.y());

@@ -367,6 +367,11 @@ struct PickResult {
   std::string strategy;               // DescribeStrategy of the terms applied
   std::optional<BinModel> bin;        // the bin used (given or detected)
   bool bin_detected = false;
+  // Several bins detected in view (LayeredSearch): each of them, and the
+  // share of what stands above its floor that the parts' fits explain
+  // there; `bin` is the one explaining most. Empty otherwise.
+  std::vector<BinModel> bins_in_view;
+  std::vector<double> bins_explained;
   std::vector<Detection> detections;  // the instances the picks and rejections index into
   std::vector<int> detection_layer;   // per detection: its layer (0 = whole-bin search)
   std::vector<LayerStats> layers;     // layered search only

@@ -308,6 +308,15 @@ json PickResultToJson(const PickResult& r) {
                              {"detect", r.timings.detect_ms},
                              {"total", r.timings.total_ms}}}};
   j["bin"] = r.bin ? BinToJson(*r.bin) : json(nullptr);
+  if (!r.bins_in_view.empty()) {
+    json bins = json::array();
+    for (std::size_t k = 0; k < r.bins_in_view.size(); ++k) {
+      json b = BinToJson(r.bins_in_view[k]);
+      b["explained_fraction"] = k < r.bins_explained.size() ? r.bins_explained[k] : 0.0;
+      bins.push_back(b);
+    }
+    j["bins_in_view"] = bins;
+  }
   return j;
 }
 

@@ -202,6 +202,14 @@ TEST(PickSim, ARackOfBinsIsSearchedInTheBinThatHoldsTheParts) {
   std::printf("[ info ] %s\n", r.warnings.empty() ? "" : r.warnings[0].c_str());
   const Vec3d off = c.bin_model.T_camera_bin.inverse() * r.bin->T_camera_bin.translation();
   EXPECT_LT(off.head<2>().norm(), 10.0) << "the bin taken is not the tees'";
+  ASSERT_EQ(r.bins_in_view.size(), 3u);
+  ASSERT_EQ(r.bins_explained.size(), 3u);
+  for (std::size_t k = 0; k < 3; ++k)
+    if (r.bins_in_view[k].T_camera_bin.isApprox(r.bin->T_camera_bin)) {
+      EXPECT_EQ(r.bins_explained[k], *std::max_element(r.bins_explained.begin(), r.bins_explained.end()));
+    } else {
+      EXPECT_LT(r.bins_explained[k], 0.5) << "bin " << k << " holds no tees";
+    }
   int in_tee_bin = 0;
   for (const Detection& d : r.detections) {
     const Vec3d p = c.bin_model.T_camera_bin.inverse() * d.T_camera_object.translation();
