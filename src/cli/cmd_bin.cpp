@@ -1,13 +1,19 @@
-// `binpick bin detect --depth d.png --K fx,fy,cx,cy [--roi x,y,w,h] --out bin.json`:
+// `binpick bin detect --depth d.png --K fx,fy,cx,cy [--roi x,y,w,h] [--model part.bpm] --out bin.json`:
 // the load carrier found in a depth image (DetectBin), saved in the bin JSON
 // that `binpick pick --bin` and `binpick detect --bin` read, so that a cell's
-// bin is taught once.
+// bin is taught once. With several bins in view, --model picks the one that
+// holds those parts (as `binpick pick` does); without it, the one holding
+// the most points is written.
+#include <cstdio>
 #include <memory>
 
 #include "cli/command.hpp"
 #include "core/error.hpp"
 #include "io/image_io.hpp"
+#include "detect/detect.hpp"
+#include "model/model_file.hpp"
 #include "pick/bin.hpp"
+#include "pick/pick.hpp"
 #include "pick/pick_json.hpp"
 
 namespace binpick::cli {
@@ -15,6 +21,7 @@ namespace {
 
 struct BinOptions {
   std::string depth, K, roi, out;
+  std::vector<std::string> models;
   double depth_scale = 1.0;
 };
 
@@ -33,6 +40,7 @@ const Registrar kBinDetect{
       app.add_option("--depth-scale", o->depth_scale, "depth_mm = png value * scale")->capture_default_str();
       app.add_option("--roi", o->roi, "Look only at the pixels x,y,w,h (where the bin is)");
       app.add_option("--out", o->out, "Bin JSON to write (T_camera_bin, inner_size_mm, wall and floor thickness)")->required();
+      app.add_option("--model", o->models, "With several bins in view, write the one holding these parts (.bpm, repeatable), as `pick` chooses it");
       return [o, &g]() -> int {
         if (!(o->depth_scale > 0)) throw UsageError("--depth-scale must be positive");
         const DepthImage depth = io::ReadDepthImage(o->depth, o->depth_scale);
@@ -42,11 +50,35 @@ const Registrar kBinDetect{
         if (!o->roi.empty()) cfg.pixels = ParseRoiRect(o->roi, depth.width, depth.height);
         const BinDetectResult r = DetectBin(depth, K, cfg);
         if (!r.bin) throw InputError(o->depth, "no bin found: " + r.message);
-        WriteBinJson(o->out, *r.bin);
+        BinModel bin = *r.bin;
+        std::string how = r.message;
+        if (!o->models.empty() && r.bins_in_view.size() >= 2) {
+          std::vector<PartModel> owned;
+          for (const std::string& p : o->models) owned.push_back(ReadModel(p));
+          std::vector<const PartModel*> models;
+          for (const PartModel& m : owned) models.push_back(&m);
+          DetectScene scene;
+          scene.depth = depth;
+          scene.K = K;
+          DetectConfig dc;
+          dc.threads = g.threads;
+          PickConfig pc;
+          pc.threads = g.threads;
+          if (cfg.pixels) pc.roi_px = cfg.pixels;
+          std::vector<double> explained;
+          const int k = ChooseBinHoldingTheParts(scene, models, dc, pc, r.bins_in_view, &explained);
+          bin = r.bins_in_view[std::size_t(k)];
+          char buf[200];
+          std::snprintf(buf, sizeof buf, "%zu bins in view: bin %d (%.0f x %.0f x %.0f mm) holds the parts (%.0f %% of its content explained)",
+                        r.bins_in_view.size(), k + 1, bin.inner_size_mm.x(), bin.inner_size_mm.y(), bin.inner_size_mm.z(),
+                        100 * explained[std::size_t(k)]);
+          how = buf;
+        }
+        WriteBinJson(o->out, bin);
         if (g.json)
-          PrintJson(BinToJson(*r.bin));
+          PrintJson(BinToJson(bin));
         else
-          LogInfo(r.message + "; wrote " + o->out);
+          LogInfo(how + "; wrote " + o->out);
         return kExitOk;
       };
     }};

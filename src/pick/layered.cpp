@@ -404,6 +404,16 @@ PickResult LayeredSearch(const DetectScene& scene, const std::vector<const PartM
   return result;
 }
 
+int ChooseBinHoldingTheParts(const DetectScene& scene, const std::vector<const PartModel*>& models, const DetectFn& detect,
+                             const PickConfig& config, const std::vector<BinModel>& bins, std::vector<double>* explained) {
+  if (bins.empty()) return -1;
+  std::vector<double> held;
+  double detect_ms = 0;
+  const int chosen = ChooseBinHoldingTheParts(MakePickScene(scene), models, detect, config, bins, &held, &detect_ms);
+  if (explained) *explained = std::move(held);
+  return chosen;
+}
+
 PickResult FullSearch(const DetectScene& scene, const std::vector<const PartModel*>& models, const DetectFn& detect,
                       const PickConfig& config) {
   const auto t_start = Clock::now();

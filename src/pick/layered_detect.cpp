@@ -16,4 +16,12 @@ PickResult FullSearch(const DetectScene& scene, const std::vector<const PartMode
                     pick_config);
 }
 
+int ChooseBinHoldingTheParts(const DetectScene& scene, const std::vector<const PartModel*>& models,
+                             const DetectConfig& detect_config, const PickConfig& pick_config,
+                             const std::vector<BinModel>& bins, std::vector<double>* explained) {
+  return ChooseBinHoldingTheParts(scene, models,
+                                  DetectFn([&](const DetectRoi& roi) { return Detect(scene, models, detect_config, roi); }),
+                                  pick_config, bins, explained);
+}
+
 }  // namespace binpick

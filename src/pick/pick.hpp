@@ -577,6 +577,16 @@ PickResult LayeredSearch(const DetectScene& scene, const std::vector<const PartM
 PickResult FullSearch(const DetectScene& scene, const std::vector<const PartModel*>& models, const DetectFn& detect,
                       const PickConfig& config);
 
+// Of several bins in view, the index of the one holding the parts, as
+// LayeredSearch chooses it: the parts are detected once over each bin's
+// volume, and the bin whose instances explain the largest share of what
+// stands above its floor is taken. `explained` gets each bin's share.
+int ChooseBinHoldingTheParts(const DetectScene& scene, const std::vector<const PartModel*>& models, const DetectFn& detect,
+                             const PickConfig& config, const std::vector<BinModel>& bins, std::vector<double>* explained);
+int ChooseBinHoldingTheParts(const DetectScene& scene, const std::vector<const PartModel*>& models,
+                             const DetectConfig& detect_config, const PickConfig& pick_config,
+                             const std::vector<BinModel>& bins, std::vector<double>* explained);
+
 // The same with the detector of detect/detect.hpp (Detect with a DetectRoi per band).
 PickResult LayeredSearch(const DetectScene& scene, const std::vector<const PartModel*>& models,
                          const DetectConfig& detect_config, const PickConfig& pick_config);

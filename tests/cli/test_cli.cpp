@@ -4,6 +4,7 @@
 
 #include "io/image_io.hpp"
 
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
@@ -185,6 +186,27 @@ TEST(Cli, SimRealismSetsEachHardshipUnlessGiven) {
   const auto exact = RunCli("--json --seed 3 sim --part ring --count 3 --scenes 1 --realism --cad-mismatch 0 --out " + tmp / "b");
   ASSERT_EQ(exact.exit_code, 0) << exact.err;
   EXPECT_EQ(json::parse(exact.out).at("scenes").at(0).at("part_scale").at(0).get<double>(), 1.0);
+}
+
+// `bin detect --model`: in a rack of three bins the one holding the parts is
+// written, as `pick` chooses it (the camera looks into the parts' bin, whose
+// floor centre is the world origin of scene_camera.json).
+TEST(Cli, BinDetectWithAModelWritesTheBinHoldingTheParts) {
+  TempDir tmp;
+  const std::string ds = tmp / "ds";
+  ASSERT_EQ(RunCli("--seed 21 sim --part tee --count 6 --scenes 1 --bins 3 --bin 200x300x120 --out " + ds).exit_code, 0);
+  ASSERT_EQ(RunCli("train tee --out " + tmp / "tee.bpm").exit_code, 0);
+  const auto r = RunCli("bin detect --depth " + ds + "/test/000000/depth/000000.png --depth-scale 0.1 --K 585.6,585.6,319.5,239.5 --model " +
+                        tmp / "tee.bpm" + " --out " + tmp / "bin.json");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.err.find(" bins in view: bin "), std::string::npos) << r.err;  // the third may lie beyond the image edge
+  std::ifstream cam_in(ds + "/test/000000/scene_camera.json"), bin_in(tmp / "bin.json");
+  const json cam = json::parse(cam_in), bin = json::parse(bin_in);
+  const auto t_world = cam.at("0").at("cam_t_w2c");  // the parts' bin floor centre, camera frame
+  const auto t_bin = bin.at("T_camera_bin").at("t");
+  double d2 = 0;
+  for (int i = 0; i < 3; ++i) d2 += std::pow(t_world.at(i).get<double>() - t_bin.at(i).get<double>(), 2);
+  EXPECT_LT(std::sqrt(d2), 15.0) << r.err;
 }
 
 // The BOP mode applies --min-depth-mm / --max-depth-mm (and --bin) to every
