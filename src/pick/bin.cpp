@@ -419,6 +419,31 @@ BinDetectResult BinOnRimPlane(const Vec3d& plane_n, const Vec3d& plane_p, const 
   return held;
 }
 
+// RANSAC: the plane with the most of `cand` within plane_tolerance_mm, its
+// normal within acos(cos_tilt) of the optical axis (n of either sign, p a
+// point on it); count 0 when none was drawn.
+struct FacingPlane {
+  std::size_t count = 0;
+  Vec3d n = Vec3d::Zero(), p = Vec3d::Zero();
+};
+FacingPlane LargestFacingPlane(const std::vector<Vec3d>& cand, double cos_tilt, const BinDetectConfig& config,
+                               std::uint64_t seed) {
+  FacingPlane best;
+  std::mt19937 rng(static_cast<std::mt19937::result_type>(seed));
+  std::uniform_int_distribution<std::size_t> pick(0, cand.size() - 1);
+  for (int it = 0; it < config.ransac_iterations; ++it) {
+    const Vec3d &a = cand[pick(rng)], &b = cand[pick(rng)], &c = cand[pick(rng)];
+    Vec3d n = (b - a).cross(c - a);
+    if (n.norm() < 1e-9) continue;
+    n.normalize();
+    if (std::abs(n.z()) < cos_tilt) continue;
+    std::size_t count = 0;
+    for (const Vec3d& q : cand) count += std::abs((q - a).dot(n)) <= config.plane_tolerance_mm;
+    if (count > best.count) best = {count, n, a};
+  }
+  return best;
+}
+
 // Candidate rim planes from the levels of what the camera sees: the largest
 // plane facing it (RANSAC, within max_tilt_deg) gives "up"; the heights of
 // the points along it are histogrammed (histogram_bin_mm), and every level
@@ -435,21 +460,9 @@ std::vector<std::pair<Vec3d, Vec3d>> RimLevels(const std::vector<Vec3d>& valid, 
   std::vector<Vec3d> cand;
   const std::size_t stride = std::max<std::size_t>(1, facing.size() / 20000);
   for (std::size_t i = 0; i < facing.size(); i += stride) cand.push_back(facing[i]);
-  std::mt19937 rng(static_cast<std::mt19937::result_type>(config.seed + 1));
-  std::uniform_int_distribution<std::size_t> pick(0, cand.size() - 1);
-  std::size_t best = 0;
-  Vec3d up = Vec3d::Zero(), base = Vec3d::Zero();
-  for (int it = 0; it < config.ransac_iterations; ++it) {
-    const Vec3d &a = cand[pick(rng)], &b = cand[pick(rng)], &c = cand[pick(rng)];
-    Vec3d n = (b - a).cross(c - a);
-    if (n.norm() < 1e-9) continue;
-    n.normalize();
-    if (std::abs(n.z()) < cos_tilt) continue;
-    std::size_t count = 0;
-    for (const Vec3d& p : cand) count += std::abs((p - a).dot(n)) <= config.plane_tolerance_mm;
-    if (count > best) best = count, up = n.z() < 0 ? n : Vec3d(-n), base = a;  // up: towards the camera
-  }
-  if (best == 0) return {};
+  const FacingPlane largest = LargestFacingPlane(cand, cos_tilt, config, config.seed + 1);
+  if (largest.count == 0) return {};
+  Vec3d up = largest.n.z() < 0 ? largest.n : Vec3d(-largest.n), base = largest.p;  // up: towards the camera
   {  // refined by least squares over its inliers: a degree off tilts a rim 300 mm away by 5 mm
     std::vector<Vec3d> on;
     for (const Vec3d& p : facing)
@@ -544,21 +557,10 @@ BinDetectResult DetectBin(const DepthImage& depth, const CameraIntrinsics& K, co
     res.message = "too few points near the camera";
     return res;
   }
-  std::mt19937 rng(static_cast<std::mt19937::result_type>(config.seed));
-  std::uniform_int_distribution<std::size_t> pick(0, cand.size() - 1);
   const double cos_tilt = std::cos(config.max_tilt_deg * M_PI / 180.0);
-  std::size_t best_count = 0;
-  Vec3d best_n = Vec3d::Zero(), best_p = Vec3d::Zero();
-  for (int it = 0; it < config.ransac_iterations; ++it) {
-    const Vec3d &a = cand[pick(rng)], &b = cand[pick(rng)], &c = cand[pick(rng)];
-    Vec3d n = (b - a).cross(c - a);
-    if (n.norm() < 1e-9) continue;
-    n.normalize();
-    if (std::abs(n.z()) < cos_tilt) continue;
-    std::size_t count = 0;
-    for (const Vec3d& p : cand) count += std::abs((p - a).dot(n)) <= config.plane_tolerance_mm;
-    if (count > best_count) best_count = count, best_n = n, best_p = a;
-  }
+  const FacingPlane nearest = LargestFacingPlane(cand, cos_tilt, config, config.seed);
+  const std::size_t best_count = nearest.count;
+  const Vec3d best_n = nearest.n, best_p = nearest.p;
   if (best_count == 0) {
     res.message = "no plane facing the camera among the nearest points";
     return res;
