@@ -496,9 +496,16 @@ DetectResult Detect(const DetectScene& scene, const std::vector<const PartModel*
   // Without an ROI box, the scene's supporting plane votes no more.
   ScenePoints off_plane;
   SupportPlane excluded;  // the samples of every plane kept out of the voting
+  // Those planes (normal, offset), for the second pass's gate.
+  std::vector<std::pair<Vec3f, float>> kept_planes;
+  double rest_gate_band = 0;
   if (!roi.T_camera_box) {
     double largest = 0;
     for (const PartModel* m : models) largest = std::max(largest, m->diameter);
+    // A noisy floor's samples spread past the band that keeps them out of
+    // the voting; the second pass's gate (below) counts those within the
+    // sensor's noise of a plane as the plane's.
+    rest_gate_band = std::max(config.support_plane_margin_rel * step, 2.5 * config.depth_noise_mm);
     const double min_area = config.support_plane_min_area_rel * largest * largest;
     result.support_plane = FindSupportPlane(prepared.samples, step, min_area, config);
     // Then the other planes too large to be a part's face (a bin's inner
@@ -510,26 +517,35 @@ DetectResult Detect(const DetectScene& scene, const std::vector<const PartModel*
     any_share.support_plane_min_fraction = 1e-9;
     // Off with the support plane (support_plane_min_fraction 0).
     const int other_planes = config.support_plane_min_fraction > 0 ? config.max_other_planes : 0;
-    for (int k = 0; k < other_planes; ++k) {
+    // The samples of every plane found so far, kept out or not, are not
+    // searched again: the search goes on past a plane of level part tops to
+    // the walls behind it, and a plane kept out is not found twice.
+    SupportPlane searched = excluded;
+    for (int k = 0, tries = 0; k < other_planes && tries < 2 * other_planes; ++tries) {
       std::vector<std::uint32_t> index;
       for (std::size_t i = 0; i < prepared.samples.size(); ++i)
-        if (!excluded.on_plane[i]) index.push_back(std::uint32_t(i));
-      const ScenePoints left = WithoutPlane(prepared.samples, excluded);  // in the order of `index`
+        if (!searched.on_plane[i]) index.push_back(std::uint32_t(i));
+      const ScenePoints left = WithoutPlane(prepared.samples, searched);  // in the order of `index`
       std::optional<SupportPlane> wall = FindSupportPlane(left, step, min_area, any_share);
       if (!wall) break;
       // Its largest connected piece only: the top faces of parts lying level
       // side by side (discs on a floor) are one plane too, but apart.
       const std::vector<std::uint32_t> piece = LargestConnectedPiece(left, wall->on_plane, 1.5 * step);
-      if (double(piece.size()) * step * step * config.scene_sampling_rel * config.scene_sampling_rel < min_area) break;
+      for (std::size_t j = 0; j < left.size(); ++j)
+        if (wall->on_plane[j]) searched.on_plane[index[j]] = 1;
+      if (double(piece.size()) * step * step * config.scene_sampling_rel * config.scene_sampling_rel < min_area) continue;
       for (const std::uint32_t j : piece) excluded.on_plane[index[j]] = 1, ++excluded.points;
       if (prepared.organized) ExcludePlaneFromBox(*prepared.organized, *wall, config.support_plane_margin_rel * step);
-      ++result.other_planes;
+      kept_planes.emplace_back(wall->normal.cast<float>(), float(wall->offset));
+      ++result.other_planes, ++k;
     }
     if (result.support_plane || result.other_planes > 0) {
       excluded.points += result.support_plane ? result.support_plane->points : 0;
       off_plane = WithoutPlane(prepared.samples, excluded);
       if (prepared.organized && result.support_plane)
         ExcludePlaneFromBox(*prepared.organized, *result.support_plane, config.support_plane_margin_rel * step);
+      if (result.support_plane)
+        kept_planes.emplace_back(result.support_plane->normal.cast<float>(), float(result.support_plane->offset));
     }
   }
   const bool planes_out = result.support_plane || result.other_planes > 0;
@@ -557,8 +573,27 @@ DetectResult Detect(const DetectScene& scene, const std::vector<const PartModel*
       const std::vector<Detection> first = SuppressOverlaps(candidates, config);
       rest = UnexplainedSamples(prepared, tree, planes_out ? std::optional<SupportPlane>(excluded) : std::nullopt, first,
                                 models, config);
-      search_rest =
-          rest.size() >= 2 && double(rest.size()) <= config.second_pass_max_rest_fraction * double(voting_base.size());
+      // Judged on the samples off every plane kept out by more than its
+      // noise band: a noisy floor's samples beyond one step of it are no
+      // part left unexplained.
+      const auto off_planes = [&](const ScenePoints& pts) {
+        std::size_t n = 0;
+        for (const Vec3f& p : pts.positions) {
+          bool on = false;
+          for (const auto& [normal, offset] : kept_planes) on = on || std::abs(normal.dot(p) - offset) <= rest_gate_band;
+          n += !on;
+        }
+        return n;
+      };
+      // Or, without an ROI box, when the first pass found a pile: two
+      // instances of one part or more (a bin seen whole, its walls and rim
+      // left unexplained; a box leaves them out).
+      std::vector<int> per_model(models.size(), 0);
+      bool pile = false;
+      if (!roi.T_camera_box)
+        for (const Detection& d : first) pile = pile || ++per_model[d.model_index] >= 2;
+      search_rest = rest.size() >= 2 && (pile || double(off_planes(rest)) <= config.second_pass_max_rest_fraction *
+                                                                                 double(off_planes(voting_base)));
     }
     // The fast search's coarse first pass leaves parts to the dense second
     // one; where that does not run (nothing found, or most of the scene left

@@ -96,7 +96,9 @@ struct DetectConfig {
   // on fresh disc bins seen 2-13 deg off the vertical, discs fitted into a
   // wall took AR from 0.836 (untilted) to 0.483, and 0.565 with this; on the
   // IC-BIN frame 20 cups are found where there were 33, 15 of them plausible
-  // against 17 (docs/experiments/user-defaults.md).
+  // against 17 (docs/experiments/user-defaults.md). A plane whose largest
+  // piece is too small (the level tops of rings lying side by side) is passed
+  // over and the search goes on: it had hidden the walls behind it.
   int max_other_planes = 3;
 
   // --- Voting (Drost 2010 §3.3; Hinterstoisser 2016; Vidal 2018) ---
@@ -319,10 +321,15 @@ struct DetectConfig {
   // simulated 30-part bins recall goes from 0.925 to 0.954 (seeds 1-4) and
   // from 0.927 to 0.959 (held-out seeds 5-8), with 1 and 2 false detections
   // more and about 3 % more time (BENCHMARKS.md). It runs when the samples
-  // left are at most second_pass_max_rest_fraction of those voted: the
-  // simulated bins leave 5-14 %, the LM-O frame 18 %. One parasaurolophus
+  // left are at most second_pass_max_rest_fraction of those voted (samples
+  // within 2.5 sigma of the sensor's noise of a plane kept out not counted):
+  // the simulated bins leave 5-14 %, the LM-O frame 18 %. One parasaurolophus
   // found in the UWA scan leaves 94 %, and searching that again doubled the
-  // time for the same result. Plate-like parts (thinner than two sampling steps, a
+  // time for the same result. It also runs when the first pass found two
+  // instances of one part or more: a bin seen whole leaves its walls and rim
+  // unexplained (fresh 15-part bins without --bin, 2 cameras x 6 conditions,
+  // seed 7001: recall 0.514 -> 0.525 Kinect, 0.721 -> 0.729 D415;
+  // docs/experiments/user-defaults.md). Plate-like parts (thinner than two sampling steps, a
   // card) are not searched again: a plate fits any flat patch the first pass
   // left, and the card bins got 7 false detections more and no instance.
   bool second_pass = true;

@@ -160,13 +160,14 @@ OutlineContrast MeasureOutlineContrast(const OrganizedScene& scene, const PartMo
   // one facing the camera most (a face's sample rather than its rim's).
   std::vector<Vec3f> front_normal(zmin.size(), Vec3f::Zero());
   std::vector<float> front_cos(zmin.size(), -2.f);
+  std::vector<Vec3f> front_point(zmin.size(), Vec3f::Zero());
   const float near_band = 0.5f * float(model.sampling_step);
   for (std::size_t i = 0; i < pts.size(); ++i) {
     const std::uint32_t c = cell_of[i];
     if (pts[i].z() > zmin[c] + near_band) continue;
     const Vec3f n = R * model.samples.normals[i];
     const float facing = -n.dot(pts[i].normalized());
-    if (facing > front_cos[c]) front_cos[c] = facing, front_normal[c] = n;
+    if (facing > front_cos[c]) front_cos[c] = facing, front_normal[c] = n, front_point[c] = pts[i];
   }
   std::vector<std::uint8_t> inside(zmin.size(), 0);
   for (std::size_t k = 0; k < zmin.size(); ++k) inside[k] = zmin[k] < kEmpty;
@@ -188,7 +189,9 @@ OutlineContrast MeasureOutlineContrast(const OrganizedScene& scene, const PartMo
         const float z = scene.depth.at(u, v);
         if (z > 0 && std::isfinite(z)) buf.push_back(z);
       }
-    if (buf.size() * 2 < std::size_t(cell) * std::size_t(cell)) return 0.f;
+    // A quarter of the cell suffices: a steep wall or a metal face drops
+    // half its pixels, and the rest still give its depth.
+    if (buf.size() < 2 || buf.size() * 4 < std::size_t(cell) * std::size_t(cell)) return 0.f;
     std::nth_element(buf.begin(), buf.begin() + buf.size() / 2, buf.end());
     const float median = buf[buf.size() / 2];
     double sum = 0;
@@ -202,7 +205,9 @@ OutlineContrast MeasureOutlineContrast(const OrganizedScene& scene, const PartMo
     return Vec3f((u - cx) / fx, (v - cy) / fy, 1.f);
   };
   const float flush_tol = float(detect_internal::FlushTolerance(config, model.sampling_step));
-  const float cos_grazing = std::cos(float(60.0 * M_PI / 180.0));
+  // Faces seen up to the incidence verification scores (a bin's wall seen
+  // at 70 deg holds a ring laid into it as well as a floor does).
+  const float cos_grazing = std::cos(float(config.verify_max_incidence_deg * M_PI / 180.0));
   constexpr int kDx[4] = {1, -1, 0, 0}, kDy[4] = {0, 0, 1, -1};
   for (int gy = 2; gy + 2 < gh; ++gy)
     for (int gx = 2; gx + 2 < gw; ++gx) {
@@ -214,14 +219,21 @@ OutlineContrast MeasureOutlineContrast(const OrganizedScene& scene, const PartMo
         if (inside[at(ax, ay)] || inside[at(bx, by)]) continue;
         ++out.outline;
         const float z_in = cell_depth(gx, gy);
-        if (!(z_in > 0) || std::abs(z_in - zmin[c]) > tol) continue;  // the outline itself is not seen
+        if (!(z_in > 0)) continue;
+        // The face's depth at the cell's centre (a steep face spans many
+        // millimetres of depth across one cell; its nearest sample does not
+        // stand for the cell's measured mean).
+        const Vec3f& n = front_normal[c];
+        const Vec3f r_in = ray(gx, gy);
+        const float denom_in = n.dot(r_in);
+        const float z_face = std::abs(denom_in) < 1e-3f ? zmin[c] : n.dot(front_point[c]) / denom_in;
+        if (std::abs(z_in - z_face) > tol) continue;  // the outline itself is not seen
         const float z_out = cell_depth(bx, by);
         if (!(z_out > 0)) continue;
         // The measured surface at the outline, continued to the probe in the
         // plane of the model's face there (the pose's tilt fitted over the
         // whole face; the measured depth anchors it).
-        const Vec3f& n = front_normal[c];
-        const Vec3f P = ray(gx, gy) * z_in;
+        const Vec3f P = r_in * z_in;
         const Vec3f r = ray(bx, by);
         const float denom = n.dot(r);
         if (std::abs(denom) < 1e-3f) continue;

@@ -94,5 +94,47 @@ TEST(DetectPlanes, AWallSeenObliquelyIsKeptOutOfTheVotingToo) {
   EXPECT_GT(Detect(scene, {&model}, one_plane).instances.size(), 10u);
 }
 
+// The outline rule on a steep face: a ring laid into a wall seen at 70 deg
+// (a bin's inner wall from above), its body hidden in the wall. A cell of the
+// outline spans millimetres of depth there; the face's depth at the cell's
+// centre, not its nearest sample, is what the scene shows. Most of the judged
+// outline continues flush into the wall; the same ring lying on a floor seen
+// face-on ends in steps.
+TEST(DetectPlanes, ARingLaidIntoASteepWallReadsFlushAlongItsOutline) {
+  const CameraIntrinsics K = test::TestCamera(640, 480, 600);
+  static const TriangleMesh slab = sim::MakeBox(Vec3f(2000, 2000, 20));
+  const TriangleMesh ring_mesh = sim::MakeBuiltinPart("ring");
+  TrainConfig tc;
+  const PartModel ring = TrainFromMesh(ring_mesh, tc, "ring");
+  DetectConfig dc;
+  dc.depth_noise_mm = 0.5;
+  const auto contrast = [&](double tilt_deg, bool ring_in_view) {
+    // The slab's top (+z) towards the camera, tilted about the camera's x axis.
+    const Pose3d T_camera_slab = Pose3d(Eigen::Translation3d(0, 0, 600)) *
+                                 Pose3d(Eigen::AngleAxisd(tilt_deg * M_PI / 180, Vec3d::UnitX())) *
+                                 Pose3d(Eigen::AngleAxisd(M_PI, Vec3d::UnitX()));
+    // The ring's top face (z = +4 in its frame) in the slab's surface (z = 10),
+    // or the ring lying on it.
+    const Pose3d T_camera_ring = T_camera_slab * Pose3d(Eigen::Translation3d(0, 0, ring_in_view ? 14 : 6));
+    std::vector<RenderInstance> parts = {{&slab, T_camera_slab}};
+    if (ring_in_view) parts.push_back({&ring_mesh, T_camera_ring});
+    DetectScene scene;
+    scene.depth = test::RenderTestDepth(parts, K, 0.5);
+    scene.K = K;
+    const PreparedScene prepared = PrepareScene(scene, DetectRoi{}, ring.sampling_step, dc);
+    return MeasureOutlineContrast(*prepared.organized, ring, T_camera_ring, dc);
+  };
+  const OutlineContrast in_wall = contrast(70, false);
+  const int judged = in_wall.flush + in_wall.step;
+  EXPECT_GE(judged, dc.min_outline_probes);
+  EXPECT_GE(double(judged), 0.25 * in_wall.outline) << in_wall.outline << " outline probes";
+  EXPECT_GT(double(in_wall.flush), dc.max_flush_outline_fraction * judged)
+      << in_wall.flush << " flush, " << in_wall.step << " steps";
+  const OutlineContrast on_floor = contrast(0, true);
+  EXPECT_GE(on_floor.flush + on_floor.step, dc.min_outline_probes);
+  EXPECT_LT(double(on_floor.flush), 0.2 * (on_floor.flush + on_floor.step))
+      << on_floor.flush << " flush, " << on_floor.step << " steps";
+}
+
 }  // namespace
 }  // namespace binpick
