@@ -311,10 +311,12 @@ VerifyResult VerifyOrganized(const OrganizedScene& scene, const PartModel& model
     // pixel (pose quantisation, mixed pixels at the part's rim) must not turn
     // a true surface into free space.
     // Something in front at the pixel itself is an occlusion whatever the
-    // neighbours show (a thin feature standing on the surface).
+    // neighbours show (a thin feature standing on the surface); the point is
+    // measured (expected, occluded), not unknown: skipping it had a disc half
+    // under a plate fail min_measured_fraction and report nothing occluded.
     const float z0 = scene.depth.at(u, v);
     const bool centre_nearer = z0 > 0 && std::isfinite(z0) && z0 - p.z() < -tol;
-    bool any_valid = false, explained = false, explained_outside = false, nearer = centre_nearer,
+    bool any_valid = centre_nearer, explained = false, explained_outside = false, nearer = centre_nearer,
          farther_only = !centre_nearer;
     for (int dv = -radius; dv <= radius && !explained && !centre_nearer; ++dv)
       for (int du = -radius; du <= radius; ++du) {

@@ -249,6 +249,32 @@ TEST(DetectStages, VerificationScoresTrueDisplacedAndFloatingPoses) {
   EXPECT_LT(back.score, config.min_score);
 }
 
+// A plate lying 40 mm above half of a disc: the disc's points under it are
+// expected visible and occluded (the scene nearer at their own pixel), so
+// the occluded fraction says what lies on the part; the score credits them
+// half (occlusion_credit) and the part still passes.
+TEST(DetectStages, APlateOverHalfADiscIsReportedAsItsOccludedFraction) {
+  const PartModel& model = Model("disc");
+  const CameraIntrinsics K = TestCamera();
+  const TriangleMesh disc = sim::MakeBuiltinPart("disc");
+  static const TriangleMesh plate = sim::MakeBox(Vec3f(200, 200, 4));
+  const Pose3d T_camera_disc = MakePose(M_PI, 0, 0, Vec3d(0, 0, 500));
+  // The plate's edge over the disc's centre line, 40 mm nearer the camera.
+  const Pose3d T_camera_plate = MakePose(M_PI, 0, 0, Vec3d(-100, 0, 460));
+  const DetectScene covered = DepthScene({{&disc, T_camera_disc}, {&plate, T_camera_plate}}, K, 0);
+  DetectConfig config;
+  const PreparedScene prep = PrepareScene(covered, {}, model.sampling_step, config);
+  const VerifyResult r = VerifyOrganized(*prep.organized, model, T_camera_disc, config);
+  EXPECT_GT(r.occluded_fraction, 0.35);
+  EXPECT_LT(r.occluded_fraction, 0.65);
+  EXPECT_NEAR(r.visible_fraction + r.occluded_fraction, 1.0, 0.1);
+  EXPECT_GT(r.score, config.min_score);
+  // Uncovered, nothing is occluded.
+  const DetectScene bare = DepthScene({{&disc, T_camera_disc}}, K, 0);
+  const PreparedScene prep_bare = PrepareScene(bare, {}, model.sampling_step, config);
+  EXPECT_LT(VerifyOrganized(*prep_bare.organized, model, T_camera_disc, config).occluded_fraction, 0.05);
+}
+
 TEST(DetectStages, IcpConvergesFromAPerturbedPose) {
   const PartModel& model = Model("bracket");
   const CameraIntrinsics K = TestCamera();
@@ -601,7 +627,10 @@ TEST(DetectStages, ADiscFlippedOverLosesTheConflictToTheRightPose) {
   fine.verify_pixel_radius = 0;
   const VerifyResult right = VerifyOrganized(*prep.organized, model, T_true, fine);
   const VerifyResult flipped = VerifyOrganized(*prep.organized, model, T_flipped, fine);
-  EXPECT_GT(flipped.score, right.score - 0.05);  // a fraction of what it expects: nearly a tie
+  // A fraction of what it expects: nearly a tie (its hub's points behind the
+  // floor count as occluded, and it scores 0.94 against 0.99).
+  EXPECT_GT(flipped.score, right.score - 0.1);
+  EXPECT_LT(flipped.score, right.score);
   EXPECT_GT(NetExplained(right, fine), 1.05 * NetExplained(flipped, fine))
       << "right: " << right.explained << " of " << right.expected << " (score " << right.score << "), flipped: "
       << flipped.explained << " of " << flipped.expected << " (score " << flipped.score << ")";
