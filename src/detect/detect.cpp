@@ -136,7 +136,7 @@ namespace {
 // verification of the best max_hypotheses clusters, and the conflict rank.
 std::vector<Candidate> ModelCandidates(const PreparedScene& prepared, const std::optional<SceneKdTree>& tree,
                                        const PartModel& model, std::size_t mi, const ScenePoints& voting_base,
-                                       double step, int max_hypotheses, const DetectRoi& roi,
+                                       double step, int max_hypotheses, const std::optional<Floor3d>& support,
                                        const DetectConfig& config, DetectTimings& timings) {
   // 3. Voting, on the scene resampled at this model's own voting step when it
   // is coarser than the common one (a large part among small ones, or a table
@@ -174,7 +174,7 @@ std::vector<Candidate> ModelCandidates(const PreparedScene& prepared, const std:
   if (model.IsPlateLike()) screen.refined_clusters = 0;
   const std::vector<std::uint32_t> chosen = ScreenClusters(at_coarse_all, screen);
   std::vector<Candidate> refined(chosen.size());
-  const std::optional<Floor3d> floor = config.max_floor_penetration_rel > 0 ? RoiSupport(roi) : std::nullopt;
+  const std::optional<Floor3d> floor = config.max_floor_penetration_rel > 0 ? support : std::nullopt;
   const double max_penetration = config.max_floor_penetration_rel * model.diameter;
   auto refine_one = [&](std::size_t k) {
     const std::size_t i = chosen[k];
@@ -521,23 +521,41 @@ DetectResult Detect(const DetectScene& scene, const std::vector<const PartModel*
     // searched again: the search goes on past a plane of level part tops to
     // the walls behind it, and a plane kept out is not found twice.
     SupportPlane searched = excluded;
-    for (int k = 0, tries = 0; k < other_planes && tries < 2 * other_planes; ++tries) {
+    // A plane parallel to one kept out and within the sensor's noise of it
+    // is that plane's noise tail (a Kinect floor's samples beyond the margin):
+    // kept out as any plane is, but not counted among the max_other_planes,
+    // so that the search goes on to the walls.
+    const double cos_parallel = std::cos(SupportPlaneNormalDeg(step, config) * M_PI / 180.0);
+    const double tail_band = config.support_plane_margin_rel * step + 2.5 * config.depth_noise_mm;
+    const auto noise_tail = [&](const SupportPlane& p) {
+      const auto near = [&](const Vec3d& n, double offset) {
+        return p.normal.dot(n) >= cos_parallel && std::abs(p.offset - offset) <= tail_band;
+      };
+      if (result.support_plane && near(result.support_plane->normal, result.support_plane->offset)) return true;
+      for (const auto& [n, offset] : kept_planes)
+        if (near(n.cast<double>(), offset)) return true;
+      return false;
+    };
+    constexpr int kMaxNoiseTails = 4;
+    for (int k = 0, tries = 0, tails = 0; k < other_planes && tries < 2 * other_planes; ++tries) {
       std::vector<std::uint32_t> index;
       for (std::size_t i = 0; i < prepared.samples.size(); ++i)
         if (!searched.on_plane[i]) index.push_back(std::uint32_t(i));
       const ScenePoints left = WithoutPlane(prepared.samples, searched);  // in the order of `index`
       std::optional<SupportPlane> wall = FindSupportPlane(left, step, min_area, any_share);
       if (!wall) break;
+      for (std::size_t j = 0; j < left.size(); ++j)
+        if (wall->on_plane[j]) searched.on_plane[index[j]] = 1;
+      const bool tail = noise_tail(*wall) && tails < kMaxNoiseTails;
+      if (tail) ++tails, --tries;
       // Its largest connected piece only: the top faces of parts lying level
       // side by side (discs on a floor) are one plane too, but apart.
       const std::vector<std::uint32_t> piece = LargestConnectedPiece(left, wall->on_plane, 1.5 * step);
-      for (std::size_t j = 0; j < left.size(); ++j)
-        if (wall->on_plane[j]) searched.on_plane[index[j]] = 1;
       if (double(piece.size()) * step * step * config.scene_sampling_rel * config.scene_sampling_rel < min_area) continue;
       for (const std::uint32_t j : piece) excluded.on_plane[index[j]] = 1, ++excluded.points;
       if (prepared.organized) ExcludePlaneFromBox(*prepared.organized, *wall, config.support_plane_margin_rel * step);
       kept_planes.emplace_back(wall->normal.cast<float>(), float(wall->offset));
-      ++result.other_planes, ++k;
+      if (!tail) ++result.other_planes, ++k;
     }
     if (result.support_plane || result.other_planes > 0) {
       excluded.points += result.support_plane ? result.support_plane->points : 0;
@@ -553,6 +571,12 @@ DetectResult Detect(const DetectScene& scene, const std::vector<const PartModel*
   config = ResolveSearch(config, voting_base.size(), result.fast_search);
   result.timings.preprocess_ms = MsSince(t0);
 
+  // What the parts lie on: the ROI box's floor, else the scene's support
+  // plane. No part reaches through it (a tee fitted sunk into a noisy floor,
+  // its top faces level with it, the rest hidden "behind" the floor).
+  std::optional<Floor3d> support = RoiSupport(roi);
+  if (!support && result.support_plane) support = Floor3d{result.support_plane->normal, result.support_plane->offset, 2};
+
   std::vector<Candidate> candidates;
   ScenePoints rest;
   bool search_rest = false;
@@ -560,7 +584,7 @@ DetectResult Detect(const DetectScene& scene, const std::vector<const PartModel*
     candidates.clear();
     for (std::size_t mi = 0; mi < models.size(); ++mi) {
       std::vector<Candidate> found = ModelCandidates(prepared, tree, *models[mi], mi, voting_base, step,
-                                                     config.max_hypotheses, roi, config, result.timings);
+                                                     config.max_hypotheses, support, config, result.timings);
       std::move(found.begin(), found.end(), std::back_inserter(candidates));
     }
     // 6b. Second pass: the scene samples the instances found so far explain
@@ -610,7 +634,7 @@ DetectResult Detect(const DetectScene& scene, const std::vector<const PartModel*
     for (std::size_t mi = 0; mi < models.size(); ++mi) {
       if (models[mi]->IsPlateLike()) continue;
       std::vector<Candidate> found = ModelCandidates(prepared, tree, *models[mi], mi, rest, step,
-                                                     config.second_pass_max_hypotheses, roi, second, result.timings);
+                                                     config.second_pass_max_hypotheses, support, second, result.timings);
       for (Candidate& c : found) c.pass = 1;
       std::move(found.begin(), found.end(), std::back_inserter(candidates));
     }
@@ -626,9 +650,6 @@ DetectResult Detect(const DetectScene& scene, const std::vector<const PartModel*
   // 8. Near-symmetric readings, judged by the rendered depth.
   if (prepared.organized && config.resolve_near_symmetries) {
     t0 = Clock::now();
-    // What the parts lie on: the ROI box's floor, else the scene's support plane.
-    std::optional<Floor3d> support = RoiSupport(roi);
-    if (!support && result.support_plane) support = Floor3d{result.support_plane->normal, result.support_plane->offset, 2};
     ParallelFor(result.instances.size(), config.threads, [&](std::size_t i) {
       Detection& d = result.instances[i];
       const PartModel& model = *models[std::size_t(d.model_index)];

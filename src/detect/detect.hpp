@@ -77,7 +77,8 @@ struct DetectConfig {
   // Without an ROI box (a whole camera frame: a table, a bin floor seen
   // with everything around it) the dominant plane of the scene is found, and
   // its samples (within support_plane_margin_rel steps of it, normals within
-  // support_plane_normal_deg) neither vote nor pair: a flat face matches any
+  // support_plane_normal_deg, or wider as the sensor's noise scatters them:
+  // SupportPlaneNormalDeg) neither vote nor pair: a flat face matches any
   // patch of a floor, and such fits outvote the parts lying on it. They stay
   // in verification and ICP. Only a plane holding at least this fraction of
   // the samples and an area of support_plane_min_area_rel x the largest
@@ -291,9 +292,11 @@ struct DetectConfig {
   double icp_score_tolerance = 0.02;
 
   // With an ROI box, the box face farthest from the camera is a floor that no
-  // part can reach through: a refined pose whose model surface lies more than
-  // this fraction of the diameter below it is rejected (a plate-like part
-  // flipped over, its hidden side pushed into the bin floor). 0 disables.
+  // part can reach through, without one the support plane (a table, a bin
+  // floor seen whole): a refined pose whose model surface lies more than this
+  // fraction of the diameter below it is rejected (a plate-like part flipped
+  // over, its hidden side pushed into the bin floor; a tee fitted sunk into a
+  // noisy Kinect floor, its top level with it). 0 disables.
   double max_floor_penetration_rel = 0.15;
 
   // --- Multiple instances (NMS by claimed scene points) ---
@@ -586,12 +589,23 @@ ScenePoints VoxelSubsample(const std::vector<Vec3f>& points, const std::vector<V
 // size, or no valid depth in the ROI.
 PreparedScene PrepareScene(const DetectScene& scene, const DetectRoi& roi, double step_mm, const DetectConfig& config);
 
+// How parallel to a plane a sample's normal must be to count as the plane's:
+// within support_plane_normal_deg, or within the scatter that the sensor's
+// noise (DetectConfig::depth_noise_mm) gives a normal estimated over the
+// normal radius (r = normal_radius_rel steps) when wider: atan(1.5 sigma /
+// r), degrees. On a simulated Kinect bin floor (sigma 2 mm, r 2.6 mm) the
+// floor's normals lie 28 deg off its plane's at the median and 45 deg at the
+// 90th percentile, and the fixed 25 deg held 14 % of the samples where the
+// floor covers 56 %: the floor was not found, it voted, and tees sunk into it
+// outnumbered the real ones two to one.
+double SupportPlaneNormalDeg(double step_mm, const DetectConfig& config);
+
 // The dominant plane of the samples by 1-point RANSAC (a sample and its
 // normal) and a least-squares refit: samples within
 // config.support_plane_margin_rel * step_mm of it with normals within
-// config.support_plane_normal_deg. nullopt when disabled, or when it holds
-// fewer than config.support_plane_min_fraction of the samples or covers less
-// than min_area_mm2. Deterministic.
+// SupportPlaneNormalDeg. nullopt when disabled, or when it holds fewer than
+// config.support_plane_min_fraction of the samples or covers less than
+// min_area_mm2. Deterministic.
 std::optional<SupportPlane> FindSupportPlane(const ScenePoints& samples, double step_mm, double min_area_mm2,
                                              const DetectConfig& config);
 // The samples not on the plane (the voting scene).

@@ -442,11 +442,17 @@ PreparedScene PrepareScene(const DetectScene& scene, const DetectRoi& roi, doubl
   throw InputError("scene", "no input: give a depth image with intrinsics, or a point cloud");
 }
 
+double SupportPlaneNormalDeg(double step_mm, const DetectConfig& config) {
+  const double sigma = std::max(0.0, config.depth_noise_mm);
+  const double radius = std::max(1e-6, config.normal_radius_rel * step_mm);
+  return std::max(config.support_plane_normal_deg, std::atan(1.5 * sigma / radius) * 180.0 / M_PI);
+}
+
 std::optional<SupportPlane> FindSupportPlane(const ScenePoints& samples, double step_mm, double min_area_mm2,
                                              const DetectConfig& config) {
   if (!(config.support_plane_min_fraction > 0) || samples.size() < 3) return std::nullopt;
   const float margin = float(config.support_plane_margin_rel * step_mm);
-  const float cos_normal = float(std::cos(config.support_plane_normal_deg * M_PI / 180.0));
+  const float cos_normal = float(std::cos(SupportPlaneNormalDeg(step_mm, config) * M_PI / 180.0));
   // Candidates: planes through one sample along its normal, scored on a fixed
   // subset (1-point RANSAC; a fixed seed and the samples' order make it
   // deterministic).

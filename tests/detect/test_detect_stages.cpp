@@ -62,6 +62,13 @@ DetectScene DepthScene(const std::vector<RenderInstance>& parts, const CameraInt
   return s;
 }
 
+// The ADI of `T` to the nearest of `truth`.
+double NearestAdi(const PartModel& model, const Pose3d& T, const std::vector<Pose3d>& truth) {
+  double best = 1e9;
+  for (const Pose3d& G : truth) best = std::min(best, test::Adi(model, T, G));
+  return best;
+}
+
 // The model's own samples at pose T, as a scene.
 ScenePoints ModelSurfaceScene(const PartModel& model, const Pose3d& T) {
   ScenePoints scene;
@@ -680,11 +687,9 @@ TEST(DetectStages, WithoutAnRoiTheFloorPlaneNeitherVotesNorClaims) {
   const DetectResult r = Detect(scene, {&model}, config);
   ASSERT_TRUE(r.support_plane.has_value());
   EXPECT_EQ(r.instances.size(), poses.size());
-  for (const Detection& d : r.instances) {
-    double best = 1e9;
-    for (const Pose3d& T : poses) best = std::min(best, test::Adi(model, d.T_camera_object, T));
-    EXPECT_LT(best, 3.0) << "at " << d.T_camera_object.translation().transpose() << ", score " << d.score;
-  }
+  for (const Detection& d : r.instances)
+    EXPECT_LT(NearestAdi(model, d.T_camera_object, poses), 3.0)
+        << "at " << d.T_camera_object.translation().transpose() << ", score " << d.score;
   // Disabled, the floor votes again: its fits (a ring's top face in the
   // floor) take every cluster and the rings are lost.
   DetectConfig no_plane = config;
@@ -693,12 +698,72 @@ TEST(DetectStages, WithoutAnRoiTheFloorPlaneNeitherVotesNorClaims) {
   const DetectResult without = Detect(scene, {&model}, no_plane);
   EXPECT_FALSE(without.support_plane.has_value());
   std::size_t right = 0;
-  for (const Detection& d : without.instances) {
-    double best = 1e9;
-    for (const Pose3d& T : poses) best = std::min(best, test::Adi(model, d.T_camera_object, T));
-    right += best <= 3.0;
-  }
+  for (const Detection& d : without.instances) right += NearestAdi(model, d.T_camera_object, poses) <= 3.0;
   EXPECT_LT(right, poses.size());
+}
+
+// Tees lying on a bin floor seen by a Kinect from 1 m (its preset's noise:
+// about 2 mm sigma and the disparity staircase). Normals estimated over a
+// sampling step scatter by 30-50 deg there: at the fixed 25 deg the floor
+// held too few samples to be the support, it voted, and tees fitted sunk into
+// it outnumbered the real ones. At the measured noise it is found.
+TEST(DetectStages, ANoisyFloorIsFoundAsTheSupportAtTheMeasuredNoise) {
+  const PartModel& model = Model("tee");
+  const sim::CameraPreset cam = sim::FindCameraPreset("kinect-640x480");
+  const TriangleMesh mesh = sim::MakeBuiltinPart("tee");
+  const Pose3d T_camera_floor(Eigen::Translation3d(0, 0, 1005));
+  std::vector<Pose3d> poses;
+  for (int i = 0; i < 6; ++i)
+    // Lying flat: the run (x) and the branch (z) level, the tube's 24 mm
+    // across (y) upright; the run's axis 12 mm above the floor (z = -5).
+    poses.push_back(T_camera_floor * MakePose(M_PI / 2, 0, 0.9 * i, Vec3d(-150 + 60 * i, (i % 2 ? 60 : -60), -17)));
+  std::vector<RenderInstance> inst;
+  for (const Pose3d& T : poses) inst.push_back({&mesh, T});
+  inst.push_back({&Floor(), T_camera_floor});
+  RenderConfig rc;
+  rc.want_normals = true;
+  const RenderOutput clean = RenderDepth(inst, cam.K, rc);
+  std::mt19937_64 rng(11);
+  DetectScene scene;
+  scene.depth = sim::ApplySensorNoise(clean.depth, clean.normals, cam.K, cam.noise, rng);
+  scene.K = cam.K;
+  DetectConfig config;
+  config.threads = 2;
+  config.depth_noise_mm = EstimateDepthNoise(*scene.depth).sigma_mm;
+  EXPECT_GT(config.depth_noise_mm, 1.5);
+  EXPECT_GT(SupportPlaneNormalDeg(model.sampling_step, config), 40.0);
+  const PreparedScene prep = PrepareScene(scene, {}, model.sampling_step, config);
+  const double min_area = config.support_plane_min_area_rel * model.diameter * model.diameter;
+  const auto plane = FindSupportPlane(prep.samples, model.sampling_step, min_area, config);
+  ASSERT_TRUE(plane.has_value());
+  EXPECT_GT(plane->normal.dot(-Vec3d::UnitZ()), 0.99);
+  EXPECT_NEAR(plane->offset, -1000, 2.0);  // the floor's front face, z = 1000
+  // It holds the floor's samples; an ideal sensor's normal tolerance holds
+  // few of them (a bin's floor, between the parts and the walls, then falls
+  // under support_plane_min_fraction).
+  DetectConfig ideal = config;
+  ideal.depth_noise_mm = 0;
+  EXPECT_EQ(SupportPlaneNormalDeg(model.sampling_step, ideal), ideal.support_plane_normal_deg);
+  const auto fixed = FindSupportPlane(prep.samples, model.sampling_step, 0, ideal);
+  ASSERT_TRUE(fixed.has_value());
+  std::size_t floor = 0, on = 0, on_fixed = 0;
+  for (std::size_t i = 0; i < prep.samples.size(); ++i)
+    if (prep.samples.positions[i].z() > 995) ++floor, on += plane->on_plane[i], on_fixed += fixed->on_plane[i];
+  EXPECT_GT(double(on), 0.4 * double(floor));  // 44 %: 1 step = 1.1 sigma
+  EXPECT_LT(double(on_fixed), 0.3 * double(floor));  // 21 %
+  // The pipeline, noise measured, finds the tees and nothing sunk in the floor
+  // (nor reaching through it: max_floor_penetration_rel on the support).
+  DetectConfig measured;
+  measured.threads = 2;
+  const DetectResult r = Detect(scene, {&model}, measured);
+  ASSERT_TRUE(r.support_plane.has_value());
+  std::size_t right = 0;
+  for (const Detection& d : r.instances) {
+    const double adi = NearestAdi(model, d.T_camera_object, poses);
+    EXPECT_LT(adi, 0.1 * model.diameter) << "at " << d.T_camera_object.translation().transpose() << ", score " << d.score;
+    right += adi < 0.1 * model.diameter;
+  }
+  EXPECT_GE(right, poses.size() - 1);
 }
 
 TEST(DetectStages, AFlatPartFillingTheViewIsNoSupportPlane) {
