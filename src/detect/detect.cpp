@@ -609,12 +609,14 @@ DetectResult Detect(const DetectScene& scene, const std::vector<const PartModel*
         }
         return n;
       };
-      // Or, without an ROI box, when the first pass found a pile: two
-      // instances of one part or more (a bin seen whole, its walls and rim
-      // left unexplained; a box leaves them out).
+      // Or, in a depth image without an ROI box, when the first pass found a
+      // pile: two instances of one part or more (a bin seen whole, its walls
+      // and rim left unexplained; a box leaves them out). Not in a cloud: the
+      // UWA scan's one parasaurolophus among clutter, two false instances
+      // beside it, ran the second pass for nothing (104 -> 148 ms).
       std::vector<int> per_model(models.size(), 0);
       bool pile = false;
-      if (!roi.T_camera_box)
+      if (!roi.T_camera_box && prepared.organized)
         for (const Detection& d : first) pile = pile || ++per_model[d.model_index] >= 2;
       search_rest = rest.size() >= 2 && (pile || double(off_planes(rest)) <= config.second_pass_max_rest_fraction *
                                                                                  double(off_planes(voting_base)));

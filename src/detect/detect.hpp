@@ -328,8 +328,8 @@ struct DetectConfig {
   // within 2.5 sigma of the sensor's noise of a plane kept out not counted):
   // the simulated bins leave 5-14 %, the LM-O frame 18 %. One parasaurolophus
   // found in the UWA scan leaves 94 %, and searching that again doubled the
-  // time for the same result. It also runs when the first pass found two
-  // instances of one part or more: a bin seen whole leaves its walls and rim
+  // time for the same result. It also runs, in a depth image, when the first
+  // pass found two instances of one part or more: a bin seen whole leaves its walls and rim
   // unexplained (fresh 15-part bins without --bin, 2 cameras x 6 conditions,
   // seed 7001: recall 0.514 -> 0.525 Kinect, 0.721 -> 0.729 D415;
   // docs/experiments/user-defaults.md). Plate-like parts (thinner than two sampling steps, a
