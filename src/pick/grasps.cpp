@@ -6,6 +6,7 @@
 #include <cmath>
 #include <cstdio>
 #include <map>
+#include <optional>
 
 #include "pick/clearance.hpp"
 #include "pick/pick.hpp"
@@ -20,6 +21,27 @@ constexpr double kReaimMinAngleRad = 5.0 * M_PI / 180.0;
 // The turns about the closing axis, either way, tried after a jaw grasp's own
 // approach (SceneGrasp::approach_turn_rad, TurnJawGrasps), least first.
 constexpr double kApproachTurnsDeg[] = {15, 30};
+
+// A continuous symmetry's readings for grasping, this far apart about its axis.
+constexpr int kContinuousReadingSteps = 36;
+
+// T_object_reading for every reading of the part that looks the same: the
+// identity first, then the discrete symmetries, and each of those turned about
+// every continuous symmetry axis in kContinuousReadingSteps steps.
+std::vector<Pose3d> SymmetricReadings(const Symmetries& symmetries) {
+  std::vector<Pose3d> readings{Pose3d::Identity()};
+  readings.insert(readings.end(), symmetries.discrete.begin(), symmetries.discrete.end());
+  for (const ContinuousSymmetry& c : symmetries.continuous) {
+    const std::size_t n = readings.size();
+    for (int k = 1; k < kContinuousReadingSteps; ++k) {
+      Pose3d turn = Pose3d::Identity();
+      turn.linear() = Eigen::AngleAxisd(2 * M_PI * k / kContinuousReadingSteps, c.axis.normalized()).toRotationMatrix();
+      turn.translation() = c.offset - turn.linear() * c.offset;
+      for (std::size_t i = 0; i < n; ++i) readings.push_back(turn * readings[i]);
+    }
+  }
+  return readings;
+}
 
 // Any unit vector perpendicular to z.
 Vec3d Perpendicular(const Vec3d& z) {
@@ -86,33 +108,63 @@ std::vector<SceneGrasp> TransformGrasps(const PartModel& model, const Pose3d& T_
       out.push_back(g);
     }
   } else {
+    // The part's symmetric readings: a grasp on one of them is a grasp on the
+    // part. Each grasp is taken as the model gives it, and again in the
+    // reading that brings its approach nearest the vertical when that is
+    // kReaimMinAngleRad nearer (a pin lying flat is gripped across its shaft
+    // from above anywhere along it, not only where the model's grasp list
+    // happened to put its contacts level).
+    const std::vector<Pose3d> readings = SymmetricReadings(model.symmetries);
     for (std::size_t i = 0; i < model.grasps.parallel.size(); ++i) {
       const ParallelGrasp& p = model.grasps.parallel[i];
-      const Vec3d a = p.approach.cast<double>();
-      if (!(a.norm() > 1e-6) || !(p.closing_axis.norm() > 1e-6) || !p.center.allFinite()) continue;
-      const Vec3d z = (R * a).normalized();
-      const Vec3d x = ProjectPerp(R * p.closing_axis.cast<double>(), z);
-      if (x.isZero()) continue;  // closing axis along the approach: not a usable jaw grasp
-      const Vec3d centre = T_camera_object * p.center.cast<double>();
-      SceneGrasp g = MakeGrasp(centre, z, x, down, yaw_reference_camera);
-      // The jaws hold the same contacts from any approach about the closing
-      // axis: one beyond the tilt limit is turned to the approach nearest the
-      // vertical (a rod lying flat is taken from above, not along its axis).
-      // PlanPicks checks that the gripper then clears the part's own surface
-      // (CheckGripperClearsPart). A user's grasp file fixes its approaches.
-      if (g.tilt_rad > reaim_tilt_rad && !model.grasps.user_defined) {
-        const Vec3d closing = (R * p.closing_axis.cast<double>()).normalized();
-        const Vec3d z_vertical = ProjectPerp(down, closing);
-        if (!z_vertical.isZero() && z_vertical.dot(z) < std::cos(kReaimMinAngleRad)) {
-          g = MakeGrasp(centre, z_vertical, closing, down, yaw_reference_camera);
-          g.reaimed = true;
+      if (!(p.approach.norm() > 1e-6) || !(p.closing_axis.norm() > 1e-6) || !p.center.allFinite()) continue;
+      // The grasp in one reading, turned towards the vertical when beyond
+      // the tilt limit: the jaws hold the same contacts from any approach
+      // about the closing axis (a rod lying flat is taken from above, not
+      // along its axis). PlanPicks checks that the gripper then clears the
+      // part's own surface (CheckGripperClearsPart). A user's grasp file fixes
+      // its approaches.
+      const auto in_reading = [&](const Pose3d& T_object_reading) -> std::optional<SceneGrasp> {
+        const Pose3d T_camera_reading = T_camera_object * T_object_reading;
+        const Mat3d Rr = T_camera_reading.linear();
+        const Vec3d z = (Rr * p.approach.cast<double>()).normalized();
+        const Vec3d x = ProjectPerp(Rr * p.closing_axis.cast<double>(), z);
+        if (x.isZero()) return std::nullopt;  // closing axis along the approach: not a usable jaw grasp
+        const Vec3d centre = T_camera_reading * p.center.cast<double>();
+        SceneGrasp g = MakeGrasp(centre, z, x, down, yaw_reference_camera);
+        if (g.tilt_rad > reaim_tilt_rad && !model.grasps.user_defined) {
+          const Vec3d closing = (Rr * p.closing_axis.cast<double>()).normalized();
+          const Vec3d z_vertical = ProjectPerp(down, closing);
+          if (!z_vertical.isZero() && z_vertical.dot(z) < std::cos(kReaimMinAngleRad)) {
+            g = MakeGrasp(centre, z_vertical, closing, down, yaw_reference_camera);
+            g.reaimed = true;
+          }
         }
+        g.grasp_index = int(i);
+        g.kind = GripperType::kParallel;
+        g.width_mm = p.width_mm;
+        g.quality = p.quality;
+        return g;
+      };
+      // The tilt a reading's grasp gets, without building it.
+      const auto tilt_in = [&](const Pose3d& T_object_reading) {
+        const Mat3d Rr = T_camera_object.linear() * T_object_reading.linear();
+        const Vec3d z = (Rr * p.approach.cast<double>()).normalized();
+        const double tilt = std::acos(std::clamp(z.dot(down), -1.0, 1.0));
+        if (!(tilt > reaim_tilt_rad) || model.grasps.user_defined) return tilt;
+        const Vec3d closing = (Rr * p.closing_axis.cast<double>()).normalized();
+        return std::min(tilt, std::asin(std::min(1.0, std::abs(closing.dot(down)))));
+      };
+      const std::optional<SceneGrasp> own = in_reading(readings.front());
+      if (own) out.push_back(*own);
+      std::size_t best = 0;
+      double best_tilt = own ? own->tilt_rad : M_PI;
+      for (std::size_t r = 1; r < readings.size(); ++r) {
+        const double t = tilt_in(readings[r]);
+        if (t < best_tilt) best_tilt = t, best = r;
       }
-      g.grasp_index = int(i);
-      g.kind = GripperType::kParallel;
-      g.width_mm = p.width_mm;
-      g.quality = p.quality;
-      out.push_back(g);
+      if (best == 0 || (own && !(best_tilt < own->tilt_rad - kReaimMinAngleRad))) continue;
+      if (const std::optional<SceneGrasp> g = in_reading(readings[best])) out.push_back(*g);
     }
   }
   return out;

@@ -12,12 +12,17 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <optional>
 
 #include "pick/pick.hpp"
 #include "pick/sweep.hpp"
 
 namespace binpick {
 namespace {
+
+// RendersShareSpace: the overlap, of the smaller silhouette, that makes two
+// readings one part.
+constexpr double kSameSpaceOverlap = 0.5;
 
 using Clock = std::chrono::steady_clock;
 double Ms(Clock::time_point a, Clock::time_point b) { return std::chrono::duration<double, std::milli>(b - a).count(); }
@@ -135,10 +140,55 @@ DepthFrame MeasureDepthFrame(const PickScene& scene, const std::optional<BinMode
   return f;
 }
 
+// Whether two detections of one part are the same part read twice, by their
+// centres: within 0.1 d (RendersShareSpace tells the rest).
 bool SameInstance(const Detection& a, const Detection& b, const std::vector<const PartModel*>& models) {
   if (a.model_index != b.model_index) return false;
   const double d = models[a.model_index]->diameter;
   return (a.T_camera_object.translation() - b.T_camera_object.translation()).norm() < 0.1 * std::max(d, 1.0);
+}
+
+// The detections of one band added to those of the bands before it: one that
+// is the same part as an earlier band's (SameInstance, RendersShareSpace) replaces it
+// when it scores higher, else it is dropped (one band's own detections were
+// told apart by the detection). `renders` holds the renders made so far
+// (empty where none was needed yet). Returns how many were added.
+std::size_t MergeDetections(const DetectResult& found, int layer, const PickScene& ps,
+                            const std::vector<const PartModel*>& models, DetectResult& all,
+                            std::vector<InstanceRender>& renders, std::vector<int>& layer_of) {
+  const std::size_t before = all.instances.size();
+  const auto render = [&](std::size_t j) -> const InstanceRender& {
+    if (renders[j].empty()) {
+      const Detection& e = all.instances[j];
+      renders[j] = RenderDetection(*models[e.model_index], e.T_camera_object, ps.K);
+    }
+    return renders[j];
+  };
+  std::size_t added = 0;
+  for (const Detection& d : found.instances) {
+    std::optional<InstanceRender> rd;
+    std::size_t same = before;
+    for (std::size_t j = 0; j < before && same == before; ++j) {
+      const Detection& e = all.instances[j];
+      if (e.model_index != d.model_index) continue;
+      if (SameInstance(d, e, models)) {
+        same = j;
+        continue;
+      }
+      if (!rd) rd = RenderDetection(*models[d.model_index], d.T_camera_object, ps.K);
+      if (RendersShareSpace(*rd, render(j), *models[d.model_index])) same = j;
+    }
+    if (same < before) {
+      if (d.score > all.instances[same].score)
+        all.instances[same] = d, renders[same] = rd ? *rd : InstanceRender{}, layer_of[same] = layer;
+      continue;
+    }
+    all.instances.push_back(d);
+    renders.push_back(rd ? *rd : InstanceRender{});
+    layer_of.push_back(layer);
+    ++added;
+  }
+  return added;
 }
 
 // Algorithm 1 in one bin (or, without one, in the whole view): config.bin is
@@ -159,6 +209,7 @@ PickResult SearchLayers(const DetectScene& scene, const PickScene& ps, const std
       WithPixels(cfg.bin ? BinRoi(*cfg.bin, L, FloorMargin(models, lc, cfg.depth_noise_mm)) : DetectRoi{}, config.roi_px);
 
   DetectResult all;
+  std::vector<InstanceRender> renders;  // of all.instances
   std::vector<int> layer_of;
   PickResult result;
   std::vector<LayerStats> stats;
@@ -189,13 +240,7 @@ PickResult SearchLayers(const DetectScene& scene, const PickScene& ps, const std
     }
     detect_ms += st.detect_ms;
     st.detections = found.instances.size();
-    for (const Detection& d : found.instances) {
-      bool dup = false;
-      for (const Detection& e : all.instances) dup |= SameInstance(d, e, models);
-      if (dup) continue;
-      all.instances.push_back(d);
-      layer_of.push_back(k);
-    }
+    MergeDetections(found, k, ps, models, all, renders, layer_of);
     for (const std::string& w : found.warnings) all.warnings.push_back("layer " + std::to_string(k) + ": " + w);
     if (st.best_score > lc.s_min) {
       t0 = Clock::now();
@@ -232,16 +277,8 @@ PickResult SearchLayers(const DetectScene& scene, const PickScene& ps, const std
     st.detect_ms = Ms(t0, Clock::now());
     detect_ms += st.detect_ms;
     st.detections = found.instances.size();
-    std::size_t added = 0;
-    for (const Detection& d : found.instances) {
-      st.best_score = std::max(st.best_score, d.score);
-      bool dup = false;
-      for (const Detection& e : all.instances) dup |= SameInstance(d, e, models);
-      if (dup) continue;
-      all.instances.push_back(d);
-      layer_of.push_back(st.layer);
-      ++added;
-    }
+    for (const Detection& d : found.instances) st.best_score = std::max(st.best_score, d.score);
+    const std::size_t added = MergeDetections(found, st.layer, ps, models, all, renders, layer_of);
     for (const std::string& w : found.warnings) all.warnings.push_back("floor pass: " + w);
     if (added > 0) {
       t0 = Clock::now();
@@ -365,6 +402,26 @@ SearchStart StartSearch(const DetectScene& scene, const PickConfig& config) {
 }
 
 }  // namespace
+
+bool RendersShareSpace(const InstanceRender& a, const InstanceRender& b, const PartModel& model) {
+  if (a.empty() || b.empty()) return false;
+  if (a.u0 >= b.u0 + b.depth.width || b.u0 >= a.u0 + a.depth.width || a.v0 >= b.v0 + b.depth.height ||
+      b.v0 >= a.v0 + a.depth.height)
+    return false;  // the crops do not meet
+  const float near = float(0.5 * model.bbox_size.minCoeff());
+  int pixels_a = 0, pixels_b = 0, shared = 0;
+  for (int y = 0; y < a.depth.height; ++y)
+    for (int x = 0; x < a.depth.width; ++x) {
+      const float za = a.depth.at(x, y);
+      if (!(za > 0)) continue;
+      ++pixels_a;
+      const float zb = b.At(x + a.u0, y + a.v0);
+      shared += zb > 0 && std::abs(za - zb) < near;
+    }
+  for (const float z : b.depth.data) pixels_b += z > 0;
+  const int smaller = std::min(pixels_a, pixels_b);
+  return smaller > 0 && shared > kSameSpaceOverlap * smaller;
+}
 
 PickResult LayeredSearch(const DetectScene& scene, const std::vector<const PartModel*>& models, const DetectFn& detect,
                          const PickConfig& config) {

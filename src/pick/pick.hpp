@@ -428,6 +428,15 @@ struct PoseConflict {
   double fraction = 0;         // of the target's silhouette
 };
 PoseConflict MeasurePoseConflict(const std::vector<InstanceRender>& renders, int target, const PickConfig& config);
+// Whether two renders of one part are the same part read twice: their
+// silhouettes overlap on more than half of the smaller one with their front
+// surfaces nearer than half the part's thinnest extent there. Two parts cannot
+// share that space (one would be inside the other), while a part lying on
+// another, a plate on a plate, shows its front a whole thickness nearer. The
+// layer search merges its bands' detections by it: on the WRS pin bin, a pin
+// read again in the next band, turned and 4 mm higher, had been kept as a
+// second pin (44 instances for 33).
+bool RendersShareSpace(const InstanceRender& a, const InstanceRender& b, const PartModel& model);
 
 // The model's grasps of the gripper's type in the camera frame, with tilt and
 // yaw (001 §4.1) filled in. `down_camera` = the unit direction the gripper
@@ -435,6 +444,9 @@ PoseConflict MeasurePoseConflict(const std::vector<InstanceRender>& renders, int
 // A parallel grasp (not from a user's grasp file) whose approach is more than
 // `reaim_tilt_rad` from `down_camera` is turned about its closing axis to the
 // approach nearest `down_camera` (SceneGrasp::reaimed); infinity = never.
+// A parallel grasp of a symmetric part is taken in the symmetric reading of
+// the pose (model.symmetries: discrete, and continuous in 10 deg steps) that
+// brings its approach nearest `down_camera`: the same contacts on the part.
 // The jaw grasps of `grasps` (as TransformGrasps gave them) from approaches
 // turned about their closing axes by 15 and then 30 deg, either way, from the
 // one nearest `down_camera`, within max_tilt_rad (SceneGrasp::approach_turn_rad):

@@ -11,6 +11,7 @@
 #include "model/part_model.hpp"
 #include "model/test_meshes.hpp"
 #include "pick/gripper.hpp"
+#include "pick/pick.hpp"
 #include "pick/sweep.hpp"
 
 namespace binpick::test {
@@ -249,6 +250,70 @@ TEST(Gripper, AutoTakesTheCupOnlyWhereItReachesThePartAsItLies) {
   PartModel no_patch = m;
   no_patch.grasps.suction.clear();
   EXPECT_EQ(DefaultGripperPresetFor({&m, &no_patch}), "two-finger");
+}
+
+// A pin lying flat (its axis along camera x, a continuous symmetry about it)
+// whose only model grasp closes across the shaft 30 deg off the horizontal:
+// its approach is 30 deg off the vertical. The same contacts turned about the
+// axis are a grasp on the same part, and that copy, from straight above, is
+// offered after the model's own; a symmetric part's grasp that is already
+// vertical gets no copy.
+TEST(TransformGrasps, ASymmetricPartsGraspIsAlsoTakenInTheReadingFromAbove) {
+  PartModel pin;
+  pin.mesh = testing::Box(32, 6, 6);
+  pin.diameter = 33;
+  pin.symmetries.continuous.push_back({Vec3d::UnitX(), Vec3d::Zero()});
+  ParallelGrasp across;
+  const Mat3d tilt = Eigen::AngleAxisd(30 * M_PI / 180, Vec3d::UnitX()).toRotationMatrix();
+  across.center = Vec3f(8, 0, 0);
+  across.closing_axis = (tilt * Vec3d::UnitY()).cast<float>();
+  across.approach = (tilt * Vec3d::UnitZ()).cast<float>();  // +z: into the part, away from the camera
+  across.width_mm = 6;
+  pin.grasps.parallel = {across};
+  Pose3d T_camera_object = Pose3d::Identity();
+  T_camera_object.translation() = Vec3d(0, 0, 500);
+  const Vec3d down = Vec3d::UnitZ();
+  const std::vector<SceneGrasp> grasps =
+      TransformGrasps(pin, T_camera_object, GripperType::kParallel, down, Vec3d::UnitX(), 40 * M_PI / 180);
+  ASSERT_EQ(grasps.size(), 2u);
+  EXPECT_NEAR(grasps[0].tilt_rad * 180 / M_PI, 30, 0.1);
+  EXPECT_NEAR(grasps[1].tilt_rad * 180 / M_PI, 0, 0.1);
+  EXPECT_EQ(grasps[1].grasp_index, 0);
+  EXPECT_DOUBLE_EQ(grasps[1].width_mm, 6);
+  // The same place along the shaft, on its axis; the jaws close across it, level.
+  EXPECT_LT((grasps[1].T_camera_grasp.translation() - Vec3d(8, 0, 500)).norm(), 1e-6);
+  EXPECT_LT(std::abs(grasps[1].T_camera_grasp.linear().col(0).dot(Vec3d::UnitX())), 1e-6);
+  EXPECT_LT(std::abs(grasps[1].T_camera_grasp.linear().col(0).dot(down)), 1e-6);
+  // Without the symmetry, only the model's own.
+  PartModel plain = pin;
+  plain.symmetries = {};
+  EXPECT_EQ(TransformGrasps(plain, T_camera_object, GripperType::kParallel, down, Vec3d::UnitX(), 40 * M_PI / 180).size(), 1u);
+  // Already from above: no copy.
+  pin.grasps.parallel[0].closing_axis = Vec3f::UnitY(), pin.grasps.parallel[0].approach = Vec3f::UnitZ();
+  EXPECT_EQ(TransformGrasps(pin, T_camera_object, GripperType::kParallel, down, Vec3d::UnitX(), 40 * M_PI / 180).size(), 1u);
+}
+
+// One 60 x 40 x 20 box read twice, the second reading 9 mm aside and 5 mm
+// nearer (its centre beyond 0.1 d of the first): the same space, one part.
+// A box lying on it (20 mm nearer), and one beside it, touching, are parts of their own.
+TEST(RendersShareSpace, TheSamePartReadTwiceButNotAPartOnItOrBesideIt) {
+  PartModel box;
+  box.mesh = testing::Box(60, 40, 20);
+  box.bbox_min = Vec3f(-30, -20, -10), box.bbox_size = Vec3f(60, 40, 20);
+  box.diameter = box.bbox_size.norm();
+  const CameraIntrinsics K{600, 600, 320, 240, 640, 480};
+  const auto at = [&](double x, double y, double z) {
+    Pose3d T = Pose3d::Identity();
+    T.translation() = Vec3d(x, y, z);
+    return RenderDetection(box, T, K);
+  };
+  const InstanceRender first = at(0, 0, 800);
+  ASSERT_FALSE(first.empty());
+  EXPECT_TRUE(RendersShareSpace(first, at(9, 0, 795), box));
+  EXPECT_TRUE(RendersShareSpace(at(9, 0, 795), first, box));
+  EXPECT_FALSE(RendersShareSpace(first, at(0, 0, 780), box));  // lying on it
+  EXPECT_FALSE(RendersShareSpace(first, at(60, 0, 800), box));  // beside it, touching
+  EXPECT_FALSE(RendersShareSpace(first, at(0, 300, 800), box));  // elsewhere
 }
 
 }  // namespace
