@@ -505,7 +505,7 @@ DetectResult Detect(const DetectScene& scene, const std::vector<const PartModel*
     // A noisy floor's samples spread past the band that keeps them out of
     // the voting; the second pass's gate (below) counts those within the
     // sensor's noise of a plane as the plane's.
-    rest_gate_band = std::max(config.support_plane_margin_rel * step, 2.5 * config.depth_noise_mm);
+    rest_gate_band = std::max(SupportPlaneMargin(step, config), 2.5 * config.depth_noise_mm);
     const double min_area = config.support_plane_min_area_rel * largest * largest;
     result.support_plane = FindSupportPlane(prepared.samples, step, min_area, config);
     // Then the other planes too large to be a part's face (a bin's inner
@@ -526,7 +526,7 @@ DetectResult Detect(const DetectScene& scene, const std::vector<const PartModel*
     // kept out as any plane is, but not counted among the max_other_planes,
     // so that the search goes on to the walls.
     const double cos_parallel = std::cos(SupportPlaneNormalDeg(step, config) * M_PI / 180.0);
-    const double tail_band = config.support_plane_margin_rel * step + 2.5 * config.depth_noise_mm;
+    const double tail_band = SupportPlaneMargin(step, config) + 2.5 * config.depth_noise_mm;
     const auto noise_tail = [&](const SupportPlane& p) {
       const auto near = [&](const Vec3d& n, double offset) {
         return p.normal.dot(n) >= cos_parallel && std::abs(p.offset - offset) <= tail_band;
@@ -553,7 +553,7 @@ DetectResult Detect(const DetectScene& scene, const std::vector<const PartModel*
       const std::vector<std::uint32_t> piece = LargestConnectedPiece(left, wall->on_plane, 1.5 * step);
       if (double(piece.size()) * step * step * config.scene_sampling_rel * config.scene_sampling_rel < min_area) continue;
       for (const std::uint32_t j : piece) excluded.on_plane[index[j]] = 1, ++excluded.points;
-      if (prepared.organized) ExcludePlaneFromBox(*prepared.organized, *wall, config.support_plane_margin_rel * step);
+      if (prepared.organized) ExcludePlaneFromBox(*prepared.organized, *wall, SupportPlaneMargin(step, config));
       kept_planes.emplace_back(wall->normal.cast<float>(), float(wall->offset));
       if (!tail) ++result.other_planes, ++k;
     }
@@ -561,7 +561,7 @@ DetectResult Detect(const DetectScene& scene, const std::vector<const PartModel*
       excluded.points += result.support_plane ? result.support_plane->points : 0;
       off_plane = WithoutPlane(prepared.samples, excluded);
       if (prepared.organized && result.support_plane)
-        ExcludePlaneFromBox(*prepared.organized, *result.support_plane, config.support_plane_margin_rel * step);
+        ExcludePlaneFromBox(*prepared.organized, *result.support_plane, SupportPlaneMargin(step, config));
       if (result.support_plane)
         kept_planes.emplace_back(result.support_plane->normal.cast<float>(), float(result.support_plane->offset));
     }

@@ -76,8 +76,9 @@ struct DetectConfig {
 
   // Without an ROI box (a whole camera frame: a table, a bin floor seen
   // with everything around it) the dominant plane of the scene is found, and
-  // its samples (within support_plane_margin_rel steps of it, normals within
-  // support_plane_normal_deg, or wider as the sensor's noise scatters them:
+  // its samples (within support_plane_margin_rel steps of it, or 1.5 sigma of
+  // the sensor's noise where that is wider: SupportPlaneMargin; normals within
+  // support_plane_normal_deg, or wider as the noise scatters them:
   // SupportPlaneNormalDeg) neither vote nor pair: a flat face matches any
   // patch of a floor, and such fits outvote the parts lying on it. They stay
   // in verification and ICP. Only a plane holding at least this fraction of
@@ -599,11 +600,14 @@ PreparedScene PrepareScene(const DetectScene& scene, const DetectRoi& roi, doubl
 // floor covers 56 %: the floor was not found, it voted, and tees sunk into it
 // outnumbered the real ones two to one.
 double SupportPlaneNormalDeg(double step_mm, const DetectConfig& config);
+// The distance band of a support or kept-out plane: support_plane_margin_rel
+// sampling steps, or 1.5 sigma of the sensor's noise where that is wider.
+double SupportPlaneMargin(double step_mm, const DetectConfig& config);
 
-// The dominant plane of the samples by 1-point RANSAC (a sample and its
-// normal) and a least-squares refit: samples within
-// config.support_plane_margin_rel * step_mm of it with normals within
-// SupportPlaneNormalDeg. nullopt when disabled, or when it holds fewer than
+// The dominant plane of the samples by RANSAC (planes along a sample's normal,
+// and through three samples, whose normal does not scatter with the noise)
+// and a least-squares refit: samples within SupportPlaneMargin of it with
+// normals within SupportPlaneNormalDeg. nullopt when disabled, or when it holds fewer than
 // config.support_plane_min_fraction of the samples or covers less than
 // min_area_mm2. Deterministic.
 std::optional<SupportPlane> FindSupportPlane(const ScenePoints& samples, double step_mm, double min_area_mm2,

@@ -442,6 +442,10 @@ PreparedScene PrepareScene(const DetectScene& scene, const DetectRoi& roi, doubl
   throw InputError("scene", "no input: give a depth image with intrinsics, or a point cloud");
 }
 
+double SupportPlaneMargin(double step_mm, const DetectConfig& config) {
+  return std::max(config.support_plane_margin_rel * step_mm, 1.5 * std::max(0.0, config.depth_noise_mm));
+}
+
 double SupportPlaneNormalDeg(double step_mm, const DetectConfig& config) {
   const double sigma = std::max(0.0, config.depth_noise_mm);
   const double radius = std::max(1e-6, config.normal_radius_rel * step_mm);
@@ -451,7 +455,7 @@ double SupportPlaneNormalDeg(double step_mm, const DetectConfig& config) {
 std::optional<SupportPlane> FindSupportPlane(const ScenePoints& samples, double step_mm, double min_area_mm2,
                                              const DetectConfig& config) {
   if (!(config.support_plane_min_fraction > 0) || samples.size() < 3) return std::nullopt;
-  const float margin = float(config.support_plane_margin_rel * step_mm);
+  const float margin = float(SupportPlaneMargin(step_mm, config));
   const float cos_normal = float(std::cos(SupportPlaneNormalDeg(step_mm, config) * M_PI / 180.0));
   // Candidates: planes through one sample along its normal, scored on a fixed
   // subset (1-point RANSAC; a fixed seed and the samples' order make it
@@ -480,6 +484,21 @@ std::optional<SupportPlane> FindSupportPlane(const ScenePoints& samples, double 
     const float d = nn.dot(samples.positions[i]);
     const std::size_t c = count(nn, d, probe);
     if (c > best) best = c, best_n = nn, best_d = d;
+  }
+  // And planes through three samples: at a noise much larger than the normals'
+  // radius the samples' own normals scatter by 40-60 deg (a Kinect floor at
+  // 1.25 m), and no plane along one of them holds the floor.
+  for (int it = 0; it < 200; ++it) {
+    const Vec3f& a = samples.positions[pick(rng)];
+    const Vec3f& b = samples.positions[pick(rng)];
+    const Vec3f& c = samples.positions[pick(rng)];
+    Vec3f nn = (b - a).cross(c - a);
+    if (!(nn.norm() > 1e-3f)) continue;
+    nn.normalize();
+    if (nn.dot(samples.towards_sensor) < 0) nn = -nn;
+    const float d = nn.dot(a);
+    const std::size_t k = count(nn, d, probe);
+    if (k > best) best = k, best_n = nn, best_d = d;
   }
   if (best == 0) return std::nullopt;
   // Least-squares refit over all inliers, twice.

@@ -702,6 +702,33 @@ TEST(DetectStages, WithoutAnRoiTheFloorPlaneNeitherVotesNorClaims) {
   EXPECT_LT(right, poses.size());
 }
 
+// Six tees lying flat on a floor whose front face is floor_z from a Kinect
+// (its preset's noise: the disparity staircase, sigma growing with depth):
+// the run (x) and the branch (z) level, the tube's 24 mm across (y) upright,
+// the run's axis 12 mm above the floor, at x0 + dx * i and y = +/- y.
+struct TeesOnAFloor {
+  std::vector<Pose3d> poses;
+  DetectScene scene;
+};
+TeesOnAFloor KinectTeesOnAFloor(double floor_z, double x0, double dx, double y, std::uint64_t seed) {
+  const sim::CameraPreset cam = sim::FindCameraPreset("kinect-640x480");
+  const TriangleMesh mesh = sim::MakeBuiltinPart("tee");
+  const Pose3d T_camera_floor(Eigen::Translation3d(0, 0, floor_z + 5));
+  TeesOnAFloor out;
+  for (int i = 0; i < 6; ++i)
+    out.poses.push_back(T_camera_floor * MakePose(M_PI / 2, 0, 0.9 * i, Vec3d(x0 + dx * i, (i % 2 ? y : -y), -17)));
+  std::vector<RenderInstance> inst;
+  for (const Pose3d& T : out.poses) inst.push_back({&mesh, T});
+  inst.push_back({&Floor(), T_camera_floor});
+  RenderConfig rc;
+  rc.want_normals = true;
+  const RenderOutput clean = RenderDepth(inst, cam.K, rc);
+  std::mt19937_64 rng(seed);
+  out.scene.depth = sim::ApplySensorNoise(clean.depth, clean.normals, cam.K, cam.noise, rng);
+  out.scene.K = cam.K;
+  return out;
+}
+
 // Tees lying on a bin floor seen by a Kinect from 1 m (its preset's noise:
 // about 2 mm sigma and the disparity staircase). Normals estimated over a
 // sampling step scatter by 30-50 deg there: at the fixed 25 deg the floor
@@ -709,24 +736,9 @@ TEST(DetectStages, WithoutAnRoiTheFloorPlaneNeitherVotesNorClaims) {
 // it outnumbered the real ones. At the measured noise it is found.
 TEST(DetectStages, ANoisyFloorIsFoundAsTheSupportAtTheMeasuredNoise) {
   const PartModel& model = Model("tee");
-  const sim::CameraPreset cam = sim::FindCameraPreset("kinect-640x480");
-  const TriangleMesh mesh = sim::MakeBuiltinPart("tee");
-  const Pose3d T_camera_floor(Eigen::Translation3d(0, 0, 1005));
-  std::vector<Pose3d> poses;
-  for (int i = 0; i < 6; ++i)
-    // Lying flat: the run (x) and the branch (z) level, the tube's 24 mm
-    // across (y) upright; the run's axis 12 mm above the floor (z = -5).
-    poses.push_back(T_camera_floor * MakePose(M_PI / 2, 0, 0.9 * i, Vec3d(-150 + 60 * i, (i % 2 ? 60 : -60), -17)));
-  std::vector<RenderInstance> inst;
-  for (const Pose3d& T : poses) inst.push_back({&mesh, T});
-  inst.push_back({&Floor(), T_camera_floor});
-  RenderConfig rc;
-  rc.want_normals = true;
-  const RenderOutput clean = RenderDepth(inst, cam.K, rc);
-  std::mt19937_64 rng(11);
-  DetectScene scene;
-  scene.depth = sim::ApplySensorNoise(clean.depth, clean.normals, cam.K, cam.noise, rng);
-  scene.K = cam.K;
+  const TeesOnAFloor tees = KinectTeesOnAFloor(1000, -150, 60, 60, 11);
+  const std::vector<Pose3d>& poses = tees.poses;
+  const DetectScene& scene = tees.scene;
   DetectConfig config;
   config.threads = 2;
   config.depth_noise_mm = EstimateDepthNoise(*scene.depth).sigma_mm;
@@ -749,8 +761,8 @@ TEST(DetectStages, ANoisyFloorIsFoundAsTheSupportAtTheMeasuredNoise) {
   std::size_t floor = 0, on = 0, on_fixed = 0;
   for (std::size_t i = 0; i < prep.samples.size(); ++i)
     if (prep.samples.positions[i].z() > 995) ++floor, on += plane->on_plane[i], on_fixed += fixed->on_plane[i];
-  EXPECT_GT(double(on), 0.4 * double(floor));  // 44 %: 1 step = 1.1 sigma
-  EXPECT_LT(double(on_fixed), 0.3 * double(floor));  // 21 %
+  EXPECT_GT(double(on), 0.7 * double(floor));  // 79 %: 1 step = 1.1 sigma
+  EXPECT_LT(double(on_fixed), 0.45 * double(floor));  // 37 %
   // The pipeline, noise measured, finds the tees and nothing sunk in the floor
   // (nor reaching through it: max_floor_penetration_rel on the support).
   DetectConfig measured;
@@ -764,6 +776,42 @@ TEST(DetectStages, ANoisyFloorIsFoundAsTheSupportAtTheMeasuredNoise) {
     right += adi < 0.1 * model.diameter;
   }
   EXPECT_GE(right, poses.size() - 1);
+}
+
+// The same tees on a floor 1.25 m away, the far end of the Kinect's working
+// range: the noise (about 2.8 mm) is wider than the tee's sampling step
+// (2.6 mm), and the samples' normals scatter by 40-60 deg. The floor is found
+// by planes through three samples, within 1.5 sigma of it; along single
+// samples' normals and within one step it was not, and tees were reported all
+// over it (a fresh --realism Kinect bin: 369 instances for 15 tees).
+TEST(DetectStages, AFloorNoisierThanTheSamplingStepIsFound) {
+  const PartModel& model = Model("tee");
+  const TeesOnAFloor tees = KinectTeesOnAFloor(1250, -180, 72, 70, 12);
+  const std::vector<Pose3d>& poses = tees.poses;
+  const DetectScene& scene = tees.scene;
+  DetectConfig config;
+  config.threads = 2;
+  config.depth_noise_mm = EstimateDepthNoise(*scene.depth).sigma_mm;
+  ASSERT_GT(1.5 * config.depth_noise_mm, model.sampling_step);
+  EXPECT_NEAR(SupportPlaneMargin(model.sampling_step, config), 1.5 * config.depth_noise_mm, 1e-9);
+  const PreparedScene prep = PrepareScene(scene, {}, model.sampling_step, config);
+  const double min_area = config.support_plane_min_area_rel * model.diameter * model.diameter;
+  const auto plane = FindSupportPlane(prep.samples, model.sampling_step, min_area, config);
+  ASSERT_TRUE(plane.has_value());
+  EXPECT_GT(plane->normal.dot(-Vec3d::UnitZ()), 0.995);
+  EXPECT_NEAR(plane->offset, -1250, 3.0);  // the floor's front face, z = 1250
+  std::size_t floor = 0, on = 0;
+  for (std::size_t i = 0; i < prep.samples.size(); ++i)
+    if (prep.samples.positions[i].z() > 1240) ++floor, on += plane->on_plane[i];
+  EXPECT_GT(double(on), 0.6 * double(floor));
+  // Nothing is reported in the floor.
+  DetectConfig measured;
+  measured.threads = 2;
+  const DetectResult r = Detect(scene, {&model}, measured);
+  ASSERT_TRUE(r.support_plane.has_value());
+  for (const Detection& d : r.instances)
+    EXPECT_LT(NearestAdi(model, d.T_camera_object, poses), 0.1 * model.diameter)
+        << "at " << d.T_camera_object.translation().transpose() << ", score " << d.score;
 }
 
 TEST(DetectStages, AFlatPartFillingTheViewIsNoSupportPlane) {
