@@ -27,11 +27,14 @@ constexpr int kContinuousReadingSteps = 36;
 
 // T_object_reading for every reading of the part that looks the same: the
 // identity first, then the discrete symmetries, and each of those turned about
-// every continuous symmetry axis in kContinuousReadingSteps steps.
+// the first continuous symmetry axis in kContinuousReadingSteps steps (a
+// second axis, a sphere's, would multiply them by as many again for grasps
+// that the first already turns level).
 std::vector<Pose3d> SymmetricReadings(const Symmetries& symmetries) {
   std::vector<Pose3d> readings{Pose3d::Identity()};
   readings.insert(readings.end(), symmetries.discrete.begin(), symmetries.discrete.end());
-  for (const ContinuousSymmetry& c : symmetries.continuous) {
+  if (!symmetries.continuous.empty()) {
+    const ContinuousSymmetry& c = symmetries.continuous.front();
     const std::size_t n = readings.size();
     for (int k = 1; k < kContinuousReadingSteps; ++k) {
       Pose3d turn = Pose3d::Identity();

@@ -446,7 +446,8 @@ bool RendersShareSpace(const InstanceRender& a, const InstanceRender& b, const P
 // approach nearest `down_camera` (SceneGrasp::reaimed); infinity = never.
 // A parallel grasp of a symmetric part is taken in the symmetric reading of
 // the pose (model.symmetries: discrete, and continuous in 10 deg steps) that
-// brings its approach nearest `down_camera`: the same contacts on the part.
+// brings its approach nearest `down_camera`: the same contacts on the part
+// (its first continuous axis only).
 // The jaw grasps of `grasps` (as TransformGrasps gave them) from approaches
 // turned about their closing axes by 15 and then 30 deg, either way, from the
 // one nearest `down_camera`, within max_tilt_rad (SceneGrasp::approach_turn_rad):
