@@ -613,7 +613,7 @@ DetectResult Detect(const DetectScene& scene, const std::vector<const PartModel*
       // pile: two instances of one part or more (a bin seen whole, its walls
       // and rim left unexplained; a box leaves them out). Not in a cloud: the
       // UWA scan's one parasaurolophus among clutter, two false instances
-      // beside it, ran the second pass for nothing (104 -> 148 ms).
+      // beside it, ran the second pass for nothing (81 -> 149 ms).
       std::vector<int> per_model(models.size(), 0);
       bool pile = false;
       if (!roi.T_camera_box && prepared.organized)

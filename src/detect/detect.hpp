@@ -330,8 +330,8 @@ struct DetectConfig {
   // the simulated bins leave 5-14 %, the LM-O frame 18 %. One parasaurolophus
   // found in the UWA scan leaves 94 %, and searching that again doubled the
   // time for the same result. It also runs, in a depth image, when the first
-  // pass found two instances of one part or more: a bin seen whole leaves its walls and rim
-  // unexplained (fresh 15-part bins without --bin, 2 cameras x 6 conditions,
+  // pass found two instances of one part or more: a bin seen whole leaves its
+  // walls and rim unexplained (fresh 15-part bins without --bin, 2 cameras x 6 conditions,
   // seed 7001: recall 0.514 -> 0.525 Kinect, 0.721 -> 0.729 D415;
   // docs/experiments/user-defaults.md). Plate-like parts (thinner than two sampling steps, a
   // card) are not searched again: a plate fits any flat patch the first pass
@@ -607,9 +607,9 @@ double SupportPlaneMargin(double step_mm, const DetectConfig& config);
 // The dominant plane of the samples by RANSAC (planes along a sample's normal,
 // and through three samples, whose normal does not scatter with the noise)
 // and a least-squares refit: samples within SupportPlaneMargin of it with
-// normals within SupportPlaneNormalDeg. nullopt when disabled, or when it holds fewer than
-// config.support_plane_min_fraction of the samples or covers less than
-// min_area_mm2. Deterministic.
+// normals within SupportPlaneNormalDeg. nullopt when disabled, or when it
+// holds fewer than config.support_plane_min_fraction of the samples or covers
+// less than min_area_mm2. Deterministic.
 std::optional<SupportPlane> FindSupportPlane(const ScenePoints& samples, double step_mm, double min_area_mm2,
                                              const DetectConfig& config);
 // The samples not on the plane (the voting scene).

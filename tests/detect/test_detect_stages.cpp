@@ -706,9 +706,14 @@ TEST(DetectStages, WithoutAnRoiTheFloorPlaneNeitherVotesNorClaims) {
 // (its preset's noise: the disparity staircase, sigma growing with depth):
 // the run (x) and the branch (z) level, the tube's 24 mm across (y) upright,
 // the run's axis 12 mm above the floor, at x0 + dx * i and y = +/- y.
+// `config` has the noise measured on the image, `plane` is FindSupportPlane's
+// over the prepared samples.
 struct TeesOnAFloor {
   std::vector<Pose3d> poses;
   DetectScene scene;
+  DetectConfig config;
+  PreparedScene prep;
+  std::optional<SupportPlane> plane;
 };
 TeesOnAFloor KinectTeesOnAFloor(double floor_z, double x0, double dx, double y, std::uint64_t seed) {
   const sim::CameraPreset cam = sim::FindCameraPreset("kinect-640x480");
@@ -726,6 +731,12 @@ TeesOnAFloor KinectTeesOnAFloor(double floor_z, double x0, double dx, double y, 
   std::mt19937_64 rng(seed);
   out.scene.depth = sim::ApplySensorNoise(clean.depth, clean.normals, cam.K, cam.noise, rng);
   out.scene.K = cam.K;
+  const PartModel& model = Model("tee");
+  out.config.threads = 2;
+  out.config.depth_noise_mm = EstimateDepthNoise(*out.scene.depth).sigma_mm;
+  out.prep = PrepareScene(out.scene, {}, model.sampling_step, out.config);
+  const double min_area = out.config.support_plane_min_area_rel * model.diameter * model.diameter;
+  out.plane = FindSupportPlane(out.prep.samples, model.sampling_step, min_area, out.config);
   return out;
 }
 
@@ -739,14 +750,11 @@ TEST(DetectStages, ANoisyFloorIsFoundAsTheSupportAtTheMeasuredNoise) {
   const TeesOnAFloor tees = KinectTeesOnAFloor(1000, -150, 60, 60, 11);
   const std::vector<Pose3d>& poses = tees.poses;
   const DetectScene& scene = tees.scene;
-  DetectConfig config;
-  config.threads = 2;
-  config.depth_noise_mm = EstimateDepthNoise(*scene.depth).sigma_mm;
+  const DetectConfig& config = tees.config;
+  const PreparedScene& prep = tees.prep;
+  const auto& plane = tees.plane;
   EXPECT_GT(config.depth_noise_mm, 1.5);
   EXPECT_GT(SupportPlaneNormalDeg(model.sampling_step, config), 40.0);
-  const PreparedScene prep = PrepareScene(scene, {}, model.sampling_step, config);
-  const double min_area = config.support_plane_min_area_rel * model.diameter * model.diameter;
-  const auto plane = FindSupportPlane(prep.samples, model.sampling_step, min_area, config);
   ASSERT_TRUE(plane.has_value());
   EXPECT_GT(plane->normal.dot(-Vec3d::UnitZ()), 0.99);
   EXPECT_NEAR(plane->offset, -1000, 2.0);  // the floor's front face, z = 1000
@@ -789,14 +797,11 @@ TEST(DetectStages, AFloorNoisierThanTheSamplingStepIsFound) {
   const TeesOnAFloor tees = KinectTeesOnAFloor(1250, -180, 72, 70, 12);
   const std::vector<Pose3d>& poses = tees.poses;
   const DetectScene& scene = tees.scene;
-  DetectConfig config;
-  config.threads = 2;
-  config.depth_noise_mm = EstimateDepthNoise(*scene.depth).sigma_mm;
+  const DetectConfig& config = tees.config;
+  const PreparedScene& prep = tees.prep;
+  const auto& plane = tees.plane;
   ASSERT_GT(1.5 * config.depth_noise_mm, model.sampling_step);
   EXPECT_NEAR(SupportPlaneMargin(model.sampling_step, config), 1.5 * config.depth_noise_mm, 1e-9);
-  const PreparedScene prep = PrepareScene(scene, {}, model.sampling_step, config);
-  const double min_area = config.support_plane_min_area_rel * model.diameter * model.diameter;
-  const auto plane = FindSupportPlane(prep.samples, model.sampling_step, min_area, config);
   ASSERT_TRUE(plane.has_value());
   EXPECT_GT(plane->normal.dot(-Vec3d::UnitZ()), 0.995);
   EXPECT_NEAR(plane->offset, -1250, 3.0);  // the floor's front face, z = 1250
