@@ -96,7 +96,7 @@ const Registrar kSim{"sim", "Simulate bins of parts and write a BOP dataset", []
   app.add_option("--camera", o->camera, "Camera preset: kinect-640x480, ensenso-n35-1280x1024, zivid2-m70 (alias zivid-1944x1200), photoneo-phoxi-m, realsense-d415")->capture_default_str();
   app.add_option("--noise", o->noise, "'on' (the preset's sensor noise) or 'none' (clean depth)")->check(CLI::IsMember({"on", "none"}))->capture_default_str();
   app.add_option("--material", o->material, "The parts' material as the depth sensor sees it: matte, plastic (subsurface blur), metal (highlight and grazing dropouts, interreflections beside the parts)")->check(CLI::IsMember({"matte", "plastic", "metal"}))->capture_default_str();
-  app.add_option("--cad-mismatch", o->cad_mismatch_pct, "Real parts off their CAD: each part type is simulated at a scale drawn per scene within +/- this many percent; models/ keeps the CAD as given")->check(CLI::Range(0.0, 49.0));
+  app.add_option("--cad-mismatch", o->cad_mismatch_pct, "Real parts off their CAD: each part type is made per scene at a scale within +/- this many percent, with a waviness of a quarter of that percent of its radius per wave and a boss or dent of 1-2 x that percent of its radius; models/ keeps the CAD as given")->check(CLI::Range(0.0, 49.0));
   app.add_option("--bins", o->bins, "Bins side by side in a rack sharing their walls; the parts lie in one drawn per scene, the camera above it, distractor parts in the others")->check(CLI::Range(1, 9))->capture_default_str();
   app.add_flag("--surroundings", o->surroundings, "A table under the bins, a wall behind them and distractor parts on the table");
   app.add_option("--bin", o->bin, "Bin inner size XxYxZ in mm")->capture_default_str();
@@ -159,9 +159,18 @@ const Registrar kSim{"sim", "Simulate bins of parts and write a BOP dataset", []
                                                                     : "none"}});
     nlohmann::json j = {{"root", s.root}, {"parts", parts}, {"scenes", nlohmann::json::array()}};
     for (const auto& sc : s.scenes) {
+      nlohmann::json made = nlohmann::json::array();
+      for (const sim::CadMismatch& m : sc.part_mismatch) {
+        double waves = 0;
+        for (const sim::SurfaceWave& w : m.waves) waves += w.displacement.norm();
+        nlohmann::json details = nlohmann::json::array();
+        for (const sim::SurfaceDetail& d : m.details)
+          details.push_back({{"centre_mm", {d.centre.x(), d.centre.y(), d.centre.z()}}, {"radius_mm", d.radius_mm}, {"height_mm", d.height_mm}});
+        made.push_back({{"scale", m.scale}, {"waviness_mm", waves}, {"details", details}});
+      }
       j["scenes"].push_back({{"scene_id", sc.scene_id}, {"requested", sc.requested}, {"settled", sc.settled},
                              {"removed_outside", sc.removed_outside}, {"at_rest", sc.at_rest}, {"max_penetration_mm", sc.max_penetration_mm},
-                             {"part_scale", sc.part_scale}, {"camera_distance_mm", sc.camera_distance_mm}});
+                             {"part_scale", sc.part_scale}, {"part_mismatch", made}, {"camera_distance_mm", sc.camera_distance_mm}});
       if (sc.removed_outside > 0)
         LogWarn("scene " + std::to_string(sc.scene_id) + ": more parts than fit: " + std::to_string(sc.settled) + " of " +
                 std::to_string(sc.requested) + " settled inside the bin, " + std::to_string(sc.removed_outside) + " fell outside and were removed");

@@ -2,7 +2,10 @@
 
 #include <algorithm>
 #include <cmath>
+#include <map>
 #include <unordered_map>
+
+#include "core/error.hpp"
 
 namespace binpick {
 
@@ -161,6 +164,80 @@ void AppendMesh(TriangleMesh& mesh, const TriangleMesh& other) {
   if (keep_c) mesh.colors.insert(mesh.colors.end(), other.colors.begin(), other.colors.end());
   else mesh.colors.clear();
   for (const auto& f : other.faces) mesh.faces.push_back(f + Vec3i::Constant(offset));
+}
+
+TriangleMesh SubdivideLongEdges(const TriangleMesh& mesh, double max_edge_mm) {
+  if (!(max_edge_mm > 0) || !std::isfinite(max_edge_mm))
+    throw InputError("max_edge_mm", "the longest edge a subdivision leaves must be a positive number of mm");
+  TriangleMesh out = mesh;
+  const float max2 = float(max_edge_mm * max_edge_mm);
+  for (;;) {
+    const bool normals = out.HasNormals(), colors = out.HasColors();
+    // One midpoint per long edge (keyed by its vertex pair, either order).
+    std::map<std::pair<int, int>, int> mid;
+    auto midpoint = [&](int a, int b) {
+      const std::pair<int, int> key = std::minmax(a, b);
+      const auto it = mid.find(key);
+      if (it != mid.end()) return it->second;
+      if ((out.vertices[std::size_t(a)] - out.vertices[std::size_t(b)]).squaredNorm() <= max2) return -1;
+      const int m = int(out.vertices.size());
+      out.vertices.push_back(0.5f * (out.vertices[std::size_t(a)] + out.vertices[std::size_t(b)]));
+      if (normals) {
+        const Vec3f n = out.normals[std::size_t(a)] + out.normals[std::size_t(b)];
+        out.normals.push_back(n.norm() > 0 ? Vec3f(n.normalized()) : out.normals[std::size_t(a)]);
+      }
+      if (colors) {
+        std::array<std::uint8_t, 3> c{};
+        for (int k = 0; k < 3; ++k)
+          c[std::size_t(k)] = std::uint8_t((int(out.colors[std::size_t(a)][std::size_t(k)]) +
+                                            int(out.colors[std::size_t(b)][std::size_t(k)]) + 1) / 2);
+        out.colors.push_back(c);
+      }
+      mid.emplace(key, m);
+      return m;
+    };
+    std::vector<Vec3i> faces;
+    faces.reserve(out.faces.size());
+    bool split = false;
+    for (const Vec3i& f : std::vector<Vec3i>(out.faces)) {
+      // Edge k runs from corner k to corner k + 1; m[k] its midpoint or -1.
+      int m[3];
+      for (int k = 0; k < 3; ++k) m[k] = midpoint(f[k], f[(k + 1) % 3]);
+      const int n = (m[0] >= 0) + (m[1] >= 0) + (m[2] >= 0);
+      if (n == 0) {
+        faces.push_back(f);
+        continue;
+      }
+      split = true;
+      if (n == 3) {
+        faces.push_back({f[0], m[0], m[2]});
+        faces.push_back({f[1], m[1], m[0]});
+        faces.push_back({f[2], m[2], m[1]});
+        faces.push_back({m[0], m[1], m[2]});
+        continue;
+      }
+      // Rotate so that edge 0 is split (and, with two, edge 1 too or edge 2).
+      int r = 0;
+      if (n == 1) {
+        while (m[r] < 0) ++r;
+      } else {
+        while (!(m[r] < 0)) ++r;  // the edge left whole
+        r = (r + 1) % 3;          // the split edge after it
+      }
+      const int a = f[r], b = f[(r + 1) % 3], c = f[(r + 2) % 3];
+      const int mab = m[r], mbc = m[(r + 1) % 3];
+      if (n == 1) {
+        faces.push_back({a, mab, c});
+        faces.push_back({mab, b, c});
+      } else {  // edges a-b and b-c split, c-a whole
+        faces.push_back({a, mab, c});
+        faces.push_back({mab, b, mbc});
+        faces.push_back({mab, mbc, c});
+      }
+    }
+    out.faces = std::move(faces);
+    if (!split) return out;
+  }
 }
 
 }  // namespace binpick

@@ -55,4 +55,12 @@ void TransformInPlace(TriangleMesh& mesh, const Pose3f& T);
 // Appends `other` to `mesh` (indices shifted). Normals/colors are kept only if both have them.
 void AppendMesh(TriangleMesh& mesh, const TriangleMesh& other);
 
+// The same surface with every edge longer than max_edge_mm split at its
+// midpoint, pass after pass, until none is. A split edge gets one midpoint
+// shared by both faces on it (no T-junctions: a closed mesh stays closed), and
+// a face splits into 2, 3 or 4 by how many of its edges split, keeping its
+// winding. Normals and colours are interpolated. Throws InputError for a
+// max_edge_mm that is not positive.
+TriangleMesh SubdivideLongEdges(const TriangleMesh& mesh, double max_edge_mm);
+
 }  // namespace binpick

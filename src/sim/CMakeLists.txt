@@ -9,6 +9,7 @@ add_library(binpick_sim
   noise.cpp
   material.cpp
   simulate.cpp
+  cad_mismatch.cpp
   dataset.cpp)
 add_library(binpick::sim ALIAS binpick_sim)
 target_link_libraries(binpick_sim

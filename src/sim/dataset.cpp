@@ -230,12 +230,13 @@ DatasetSummary WriteBopDataset(const DatasetConfig& config, const std::string& r
     SimConfig sc = config.sim;
     sc.seed = SceneSeed(config.sim.seed, scene);
     std::vector<double> scales(sc.parts.size(), 1.0);
+    std::vector<CadMismatch> mismatch(sc.parts.size());
     if (config.cad_mismatch_pct > 0) {
       std::mt19937_64 mismatch_rng(sc.seed ^ 0x5ca1ab1e0ddba11ULL);
-      std::uniform_real_distribution<double> uni(-1.0, 1.0);
       for (std::size_t k = 0; k < sc.parts.size(); ++k) {
-        scales[k] = 1.0 + 0.01 * config.cad_mismatch_pct * uni(mismatch_rng);
-        sc.parts[k].type = ScaledSimPart(sc.parts[k].type, scales[k]);
+        mismatch[k] = DrawCadMismatch(sc.parts[k].type, config.cad_mismatch_pct, mismatch_rng);
+        scales[k] = mismatch[k].scale;
+        sc.parts[k].type = MismatchedSimPart(sc.parts[k].type, mismatch[k]);
       }
     }
     auto scene_progress = [&](double f, std::string_view stage) {
@@ -285,6 +286,7 @@ DatasetSummary WriteBopDataset(const DatasetConfig& config, const std::string& r
     s.at_rest = settled.at_rest;
     s.max_penetration_mm = settled.max_penetration_mm;
     s.part_scale = scales;
+    s.part_mismatch = mismatch;
     s.camera_distance_mm = scene_distance;
     summary.scenes.push_back(s);
     ++done;

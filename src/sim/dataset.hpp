@@ -13,6 +13,7 @@
 
 #include "core/progress.hpp"
 #include "core/shard.hpp"
+#include "sim/cad_mismatch.hpp"
 #include "sim/material.hpp"
 #include "sim/simulate.hpp"
 
@@ -31,9 +32,10 @@ struct DatasetConfig {
   bool noise = true;                      // false: clean depth (--noise none)
   Material material = Material::kMatte;   // the parts' material (sim/material.hpp); applied with the noise
   // CAD mismatch, percent: in each scene every part type is simulated and
-  // rendered at a scale drawn uniformly from [1 - p/100, 1 + p/100] (its own
-  // stream of the scene's seed), while models/ holds the CAD as given: the
-  // real parts of a cell never match their CAD exactly. 0 = exact.
+  // rendered as DrawCadMismatch makes it at this percent (a scale within
+  // +/- p %, waviness and a boss or dent; sim/cad_mismatch.hpp), from its own
+  // stream of the scene's seed, while models/ holds the CAD as given: the real
+  // parts of a cell never match their CAD exactly. 0 = exact.
   double cad_mismatch_pct = 0;
   // Surroundings (their own stream of each scene's seed; none: the bin alone):
   //   bins > 1: that many bins side by side in a rack, sharing their walls;
@@ -66,6 +68,7 @@ struct DatasetSceneSummary {
   bool at_rest = false;
   double max_penetration_mm = 0;
   std::vector<double> part_scale;  // per part type: the scale it was simulated at (cad_mismatch_pct)
+  std::vector<CadMismatch> part_mismatch;  // per part type: how it was made (scale, waves, details)
   double camera_distance_mm = 0;   // the camera above the parts' bin floor (before any tilt or offset)
 };
 

@@ -2,6 +2,7 @@
 
 #include <random>
 
+#include "core/error.hpp"
 #include "core/mesh.hpp"
 #include "core/types.hpp"
 
@@ -71,4 +72,28 @@ TEST(Pose, OrthonormalizeRepairsDrift) {
   EXPECT_TRUE(IsRotation(R.linear(), 1e-9));
   EXPECT_EQ(R.translation(), T.translation());
   EXPECT_LT(RotationAngle(R.linear(), R0), 1e-3);
+}
+
+// Splitting long edges keeps the surface: the same area, volume and
+// closedness, no edge longer than asked, and every new vertex on the old
+// surface (a cube's faces stay planar).
+TEST(SubdivideLongEdges, SplitsEveryLongEdgeAndKeepsTheClosedSurface) {
+  const TriangleMesh cube = Cube(10);
+  const TriangleMesh fine = SubdivideLongEdges(cube, 2.0);
+  const MeshStats a = ComputeMeshStats(cube), b = ComputeMeshStats(fine);
+  EXPECT_TRUE(b.closed);
+  EXPECT_TRUE(IsClosedOutward(fine));
+  EXPECT_NEAR(b.surface_area, a.surface_area, 1e-6 * a.surface_area);
+  EXPECT_NEAR(b.signed_volume, a.signed_volume, 1e-6 * a.signed_volume);
+  EXPECT_EQ(b.degenerate_faces, 0u);
+  EXPECT_GT(fine.faces.size(), 12u * 16);
+  for (const Vec3i& f : fine.faces)
+    for (int k = 0; k < 3; ++k)
+      EXPECT_LE((fine.vertices[std::size_t(f[k])] - fine.vertices[std::size_t(f[(k + 1) % 3])]).norm(), 2.0f + 1e-5f);
+  for (const Vec3f& v : fine.vertices) EXPECT_NEAR(v.cwiseAbs().maxCoeff(), 5.0f, 1e-5f);  // on a face of the cube
+  // Short enough already: the mesh comes back as it was.
+  const TriangleMesh same = SubdivideLongEdges(cube, 100.0);
+  EXPECT_EQ(same.faces.size(), cube.faces.size());
+  EXPECT_EQ(same.vertices.size(), cube.vertices.size());
+  EXPECT_THROW(SubdivideLongEdges(cube, 0.0), InputError);
 }

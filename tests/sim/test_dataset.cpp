@@ -146,8 +146,9 @@ TEST(Dataset, SameSeedGivesIdenticalBytesAndExistingDatasetIsRefused) {
 }
 
 // --cad-mismatch: each scene's parts are made at a scale within the given
-// percent, while models/ holds the CAD as given. Each instance's full mask is
-// the scaled part's silhouette at its ground-truth pose, not the CAD's.
+// percent, waved and with a detail (DrawCadMismatch), while models/ holds the
+// CAD as given. Each instance's full mask is the made part's silhouette at its
+// ground-truth pose, not the CAD's.
 TEST(Dataset, TheCadMismatchScalesTheRenderedPartsAndNotTheModelFiles) {
   const fs::path root = TempDir("mismatch");
   DatasetConfig c = Small();
@@ -176,7 +177,9 @@ TEST(Dataset, TheCadMismatchScalesTheRenderedPartsAndNotTheModelFiles) {
     for (std::size_t i = 0; i < gt.size(); ++i) {
       const int type = gt[i].obj_id - 1;
       const TriangleMesh& cad = c.sim.parts[std::size_t(type)].type.mesh;
-      const SimPartType made = ScaledSimPart(c.sim.parts[std::size_t(type)].type, scale[std::size_t(type)]);
+      const CadMismatch& how = s.scenes[std::size_t(scene)].part_mismatch.at(std::size_t(type));
+      EXPECT_EQ(how.scale, scale[std::size_t(type)]);
+      const SimPartType made = MismatchedSimPart(c.sim.parts[std::size_t(type)].type, how);
       int px_made = 0, px_cad = 0;
       for (std::int32_t id : RenderDepth({{&made.mesh, gt[i].T_camera_object}}, cam.K).instance.data) px_made += id == 0;
       for (std::int32_t id : RenderDepth({{&cad, gt[i].T_camera_object}}, cam.K).instance.data) px_cad += id == 0;
