@@ -5,9 +5,8 @@
 //
 //   bench_detect [--benchmark_filter=bracket]   (env BINPICK_BENCH_PARTS=30 sets the parts per bin,
 //                                                BINPICK_BENCH_ITERS=6 the timed calls per part;
-//                                                BINPICK_BENCH_PAIR_REL, _STRIDE, _KEY_CAP override
-//                                                DetectConfig::pair_sampling_rel / reference_stride /
-//                                                max_key_entries)
+//                                                BINPICK_BENCH_STRIDE, _KEY_CAP override
+//                                                DetectConfig::reference_stride / max_key_entries)
 // CPU time is the whole process's (all detection threads); voting_ms is the
 // mean voting stage wall time per timed call.
 //
@@ -93,7 +92,6 @@ void BM_DetectBin(benchmark::State& state, const std::string& part) {
   DetectConfig config;
   config.threads = 2;
   // Experiment overrides (defaults: DetectConfig's).
-  if (const char* e = std::getenv("BINPICK_BENCH_PAIR_REL")) config.pair_sampling_rel = std::atof(e);
   if (const char* e = std::getenv("BINPICK_BENCH_STRIDE")) config.reference_stride = std::atoi(e);
   if (const char* e = std::getenv("BINPICK_BENCH_KEY_CAP")) config.max_key_entries = std::atoi(e);
   for (auto _ : state) {

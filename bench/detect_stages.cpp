@@ -11,7 +11,7 @@
 // files (e.g. those `binpick detect --bop` caches), _SEEDS=1; no ROI.
 //
 // Overrides of DetectConfig / TrainConfig defaults for experiments:
-// BINPICK_BENCH_STRIDE, _PAIR_REL, _PAIR_RADIUS, _SPREAD, _ALPHA (alpha_bins), _SCENE_REL, _TOL, _HYPS, _KEYCAP, _PEAKS,
+// BINPICK_BENCH_STRIDE, _SPREAD, _ALPHA (alpha_bins), _SCENE_REL, _TOL, _HYPS, _KEYCAP, _PEAKS,
 // _COVERAGE, _FSW (free_space_weight), _MIN_SCORE, _TRAIN_REL, _VOTE_FACTOR (voting_step_factor),
 // _SYMREF=0|1|2 (TrainConfig::orbit_references: every sample a PPF reference / one per orbit of a continuous
 // symmetry, the default / one per orbit of every symmetry); _DETECTED_SYM (the
@@ -140,8 +140,6 @@ int main(int argc, char** argv) {
   if (const char* e = std::getenv("BINPICK_BENCH_THREADS")) config.threads = std::atoi(e);
   if (std::getenv("BINPICK_BENCH_FAST")) config = WithFastSearch(config);
   if (const char* e = std::getenv("BINPICK_BENCH_STRIDE")) config.reference_stride = std::atoi(e);
-  if (const char* e = std::getenv("BINPICK_BENCH_PAIR_REL")) config.pair_sampling_rel = std::atof(e);
-  if (const char* e = std::getenv("BINPICK_BENCH_PAIR_RADIUS")) config.pair_radius_rel = std::atof(e);
   if (const char* e = std::getenv("BINPICK_BENCH_SPREAD")) config.spread_fraction = std::atof(e);
   if (const char* e = std::getenv("BINPICK_BENCH_ALPHA")) config.alpha_bins = std::atoi(e);
   if (const char* e = std::getenv("BINPICK_BENCH_SCENE_REL")) config.scene_sampling_rel = std::atof(e);

@@ -337,10 +337,6 @@ const Registrar kDetect{
                      "frames without a bin ROI; 0 = no limit)")
           ->check(CLI::NonNegativeNumber)
           ->capture_default_str();
-      app.add_option("--pair-radius", o->config.pair_radius_rel,
-                     "Pair scene points within this fraction of the model diameter (0..1]")
-          ->check(CLI::Range(0.01, 1.0))
-          ->capture_default_str();
       auto* refined = app.add_option("--refined-clusters", o->config.refined_clusters,
                      "Refine only the best N clustered poses by their unrefined score, plus the best "
                      "--refined-by-votes by votes (0 = refine all; faster, a little lower recall)")

@@ -129,23 +129,6 @@ struct DetectConfig {
   // single part, a bin nearly emptied) votes at the stride that gives this
   // many, which costs little there.
   int min_references = 0;
-  // Paired (second) points of the scene pairs come from a coarser voxel
-  // subsample of the scene samples, of this size relative to the model's
-  // sampling step, normals split as for the scene (reference points keep the
-  // fine sampling). 1 pairs with all samples. On the simulated 30-part bins 2
-  // gives ~1.7x fewer pairs and 1.5-2.5x less voting time, but a recall loss
-  // on some parts (ring 0.83 -> 0.70), hence off by default.
-  double pair_sampling_rel = 1.0;
-  // Scene pairs are formed within this fraction of the model's diameter (its
-  // largest feature distance; 1 pairs with everything the table could hold).
-  // Only a part's extreme points lie a whole diameter apart, while scene
-  // points that far from a reference are mostly on other parts: on the
-  // simulated 30-part bins (72 bins) 0.85 found 1688 instances with 24 false
-  // against 1687 and 31 at 1, in 0.93x the time (voting 0.85x), with the same
-  // picks; but it lets a bracket reading among two tees pass the minimum
-  // score (DetectPipeline.ASceneWithoutThePartGivesNoDetections), so the
-  // default stays 1. 0.7 lost discs (BENCHMARKS.md). Range (0, 1].
-  double pair_radius_rel = 1.0;
   // Alpha (rotation about the normal) bins over 2 pi (Drost: 30).
   int alpha_bins = 30;
   // Also vote with the neighbouring quantisation bin of each feature

@@ -18,8 +18,7 @@
 // and a shift), the alpha bin wraps by a table lookup instead of a modulo,
 // and the accumulator holds 32-bit counts (no saturation test per vote) in
 // per-thread scratch, searched for peaks block by block and cleared with one
-// fill. Optionally the paired points come from a coarser voxel subsample
-// (DetectConfig::pair_sampling_rel).
+// fill.
 #include <algorithm>
 #include <array>
 #include <bit>
@@ -575,8 +574,7 @@ std::vector<PoseHypothesis> VotePairs(const ScenePoints& scene, const PartModel&
     return out;
   VoteSetup vs;
   const int n_alpha = std::clamp(config.alpha_bins, 4, 64);
-  const float max_dist = std::min(float(model.diameter), float(q.distance_bins) * q.distance_step) *
-                         float(std::clamp(config.pair_radius_rel, 1e-3, 1.0));
+  const float max_dist = std::min(float(model.diameter), float(q.distance_bins) * q.distance_step);
   vs.max_dist2 = max_dist * max_dist;
   vs.pq.inv_dstep = 1.0f / q.distance_step, vs.pq.inv_astep = 1.0f / q.angle_step;
   vs.spread = float(std::clamp(config.spread_fraction, 0.0, 0.5));
@@ -589,15 +587,9 @@ std::vector<PoseHypothesis> VotePairs(const ScenePoints& scene, const PartModel&
   const float planar_rad = float(config.planar_angle_deg * M_PI / 180.0);
   vs.cos_planar = std::cos(planar_rad), vs.sin_planar2 = std::sin(planar_rad) * std::sin(planar_rad);
 
-  // Second points of the pairs (Drost's s_i): the scene samples, or a coarser
-  // voxel subsample of them. Reference points are always scene samples.
-  ScenePoints coarse;
+  // Second points of the pairs (Drost's s_i): the scene samples, as the
+  // reference points are.
   const ScenePoints* paired = &scene;
-  if (config.pair_sampling_rel > 1.0 && std::isfinite(config.pair_sampling_rel)) {
-    coarse = VoxelSubsample(scene.positions, scene.normals, {}, config.pair_sampling_rel * VotingStep(model),
-                            config.voxel_normal_split_deg);
-    if (coarse.size() >= 2) paired = &coarse;
-  }
   const UniformGrid grid = BuildGrid(paired->positions, paired->normals, max_dist);
 
   std::vector<std::uint32_t> refs;

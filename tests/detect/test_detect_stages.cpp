@@ -69,6 +69,18 @@ double NearestAdi(const PartModel& model, const Pose3d& T, const std::vector<Pos
   return best;
 }
 
+// Every detection within ADI 0.1 d of one of `poses`, and all of them but
+// one at most found.
+void ExpectAllButOneFoundAndNothingElse(const DetectResult& r, const PartModel& model, const std::vector<Pose3d>& poses) {
+  std::size_t right = 0;
+  for (const Detection& d : r.instances) {
+    const double adi = NearestAdi(model, d.T_camera_object, poses);
+    EXPECT_LT(adi, 0.1 * model.diameter) << "at " << d.T_camera_object.translation().transpose() << ", score " << d.score;
+    right += adi < 0.1 * model.diameter;
+  }
+  EXPECT_GE(right, poses.size() - 1);
+}
+
 // The model's own samples at pose T, as a scene.
 ScenePoints ModelSurfaceScene(const PartModel& model, const Pose3d& T) {
   ScenePoints scene;
@@ -94,47 +106,34 @@ TEST(DetectStages, VotingOnTheModelsOwnSurfaceFindsThePose) {
   const PartModel& model = Model("bracket");
   const Pose3d T = MakePose(0.3, -0.5, 1.1, Vec3d(10, -20, 400));
   const ScenePoints scene = ModelSurfaceScene(model, T);
-  // All samples as paired points, then a 2x coarser paired set (fewer pairs,
-  // same reference points): both must put the best cluster at the true pose.
-  for (const double pair_rel : {1.0, 2.0}) {
-    SCOPED_TRACE(pair_rel);
-    DetectConfig config;
-    config.reference_stride = 2;
-    config.pair_sampling_rel = pair_rel;
-    const auto hyps = VotePairs(scene, model, config);
-    ASSERT_FALSE(hyps.empty());
-    ExpectBestClusterAt(hyps, model, config, T);
-  }
+  DetectConfig config;
+  config.reference_stride = 2;
+  const auto hyps = VotePairs(scene, model, config);
+  ASSERT_FALSE(hyps.empty());
+  ExpectBestClusterAt(hyps, model, config, T);
 }
 
-// Scene pairs are formed within DetectConfig::pair_radius_rel of the
-// diameter: the pairs counted by the voting are those of a brute-force count,
-// and the true pose still wins at 0.85 of the diameter.
-TEST(DetectStages, PairsAreFormedWithinThePairRadius) {
+// Scene pairs are formed within the model's diameter (its largest feature
+// distance): the pairs counted by the voting are those of a brute-force count,
+// and the true pose wins.
+TEST(DetectStages, PairsAreFormedWithinTheModelsDiameter) {
   const PartModel& model = Model("bracket");
   const Pose3d T = MakePose(0.3, -0.5, 1.1, Vec3d(10, -20, 400));
   const ScenePoints scene = ModelSurfaceScene(model, T);
-  std::uint64_t previous = 0;
-  for (const double radius : {0.5, 0.85, 1.0}) {
-    SCOPED_TRACE(radius);
-    DetectConfig config;
-    config.reference_stride = 1;
-    config.planar_reference_fraction = 1;  // every sample is a reference
-    config.pair_radius_rel = radius;
-    VoteStats stats;
-    const auto hyps = VotePairs(scene, model, config, &stats);
-    const double r = radius * model.diameter;
-    std::uint64_t expected = 0;
-    for (const Vec3f& a : scene.positions)
-      for (const Vec3f& b : scene.positions) {
-        const double d2 = (a - b).cast<double>().squaredNorm();
-        expected += d2 > 0 && d2 <= r * r;
-      }
-    EXPECT_NEAR(double(stats.pairs), double(expected), 1e-3 * double(expected));
-    EXPECT_GT(stats.pairs, previous);
-    previous = stats.pairs;
-    if (radius == 0.85) ExpectBestClusterAt(hyps, model, config, T);
-  }
+  DetectConfig config;
+  config.reference_stride = 1;
+  config.planar_reference_fraction = 1;  // every sample is a reference
+  VoteStats stats;
+  const auto hyps = VotePairs(scene, model, config, &stats);
+  const double r = std::min(model.diameter, double(model.ppf.quantizer.distance_bins) * model.ppf.quantizer.distance_step);
+  std::uint64_t expected = 0;
+  for (const Vec3f& a : scene.positions)
+    for (const Vec3f& b : scene.positions) {
+      const double d2 = (a - b).cast<double>().squaredNorm();
+      expected += d2 > 0 && d2 <= r * r;
+    }
+  EXPECT_NEAR(double(stats.pairs), double(expected), 1e-3 * double(expected));
+  ExpectBestClusterAt(hyps, model, config, T);
 }
 
 // A model whose table is coarser than its samples (TrainConfig::
@@ -777,13 +776,7 @@ TEST(DetectStages, ANoisyFloorIsFoundAsTheSupportAtTheMeasuredNoise) {
   measured.threads = 2;
   const DetectResult r = Detect(scene, {&model}, measured);
   ASSERT_TRUE(r.support_plane.has_value());
-  std::size_t right = 0;
-  for (const Detection& d : r.instances) {
-    const double adi = NearestAdi(model, d.T_camera_object, poses);
-    EXPECT_LT(adi, 0.1 * model.diameter) << "at " << d.T_camera_object.translation().transpose() << ", score " << d.score;
-    right += adi < 0.1 * model.diameter;
-  }
-  EXPECT_GE(right, poses.size() - 1);
+  ExpectAllButOneFoundAndNothingElse(r, model, poses);
 }
 
 // The same tees on a floor 1.25 m away, the far end of the Kinect's working
@@ -848,13 +841,7 @@ TEST(DetectStages, TouchingPartsLyingFaceUpAreNoPlaneToKeepOut) {
   config.threads = 2;
   const DetectResult r = Detect(scene, {&model}, config);
   ASSERT_TRUE(r.support_plane.has_value());
-  std::size_t right = 0;
-  for (const Detection& d : r.instances) {
-    const double adi = NearestAdi(model, d.T_camera_object, poses);
-    EXPECT_LT(adi, 0.1 * model.diameter) << "at " << d.T_camera_object.translation().transpose() << ", score " << d.score;
-    right += adi < 0.1 * model.diameter;
-  }
-  EXPECT_GE(right, poses.size() - 1);
+  ExpectAllButOneFoundAndNothingElse(r, model, poses);
 }
 
 // Which further planes are level part tops: parallel to the support (either
