@@ -125,16 +125,6 @@ std::vector<std::uint32_t> ScreenClusters(const std::vector<VerifyResult>& at_co
   return out;
 }
 
-bool LevelPartTops(const SupportPlane& plane, const Vec3d& centroid, const std::optional<SupportPlane>& support,
-                   double tail_band_mm, double largest_diameter_mm) {
-  if (!support) return false;
-  if (std::abs(plane.normal.dot(support->normal)) < std::cos(kLevelPlaneDeg * M_PI / 180.0)) return false;
-  // The support's normal points towards the sensor: the height above it
-  // (below it, a table under a bin floor, is no part's top).
-  const double height = support->normal.dot(centroid) - support->offset;
-  return height > tail_band_mm && height <= largest_diameter_mm;
-}
-
 double NetExplained(const VerifyResult& v, const DetectConfig& config) {
   return double(v.explained) - config.free_space_weight * v.free_space_violation * double(v.expected);
 }
@@ -558,18 +548,6 @@ DetectResult Detect(const DetectScene& scene, const std::vector<const PartModel*
         if (wall->on_plane[j]) searched.on_plane[index[j]] = 1;
       const bool tail = noise_tail(*wall) && tails < kMaxNoiseTails;
       if (tail) ++tails, --tries;
-      // Level with the support and no higher above it than a part is large:
-      // the top faces of parts lying side by side (touching discs face up on
-      // a floor, one piece however far it spreads). Not kept out, so that
-      // the parts are found, and not counted, so that the walls still are.
-      Vec3d centroid = Vec3d::Zero();
-      for (std::size_t j = 0; j < left.size(); ++j)
-        if (wall->on_plane[j]) centroid += left.positions[j].cast<double>();
-      centroid /= double(std::max<std::size_t>(1, wall->points));
-      if (!tail && LevelPartTops(*wall, centroid, result.support_plane, tail_band, largest)) {
-        --tries;
-        continue;
-      }
       // Its largest connected piece only: the top faces of parts lying level
       // side by side (discs on a floor) are one plane too, but apart.
       const std::vector<std::uint32_t> piece = LargestConnectedPiece(left, wall->on_plane, 1.5 * step);

@@ -597,18 +597,6 @@ std::optional<SupportPlane> FindSupportPlane(const ScenePoints& samples, double 
                                              const DetectConfig& config);
 // The samples not on the plane (the voting scene).
 ScenePoints WithoutPlane(const ScenePoints& samples, const SupportPlane& plane);
-// Whether a further plane is the level top faces of parts lying on the
-// support: parallel to it within kLevelPlaneDeg and its samples' centroid
-// above it (on the sensor's side, as its normal points) by more than its noise
-// tail (tail_band_mm) and by at most largest_diameter_mm. Such a plane is not
-// kept out of the voting: discs lying face up side by side and touching made
-// one piece larger than any wall's minimum, and were not found. Fitted through
-// a Kinect's noise, the tops of six discs on a floor at 0.8 m lean by 2.4 deg,
-// while the slices of a noisy Kinect floor at 1 m that the search also finds
-// (kept out as before) lean by 4.6 deg.
-inline constexpr double kLevelPlaneDeg = 3.5;
-bool LevelPartTops(const SupportPlane& plane, const Vec3d& centroid, const std::optional<SupportPlane>& support,
-                   double tail_band_mm, double largest_diameter_mm);
 // Marks the pixels within margin_mm of the plane as outside the ROI box: like
 // a bin floor under the box's floor margin, they explain a model point with
 // DetectConfig::outside_box_weight only and claim nothing.

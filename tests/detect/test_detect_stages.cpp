@@ -812,62 +812,6 @@ TEST(DetectStages, AFloorNoisierThanTheSamplingStepIsFound) {
         << "at " << d.T_camera_object.translation().transpose() << ", score " << d.score;
 }
 
-// Discs lying face up side by side, touching, on a floor seen by a Kinect
-// from 0.8 m: their flat top faces are one plane, parallel to the floor and
-// 10 mm above it, whose largest connected piece (six faces) is larger than a
-// wall must be. Kept out of the voting as a wall is, they were not found, and
-// the wall it stood for went on voting (fresh D415 disc bins under
-// --cad-mismatch 2: recall 0.53, parts reported on the walls). They are
-// found now, and nothing else is.
-TEST(DetectStages, TouchingPartsLyingFaceUpAreNoPlaneToKeepOut) {
-  const PartModel& model = Model("disc");
-  const sim::CameraPreset cam = sim::FindCameraPreset("kinect-640x480");
-  const TriangleMesh mesh = sim::MakeBuiltinPart("disc");
-  const double floor_z = 800, pitch = 70.3;  // the disc is 70 mm across
-  std::vector<Pose3d> poses;
-  std::vector<RenderInstance> inst;
-  for (int i = 0; i < 6; ++i)  // flat face (the model's z = 0) towards the camera, the hub on the floor
-    poses.push_back(MakePose(0, 0, 0.7 * i, Vec3d(pitch * (i % 3 - 1), pitch * (i / 3 - 0.5), floor_z - 10)));
-  for (const Pose3d& T : poses) inst.push_back({&mesh, T});
-  inst.push_back({&Floor(), Pose3d(Eigen::Translation3d(0, 0, floor_z + 5))});
-  RenderConfig rc;
-  rc.want_normals = true;
-  const RenderOutput clean = RenderDepth(inst, cam.K, rc);
-  std::mt19937_64 rng(21);
-  DetectScene scene;
-  scene.depth = sim::ApplySensorNoise(clean.depth, clean.normals, cam.K, cam.noise, rng);
-  scene.K = cam.K;
-  DetectConfig config;
-  config.threads = 2;
-  const DetectResult r = Detect(scene, {&model}, config);
-  ASSERT_TRUE(r.support_plane.has_value());
-  ExpectAllButOneFoundAndNothingElse(r, model, poses);
-}
-
-// Which further planes are level part tops: parallel to the support (either
-// orientation of the normal), above its noise tail, within a part's size.
-TEST(DetectStages, APlaneLevelWithTheSupportWithinAPartsSizeIsPartTops) {
-  SupportPlane floor;
-  floor.normal = -Vec3d::UnitZ();
-  floor.offset = -700;  // z = 700, the normal towards the camera
-  const auto plane = [](const Vec3d& n) {
-    SupportPlane p;
-    p.normal = n.normalized();
-    return p;
-  };
-  const Vec3d up = -Vec3d::UnitZ();
-  const double tail = 3, largest = 70;
-  const auto at = [](double z) { return Vec3d(40, -30, z); };
-  EXPECT_TRUE(LevelPartTops(plane(up), at(690), floor, tail, largest));   // 10 mm up
-  EXPECT_TRUE(LevelPartTops(plane(-up), at(690), floor, tail, largest));  // the same, its normal the other way
-  EXPECT_FALSE(LevelPartTops(plane(up), at(698), floor, tail, largest));  // the floor's noise tail
-  EXPECT_FALSE(LevelPartTops(plane(up), at(500), floor, tail, largest));  // a bin's rim, 200 mm up
-  EXPECT_FALSE(LevelPartTops(plane(up), at(740), floor, tail, largest));  // a table 40 mm below
-  EXPECT_FALSE(LevelPartTops(plane(Vec3d(0, 0.08, -1)), at(690), floor, tail, largest));  // a slice of a noisy floor, 4.6 deg off
-  EXPECT_FALSE(LevelPartTops(plane(Vec3d::UnitX()), at(690), floor, tail, largest));      // a wall
-  EXPECT_FALSE(LevelPartTops(plane(up), at(690), std::nullopt, tail, largest));
-}
-
 TEST(DetectStages, AFlatPartFillingTheViewIsNoSupportPlane) {
   // A card 120 mm in front of the camera covers most of the image: the
   // dominant plane, but far smaller than a support for parts of its size.
