@@ -26,7 +26,11 @@
 #include <random>
 
 #include "core/memory.hpp"
+#include "detect/cluster.hpp"
 #include "detect/detect.hpp"
+#include "detect/refine.hpp"
+#include "detect/verify.hpp"
+#include "detect/vote.hpp"
 #include "sim_bin_scene.hpp"
 #include "model/train.hpp"
 #include "sim/camera_presets.hpp"

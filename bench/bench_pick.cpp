@@ -38,6 +38,8 @@
 
 #include "../tests/pick/pick_sim_util.hpp"
 #include "core/memory.hpp"
+#include "detect/near_symmetry.hpp"
+#include "detect/verify.hpp"
 #include "sim/parts.hpp"
 
 using namespace binpick;

@@ -51,7 +51,12 @@
 #include <utility>
 
 #include "core/memory.hpp"
+#include "detect/cluster.hpp"
 #include "detect/detect.hpp"
+#include "detect/near_symmetry.hpp"
+#include "detect/refine.hpp"
+#include "detect/verify.hpp"
+#include "detect/vote.hpp"
 #include "io/bop.hpp"
 #include "io/image_io.hpp"
 #include "model/model_file.hpp"

@@ -49,8 +49,9 @@ class BinpickMethod final : public Method {
     out.warnings = found.warnings;
     const DetectTimings& t = found.timings;
     out.stage_ms = {{"preprocess", t.preprocess_ms}, {"voting", t.voting_ms},     {"clustering", t.clustering_ms},
-                    {"verification", t.verification_ms}, {"icp", t.icp_ms},
-                    {"near_symmetry", t.near_symmetry_ms}, {"plates", t.plates_ms}, {"total", t.total_ms}};
+                    {"verification", t.verification_ms}, {"icp", t.icp_ms}, {"conflicts", t.conflicts_ms},
+                    {"near_symmetry", t.near_symmetry_ms}, {"support_height", t.support_height_ms},
+                    {"plates", t.plates_ms}, {"total", t.total_ms}};
     if (scene.input.depth) {
       PickConfig pc;
       pc.bin = scene.bin;

@@ -31,6 +31,7 @@
 #include "core/error.hpp"
 #include "core/memory.hpp"
 #include "detect/detect.hpp"
+#include "detect/scene.hpp"
 #include "eval/bop_eval.hpp"
 #include "io/atomic_file.hpp"
 #include "io/bop.hpp"

@@ -143,7 +143,9 @@ nlohmann::json ResultJson(const DetectResult& r, bool o_noise_given) {
             {"clustering", t.clustering_ms},
             {"verification", t.verification_ms},
             {"icp", t.icp_ms},
+            {"conflicts", t.conflicts_ms},
             {"near_symmetry", t.near_symmetry_ms},
+            {"support_height", t.support_height_ms},
             {"plates", t.plates_ms},
             {"total", t.total_ms}}}};
 }

@@ -1,6 +1,10 @@
 # binpick::detect — PPF voting, clustering, verification, ICP, NMS (see detect.hpp).
 add_library(binpick_detect
   scene.cpp
+  planes.cpp
+  scene_view.cpp
+  search.cpp
+  conflicts.cpp
   vote.cpp
   cluster.cpp
   verify.cpp

@@ -7,7 +7,7 @@
 #include <numeric>
 #include <unordered_map>
 
-#include "detect/detect.hpp"
+#include "detect/cluster.hpp"
 
 namespace binpick {
 namespace {
@@ -144,6 +144,27 @@ std::vector<PoseCluster> ClusterPoses(const std::vector<PoseHypothesis>& hypothe
   sorted.reserve(clusters.size());
   for (std::uint32_t i : idx) sorted.push_back(clusters[i]);
   return sorted;
+}
+
+std::vector<std::uint32_t> ScreenClusters(const std::vector<VerifyResult>& at_coarse, const DetectConfig& config) {
+  const std::size_t n = at_coarse.size();
+  std::vector<std::uint32_t> all(n);
+  std::iota(all.begin(), all.end(), 0u);
+  if (config.refined_clusters <= 0 || n <= std::size_t(config.refined_clusters)) return all;
+  // Clusters arrive best votes first: the first refined_by_votes are kept,
+  // then the best scores (ties: more votes) up to refined_clusters more.
+  std::vector<std::uint8_t> keep(n, 0);
+  const std::size_t by_votes = std::min(n, std::size_t(std::max(0, config.refined_by_votes)));
+  for (std::size_t i = 0; i < by_votes; ++i) keep[i] = 1;
+  std::vector<std::uint32_t> by_score = all;
+  std::stable_sort(by_score.begin(), by_score.end(),
+                   [&](std::uint32_t a, std::uint32_t b) { return at_coarse[a].score > at_coarse[b].score; });
+  by_score.resize(std::size_t(config.refined_clusters));
+  for (std::uint32_t i : by_score) keep[i] = 1;
+  std::vector<std::uint32_t> out;
+  for (std::uint32_t i = 0; i < n; ++i)
+    if (keep[i]) out.push_back(i);
+  return out;
 }
 
 }  // namespace binpick

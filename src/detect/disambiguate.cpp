@@ -16,6 +16,7 @@
 #include <Eigen/Eigenvalues>
 
 #include "core/render.hpp"
+#include "core/parallel.hpp"
 #include "detect/internal.hpp"
 
 namespace binpick {
@@ -227,6 +228,18 @@ bool ResolveNearSymmetries(const OrganizedScene& scene, const PartModel& model, 
   if (int(d.alternatives.size()) > std::max(0, config.max_alternatives))
     d.alternatives.resize(std::size_t(std::max(0, config.max_alternatives)));
   return true;
+}
+
+void ResolveAllNearSymmetries(const OrganizedScene& scene, const std::vector<const PartModel*>& models,
+                              const std::optional<Floor3d>& support, const DetectConfig& config,
+                              std::vector<Detection>& instances) {
+  ParallelFor(instances.size(), config.threads, [&](std::size_t i) {
+    Detection& d = instances[i];
+    const PartModel& model = *models[std::size_t(d.model_index)];
+    if (!ResolveNearSymmetries(scene, model, d, config, support)) return;
+    PruneSymmetricAlternatives(d, model, config);
+  }, 1);
+  std::stable_sort(instances.begin(), instances.end(), [](const Detection& a, const Detection& b) { return a.score > b.score; });
 }
 
 }  // namespace binpick

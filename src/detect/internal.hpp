@@ -4,7 +4,14 @@
 #include <cstdint>
 #include <vector>
 
-#include "detect/detect.hpp"
+#include "detect/cluster.hpp"
+#include "detect/conflicts.hpp"
+#include "detect/near_symmetry.hpp"
+#include "detect/planes.hpp"
+#include "detect/plate.hpp"
+#include "detect/refine.hpp"
+#include "detect/support_height.hpp"
+#include "detect/verify.hpp"
 
 namespace binpick::detect_internal {
 

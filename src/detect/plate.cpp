@@ -25,7 +25,7 @@
 #include <numeric>
 
 #include "core/parallel.hpp"
-#include "detect/detect.hpp"
+#include "detect/internal.hpp"
 
 namespace binpick {
 namespace {
@@ -707,6 +707,63 @@ std::vector<Detection> SearchPlatesOnSupport(const OrganizedScene& scene, const 
     out.push_back(std::move(d));
   }
   return out;
+}
+
+std::optional<PlateSupport> PlateSupportOf(const DetectRoi& roi, const std::optional<SupportPlane>& plane,
+                                      const ScenePoints& samples) {
+  PlateSupport s;
+  Vec3d up, x_axis, origin;
+  if (const std::optional<Floor3d> f = RoiSupport(roi)) {
+    up = f->up;
+    const double offset = f->offset - std::max(0.0, roi.support_below_box_mm);
+    const Vec3d c = roi.T_camera_box->translation();
+    origin = c - up * (up.dot(c) - offset);
+    const int ax = (f->axis + 1) % 3, ay = (f->axis + 2) % 3;
+    x_axis = roi.T_camera_box->linear().col(ax);
+    s.half_extent_mm = Eigen::Vector2d(0.5 * roi.box_size[ax], 0.5 * roi.box_size[ay]);
+  } else if (plane && plane->points > 0) {
+    up = plane->normal.normalized();
+    Vec3d mean = Vec3d::Zero();
+    std::size_t n = 0;
+    for (std::size_t i = 0; i < samples.size() && i < plane->on_plane.size(); ++i)
+      if (plane->on_plane[i]) mean += samples.positions[i].cast<double>(), ++n;
+    if (n == 0) return std::nullopt;
+    mean /= double(n);
+    origin = mean - up * (up.dot(mean) - plane->offset);
+    x_axis = Vec3d::UnitX() - up * up.x();
+    if (x_axis.norm() < 1e-6) x_axis = Vec3d::UnitY() - up * up.y();
+  } else {
+    return std::nullopt;
+  }
+  x_axis = (x_axis - up * up.dot(x_axis)).normalized();
+  s.T_camera_support.linear().col(0) = x_axis;
+  s.T_camera_support.linear().col(1) = up.cross(x_axis);
+  s.T_camera_support.linear().col(2) = up;
+  s.T_camera_support.translation() = origin;
+  return s;
+}
+
+void AddPlatesOnSupport(const OrganizedScene& scene, const std::vector<const PartModel*>& models,
+                        const PlateSupport& support, const DetectRoi& roi, const DetectConfig& config,
+                        std::vector<Detection>& instances) {
+  for (std::size_t mi = 0; mi < models.size(); ++mi) {
+    if (!models[mi]->IsPlateLike()) continue;
+    const PartModel& model = *models[mi];
+    std::vector<Vec3d> verified;
+    for (const Detection& e : instances)
+      if (e.model_index == int(mi) && e.score >= config.plate_known_score) verified.push_back(e.T_camera_object.translation());
+    for (Detection& d : SearchPlatesOnSupport(scene, model, int(mi), support, roi, config, verified)) {
+      const auto same = std::find_if(instances.begin(), instances.end(), [&](const Detection& e) {
+        return e.model_index == int(mi) &&
+               (e.T_camera_object.translation() - d.T_camera_object.translation()).norm() < 0.25 * model.diameter;
+      });
+      if (same == instances.end()) instances.push_back(std::move(d));
+      else if (d.score > same->score) *same = std::move(d);
+    }
+  }
+  std::stable_sort(instances.begin(), instances.end(), [](const Detection& a, const Detection& b) { return a.score > b.score; });
+  if (config.max_instances > 0 && int(instances.size()) > config.max_instances)
+    instances.resize(std::size_t(config.max_instances));
 }
 
 }  // namespace binpick

@@ -53,8 +53,8 @@ double Rms(const std::vector<Match>& matches, float c, int& inliers) {
 }
 
 template <typename Associate, typename ToCamera>
-IcpResult RunIcp(const PartModel& model, const Pose3d& T0, const DetectConfig& config, Associate&& associate,
-                 ToCamera&& to_camera) {
+IcpResult RunIcp(const PartModel& model, const Pose3d& T0, const DetectConfig& config, int iterations,
+                 Associate&& associate, ToCamera&& to_camera) {
   IcpResult out;
   out.T_camera_object = T0;
   const double step = model.sampling_step;
@@ -63,7 +63,7 @@ IcpResult RunIcp(const PartModel& model, const Pose3d& T0, const DetectConfig& c
   const Vec3f centre_obj = detect_internal::ModelCentre(model);
   std::vector<Match> matches;
   Pose3d T = T0;
-  const int iters = std::max(0, config.icp_iterations);
+  const int iters = std::max(0, iterations);
   for (int it = 0; it < iters; ++it) {
     const double f = iters > 1 ? double(it) / (iters - 1) : 1.0;
     const float max_dist =
@@ -113,10 +113,8 @@ IcpResult RunIcp(const PartModel& model, const Pose3d& T0, const DetectConfig& c
   return out;
 }
 
-}  // namespace
-
-IcpResult RefineIcpOrganized(const OrganizedScene& scene, const PartModel& model, const Pose3d& T_camera_object,
-                             const DetectConfig& config) {
+IcpResult IcpOrganized(const OrganizedScene& scene, const PartModel& model, const Pose3d& T_camera_object,
+                       const DetectConfig& config, int iterations) {
   const float fx = float(scene.K.fx), fy = float(scene.K.fy), cx = float(scene.K.cx), cy = float(scene.K.cy);
   const int W = scene.points.width, H = scene.points.height;
   auto associate = [&](const Vec3f& p, const Vec3f& n, Vec3f& q, Vec3f& nq) {
@@ -129,11 +127,11 @@ IcpResult RefineIcpOrganized(const OrganizedScene& scene, const PartModel& model
     return std::isfinite(q.z()) && std::isfinite(nq.x());
   };
   auto to_camera = [](const Pose3f& T, const Vec3f& centre) { return Vec3f(-(T * centre).normalized()); };
-  return RunIcp(model, T_camera_object, config, associate, to_camera);
+  return RunIcp(model, T_camera_object, config, iterations, associate, to_camera);
 }
 
-IcpResult RefineIcpCloud(const ScenePoints& scene, const SceneKdTree& tree, const PartModel& model,
-                         const Pose3d& T_camera_object, const DetectConfig& config) {
+IcpResult IcpCloud(const ScenePoints& scene, const SceneKdTree& tree, const PartModel& model,
+                   const Pose3d& T_camera_object, const DetectConfig& config, int iterations) {
   const Vec3f to_sensor = scene.towards_sensor;
   auto associate = [&](const Vec3f& p, const Vec3f& n, Vec3f& q, Vec3f& nq) {
     if (n.dot(to_sensor) <= 0) return false;
@@ -147,7 +145,29 @@ IcpResult RefineIcpCloud(const ScenePoints& scene, const SceneKdTree& tree, cons
     return true;
   };
   auto to_camera = [&](const Pose3f&, const Vec3f&) { return to_sensor; };
-  return RunIcp(model, T_camera_object, config, associate, to_camera);
+  return RunIcp(model, T_camera_object, config, iterations, associate, to_camera);
+}
+
+}  // namespace
+
+IcpResult RefineIcpOrganized(const OrganizedScene& scene, const PartModel& model, const Pose3d& T_camera_object,
+                             const DetectConfig& config) {
+  return IcpOrganized(scene, model, T_camera_object, config, config.icp_iterations);
+}
+
+IcpResult RefineIcpCloud(const ScenePoints& scene, const SceneKdTree& tree, const PartModel& model,
+                         const Pose3d& T_camera_object, const DetectConfig& config) {
+  return IcpCloud(scene, tree, model, T_camera_object, config, config.icp_iterations);
+}
+
+IcpResult MeasureFitOrganized(const OrganizedScene& scene, const PartModel& model, const Pose3d& T_camera_object,
+                              const DetectConfig& config) {
+  return IcpOrganized(scene, model, T_camera_object, config, 0);
+}
+
+IcpResult MeasureFitCloud(const ScenePoints& scene, const SceneKdTree& tree, const PartModel& model,
+                          const Pose3d& T_camera_object, const DetectConfig& config) {
+  return IcpCloud(scene, tree, model, T_camera_object, config, 0);
 }
 
 }  // namespace binpick

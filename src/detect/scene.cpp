@@ -14,7 +14,8 @@
 
 #include "core/error.hpp"
 #include "core/parallel.hpp"
-#include "detect/detect.hpp"
+#include "detect/scene.hpp"
+#include "detect/support_height.hpp"
 
 namespace binpick {
 namespace {
@@ -440,125 +441,6 @@ PreparedScene PrepareScene(const DetectScene& scene, const DetectRoi& roi, doubl
     return out;
   }
   throw InputError("scene", "no input: give a depth image with intrinsics, or a point cloud");
-}
-
-double SupportPlaneMargin(double step_mm, const DetectConfig& config) {
-  return std::max(config.support_plane_margin_rel * step_mm, 1.5 * std::max(0.0, config.depth_noise_mm));
-}
-
-double SupportPlaneNormalDeg(double step_mm, const DetectConfig& config) {
-  const double sigma = std::max(0.0, config.depth_noise_mm);
-  const double radius = std::max(1e-6, config.normal_radius_rel * step_mm);
-  return std::max(config.support_plane_normal_deg, std::atan(1.5 * sigma / radius) * 180.0 / M_PI);
-}
-
-std::optional<SupportPlane> FindSupportPlane(const ScenePoints& samples, double step_mm, double min_area_mm2,
-                                             const DetectConfig& config) {
-  if (!(config.support_plane_min_fraction > 0) || samples.size() < 3) return std::nullopt;
-  const float margin = float(SupportPlaneMargin(step_mm, config));
-  const float cos_normal = float(std::cos(SupportPlaneNormalDeg(step_mm, config) * M_PI / 180.0));
-  // Candidates: planes through one sample along its normal, scored on a fixed
-  // subset (1-point RANSAC; a fixed seed and the samples' order make it
-  // deterministic).
-  const std::size_t n = samples.size();
-  constexpr std::size_t kProbe = 4000;
-  std::vector<std::uint32_t> probe;
-  for (std::size_t k = 0; k < std::min(n, kProbe); ++k) probe.push_back(std::uint32_t(k * n / std::min(n, kProbe)));
-  std::mt19937 rng(20261217u);
-  std::uniform_int_distribution<std::size_t> pick(0, n - 1);
-  const auto on = [&](const Vec3f& normal, float offset, std::size_t i) {
-    return std::abs(normal.dot(samples.positions[i]) - offset) <= margin && normal.dot(samples.normals[i]) >= cos_normal;
-  };
-  const auto count = [&](const Vec3f& normal, float offset, const std::vector<std::uint32_t>& over) {
-    std::size_t c = 0;
-    for (std::uint32_t i : over) c += on(normal, offset, i);
-    return c;
-  };
-  Vec3f best_n = Vec3f::Zero();
-  float best_d = 0;
-  std::size_t best = 0;
-  for (int it = 0; it < 200; ++it) {
-    const std::size_t i = pick(rng);
-    const Vec3f& nn = samples.normals[i];
-    if (!std::isfinite(nn.x()) || (!samples.edge.empty() && samples.edge[i])) continue;
-    const float d = nn.dot(samples.positions[i]);
-    const std::size_t c = count(nn, d, probe);
-    if (c > best) best = c, best_n = nn, best_d = d;
-  }
-  // And planes through three samples: at a noise much larger than the normals'
-  // radius the samples' own normals scatter by 40-60 deg (a Kinect floor at
-  // 1.25 m), and no plane along one of them holds the floor.
-  for (int it = 0; it < 200; ++it) {
-    const Vec3f& a = samples.positions[pick(rng)];
-    const Vec3f& b = samples.positions[pick(rng)];
-    const Vec3f& c = samples.positions[pick(rng)];
-    Vec3f nn = (b - a).cross(c - a);
-    if (!(nn.norm() > 1e-3f)) continue;
-    nn.normalize();
-    if (nn.dot(samples.towards_sensor) < 0) nn = -nn;
-    const float d = nn.dot(a);
-    const std::size_t k = count(nn, d, probe);
-    if (k > best) best = k, best_n = nn, best_d = d;
-  }
-  if (best == 0) return std::nullopt;
-  // Least-squares refit over all inliers, twice.
-  SupportPlane plane;
-  Vec3f normal = best_n;
-  float offset = best_d;
-  for (int pass = 0; pass < 2; ++pass) {
-    Eigen::Vector3d mean = Eigen::Vector3d::Zero();
-    std::size_t m = 0;
-    for (std::size_t i = 0; i < n; ++i)
-      if (on(normal, offset, i)) mean += samples.positions[i].cast<double>(), ++m;
-    if (m < 3) return std::nullopt;
-    mean /= double(m);
-    Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
-    for (std::size_t i = 0; i < n; ++i)
-      if (on(normal, offset, i)) {
-        const Eigen::Vector3d q = samples.positions[i].cast<double>() - mean;
-        cov += q * q.transpose();
-      }
-    Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(cov);
-    Eigen::Vector3d nd = es.eigenvectors().col(0);
-    if (nd.dot(normal.cast<double>()) < 0) nd = -nd;
-    normal = nd.cast<float>();
-    offset = float(nd.dot(mean));
-  }
-  plane.normal = normal.cast<double>();
-  plane.offset = offset;
-  plane.on_plane.assign(n, 0);
-  for (std::size_t i = 0; i < n; ++i)
-    if (on(normal, offset, i)) {
-      plane.on_plane[i] = 1;
-      ++plane.points;
-    }
-  // Only a surface much larger than the parts is a support: a large flat part
-  // filling the view is not removed.
-  const double area = double(plane.points) * step_mm * step_mm * config.scene_sampling_rel * config.scene_sampling_rel;
-  if (double(plane.points) < config.support_plane_min_fraction * double(n) || area < min_area_mm2) return std::nullopt;
-  return plane;
-}
-
-ScenePoints WithoutPlane(const ScenePoints& samples, const SupportPlane& plane) {
-  ScenePoints out;
-  out.towards_sensor = samples.towards_sensor;
-  for (std::size_t i = 0; i < samples.size(); ++i) {
-    if (i < plane.on_plane.size() && plane.on_plane[i]) continue;
-    out.positions.push_back(samples.positions[i]);
-    out.normals.push_back(samples.normals[i]);
-    if (!samples.edge.empty()) out.edge.push_back(samples.edge[i]);
-  }
-  return out;
-}
-
-void ExcludePlaneFromBox(OrganizedScene& scene, const SupportPlane& plane, double margin_mm) {
-  if (scene.in_box.empty()) return;
-  const Vec3f n = plane.normal.cast<float>();
-  const float d = float(plane.offset), m = float(margin_mm);
-  for (std::size_t i = 0; i < scene.in_box.data.size(); ++i) {
-    const Vec3f& p = scene.points.data[i];
-    if (scene.in_box.data[i] && std::isfinite(p.x()) && std::abs(n.dot(p) - d) <= m) scene.in_box.data[i] = 0;
-  }
 }
 
 }  // namespace binpick

@@ -19,6 +19,7 @@
 #include <limits>
 #include <utility>
 
+#include "core/parallel.hpp"
 #include "detect/internal.hpp"
 
 namespace binpick {
@@ -135,6 +136,19 @@ double RefineHeightOnSupport(const OrganizedScene& scene, const PartModel& model
   moved.free_space_violation = after.free_space_violation;
   d = std::move(moved);
   return double(shift);
+}
+
+void RefineHeightsOnSupport(const OrganizedScene& scene, const std::vector<const PartModel*>& models,
+                            const DetectRoi& roi, const DetectConfig& config, std::vector<Detection>& instances) {
+  if (!(roi.support_below_box_mm > 0)) return;
+  std::optional<Floor3d> support = RoiSupport(roi);
+  if (!support) return;
+  support->offset -= roi.support_below_box_mm;
+  ParallelFor(instances.size(), config.threads, [&](std::size_t i) {
+    Detection& d = instances[i];
+    RefineHeightOnSupport(scene, *models[std::size_t(d.model_index)], *support, roi.support_below_box_mm, d, config);
+  }, 1);
+  std::stable_sort(instances.begin(), instances.end(), [](const Detection& a, const Detection& b) { return a.score > b.score; });
 }
 
 }  // namespace binpick

@@ -28,7 +28,7 @@
 #include <limits>
 
 #include "core/parallel.hpp"
-#include "detect/detect.hpp"
+#include "detect/vote.hpp"
 
 namespace binpick {
 namespace {

@@ -14,6 +14,8 @@
 #include <cstdlib>
 #include <optional>
 
+#include "detect/scene.hpp"
+#include "detect/support_height.hpp"
 #include "pick/pick.hpp"
 #include "pick/sweep.hpp"
 

@@ -8,7 +8,8 @@
 
 #include <cmath>
 
-#include "detect/detect.hpp"
+#include "detect/planes.hpp"
+#include "detect/verify.hpp"
 #include "detect_test_util.hpp"
 #include "model/train.hpp"
 #include "sim/mesh_builders.hpp"

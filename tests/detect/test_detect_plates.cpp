@@ -12,7 +12,8 @@
 
 #include "core/error.hpp"
 #include "detect_test_util.hpp"
-#include "detect/detect.hpp"
+#include "detect/plate.hpp"
+#include "detect/support_height.hpp"
 #include "eval/pose_error.hpp"
 #include "model/symmetry.hpp"
 #include "model/train.hpp"

@@ -9,7 +9,10 @@
 #include <tuple>
 
 #include "core/error.hpp"
-#include "detect/detect.hpp"
+#include "detect/cluster.hpp"
+#include "detect/conflicts.hpp"
+#include "detect/planes.hpp"
+#include "detect/scene.hpp"
 #include "detect_test_util.hpp"
 #include "sim/mesh_builders.hpp"
 
