@@ -21,10 +21,10 @@
 // (depth_agreement_*), _NEAR_SCORE (near_symmetry_min_score_fraction), _ICP_ITERS,
 // _ICP_MAXD, _ICP_FINALD, _ICP_TUKEY (icp_iterations, icp_*_rel), _REFINED, _REFINED_VOTES
 // (refined_clusters, refined_by_votes), _CLUSTER_T, _CLUSTER_R (cluster_translation_rel,
-// cluster_rotation_deg), _STRIDE2 (second_pass_reference_stride), _COARSE_STRIDE
+// cluster_rotation_deg), _COARSE_STRIDE
 // (coarse_reference_stride), _MAX_REFS (max_references), _MIN_REFS (min_references), _HYPS2 (second_pass_max_hypotheses), _REST_FRAC
 // (second_pass_max_rest_fraction), _GROW (second_pass_grow_cells), _ANGLE_STEP (TrainConfig::angle_step_deg),
-// _THREADS (2), _FAST=1 (WithFastSearch, whose settings replace _STRIDE, _HYPS, _REFINED, _REFINED_VOTES, _STRIDE2, _HYPS2
+// _THREADS (2), _FAST=1 (WithFastSearch, whose settings replace _STRIDE, _HYPS, _REFINED, _REFINED_VOTES, _HYPS2
 // and _MIN_REFS on a bin). _FLIPS also prints the rendered-depth agreement. _NO_RETAIN=1: freed memory goes back to the
 // system between bins (RetainFreedMemory not called), for an A/B of its cost.
 // Diagnostics: BINPICK_BENCH_DEBUG (per-instance scores before/after ICP),
@@ -156,7 +156,6 @@ int main(int argc, char** argv) {
   if (const char* e = std::getenv("BINPICK_BENCH_MAX_REFS")) config.max_references = std::atoi(e);
   if (const char* e = std::getenv("BINPICK_BENCH_MIN_REFS")) config.min_references = std::atoi(e);
   if (const char* e = std::getenv("BINPICK_BENCH_COARSE_STRIDE")) config.coarse_reference_stride = std::atoi(e);
-  if (const char* e = std::getenv("BINPICK_BENCH_STRIDE2")) config.second_pass_reference_stride = std::atoi(e);
   if (const char* e = std::getenv("BINPICK_BENCH_REFINED")) config.refined_clusters = std::atoi(e);
   if (const char* e = std::getenv("BINPICK_BENCH_REFINED_VOTES")) config.refined_by_votes = std::atoi(e);
   if (const char* e = std::getenv("BINPICK_BENCH_CLUSTER_T")) config.cluster_translation_rel = std::atof(e);

@@ -351,8 +351,8 @@ const Registrar kDetect{
       app.add_flag("--fast", o->fast,
                    "Fast search: a coarse first pass (every 24th point votes, the best 350 clusters refined) and a "
                    "dense second pass over what it leaves; about half the time on a bin, more parts read end for "
-                   "end. A whole frame the reference budget thins anyway, or a scene the first pass leaves mostly "
-                   "unexplained, gets the default search (\"search\" in the result)")
+                   "end. A whole frame the reference budget thins anyway gets the default search (\"search\" in the "
+                   "result)")
           ->excludes(stride)
           ->excludes(refined)
           ->excludes(by_votes);

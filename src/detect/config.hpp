@@ -276,11 +276,6 @@ struct DetectConfig {
   // left, and the card bins got 7 false detections more and no instance.
   bool second_pass = true;
   int second_pass_max_hypotheses = 300;
-  // The second pass's reference stride (0: reference_stride). On the
-  // simulated 30-part bins 5 found 10 more of 1768 instances with 3 more false
-  // ones in 1.02x the time (72 bins, BENCHMARKS.md): within the noise of
-  // what it costs, so not the default.
-  int second_pass_reference_stride = 0;
   int second_pass_grow_cells = 1;
   double second_pass_max_rest_fraction = 0.5;
 
@@ -383,11 +378,10 @@ struct DetectConfig {
   // frame has about 4900 references at stride 24 against a budget of 3000)
   // the coarse pass votes with as many references as the default search and
   // saves no voting, while its screening loses parts (LM-O AR 0.353 against
-  // 0.571), so the search configured above runs there. It also runs, after
-  // the coarse pass, where no second pass follows (nothing found, or more
-  // than second_pass_max_rest_fraction of the scene left unexplained: one
-  // part in a cluttered scan; the coarse pass alone missed the UWA
-  // parasaurolophus), at the cost of both passes.
+  // 0.571), so the search configured above runs there. The plan is decided
+  // before the search: the dense pass always follows the coarse one, over
+  // all the coarse pass leaves unexplained (the whole scene where it found
+  // nothing; the UWA parasaurolophus, which the coarse pass alone misses).
   struct FastSearch {
     int reference_stride = 24;
     int max_hypotheses = 500;

@@ -115,14 +115,14 @@ std::optional<Floor3d> PartsSupport(const DetectRoi& roi, const std::optional<Su
 
 // Stages 2-6 for every model over `samples` (pass 0: the first pass).
 std::vector<Candidate> SearchModels(const SceneView& scene, const std::vector<const PartModel*>& models,
-                                    const ScenePoints& samples, double step, int max_hypotheses,
-                                    const std::optional<Floor3d>& support, const DetectConfig& config,
+                                    const ScenePoints& samples, double step, const std::optional<Floor3d>& support,
+                                    const DetectConfig& config,
                                     DetectTimings& timings, bool plates_too = true, int pass = 0) {
   std::vector<Candidate> out;
   for (std::size_t mi = 0; mi < models.size(); ++mi) {
     if (!plates_too && models[mi]->IsPlateLike()) continue;
     std::vector<Candidate> found =
-        SearchModel(scene, *models[mi], int(mi), samples, step, max_hypotheses, support, config, timings);
+        SearchModel(scene, *models[mi], int(mi), samples, step, support, config, timings);
     for (Candidate& c : found) c.pass = pass;
     std::move(found.begin(), found.end(), std::back_inserter(out));
   }
@@ -186,27 +186,41 @@ DetectConfig WithFastSearch(DetectConfig base) {
   return base;
 }
 
-// The search settings for a scene of `voting_samples` samples: the fast
-// search's in place of the configured ones when it is asked for and the
-// reference budget leaves its coarse pass something to save.
-DetectConfig ResolveSearch(DetectConfig config, std::size_t voting_samples, bool& fast) {
-  fast = false;
-  if (!config.fast_search) return config;
-  const DetectConfig::FastSearch f = *config.fast_search;
-  config.fast_search.reset();
+namespace {
+
+// The passes of one search, decided before it runs.
+struct SearchPlan {
+  bool fast = false;    // the fast search: its coarse pass, then always its dense one
+  DetectConfig first;   // the first pass's settings, and the later stages'
+  DetectConfig second;  // the second pass's
+};
+
+// The configured search, or the fast search's passes (DetectConfig::
+// fast_search) when it is asked for and the reference budget leaves its
+// coarse pass something to save on a scene of `voting_samples` samples.
+SearchPlan PlanSearch(const DetectConfig& config, std::size_t voting_samples) {
+  SearchPlan plan{false, config, config};
+  plan.first.fast_search.reset();
+  plan.second = plan.first;
+  plan.second.max_hypotheses = config.second_pass_max_hypotheses;
+  if (!config.fast_search) return plan;
+  const DetectConfig::FastSearch& f = *config.fast_search;
   const std::size_t coarse_refs = voting_samples / std::size_t(std::max(1, f.reference_stride));
-  if (config.max_references > 0 && coarse_refs > std::size_t(config.max_references)) return config;
-  config.reference_stride = f.reference_stride;
-  config.max_hypotheses = f.max_hypotheses;
-  config.refined_clusters = f.refined_clusters;
-  config.refined_by_votes = f.refined_by_votes;
-  config.second_pass = true;
-  config.second_pass_reference_stride = f.second_pass_reference_stride;
-  config.second_pass_max_hypotheses = f.second_pass_max_hypotheses;
-  config.min_references = f.min_references;
-  fast = true;
-  return config;
+  if (config.max_references > 0 && coarse_refs > std::size_t(config.max_references)) return plan;
+  plan.fast = true;
+  plan.first.reference_stride = f.reference_stride;
+  plan.first.max_hypotheses = f.max_hypotheses;
+  plan.first.refined_clusters = f.refined_clusters;
+  plan.first.refined_by_votes = f.refined_by_votes;
+  plan.first.min_references = f.min_references;
+  plan.first.second_pass = true;
+  plan.second = plan.first;
+  plan.second.reference_stride = f.second_pass_reference_stride;
+  plan.second.max_hypotheses = f.second_pass_max_hypotheses;
+  return plan;
 }
+
+}  // namespace
 
 DetectResult Detect(const DetectScene& scene, const std::vector<const PartModel*>& models,
                     const DetectConfig& requested, const DetectRoi& roi) {
@@ -242,29 +256,23 @@ DetectResult Detect(const DetectScene& scene, const std::vector<const PartModel*
   result.timings.preprocess_ms = MsSince(t0);
 
   // 2-6. Vote -> Cluster -> Screen -> Refine -> Verify, per model
-  // (SearchModel). The fast search's coarse first pass leaves parts to the
-  // dense second one; where that does not run (nothing found, or most of the
-  // scene left unexplained: one part in a cluttered scan) the configured
-  // search runs instead.
-  config = ResolveSearch(config, voting_samples.size(), result.fast_search);
-  std::vector<Candidate> candidates =
-      SearchModels(view, models, voting_samples, step, config.max_hypotheses, support, config, result.timings);
-  std::optional<ScenePoints> rest =
-      RestToSearch(view, models, candidates, planes, bool(roi.T_camera_box), voting_samples, plane_band, config);
-  if (result.fast_search && !rest) {
-    config = requested;
-    config.fast_search.reset();
-    result.fast_search = false;
-    candidates = SearchModels(view, models, voting_samples, step, config.max_hypotheses, support, config, result.timings);
-    rest = RestToSearch(view, models, candidates, planes, bool(roi.T_camera_box), voting_samples, plane_band, config);
-  }
-  // 6b. Second pass over what the first leaves unexplained, not for
-  // plate-like parts (a plate fits any flat patch the first pass left).
-  if (rest) {
-    DetectConfig second = config;
-    if (config.second_pass_reference_stride > 0) second.reference_stride = config.second_pass_reference_stride;
-    std::vector<Candidate> found = SearchModels(view, models, *rest, step, config.second_pass_max_hypotheses, support,
-                                                second, result.timings, /*plates_too=*/false, /*pass=*/1);
+  // (SearchModel), by a plan decided up front (PlanSearch): the fast search's
+  // coarse first pass always leaves what it does not explain to its dense
+  // second pass; the configured search runs a second pass where RestToSearch
+  // finds one worth it.
+  const SearchPlan plan = PlanSearch(config, voting_samples.size());
+  result.fast_search = plan.fast;
+  config = plan.first;
+  std::vector<Candidate> candidates = SearchModels(view, models, voting_samples, step, support, config, result.timings);
+  const std::optional<ScenePoints> rest =
+      plan.fast ? UnexplainedSamples(view, planes.any() ? std::optional<SupportPlane>(planes.excluded) : std::nullopt,
+                                     SuppressOverlaps(candidates, config), models, config)
+                : RestToSearch(view, models, candidates, planes, bool(roi.T_camera_box), voting_samples, plane_band, config);
+  // 6b. The second pass, not for plate-like parts (a plate fits any flat
+  // patch the first pass left).
+  if (rest && rest->size() >= 2) {
+    std::vector<Candidate> found = SearchModels(view, models, *rest, step, support, plan.second, result.timings,
+                                                /*plates_too=*/false, /*pass=*/1);
     std::move(found.begin(), found.end(), std::back_inserter(candidates));
   }
 

@@ -134,8 +134,7 @@ struct DetectResult {
 // samples that leaves unexplained with every 4th, 500 clusters. A pass with
 // fewer than 300 references votes at the stride that gives that many (a
 // single part, a nearly empty bin). On a scene the reference budget would
-// thin at stride 24 anyway (a whole frame), and where the second pass does
-// not run (DetectConfig::fast_search), `base`'s own search runs. On the
+// thin at stride 24 anyway (a whole frame), `base`'s own search runs. On the
 // simulated 30-part bins (72 bins, one reference per orbit of a continuous
 // symmetry) it takes about 0.53x the default's time (median over the six
 // parts 94-97 against 180-186 ms) for about the same recall (0.953 against

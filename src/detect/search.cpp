@@ -96,15 +96,15 @@ void RankForConflicts(const SceneView& scene, const PartModel& model, std::vecto
 }  // namespace
 
 std::vector<Candidate> SearchModel(const SceneView& scene, const PartModel& model, int model_index,
-                                   const ScenePoints& samples, double step_mm, int max_hypotheses,
-                                   const std::optional<Floor3d>& support, const DetectConfig& config,
+                                   const ScenePoints& samples, double step_mm, const std::optional<Floor3d>& support,
+                                   const DetectConfig& config,
                                    DetectTimings& timings) {
   auto t0 = Clock::now();
   const std::vector<PoseHypothesis> hypotheses = Vote(samples, model, step_mm, config);
   timings.voting_ms += MsSince(t0);
 
   t0 = Clock::now();
-  const std::vector<PoseCluster> clusters = Cluster(hypotheses, model, max_hypotheses, config);
+  const std::vector<PoseCluster> clusters = Cluster(hypotheses, model, config.max_hypotheses, config);
   timings.clustering_ms += MsSince(t0);
 
   t0 = Clock::now();

@@ -14,7 +14,7 @@ namespace binpick {
 
 // The verified candidates of one model (model_index into Detect's models)
 // found on `samples`: voted on them (resampled at the model's own voting
-// step when that is coarser than step_mm), the best max_hypotheses clusters
+// step when that is coarser than step_mm), the best config.max_hypotheses clusters
 // verified as they stand, those ScreenClusters keeps refined and verified
 // again (the ICP result is discarded for the clustered pose when it lowers the
 // score), a pose reaching below `support` by more than
@@ -22,8 +22,8 @@ namespace binpick {
 // config.min_score ranked for the conflicts (NetExplained at half the
 // tolerance, without the pixel neighbourhood). Timings are added per stage.
 std::vector<Candidate> SearchModel(const SceneView& scene, const PartModel& model, int model_index,
-                                   const ScenePoints& samples, double step_mm, int max_hypotheses,
-                                   const std::optional<Floor3d>& support, const DetectConfig& config,
+                                   const ScenePoints& samples, double step_mm, const std::optional<Floor3d>& support,
+                                   const DetectConfig& config,
                                    DetectTimings& timings);
 
 // The scene samples that no instance explains, those of `kept_out` (the

@@ -235,8 +235,8 @@ TEST(DetectSimScreening, RefiningOnlyTheBestScoredClustersStillFindsTheWellVisib
 // The fast search runs where its coarse first pass saves references and a
 // dense second pass follows it: on a bin. Where the reference budget
 // (max_references) would thin the coarse pass's references too, as on a
-// whole frame, or where the second pass does not run, the configured search
-// runs instead, and the result is the default search's to the bit.
+// whole frame, the configured search runs instead, and the result is the
+// default search's to the bit.
 TEST(DetectSimFastSearch, RunsOnlyWhereTheReferenceBudgetLeavesItSomethingToSave) {
   TrainConfig tc;
   tc.threads = 2;
@@ -264,15 +264,15 @@ TEST(DetectSimFastSearch, RunsOnlyWhereTheReferenceBudgetLeavesItSomethingToSave
     differ = fast.instances[i].score != by_default.instances[i].score;
   EXPECT_TRUE(differ);
   // A scene the coarse pass leaves mostly unexplained (here: brackets looked
-  // for among tees) gets no dense second pass, so the configured search
-  // runs after all, with its result.
+  // for among tees): the plan holds, its dense second pass searches all the
+  // coarse pass leaves, and no bracket is found among the tees, as by the
+  // configured search.
   const PartModel bracket = TrainFromMesh(sim::MakeBuiltinPart("bracket"), tc, "bracket");
   const DetectResult other_default = Detect(c.scene, {&bracket}, SearchConfig(false), c.roi);
   const DetectResult other_fast = Detect(c.scene, {&bracket}, SearchConfig(true), c.roi);
-  EXPECT_FALSE(other_fast.fast_search);
-  ASSERT_EQ(other_fast.instances.size(), other_default.instances.size());
-  for (std::size_t i = 0; i < other_default.instances.size(); ++i)
-    EXPECT_TRUE(other_fast.instances[i].T_camera_object.isApprox(other_default.instances[i].T_camera_object, 0));
+  EXPECT_TRUE(other_fast.fast_search);
+  EXPECT_EQ(other_fast.instances.size(), 0u);
+  EXPECT_EQ(other_default.instances.size(), 0u);
 }
 
 }  // namespace

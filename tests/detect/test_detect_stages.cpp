@@ -458,15 +458,6 @@ TEST(DetectPipeline, TheSecondPassFindsAPartTheFirstLeft) {
     matched.insert(best);
   }
   EXPECT_EQ(matched.size(), 2u) << "both passes found the same part";
-  {
-    // The second pass with references of its own density: denser, it finds
-    // the part too; with one reference in the whole rest, not.
-    DetectConfig second = config;
-    second.second_pass_reference_stride = 3;
-    EXPECT_EQ(Detect(scene, {&model}, second, AboveFloor()).instances.size(), 2u);
-    second.second_pass_reference_stride = 1000000;
-    EXPECT_EQ(Detect(scene, {&model}, second, AboveFloor()).instances.size(), 1u);
-  }
   // The first pass's instance is still there, at the same pose.
   bool kept = false;
   for (const Detection& d : two.instances)
