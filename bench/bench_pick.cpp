@@ -21,8 +21,7 @@
 // BINPICK_BENCH_MAX_CONFLICT (max_pose_conflict), BINPICK_BENCH_OWN_HALO (own_point_halo_mm), BINPICK_BENCH_FLOOR_MARGIN
 // (layers.floor_margin_steps); DetectConfig: BINPICK_BENCH_NEARSYM=0
 // (resolve_near_symmetries off), BINPICK_BENCH_SECOND=0 (second_pass off), BINPICK_BENCH_STRIDE
-// (reference_stride); TrainConfig: BINPICK_BENCH_VOTE_FACTOR
-// (voting_step_factor);
+// (reference_stride);
 // BINPICK_BENCH_AGREE_SIGMAS (depth_agreement_violation_sigmas).
 // BINPICK_BENCH_DOWNSCALE=1 renders the bins at the camera's full 640x480
 // instead of half of it (the default 2, as in the unit tests).
@@ -309,8 +308,7 @@ int Run(int argc, char** argv) {
     for (const auto& p : sim::BuiltinParts()) parts.push_back(p.name);
   std::printf("| part | bins | with a pick | top-1 correct | full ms (median) | layered ms (median) | speedup |\n|---|---|---|---|---|---|---|\n");
   for (const std::string& part : parts) {
-    const char* vote_factor = std::getenv("BINPICK_BENCH_VOTE_FACTOR");
-    const PartModel& model = vote_factor ? TrainedModel(part, std::atof(vote_factor)) : TrainedModel(part);
+    const PartModel& model = TrainedModel(part);
     int picked = 0, correct = 0, correct_disc = 0, no_pick_bins = 0, tight = 0, tight_correct = 0;
     std::size_t detections_without_pick = 0;
     std::map<std::string, int> reasons;  // rejection codes in the bins without a pick

@@ -12,8 +12,8 @@
 //
 // Overrides of DetectConfig / TrainConfig defaults for experiments:
 // BINPICK_BENCH_STRIDE, _SPREAD, _ALPHA (alpha_bins), _SCENE_REL, _TOL, _HYPS, _KEYCAP, _PEAKS,
-// _COVERAGE, _FSW (free_space_weight), _MIN_SCORE, _TRAIN_REL, _VOTE_FACTOR (voting_step_factor),
-// _SYMREF=0|1|2 (TrainConfig::orbit_references: every sample a PPF reference / one per orbit of a continuous
+// _COVERAGE, _FSW (free_space_weight), _MIN_SCORE, _TRAIN_REL,
+// _SYMREF=0|1 (TrainConfig::orbit_references: every sample a PPF reference / one per orbit of a continuous
 // symmetry, the default / one per orbit of every symmetry); _DETECTED_SYM (the
 // symmetries detected from the mesh, not the part's declared ones); _SECOND=0
 // (second_pass off); _NEARSYM=0
@@ -21,8 +21,7 @@
 // (depth_agreement_*), _NEAR_SCORE (near_symmetry_min_score_fraction), _ICP_ITERS,
 // _ICP_MAXD, _ICP_FINALD, _ICP_TUKEY (icp_iterations, icp_*_rel), _REFINED, _REFINED_VOTES
 // (refined_clusters, refined_by_votes), _CLUSTER_T, _CLUSTER_R (cluster_translation_rel,
-// cluster_rotation_deg), _COARSE_STRIDE
-// (coarse_reference_stride), _MAX_REFS (max_references), _MIN_REFS (min_references), _HYPS2 (second_pass_max_hypotheses), _REST_FRAC
+// cluster_rotation_deg), _MAX_REFS (max_references), _MIN_REFS (min_references), _HYPS2 (second_pass_max_hypotheses), _REST_FRAC
 // (second_pass_max_rest_fraction), _GROW (second_pass_grow_cells), _ANGLE_STEP (TrainConfig::angle_step_deg),
 // _THREADS (2), _FAST=1 (WithFastSearch, whose settings replace _STRIDE, _HYPS, _REFINED, _REFINED_VOTES, _HYPS2
 // and _MIN_REFS on a bin). _FLIPS also prints the rendered-depth agreement. _NO_RETAIN=1: freed memory goes back to the
@@ -155,7 +154,6 @@ int main(int argc, char** argv) {
   if (const char* e = std::getenv("BINPICK_BENCH_GROW")) config.second_pass_grow_cells = std::atoi(e);
   if (const char* e = std::getenv("BINPICK_BENCH_MAX_REFS")) config.max_references = std::atoi(e);
   if (const char* e = std::getenv("BINPICK_BENCH_MIN_REFS")) config.min_references = std::atoi(e);
-  if (const char* e = std::getenv("BINPICK_BENCH_COARSE_STRIDE")) config.coarse_reference_stride = std::atoi(e);
   if (const char* e = std::getenv("BINPICK_BENCH_REFINED")) config.refined_clusters = std::atoi(e);
   if (const char* e = std::getenv("BINPICK_BENCH_REFINED_VOTES")) config.refined_by_votes = std::atoi(e);
   if (const char* e = std::getenv("BINPICK_BENCH_CLUSTER_T")) config.cluster_translation_rel = std::atof(e);
@@ -191,8 +189,7 @@ int main(int argc, char** argv) {
     if (const char* e = std::getenv("BINPICK_BENCH_TRAIN_REL")) tc.sampling_rel = std::atof(e);
     if (const char* e = std::getenv("BINPICK_BENCH_ANGLE_STEP")) tc.angle_step_deg = std::atof(e);
     if (const char* e = std::getenv("BINPICK_BENCH_SYMREF"))
-      tc.orbit_references = TrainConfig::OrbitReferences(std::clamp(std::atoi(e), 0, 2));
-    if (const char* e = std::getenv("BINPICK_BENCH_VOTE_FACTOR")) tc.voting_step_factor = std::atof(e);
+      tc.orbit_references = TrainConfig::OrbitReferences(std::clamp(std::atoi(e), 0, 1));
     // A real frame instead (BINPICK_BENCH_BOP_SCENE): the part is a trained
     // .bpm, its ground truth the BOP scene's instances of BINPICK_BENCH_BOP_OBJ.
     const char* bop_scene = std::getenv("BINPICK_BENCH_BOP_SCENE");

@@ -330,10 +330,6 @@ const Registrar kDetect{
       app.add_option("--max-instances", o->config.max_instances, "Report at most this many (0 = all)")->capture_default_str();
       auto* stride = app.add_option("--reference-stride", o->config.reference_stride, "Every k-th scene point votes")
                          ->capture_default_str();
-      app.add_option("--coarse-reference-stride", o->config.coarse_reference_stride,
-                     "Every k-th scene point votes for models trained with --voting-step above 1 (0 = --reference-stride)")
-          ->check(CLI::NonNegativeNumber)
-          ->capture_default_str();
       app.add_option("--max-references", o->config.max_references,
                      "At most this many reference points per model and pass: beyond it the stride grows (whole "
                      "frames without a bin ROI; 0 = no limit)")

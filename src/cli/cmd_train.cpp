@@ -183,17 +183,12 @@ const Registrar kTrain{
       app.add_option("--mask", o->mask, "Mask image (non-zero = part) for a depth image input");
       app.add_option("--camera", o->camera, "BOP camera.json (intrinsics, depth_scale) for a depth image input");
       app.add_option("--sampling-rel", o->config.sampling_rel, "Sampling step relative to the diameter")->capture_default_str();
-      app.add_option("--voting-step", o->config.voting_step_factor,
-                     "PPF table step as a multiple of the sampling step (1: vote at the sampling step)")
-          ->check(CLI::Range(1.0, 4.0))
-          ->capture_default_str();
       const std::map<std::string, TrainConfig::OrbitReferences> orbit_names = {
           {"none", TrainConfig::OrbitReferences::kNone},
-          {"continuous", TrainConfig::OrbitReferences::kContinuous},
-          {"all", TrainConfig::OrbitReferences::kAll}};
+          {"continuous", TrainConfig::OrbitReferences::kContinuous}};
       app.add_option("--orbit-references", o->config.orbit_references,
                      "PPF reference points: every sample (none), one per orbit of a continuous symmetry "
-                     "(continuous: a ring's or disc's table ~20x smaller), or of every symmetry (all)")
+                     "(continuous: a ring's or disc's table ~20x smaller)")
           ->transform(CLI::CheckedTransformer(orbit_names, CLI::ignore_case))
           ->default_str("continuous");
       app.add_option("--angle-step", o->config.angle_step_deg, "PPF angle quantisation step, degrees")->capture_default_str();
@@ -235,8 +230,7 @@ std::size_t ModelBytes(const PartModel& m) {
          m.mesh.vertices.size() * sizeof(Vec3f) * (m.mesh.HasNormals() ? 2 : 1) + m.mesh.faces.size() * sizeof(Vec3i);
 }
 
-// The samples that are PPF reference points (TrainConfig::voting_step_factor,
-// TrainConfig::orbit_references).
+// The samples that are PPF reference points (TrainConfig::orbit_references).
 std::size_t PpfReferenceCount(const PartModel& m) {
   std::vector<std::uint8_t> is_ref(m.samples.size(), 0);
   for (const PpfEntry& e : m.ppf.entries)

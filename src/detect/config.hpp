@@ -63,14 +63,8 @@ struct DetectConfig {
   // model's voting step, VotingStep) is a reference point (Drost 2010 uses
   // 5). On the simulated 30-part bins (24 bins, 590 instances; BENCHMARKS.md)
   // 10 finds as many instances as 5 with spreading on, at half the voting
-  // time (coarse tables: coarse_reference_stride).
+  // time.
   int reference_stride = 10;
-  // The stride for models that vote at a coarser step than they are sampled
-  // (TrainConfig::voting_step_factor > 1): the voting scene is resampled that
-  // much coarser, so fewer of its samples need to be skipped. 0:
-  // reference_stride. At a factor of 1.5, 7 found as many instances as the
-  // fine table at stride 10 on the simulated bins (BENCHMARKS.md).
-  int coarse_reference_stride = 7;
   // At most this many reference points per model and pass (0: no limit).
   // Beyond it only every k-th of the strided references votes (k the
   // smallest that fits), so the voting time stops growing with the scene's

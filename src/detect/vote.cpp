@@ -593,12 +593,7 @@ std::vector<PoseHypothesis> VotePairs(const ScenePoints& scene, const PartModel&
   const UniformGrid grid = BuildGrid(paired->positions, paired->normals, max_dist);
 
   std::vector<std::uint32_t> refs;
-  // A model voting at a coarser step than its samples (coarse to fine) has
-  // fewer scene samples to choose references from: its own stride.
-  const bool coarse_table = VotingStep(model) > 1.01 * model.sampling_step;
-  const int stride_wanted =
-      coarse_table && config.coarse_reference_stride > 0 ? config.coarse_reference_stride : config.reference_stride;
-  std::size_t stride = std::size_t(std::max(1, stride_wanted));
+  std::size_t stride = std::size_t(std::max(1, config.reference_stride));
   // A scene with few samples (one part, a bin nearly emptied) keeps at least
   // min_references references: there the finer stride costs little.
   const std::size_t at_least = std::size_t(std::max(0, config.min_references));

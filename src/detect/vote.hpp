@@ -30,7 +30,8 @@ struct VoteStats {
 std::vector<PoseHypothesis> VotePairs(const ScenePoints& scene, const PartModel& model, const DetectConfig& config,
                                       VoteStats* stats = nullptr);
 // The step (mm) the model's PPF table was built at, and the scene is voted
-// at: its sampling step, or a coarser one (TrainConfig::voting_step_factor).
+// at: its sampling step (a model file of an earlier version may hold a
+// coarser table).
 double VotingStep(const PartModel& model);
 
 }  // namespace binpick

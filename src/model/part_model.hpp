@@ -32,29 +32,17 @@ struct TrainConfig {
   // Maximum jaw opening used to generate parallel-jaw grasps, mm.
   double max_jaw_width_mm = 80.0;
   // Which samples are PPF reference points (SymmetryReferenceMask): every
-  // one, as Drost 2010 does (kNone); one per orbit of a continuous symmetry
-  // (kContinuous: a ring's or disc's table shrinks to its profile, ~20x); or
-  // one per orbit of every symmetry (kAll: a tee's half turn halves it too).
+  // one, as Drost 2010 does (kNone), or one per orbit of a continuous
+  // symmetry (kContinuous: a ring's or disc's table shrinks to its profile,
+  // ~20x).
   // Under a symmetry the pairs of a sample's image vote for the same poses as
   // the sample's own, so an orbit needs one reference. On the simulated
   // 30-part bins (72 bins, 1768 instances) kContinuous found 1690 with 26
   // false detections against 1685 / 30 for kNone, in 0.94x the median time
-  // (disc 0.84x, ring 0.87x); kAll lost 7 tees and added 6 false ones to that
-  // (BENCHMARKS.md). Not stored in the model file: the table shows which it was.
-  enum class OrbitReferences { kNone, kContinuous, kAll };
+  // (disc 0.84x, ring 0.87x; benchmark-history.md). Not stored in the model
+  // file: the table shows which it was.
+  enum class OrbitReferences { kNone, kContinuous };
   OrbitReferences orbit_references = OrbitReferences::kContinuous;
-  // The PPF table's step as a multiple of the sampling step (1: the same, as
-  // Drost 2010). Above 1 the table is built over a Poisson subset of the
-  // samples that far apart, detection votes on the scene resampled at that
-  // step, and verification and ICP keep every sample (coarse to fine). On
-  // the simulated 30-part bins 1.5 (its references every
-  // DetectConfig::coarse_reference_stride = 7th sample) found as many parts
-  // in 0.85x the detection time, but more discs and rods flipped, and it
-  // cost two pick planning bins a neighbour (BENCHMARKS.md), so it is not
-  // the default.
-  // Plates (thinner than two sampling steps) always vote at the sampling
-  // step. The table's quantiser holds the step; it is not stored separately.
-  double voting_step_factor = 1.0;
   int threads = 0;  // 0 = all cores; results do not depend on it (not stored in the model file)
   // Seed of the dense surface sampling and of the subsampling order.
   std::uint64_t seed = 1;

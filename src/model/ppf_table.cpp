@@ -30,7 +30,6 @@ PpfTable BuildPpfTable(const PointCloud& samples, const PpfBuildConfig& config) 
   const std::size_t n = samples.size();
   if (n < 2 || !samples.HasNormals()) return table;
   const bool all_references = config.references == nullptr || config.references->size() != n;
-  const bool all_points = config.points == nullptr || config.points->size() != n;
   const bool filter = config.visibility != nullptr && config.visibility_words > 0 &&
                       config.visibility->size() >= n * config.visibility_words;
 
@@ -43,10 +42,8 @@ PpfTable BuildPpfTable(const PointCloud& samples, const PpfBuildConfig& config) 
     const Pose3f T_align = AlignToXAxis(pr, nr);
     std::vector<KeyedAlpha>& out = per_reference[r];
     if (!all_references && !(*config.references)[r]) return;
-    if (!all_points && !(*config.points)[r]) return;
     for (std::size_t i = 0; i < n; ++i) {
       if (i == r) continue;
-      if (!all_points && !(*config.points)[i]) continue;
       if (filter && !CoVisible(config, r, i)) continue;
       const std::uint32_t key = config.quantizer.Key(ComputePpf(pr, nr, samples.positions[i], samples.normals[i]));
       if (key == UINT32_MAX) continue;

@@ -21,10 +21,6 @@ struct PpfBuildConfig {
   // reference points m_r; every sample is still a second point m_i
   // (SymmetryReferenceMask: one reference per orbit of a symmetric part).
   const std::vector<std::uint8_t>* references = nullptr;
-  // When non-empty (one flag per sample): the table is built over the
-  // flagged samples only, as references and as second points (a voting
-  // subset coarser than the samples; TrainConfig::voting_step_factor).
-  const std::vector<std::uint8_t>* points = nullptr;
   int threads = 0;
 };
 

@@ -245,37 +245,4 @@ PointCloud SubsampleUniform(const std::vector<Vec3f>& positions, const std::vect
   return out;
 }
 
-std::vector<std::uint8_t> PoissonSubset(const PointCloud& cloud, double step, double max_normal_angle,
-                                        std::uint64_t seed) {
-  const std::size_t n = cloud.size();
-  std::vector<std::uint8_t> keep(n, 0);
-  if (n == 0 || !cloud.HasNormals() || !(step > 0)) return std::vector<std::uint8_t>(n, 1);
-  std::vector<std::uint32_t> order(n);
-  std::iota(order.begin(), order.end(), 0u);
-  std::mt19937_64 rng(seed);
-  std::shuffle(order.begin(), order.end(), rng);
-  const float inv_cell = float(1.0 / step), step2 = float(step * step);
-  const float cos_max = float(std::cos(max_normal_angle));
-  std::unordered_map<std::uint64_t, std::vector<std::uint32_t>> grid;  // cell -> kept indices
-  for (std::uint32_t i : order) {
-    const Vec3f& p = cloud.positions[i];
-    bool near = false;
-    for (int dx = -1; dx <= 1 && !near; ++dx)
-      for (int dy = -1; dy <= 1 && !near; ++dy)
-        for (int dz = -1; dz <= 1 && !near; ++dz) {
-          const auto it = grid.find(CellKey(p, inv_cell, dx, dy, dz));
-          if (it == grid.end()) continue;
-          for (std::uint32_t k : it->second)
-            if ((cloud.positions[k] - p).squaredNorm() < step2 && cloud.normals[k].dot(cloud.normals[i]) >= cos_max) {
-              near = true;
-              break;
-            }
-        }
-    if (near) continue;
-    grid[CellKey(p, inv_cell)].push_back(i);
-    keep[i] = 1;
-  }
-  return keep;
-}
-
 }  // namespace binpick

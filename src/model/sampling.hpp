@@ -48,12 +48,6 @@ DenseSurface SampleSurfaceDense(const TriangleMesh& mesh, double spacing, std::u
 PointCloud SubsampleUniform(const std::vector<Vec3f>& positions, const std::vector<Vec3f>& normals, double step,
                             double max_normal_angle, std::uint64_t seed);
 
-// A subset of `cloud` by the same Poisson-disk elimination, flags (1 = kept):
-// the points visited in a seeded random order, each kept unless a kept one
-// lies closer than `step` with a normal within `max_normal_angle` (radians).
-std::vector<std::uint8_t> PoissonSubset(const PointCloud& cloud, double step, double max_normal_angle,
-                                        std::uint64_t seed);
-
 // Area-weighted centroid of the surface (mm). Zero for a mesh without area.
 Vec3d SurfaceCentroid(const TriangleMesh& mesh);
 

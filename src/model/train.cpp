@@ -138,16 +138,7 @@ void BuildDescriptors(PartModel& m, const std::vector<Vec3f>& dense_positions, c
 
   Report(progress, 0.55, "point pair features");
   PpfBuildConfig ppf;
-  // The voting subset: the samples a coarser step apart, when one is asked
-  // for. Not for a plate (thinner than two sampling steps, a card): its
-  // outline is all that tells it from a flat patch, and a coarser step blurs
-  // it (BENCHMARKS.md).
-  const double voting_step = (m.IsPlateLike() ? 1.0 : std::max(1.0, c.voting_step_factor)) * m.sampling_step;
-  std::vector<std::uint8_t> voting_points;
-  if (voting_step > 1.01 * m.sampling_step) {
-    voting_points = PoissonSubset(m.samples, voting_step, kClusterNormalAngle, c.seed + 2);
-    ppf.points = &voting_points;
-  }
+  const double voting_step = m.sampling_step;
   ppf.quantizer = PpfQuantizer::Make(float(m.diameter), float(voting_step), float(c.angle_step_deg * M_PI / 180.0));
   std::size_t words = 0;
   const std::vector<std::uint64_t> bits = VisibilityBits(m.views, m.samples.size(), words);
@@ -159,10 +150,9 @@ void BuildDescriptors(PartModel& m, const std::vector<Vec3f>& dense_positions, c
   std::vector<std::uint8_t> references;
   if (c.orbit_references != TrainConfig::OrbitReferences::kNone) {
     Symmetries orbits = m.symmetries;
-    if (c.orbit_references == TrainConfig::OrbitReferences::kContinuous) orbits.discrete.clear();
-    if (!orbits.continuous.empty() || !orbits.discrete.empty()) {
-      references = SymmetryReferenceMask(m.samples, orbits, 0.5 * voting_step,
-                                         voting_points.empty() ? nullptr : &voting_points);
+    orbits.discrete.clear();
+    if (!orbits.continuous.empty()) {
+      references = SymmetryReferenceMask(m.samples, orbits, 0.5 * voting_step, nullptr);
       ppf.references = &references;
     }
   }

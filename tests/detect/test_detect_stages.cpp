@@ -142,36 +142,6 @@ TEST(DetectStages, PairsAreFormedWithinTheModelsDiameter) {
   ExpectBestClusterAt(hyps, model, config, T);
 }
 
-// A model whose table is coarser than its samples (TrainConfig::
-// voting_step_factor) takes every coarse_reference_stride-th scene sample as
-// a reference, a fine one every reference_stride-th.
-TEST(DetectStages, ACoarseTableVotesWithItsOwnReferenceStride) {
-  TrainConfig tc;
-  tc.threads = 2;
-  tc.voting_step_factor = 1.5;
-  const PartModel coarse = TrainFromMesh(sim::MakeBuiltinPart("bracket"), tc, "bracket");
-  const PartModel& fine = Model("bracket");
-  ASSERT_GT(VotingStep(coarse), 1.4 * coarse.sampling_step);
-  ASSERT_LT(VotingStep(fine), 1.01 * fine.sampling_step);
-  const Pose3d T = MakePose(0.3, -0.5, 1.1, Vec3d(10, -20, 400));
-  DetectConfig config;
-  config.planar_reference_fraction = 1;  // no reference skipped
-  config.reference_stride = 10;
-  config.coarse_reference_stride = 4;
-  auto references = [&](const PartModel& model) {
-    const ScenePoints scene = ModelSurfaceScene(model, T);
-    VoteStats stats;
-    VotePairs(scene, model, config, &stats);
-    return std::pair(std::uint64_t(stats.references), std::uint64_t(scene.size()));
-  };
-  const auto [coarse_refs, coarse_n] = references(coarse);
-  EXPECT_EQ(coarse_refs, (coarse_n + 3) / 4);
-  const auto [fine_refs, fine_n] = references(fine);
-  EXPECT_EQ(fine_refs, (fine_n + 9) / 10);
-  config.coarse_reference_stride = 0;  // the fine stride for both
-  EXPECT_EQ(references(coarse).first, (coarse_n + 9) / 10);
-}
-
 // Above DetectConfig::max_references only every k-th strided reference
 // votes (k the smallest that fits the budget); the part is still found.
 TEST(DetectStages, AReferenceBudgetThinsTheReferencesOfALargeScene) {

@@ -120,15 +120,15 @@ TEST(PpfTable, VisibilityFilterKeepsOnlyCoVisiblePairs) {
 }
 
 // References: only the flagged samples are m_r, every sample is still an
-// m_i. Points: the table is over the flagged samples only, both ways.
-TEST(PpfTable, ReferenceAndPointMasksLimitTheEntries) {
+// m_i.
+TEST(PpfTable, TheReferenceMaskLimitsTheEntries) {
   std::mt19937 rng(6);
   const PointCloud cloud = RandomCloud(rng, 40, 10);
   PpfBuildConfig config;
   config.quantizer = PpfQuantizer::Make(40.0f, 2.0f, float(12 * M_PI / 180));
   const std::size_t all = BuildPpfTable(cloud, config).entries.size();
-  std::vector<std::uint8_t> refs(cloud.size(), 0), points(cloud.size(), 0);
-  for (std::size_t i = 0; i < cloud.size(); ++i) refs[i] = i % 3 == 0, points[i] = i < 25;
+  std::vector<std::uint8_t> refs(cloud.size(), 0);
+  for (std::size_t i = 0; i < cloud.size(); ++i) refs[i] = i % 3 == 0;
   config.references = &refs;
   const PpfTable t = BuildPpfTable(cloud, config);
   std::vector<std::size_t> per_ref(cloud.size(), 0);
@@ -140,11 +140,6 @@ TEST(PpfTable, ReferenceAndPointMasksLimitTheEntries) {
     EXPECT_EQ(per_ref[r], refs[r] ? cloud.size() - 1 : 0u) << r;
   }
   EXPECT_EQ(t.entries.size(), all / cloud.size() * n_refs);
-  config.references = nullptr;
-  config.points = &points;
-  const PpfTable u = BuildPpfTable(cloud, config);
-  EXPECT_EQ(u.entries.size(), 25u * 24u);
-  for (const PpfEntry& e : u.entries) EXPECT_LT(e.model_point, 25u);
 }
 
 TEST(PpfTable, IdenticalForAnyThreadCount) {

@@ -51,50 +51,6 @@ TEST(Train, MeshModelIsCompleteAndInTheMeshFrame) {
   EXPECT_LE(double(std::count(seen.begin(), seen.end(), false)), 0.01 * double(m.samples.size()));
 }
 
-// Coarse-to-fine: the PPF table is built at voting_step_factor sampling
-// steps over a subset of the samples that far apart (normals within 30 deg);
-// factor 1 and plates (thinner than two steps) use every sample.
-TEST(Train, TheTableIsBuiltAtTheVotingStepOverASubsetOfTheSamples) {
-  auto table_points = [](const PartModel& m) {
-    std::vector<std::uint32_t> pts;
-    std::vector<std::uint8_t> in(m.samples.size(), 0);
-    for (const PpfEntry& e : m.ppf.entries) in[e.model_point] = 1;
-    for (std::uint32_t i = 0; i < in.size(); ++i)
-      if (in[i]) pts.push_back(i);
-    return pts;
-  };
-  TrainConfig c = Fast();
-  EXPECT_EQ(c.voting_step_factor, 1.0);  // the default: vote at the sampling step
-  c.voting_step_factor = 1.5;
-  const PartModel coarse = TrainFromMesh(LBracketWithHole(), c, "bracket");
-  EXPECT_NEAR(coarse.ppf.quantizer.distance_step, 1.5 * coarse.sampling_step, 1e-4);
-  const std::vector<std::uint32_t> pts = table_points(coarse);
-  // About one sample in 1.5^2 (a Poisson subset of a Poisson sampling).
-  EXPECT_GT(double(pts.size()), 0.25 * double(coarse.samples.size()));
-  EXPECT_LT(double(pts.size()), 0.7 * double(coarse.samples.size()));
-  const double step = coarse.ppf.quantizer.distance_step;
-  for (std::size_t a = 0; a < pts.size(); ++a)
-    for (std::size_t b = a + 1; b < pts.size(); ++b) {
-      const float d = (coarse.samples.positions[pts[a]] - coarse.samples.positions[pts[b]]).norm();
-      if (d < step * 0.999) {
-        EXPECT_LT(coarse.samples.normals[pts[a]].dot(coarse.samples.normals[pts[b]]), std::cos(30.0 * M_PI / 180.0))
-            << pts[a] << " " << pts[b] << " " << d;
-      }
-    }
-  // Verification keeps every sample; the table is smaller.
-  c.voting_step_factor = 1;
-  const PartModel fine = TrainFromMesh(LBracketWithHole(), c, "bracket");
-  EXPECT_EQ(fine.samples.positions, coarse.samples.positions);
-  EXPECT_NEAR(fine.ppf.quantizer.distance_step, fine.sampling_step, 1e-4);
-  // Every sample but those no view sees (no co-visible pair) is a reference.
-  EXPECT_GE(double(table_points(fine).size()), 0.98 * double(fine.samples.size()));
-  EXPECT_LT(double(coarse.ppf.entries.size()), 0.3 * double(fine.ppf.entries.size()));
-  // A plate votes at its sampling step whatever the factor.
-  c.voting_step_factor = 2;
-  const PartModel plate = TrainFromMesh(Box(80, 50, 2), c, "plate");
-  EXPECT_NEAR(plate.ppf.quantizer.distance_step, plate.sampling_step, 1e-4);
-}
-
 TEST(Train, ThreadCountDoesNotChangeTheFile) {
   TrainConfig c = Fast();
   c.threads = 1;

@@ -60,16 +60,13 @@ inline SimCase MakeSimCase(const std::string& part, int count, std::uint64_t see
   return c;
 }
 
-// The built-in part trained with the default TrainConfig (benchmarks may
-// change its voting step), once per process.
-inline const PartModel& TrainedModel(const std::string& part,
-                                     double voting_step_factor = TrainConfig{}.voting_step_factor) {
-  static std::map<std::pair<std::string, double>, std::unique_ptr<PartModel>> cache;
-  auto& m = cache[{part, voting_step_factor}];
+// The built-in part trained with the default TrainConfig, once per process.
+inline const PartModel& TrainedModel(const std::string& part) {
+  static std::map<std::string, std::unique_ptr<PartModel>> cache;
+  auto& m = cache[part];
   if (!m) {
     const sim::PartSymmetries known = sim::BuiltinSymmetries(part);
     TrainConfig tc;
-    tc.voting_step_factor = voting_step_factor;
     m = std::make_unique<PartModel>(TrainFromMesh(sim::BuiltinSimPart(part).mesh, tc, part, {},
                                                   DeclaredSymmetries(known.discrete, known.continuous)));
   }

@@ -465,13 +465,6 @@ TEST(SimSymmetries, TheTeeTrainsWithItsDeclaredHalfTurn) {
   // The rest of the model is the same as detection's.
   EXPECT_EQ(declared.samples.positions, detected.samples.positions);
   EXPECT_EQ(declared.ppf.entries.size(), detected.ppf.entries.size());
-  // With one reference per orbit the half turn shrinks the PPF table: it maps
-  // samples onto samples, and one of each pair is a reference where an image
-  // lands within half a step of one (SymmetryReferenceMask).
-  tc.orbit_references = TrainConfig::OrbitReferences::kAll;
-  const PartModel orbit = TrainFromMesh(tee.mesh, tc, "tee", {}, DeclaredSymmetries(known->discrete, known->continuous));
-  EXPECT_LT(double(orbit.ppf.entries.size()), 0.8 * double(detected.ppf.entries.size()));
-  EXPECT_GT(double(orbit.ppf.entries.size()), 0.45 * double(detected.ppf.entries.size()));
 
   SimPartType renamed = tee;
   renamed.name = "tee.ply";
