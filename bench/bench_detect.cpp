@@ -6,7 +6,7 @@
 //   bench_detect [--benchmark_filter=bracket]   (env BINPICK_BENCH_PARTS=30 sets the parts per bin,
 //                                                BINPICK_BENCH_ITERS=6 the timed calls per part;
 //                                                BINPICK_BENCH_STRIDE, _KEY_CAP override
-//                                                DetectConfig::reference_stride / max_key_entries)
+//                                                DetectConfig::vote.reference_stride / vote.max_key_entries)
 // CPU time is the whole process's (all detection threads); voting_ms is the
 // mean voting stage wall time per timed call.
 //
@@ -96,8 +96,8 @@ void BM_DetectBin(benchmark::State& state, const std::string& part) {
   DetectConfig config;
   config.threads = 2;
   // Experiment overrides (defaults: DetectConfig's).
-  if (const char* e = std::getenv("BINPICK_BENCH_STRIDE")) config.reference_stride = std::atoi(e);
-  if (const char* e = std::getenv("BINPICK_BENCH_KEY_CAP")) config.max_key_entries = std::atoi(e);
+  if (const char* e = std::getenv("BINPICK_BENCH_STRIDE")) config.vote.reference_stride = std::atoi(e);
+  if (const char* e = std::getenv("BINPICK_BENCH_KEY_CAP")) config.vote.max_key_entries = std::atoi(e);
   for (auto _ : state) {
     const BenchScene& s = Scene(part, 1 + (k++ % seeds));
     DetectResult r = Detect(s.scene, {&s.model}, config, s.roi);
@@ -152,7 +152,7 @@ const StageInputs& Stages() {
   in->prepared = PrepareScene(s.scene, s.roi, s.model.sampling_step, in->config);
   in->hyps = VotePairs(in->prepared.samples, s.model, in->config);
   in->clusters = ClusterPoses(in->hyps, s.model, in->config);
-  if (int(in->clusters.size()) > in->config.max_hypotheses) in->clusters.resize(std::size_t(in->config.max_hypotheses));
+  if (int(in->clusters.size()) > in->config.cluster.max_hypotheses) in->clusters.resize(std::size_t(in->config.cluster.max_hypotheses));
   const OrganizedScene& o = *in->prepared.organized;
   for (std::size_t i = 0; i < o.roi.data.size(); ++i)
     if (o.roi.data[i] && std::isfinite(o.normals.data[i].x())) {
@@ -176,8 +176,8 @@ void BM_StageNormals(benchmark::State& state) {
   Image<Vec3f> normals;
   Mask edge;
   for (auto _ : state) {
-    EstimateOrganizedNormals(o.points, o.roi, o.K, in.config.normal_radius_rel * s.model.sampling_step,
-                             in.config.depth_jump_rel, normals, edge);
+    EstimateOrganizedNormals(o.points, o.roi, o.K, in.config.scene.normal_radius_rel * s.model.sampling_step,
+                             in.config.scene.depth_jump_rel, normals, edge);
     benchmark::DoNotOptimize(normals.data.data());
   }
 }
@@ -186,7 +186,7 @@ void BM_StageVoxelSubsample(benchmark::State& state) {
   const StageInputs& in = Stages();
   for (auto _ : state)
     benchmark::DoNotOptimize(VoxelSubsample(in.roi_points, in.roi_normals, {}, s.model.sampling_step,
-                                            in.config.voxel_normal_split_deg));
+                                            in.config.scene.voxel_normal_split_deg));
   state.counters["points"] = double(in.roi_points.size());
 }
 void BM_StageVoting(benchmark::State& state) {
@@ -212,7 +212,7 @@ void BM_StageVerification(benchmark::State& state) {
     benchmark::DoNotOptimize(VerifyOrganized(*in.prepared.organized, s.model,
                                              in.clusters[k++ % in.clusters.size()].T_camera_object, in.config));
 }
-// One point-to-plane ICP (config.icp_iterations), cycling over the top clusters.
+// One point-to-plane ICP (config.refine.iterations), cycling over the top clusters.
 void BM_StageIcp(benchmark::State& state) {
   const BenchScene& s = Scene("bracket", 1);
   const StageInputs& in = Stages();

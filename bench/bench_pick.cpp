@@ -20,9 +20,9 @@
 // (min_neighbour_samples; a large number turns CheckGripperClearsNeighbours off),
 // BINPICK_BENCH_MAX_CONFLICT (max_pose_conflict), BINPICK_BENCH_OWN_HALO (own_point_halo_mm), BINPICK_BENCH_FLOOR_MARGIN
 // (layers.floor_margin_steps); DetectConfig: BINPICK_BENCH_NEARSYM=0
-// (resolve_near_symmetries off), BINPICK_BENCH_SECOND=0 (second_pass off), BINPICK_BENCH_STRIDE
-// (reference_stride);
-// BINPICK_BENCH_AGREE_SIGMAS (depth_agreement_violation_sigmas).
+// (near_symmetry.enabled off), BINPICK_BENCH_SECOND=0 (second_pass.enabled off), BINPICK_BENCH_STRIDE
+// (vote.reference_stride);
+// BINPICK_BENCH_AGREE_SIGMAS (near_symmetry.violation_sigmas).
 // BINPICK_BENCH_DOWNSCALE=1 renders the bins at the camera's full 640x480
 // instead of half of it (the default 2, as in the unit tests).
 #include <algorithm>
@@ -337,10 +337,10 @@ int Run(int argc, char** argv) {
       if (const char* e = std::getenv("BINPICK_BENCH_OWN_HALO")) cfg.own_point_halo_mm = std::atof(e);
       if (const char* e = std::getenv("BINPICK_BENCH_FLOOR_MARGIN")) cfg.layers.floor_margin_steps = std::atof(e);
       DetectConfig dc;
-      if (const char* e = std::getenv("BINPICK_BENCH_NEARSYM")) dc.resolve_near_symmetries = std::atoi(e) != 0;
-      if (const char* e = std::getenv("BINPICK_BENCH_SECOND")) dc.second_pass = std::atoi(e) != 0;
-      if (const char* e = std::getenv("BINPICK_BENCH_STRIDE")) dc.reference_stride = std::atoi(e);
-      if (const char* e = std::getenv("BINPICK_BENCH_AGREE_SIGMAS")) dc.depth_agreement_violation_sigmas = std::atof(e);
+      if (const char* e = std::getenv("BINPICK_BENCH_NEARSYM")) dc.near_symmetry.enabled = std::atoi(e) != 0;
+      if (const char* e = std::getenv("BINPICK_BENCH_SECOND")) dc.second_pass.enabled = std::atoi(e) != 0;
+      if (const char* e = std::getenv("BINPICK_BENCH_STRIDE")) dc.vote.reference_stride = std::atoi(e);
+      if (const char* e = std::getenv("BINPICK_BENCH_AGREE_SIGMAS")) dc.near_symmetry.violation_sigmas = std::atof(e);
       const PickResult full = FullSearch(c.Scene(), {&model}, dc, cfg);
       const PickResult r = LayeredSearch(c.Scene(), {&model}, dc, cfg);
       full_ms.push_back(full.timings.total_ms);

@@ -11,18 +11,18 @@
 // files (e.g. those `binpick detect --bop` caches), _SEEDS=1; no ROI.
 //
 // Overrides of DetectConfig / TrainConfig defaults for experiments:
-// BINPICK_BENCH_STRIDE, _SPREAD, _ALPHA (alpha_bins), _SCENE_REL, _TOL, _HYPS, _KEYCAP, _PEAKS,
-// _COVERAGE, _FSW (free_space_weight), _MIN_SCORE, _TRAIN_REL,
+// BINPICK_BENCH_STRIDE, _SPREAD, _ALPHA (vote.alpha_bins), _SCENE_REL, _TOL, _HYPS, _KEYCAP, _PEAKS,
+// _COVERAGE, _FSW (verify.free_space_weight), _MIN_SCORE, _TRAIN_REL,
 // _SYMREF=0|1 (TrainConfig::orbit_references: every sample a PPF reference / one per orbit of a continuous
-// symmetry, the default / one per orbit of every symmetry); _DETECTED_SYM (the
+// symmetry, the default); _DETECTED_SYM (the
 // symmetries detected from the mesh, not the part's declared ones); _SECOND=0
-// (second_pass off); _NEARSYM=0
-// (resolve_near_symmetries off), _AGREE_FACTOR, _AGREE_MARGIN, _AGREE_MAXTOL, _AGREE_FSW, _AGREE_SIGMAS
-// (depth_agreement_*), _NEAR_SCORE (near_symmetry_min_score_fraction), _ICP_ITERS,
-// _ICP_MAXD, _ICP_FINALD, _ICP_TUKEY (icp_iterations, icp_*_rel), _REFINED, _REFINED_VOTES
-// (refined_clusters, refined_by_votes), _CLUSTER_T, _CLUSTER_R (cluster_translation_rel,
-// cluster_rotation_deg), _MAX_REFS (max_references), _MIN_REFS (min_references), _HYPS2 (second_pass_max_hypotheses), _REST_FRAC
-// (second_pass_max_rest_fraction), _GROW (second_pass_grow_cells), _ANGLE_STEP (TrainConfig::angle_step_deg),
+// (second_pass.enabled off); _NEARSYM=0
+// (near_symmetry.enabled off), _AGREE_FACTOR, _AGREE_MARGIN, _AGREE_MAXTOL, _AGREE_FSW, _AGREE_SIGMAS
+// (depth_agreement_*), _NEAR_SCORE (near_symmetry.min_score_fraction), _ICP_ITERS,
+// _ICP_MAXD, _ICP_FINALD, _ICP_TUKEY (refine.iterations, icp_*_rel), _REFINED, _REFINED_VOTES
+// (cluster.refined_clusters, cluster.refined_by_votes), _CLUSTER_T, _CLUSTER_R (cluster.translation_diam,
+// cluster.rotation_deg), _MAX_REFS (vote.max_references), _MIN_REFS (vote.min_references), _HYPS2 (second_pass.max_hypotheses), _REST_FRAC
+// (second_pass.max_rest_fraction), _GROW (second_pass.grow_cells), _ANGLE_STEP (TrainConfig::angle_step_deg),
 // _THREADS (2), _FAST=1 (WithFastSearch, whose settings replace _STRIDE, _HYPS, _REFINED, _REFINED_VOTES, _HYPS2
 // and _MIN_REFS on a bin). _FLIPS also prints the rendered-depth agreement. _NO_RETAIN=1: freed memory goes back to the
 // system between bins (RetainFreedMemory not called), for an A/B of its cost.
@@ -32,7 +32,7 @@
 // _HYPSTAT (per instance: the correct hypotheses, the clusters holding them, the best one's rank),
 // _REFSTAT (references by their distance to the nearest depth-edge sample: kept, correct, instances covered).
 // Columns: gt = instances with visib_fract >= 0.5; vote = a hypothesis within
-// ADI 0.1 d exists; clus = a cluster within the refined top max_hypotheses;
+// ADI 0.1 d exists; clus = a cluster within the refined top cluster.max_hypotheses;
 // coars = its unrefined pose passes min_score; final = after ICP; nms = in the
 // result; det / false = detections / those matching no instance. ACCURACY
 // lines: the symmetry-aware ADD of each found instance's best detection
@@ -143,39 +143,39 @@ int main(int argc, char** argv) {
   config.threads = 2;
   if (const char* e = std::getenv("BINPICK_BENCH_THREADS")) config.threads = std::atoi(e);
   if (std::getenv("BINPICK_BENCH_FAST")) config = WithFastSearch(config);
-  if (const char* e = std::getenv("BINPICK_BENCH_STRIDE")) config.reference_stride = std::atoi(e);
-  if (const char* e = std::getenv("BINPICK_BENCH_SPREAD")) config.spread_fraction = std::atof(e);
-  if (const char* e = std::getenv("BINPICK_BENCH_ALPHA")) config.alpha_bins = std::atoi(e);
-  if (const char* e = std::getenv("BINPICK_BENCH_SCENE_REL")) config.scene_sampling_rel = std::atof(e);
-  if (const char* e = std::getenv("BINPICK_BENCH_TOL")) config.verify_tolerance_rel = std::atof(e);
-  if (const char* e = std::getenv("BINPICK_BENCH_HYPS")) config.max_hypotheses = std::atoi(e);
-  if (const char* e = std::getenv("BINPICK_BENCH_HYPS2")) config.second_pass_max_hypotheses = std::atoi(e);
-  if (const char* e = std::getenv("BINPICK_BENCH_REST_FRAC")) config.second_pass_max_rest_fraction = std::atof(e);
-  if (const char* e = std::getenv("BINPICK_BENCH_GROW")) config.second_pass_grow_cells = std::atoi(e);
-  if (const char* e = std::getenv("BINPICK_BENCH_MAX_REFS")) config.max_references = std::atoi(e);
-  if (const char* e = std::getenv("BINPICK_BENCH_MIN_REFS")) config.min_references = std::atoi(e);
-  if (const char* e = std::getenv("BINPICK_BENCH_REFINED")) config.refined_clusters = std::atoi(e);
-  if (const char* e = std::getenv("BINPICK_BENCH_REFINED_VOTES")) config.refined_by_votes = std::atoi(e);
-  if (const char* e = std::getenv("BINPICK_BENCH_CLUSTER_T")) config.cluster_translation_rel = std::atof(e);
-  if (const char* e = std::getenv("BINPICK_BENCH_CLUSTER_R")) config.cluster_rotation_deg = std::atof(e);
-  if (const char* e = std::getenv("BINPICK_BENCH_KEYCAP")) config.max_key_entries = std::atoi(e);
-  if (const char* e = std::getenv("BINPICK_BENCH_PEAKS")) config.peaks_per_reference = std::atoi(e);
-  if (const char* e = std::getenv("BINPICK_BENCH_COVERAGE")) config.full_coverage_fraction = std::atof(e);
-  if (const char* e = std::getenv("BINPICK_BENCH_FSW")) config.free_space_weight = std::atof(e);
+  if (const char* e = std::getenv("BINPICK_BENCH_STRIDE")) config.vote.reference_stride = std::atoi(e);
+  if (const char* e = std::getenv("BINPICK_BENCH_SPREAD")) config.vote.spread_fraction = std::atof(e);
+  if (const char* e = std::getenv("BINPICK_BENCH_ALPHA")) config.vote.alpha_bins = std::atoi(e);
+  if (const char* e = std::getenv("BINPICK_BENCH_SCENE_REL")) config.scene.sampling_rel = std::atof(e);
+  if (const char* e = std::getenv("BINPICK_BENCH_TOL")) config.verify.tolerance_rel = std::atof(e);
+  if (const char* e = std::getenv("BINPICK_BENCH_HYPS")) config.cluster.max_hypotheses = std::atoi(e);
+  if (const char* e = std::getenv("BINPICK_BENCH_HYPS2")) config.second_pass.max_hypotheses = std::atoi(e);
+  if (const char* e = std::getenv("BINPICK_BENCH_REST_FRAC")) config.second_pass.max_rest_fraction = std::atof(e);
+  if (const char* e = std::getenv("BINPICK_BENCH_GROW")) config.second_pass.grow_cells = std::atoi(e);
+  if (const char* e = std::getenv("BINPICK_BENCH_MAX_REFS")) config.vote.max_references = std::atoi(e);
+  if (const char* e = std::getenv("BINPICK_BENCH_MIN_REFS")) config.vote.min_references = std::atoi(e);
+  if (const char* e = std::getenv("BINPICK_BENCH_REFINED")) config.cluster.refined_clusters = std::atoi(e);
+  if (const char* e = std::getenv("BINPICK_BENCH_REFINED_VOTES")) config.cluster.refined_by_votes = std::atoi(e);
+  if (const char* e = std::getenv("BINPICK_BENCH_CLUSTER_T")) config.cluster.translation_diam = std::atof(e);
+  if (const char* e = std::getenv("BINPICK_BENCH_CLUSTER_R")) config.cluster.rotation_deg = std::atof(e);
+  if (const char* e = std::getenv("BINPICK_BENCH_KEYCAP")) config.vote.max_key_entries = std::atoi(e);
+  if (const char* e = std::getenv("BINPICK_BENCH_PEAKS")) config.vote.peaks_per_reference = std::atoi(e);
+  if (const char* e = std::getenv("BINPICK_BENCH_COVERAGE")) config.verify.full_coverage_fraction = std::atof(e);
+  if (const char* e = std::getenv("BINPICK_BENCH_FSW")) config.verify.free_space_weight = std::atof(e);
   if (const char* e = std::getenv("BINPICK_BENCH_MIN_SCORE")) config.min_score = std::atof(e);
-  if (const char* e = std::getenv("BINPICK_BENCH_NEARSYM")) config.resolve_near_symmetries = std::atoi(e) != 0;
-  if (const char* e = std::getenv("BINPICK_BENCH_SECOND")) config.second_pass = std::atoi(e) != 0;
-  if (const char* e = std::getenv("BINPICK_BENCH_PLATES")) config.plates_on_support = std::atoi(e) != 0;
-  if (const char* e = std::getenv("BINPICK_BENCH_AGREE_FACTOR")) config.depth_agreement_rms_factor = std::atof(e);
-  if (const char* e = std::getenv("BINPICK_BENCH_AGREE_MARGIN")) config.depth_agreement_margin = std::atof(e);
-  if (const char* e = std::getenv("BINPICK_BENCH_AGREE_MAXTOL")) config.depth_agreement_max_tolerance_rel = std::atof(e);
-  if (const char* e = std::getenv("BINPICK_BENCH_AGREE_FSW")) config.depth_agreement_free_space_weight = std::atof(e);
-  if (const char* e = std::getenv("BINPICK_BENCH_AGREE_SIGMAS")) config.depth_agreement_violation_sigmas = std::atof(e);
-  if (const char* e = std::getenv("BINPICK_BENCH_NEAR_SCORE")) config.near_symmetry_min_score_fraction = std::atof(e);
-  if (const char* e = std::getenv("BINPICK_BENCH_ICP_ITERS")) config.icp_iterations = std::atoi(e);
-  if (const char* e = std::getenv("BINPICK_BENCH_ICP_MAXD")) config.icp_max_distance_rel = std::atof(e);
-  if (const char* e = std::getenv("BINPICK_BENCH_ICP_FINALD")) config.icp_final_distance_rel = std::atof(e);
-  if (const char* e = std::getenv("BINPICK_BENCH_ICP_TUKEY")) config.icp_tukey_rel = std::atof(e);
+  if (const char* e = std::getenv("BINPICK_BENCH_NEARSYM")) config.near_symmetry.enabled = std::atoi(e) != 0;
+  if (const char* e = std::getenv("BINPICK_BENCH_SECOND")) config.second_pass.enabled = std::atoi(e) != 0;
+  if (const char* e = std::getenv("BINPICK_BENCH_PLATES")) config.plates.enabled = std::atoi(e) != 0;
+  if (const char* e = std::getenv("BINPICK_BENCH_AGREE_FACTOR")) config.near_symmetry.rms_factor = std::atof(e);
+  if (const char* e = std::getenv("BINPICK_BENCH_AGREE_MARGIN")) config.near_symmetry.margin = std::atof(e);
+  if (const char* e = std::getenv("BINPICK_BENCH_AGREE_MAXTOL")) config.near_symmetry.max_tolerance_rel = std::atof(e);
+  if (const char* e = std::getenv("BINPICK_BENCH_AGREE_FSW")) config.near_symmetry.free_space_weight = std::atof(e);
+  if (const char* e = std::getenv("BINPICK_BENCH_AGREE_SIGMAS")) config.near_symmetry.violation_sigmas = std::atof(e);
+  if (const char* e = std::getenv("BINPICK_BENCH_NEAR_SCORE")) config.near_symmetry.min_score_fraction = std::atof(e);
+  if (const char* e = std::getenv("BINPICK_BENCH_ICP_ITERS")) config.refine.iterations = std::atoi(e);
+  if (const char* e = std::getenv("BINPICK_BENCH_ICP_MAXD")) config.refine.max_distance_rel = std::atof(e);
+  if (const char* e = std::getenv("BINPICK_BENCH_ICP_FINALD")) config.refine.final_distance_rel = std::atof(e);
+  if (const char* e = std::getenv("BINPICK_BENCH_ICP_TUKEY")) config.refine.tukey_rel = std::atof(e);
   // Totals over every part and seed: recall (found / gt), precision, voting CPU.
   std::size_t total_gt = 0, total_found = 0, total_det = 0, total_false = 0;
   double total_vote_cpu = 0, total_ms = 0;
@@ -237,7 +237,7 @@ int main(int argc, char** argv) {
       ScenePoints voting_scene;
       if (VotingStep(model) > 1.01 * model.sampling_step)
         voting_scene = VoxelSubsample(prep.samples.positions, prep.samples.normals, prep.samples.edge,
-                                      config.scene_sampling_rel * VotingStep(model), config.voxel_normal_split_deg);
+                                      config.scene.sampling_rel * VotingStep(model), config.scene.voxel_normal_split_deg);
       const auto hyps = VotePairs(voting_scene.size() >= 2 ? voting_scene : prep.samples, model, config, &vs);
       const double t_vote = Ms(t0), cpu_vote = 1000.0 * double(std::clock() - c0) / CLOCKS_PER_SEC;
       t0 = std::chrono::steady_clock::now();
@@ -251,7 +251,7 @@ int main(int argc, char** argv) {
       if (std::getenv("BINPICK_BENCH_GATE")) {
         // Coarse verification scores of the refined clusters (how many an ICP gate would skip).
         int below[5] = {0, 0, 0, 0, 0}, n = 0;
-        for (std::size_t c = 0; c < clusters.size() && int(c) < config.max_hypotheses; ++c, ++n) {
+        for (std::size_t c = 0; c < clusters.size() && int(c) < config.cluster.max_hypotheses; ++c, ++n) {
           const double sc = VerifyOrganized(*prep.organized, model, clusters[c].T_camera_object, config).score;
           for (int k = 0; k < 5; ++k) below[k] += sc < 0.1 * (k + 1);
         }
@@ -327,7 +327,7 @@ int main(int argc, char** argv) {
             rank = int(c);
             break;
           }
-        const bool in_top = rank >= 0 && rank < config.max_hypotheses;
+        const bool in_top = rank >= 0 && rank < config.cluster.max_hypotheses;
         n_clus += in_top;
         if (in_top) {
           const VerifyResult vr = VerifyOrganized(*prep.organized, model, clusters[std::size_t(rank)].T_camera_object, config);
@@ -357,11 +357,11 @@ int main(int argc, char** argv) {
           // A found instance whose pose is wrong under the part's symmetries
           // (ADI cannot tell): the clusters that are right, refined and scored.
           DetectConfig fine = config;
-          fine.verify_tolerance_rel *= 0.5;
-          fine.verify_pixel_radius = 0;
+          fine.verify.tolerance_rel *= 0.5;
+          fine.verify.pixel_radius = 0;
           const double det_fine = VerifyOrganized(*prep.organized, model, best_det->T_camera_object, fine).score;
           int shown = 0, right = 0;
-          for (std::size_t c = 0; c < clusters.size() && int(c) < config.max_hypotheses; ++c) {
+          for (std::size_t c = 0; c < clusters.size() && int(c) < config.cluster.max_hypotheses; ++c) {
             if ((clusters[c].T_camera_object.translation() - T.translation()).norm() > 0.3 * model.diameter) continue;
             if (SymAdd(model, pts, clusters[c].T_camera_object, T) > 0.2 * model.diameter) continue;
             ++right;
@@ -374,16 +374,16 @@ int main(int argc, char** argv) {
             std::printf("  flip gt %d: det %.3f fine %.3f | right cluster rank %zu votes %.0f: fine %.3f -> icp %.3f fine %.3f symADD %.1f\n", g,
                         best_det->score, det_fine, c, clusters[c].votes, f0, v.score, f, SymAdd(model, pts, icp.T_camera_object, T));
           }
-          std::printf("  flip gt %d: %d right clusters in the top %d (det rank by votes: %.0f)\n", g, right, config.max_hypotheses, best_det->vote_score);
+          std::printf("  flip gt %d: %d right clusters in the top %d (det rank by votes: %.0f)\n", g, right, config.cluster.max_hypotheses, best_det->vote_score);
           {
             // The rendered-depth agreement (ResolveNearSymmetries) of the
             // detection, the ground truth and ICP from the ground truth.
-            const double fine_tol = config.depth_agreement_max_tolerance_rel * model.sampling_step;
-            const double tol = best_det->icp_rms_mm > 0 ? std::clamp(config.depth_agreement_rms_factor * best_det->icp_rms_mm, 0.5, fine_tol) : fine_tol;
+            const double fine_tol = config.near_symmetry.max_tolerance_rel * model.sampling_step;
+            const double tol = best_det->icp_rms_mm > 0 ? std::clamp(config.near_symmetry.rms_factor * best_det->icp_rms_mm, 0.5, fine_tol) : fine_tol;
             const IcpResult gicp = RefineIcpOrganized(*prep.organized, model, T, config);
             const auto ag = MeasureDepthAgreement(*prep.organized, model, {best_det->T_camera_object, T, gicp.T_camera_object}, tol,
-                                                  config.depth_agreement_violation_sigmas);
-            const double fsw = config.depth_agreement_free_space_weight;
+                                                  config.near_symmetry.violation_sigmas);
+            const double fsw = config.near_symmetry.free_space_weight;
             std::printf("  flip gt %d at (%.0f %.0f %.0f), det at (%.0f %.0f %.0f)\n", g, T.translation().x(), T.translation().y(), T.translation().z(),
                         best_det->T_camera_object.translation().x(), best_det->T_camera_object.translation().y(),
                         best_det->T_camera_object.translation().z());
@@ -396,18 +396,18 @@ int main(int argc, char** argv) {
               // Measured beside the detection, as ResolveNearSymmetries measures
               // its readings: the noise (and so the violation depth) is the detection's.
               const DepthAgreement an = MeasureDepthAgreement(*prep.organized, model, {best_det->T_camera_object, ni.T_camera_object},
-                                                              tol, config.depth_agreement_violation_sigmas)[1];
+                                                              tol, config.near_symmetry.violation_sigmas)[1];
               const Eigen::AngleAxisd aa(S.linear());
               const Pose3d D = T.inverse() * ni.T_camera_object;
               const Eigen::AngleAxisd da(D.linear());
               std::printf("    near-symmetry about (%.2f %.2f %.2f): symADD %.1f, agreement %d/%d (%d behind, net %.0f), rms %.2f; in the GT frame %.0f deg about (%.2f %.2f %.2f), t (%.1f %.1f %.1f)\n", aa.axis().x(),
                           aa.axis().y(), aa.axis().z(), SymAdd(model, pts, ni.T_camera_object, T), an.explained, an.silhouette,
-                          an.violated, an.Net(config.depth_agreement_free_space_weight), ni.rms_mm, da.angle() * 180 / M_PI, da.axis().x(), da.axis().y(), da.axis().z(),
+                          an.violated, an.Net(config.near_symmetry.free_space_weight), ni.rms_mm, da.angle() * 180 / M_PI, da.axis().x(), da.axis().y(), da.axis().z(),
                           D.translation().x(), D.translation().y(), D.translation().z());
             }
             for (const Pose3d& a : best_det->alternatives) {
               const DepthAgreement an = MeasureDepthAgreement(*prep.organized, model, {best_det->T_camera_object, a}, tol,
-                                                              config.depth_agreement_violation_sigmas)[1];
+                                                              config.near_symmetry.violation_sigmas)[1];
               std::printf("    alternative: symADD %.1f, agreement %d/%d (%d behind)\n", SymAdd(model, pts, a, T), an.explained,
                           an.silhouette, an.violated);
             }
@@ -417,8 +417,8 @@ int main(int argc, char** argv) {
           const Pose3d D = T.inverse() * best_det->T_camera_object;
           const Eigen::AngleAxisd aa(D.linear());
           DetectConfig fine = config;
-          fine.verify_tolerance_rel *= 0.5;
-          fine.verify_pixel_radius = 0;
+          fine.verify.tolerance_rel *= 0.5;
+          fine.verify.pixel_radius = 0;
           const VerifyResult vg = VerifyOrganized(*prep.organized, model, T, config);
           const VerifyResult vgf = VerifyOrganized(*prep.organized, model, T, fine);
           const VerifyResult vdf = VerifyOrganized(*prep.organized, model, best_det->T_camera_object, fine);
@@ -447,8 +447,8 @@ int main(int argc, char** argv) {
           const IcpResult icp = RefineIcpOrganized(*prep.organized, model, clusters[std::size_t(rank)].T_camera_object, config);
           const VerifyResult vf = VerifyOrganized(*prep.organized, model, icp.T_camera_object, config);
           DetectConfig fine = config;
-          fine.verify_tolerance_rel *= 0.5;
-          fine.verify_pixel_radius = 0;
+          fine.verify.tolerance_rel *= 0.5;
+          fine.verify.pixel_radius = 0;
           const VerifyResult vfine = VerifyOrganized(*prep.organized, model, icp.T_camera_object, fine);
           const VerifyResult vgfine = VerifyOrganized(*prep.organized, model, T, fine);
           std::printf("  fine: candidate %.2f gt pose %.2f; candidate adi %.1f\n", vfine.score, vgfine.score, Adi(pts, icp.T_camera_object, T));

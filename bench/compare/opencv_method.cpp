@@ -302,8 +302,8 @@ std::unique_ptr<Method> MakeOpenCvPpfMethod(const std::string& setting) {
     s.model_sampling = 0.04;       // TrainConfig::sampling_rel, when no candidate is counted
     s.model_sampling_candidates = {0.025, 0.04, 0.05, 0.07, 0.1};
     s.scene_sample_step = 1.0 / 5.0;
-    s.cluster_position_rel = 0.1;  // DetectConfig::cluster_translation_rel
-    s.cluster_rotation_deg = 30;   // DetectConfig::cluster_rotation_deg
+    s.cluster_position_rel = 0.1;  // DetectConfig::cluster.translation_diam
+    s.cluster_rotation_deg = 30;   // DetectConfig::cluster.rotation_deg
     if (setting == "0.05") {
       // The model sampling fixed at OpenCV's default (PPF3DDetector()'s
       // relativeSamplingStep) instead of the one the training budget allows:

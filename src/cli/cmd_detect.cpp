@@ -327,20 +327,20 @@ const Registrar kDetect{
       app.add_option("--min-depth-mm", o->min_depth_mm, "Depth band: nearest depth kept (0 = no limit)");
       app.add_option("--max-depth-mm", o->max_depth_mm, "Depth band: farthest depth kept (0 = no limit)");
       app.add_option("--min-score", o->config.min_score, "Reject instances scoring below this")->capture_default_str();
-      app.add_option("--max-instances", o->config.max_instances, "Report at most this many (0 = all)")->capture_default_str();
-      auto* stride = app.add_option("--reference-stride", o->config.reference_stride, "Every k-th scene point votes")
+      app.add_option("--max-instances", o->config.conflicts.max_instances, "Report at most this many (0 = all)")->capture_default_str();
+      auto* stride = app.add_option("--reference-stride", o->config.vote.reference_stride, "Every k-th scene point votes")
                          ->capture_default_str();
-      app.add_option("--max-references", o->config.max_references,
+      app.add_option("--max-references", o->config.vote.max_references,
                      "At most this many reference points per model and pass: beyond it the stride grows (whole "
                      "frames without a bin ROI; 0 = no limit)")
           ->check(CLI::NonNegativeNumber)
           ->capture_default_str();
-      auto* refined = app.add_option("--refined-clusters", o->config.refined_clusters,
+      auto* refined = app.add_option("--refined-clusters", o->config.cluster.refined_clusters,
                      "Refine only the best N clustered poses by their unrefined score, plus the best "
                      "--refined-by-votes by votes (0 = refine all; faster, a little lower recall)")
           ->check(CLI::NonNegativeNumber)
           ->capture_default_str();
-      auto* by_votes = app.add_option("--refined-by-votes", o->config.refined_by_votes,
+      auto* by_votes = app.add_option("--refined-by-votes", o->config.cluster.refined_by_votes,
                      "With --refined-clusters: the clusters with the most votes refined in any case")
           ->check(CLI::NonNegativeNumber)
           ->capture_default_str();
@@ -352,26 +352,26 @@ const Registrar kDetect{
           ->excludes(stride)
           ->excludes(refined)
           ->excludes(by_votes);
-      app.add_option("--vote-spread", o->config.spread_fraction,
+      app.add_option("--vote-spread", o->config.vote.spread_fraction,
                      "Also vote into the neighbouring feature bin when within this fraction of a bin of its edge "
                      "(0..0.5; more robust to noisy normals, slower)")
           ->check(CLI::Range(0.0, 0.5))
           ->capture_default_str();
-      app.add_option("--max-flush-outline", o->config.max_flush_outline_fraction,
+      app.add_option("--max-flush-outline", o->config.verify.max_flush_outline_fraction,
                      "Reject a pose when the scene continues its faces flush past more than this fraction of its "
                      "outline (a face laid into the floor; 1 = off)")
           ->check(CLI::Range(0.0, 1.0))
           ->capture_default_str();
-      app.add_option("--second-pass", o->config.second_pass,
+      app.add_option("--second-pass", o->config.second_pass.enabled,
                      "Search again in the scene points the found instances leave unexplained (true/false)")
           ->capture_default_str();
-      app.add_option("--plates-on-support", o->config.plates_on_support,
+      app.add_option("--plates-on-support", o->config.plates.enabled,
                      "Search plate-like parts (thinner than two sampling steps, a card) lying flat on the bin floor or "
                      "the support plane by their footprints (true/false)")
           ->capture_default_str();
       app.add_option("--depth-noise-mm", o->config.depth_noise_mm, "Sensor depth noise (1 sigma, mm) that the noise-aware tolerances follow; default: measured on the depth image")
           ->check(CLI::NonNegativeNumber);
-      app.add_option("--support-plane-fraction", o->config.support_plane_min_fraction,
+      app.add_option("--support-plane-fraction", o->config.planes.support_min_fraction,
                      "Without a --bin box: the scene's dominant plane (a table, a bin floor) holding at least this "
                      "fraction of the scene points neither votes nor claims points (0 = off)")
           ->check(CLI::Range(0.0, 1.0))

@@ -48,9 +48,9 @@ std::vector<PoseCluster> ClusterPoses(const std::vector<PoseHypothesis>& hypothe
     for (const Vec3f& p : model.samples.positions) centre_obj += p;
     centre_obj /= float(model.samples.size());
   }
-  const float t_thr = float(config.cluster_translation_rel * model.diameter);
+  const float t_thr = float(config.cluster.translation_diam * model.diameter);
   const float t_thr2 = t_thr * t_thr;
-  const float cos_thr = float(std::cos(config.cluster_rotation_deg * M_PI / 180.0));
+  const float cos_thr = float(std::cos(config.cluster.rotation_deg * M_PI / 180.0));
   const float trace_thr = 1.0f + 2.0f * cos_thr;  // trace(R) = 1 + 2 cos(angle)
   const float inv_cell = 1.0f / std::max(t_thr, 1e-3f);
 
@@ -150,16 +150,16 @@ std::vector<std::uint32_t> ScreenClusters(const std::vector<VerifyResult>& at_co
   const std::size_t n = at_coarse.size();
   std::vector<std::uint32_t> all(n);
   std::iota(all.begin(), all.end(), 0u);
-  if (config.refined_clusters <= 0 || n <= std::size_t(config.refined_clusters)) return all;
-  // Clusters arrive best votes first: the first refined_by_votes are kept,
-  // then the best scores (ties: more votes) up to refined_clusters more.
+  if (config.cluster.refined_clusters <= 0 || n <= std::size_t(config.cluster.refined_clusters)) return all;
+  // Clusters arrive best votes first: the first cluster.refined_by_votes are kept,
+  // then the best scores (ties: more votes) up to cluster.refined_clusters more.
   std::vector<std::uint8_t> keep(n, 0);
-  const std::size_t by_votes = std::min(n, std::size_t(std::max(0, config.refined_by_votes)));
+  const std::size_t by_votes = std::min(n, std::size_t(std::max(0, config.cluster.refined_by_votes)));
   for (std::size_t i = 0; i < by_votes; ++i) keep[i] = 1;
   std::vector<std::uint32_t> by_score = all;
   std::stable_sort(by_score.begin(), by_score.end(),
                    [&](std::uint32_t a, std::uint32_t b) { return at_coarse[a].score > at_coarse[b].score; });
-  by_score.resize(std::size_t(config.refined_clusters));
+  by_score.resize(std::size_t(config.cluster.refined_clusters));
   for (std::uint32_t i : by_score) keep[i] = 1;
   std::vector<std::uint32_t> out;
   for (std::uint32_t i = 0; i < n; ++i)

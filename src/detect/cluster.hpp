@@ -25,8 +25,8 @@ std::vector<PoseCluster> ClusterPoses(const std::vector<PoseHypothesis>& hypothe
 
 // The clusters refined (indices, ascending) given their clustered poses'
 // verification, clusters ordered by votes: all of them, or with
-// DetectConfig::refined_clusters the first refined_by_votes and the
-// refined_clusters best scores.
+// DetectConfig::cluster.refined_clusters the first cluster.refined_by_votes and the
+// cluster.refined_clusters best scores.
 std::vector<std::uint32_t> ScreenClusters(const std::vector<VerifyResult>& at_coarse, const DetectConfig& config);
 
 }  // namespace binpick

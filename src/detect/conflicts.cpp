@@ -16,9 +16,9 @@ namespace {
 // equivalents are only known with the model (PruneSymmetricAlternatives).
 void KeepAsAlternative(const Candidate& c, Detection& winner, double winner_rank, double rank, const DetectConfig& config) {
   const Detection& d = c.detection;
-  if (config.max_alternatives <= 0 || d.model_index != winner.model_index) return;
-  if (d.score < config.min_score || rank < config.alternative_rank_fraction * winner_rank) return;
-  const double min_angle = config.cluster_rotation_deg * M_PI / 180.0;
+  if (config.conflicts.max_alternatives <= 0 || d.model_index != winner.model_index) return;
+  if (d.score < config.min_score || rank < config.conflicts.alternative_rank_fraction * winner_rank) return;
+  const double min_angle = config.cluster.rotation_deg * M_PI / 180.0;
   if (RotationAngle(d.T_camera_object.linear(), winner.T_camera_object.linear()) <= min_angle) return;
   for (const Pose3d& a : winner.alternatives)
     if (RotationAngle(d.T_camera_object.linear(), a.linear()) <= min_angle) return;
@@ -28,15 +28,15 @@ void KeepAsAlternative(const Candidate& c, Detection& winner, double winner_rank
 }  // namespace
 
 double NetExplained(const VerifyResult& v, const DetectConfig& config) {
-  return double(v.explained) - config.free_space_weight * v.free_space_violation * double(v.expected);
+  return double(v.explained) - config.verify.free_space_weight * v.free_space_violation * double(v.expected);
 }
 
 void PruneSymmetricAlternatives(Detection& d, const PartModel& model, const DetectConfig& config) {
-  const double min_angle = config.cluster_rotation_deg * M_PI / 180.0;
+  const double min_angle = config.cluster.rotation_deg * M_PI / 180.0;
   std::erase_if(d.alternatives, [&](const Pose3d& a) {
     return IsSymmetricRotation(model.symmetries, d.T_camera_object.linear().transpose() * a.linear(), min_angle);
   });
-  const std::size_t keep = std::size_t(std::max(0, config.max_alternatives));  // 0 or less: none
+  const std::size_t keep = std::size_t(std::max(0, config.conflicts.max_alternatives));  // 0 or less: none
   if (d.alternatives.size() > keep) d.alternatives.resize(keep);
 }
 
@@ -66,7 +66,7 @@ std::vector<Detection> SuppressOverlaps(std::vector<Candidate> candidates, const
     Candidate& c = candidates[ci];
     if (c.claimed.empty()) continue;
     // Dropped when one accepted instance already explains more than
-    // max_overlap of its points (the same part again, or a competing pose of
+    // conflicts.max_overlap of its points (the same part again, or a competing pose of
     // it), or when the points no accepted instance explains are under half of
     // its points or would not carry it past min_score on their own (a pose
     // straddling its neighbours).
@@ -81,7 +81,7 @@ std::vector<Detection> SuppressOverlaps(std::vector<Candidate> candidates, const
     bool conflict = fresh_fraction < 0.5 || c.detection.score * fresh_fraction < config.min_score;
     std::size_t by = 0;  // 1 + the instance that already explains too much of it
     for (std::size_t k = 1; k < per_owner.size() && !by; ++k)
-      if (double(per_owner[k]) > config.max_overlap * n) by = k;
+      if (double(per_owner[k]) > config.conflicts.max_overlap * n) by = k;
     conflict = conflict || by != 0;
     if (conflict) {
       if (by) KeepAsAlternative(c, out[by - 1], rank_of[by - 1], evidence(ci), config);
@@ -96,7 +96,7 @@ std::vector<Detection> SuppressOverlaps(std::vector<Candidate> candidates, const
     c.detection.inlier_count = fresh;
     out.push_back(std::move(c.detection));
     rank_of.push_back(evidence(ci));
-    if (config.max_instances > 0 && int(out.size()) >= config.max_instances) break;
+    if (config.conflicts.max_instances > 0 && int(out.size()) >= config.conflicts.max_instances) break;
   }
   std::stable_sort(out.begin(), out.end(), [](const Detection& a, const Detection& b) { return a.score > b.score; });
   return out;

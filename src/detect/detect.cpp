@@ -144,7 +144,7 @@ std::optional<ScenePoints> RestToSearch(const SceneView& scene, const std::vecto
                                         const std::vector<Candidate>& candidates, const PlanesKeptOut& planes,
                                         bool roi_box, const ScenePoints& voting_samples, double plane_band,
                                         const DetectConfig& config) {
-  if (!config.second_pass || candidates.empty()) return std::nullopt;
+  if (!config.second_pass.enabled || candidates.empty()) return std::nullopt;
   const std::vector<Detection> first = SuppressOverlaps(candidates, config);
   ScenePoints rest = UnexplainedSamples(scene, planes.any() ? std::optional<SupportPlane>(planes.excluded) : std::nullopt,
                                         first, models, config);
@@ -161,7 +161,7 @@ std::optional<ScenePoints> RestToSearch(const SceneView& scene, const std::vecto
   bool pile = false;
   if (!roi_box && scene.organized())
     for (const Detection& d : first) pile = pile || ++per_model[d.model_index] >= 2;
-  const bool search = rest.size() >= 2 && (pile || double(off_planes(rest)) <= config.second_pass_max_rest_fraction *
+  const bool search = rest.size() >= 2 && (pile || double(off_planes(rest)) <= config.second_pass.max_rest_fraction *
                                                                                 double(off_planes(voting_samples)));
   if (!search) return std::nullopt;
   return rest;
@@ -202,21 +202,21 @@ SearchPlan PlanSearch(const DetectConfig& config, std::size_t voting_samples) {
   SearchPlan plan{false, config, config};
   plan.first.fast_search.reset();
   plan.second = plan.first;
-  plan.second.max_hypotheses = config.second_pass_max_hypotheses;
+  plan.second.cluster.max_hypotheses = config.second_pass.max_hypotheses;
   if (!config.fast_search) return plan;
   const DetectConfig::FastSearch& f = *config.fast_search;
   const std::size_t coarse_refs = voting_samples / std::size_t(std::max(1, f.reference_stride));
-  if (config.max_references > 0 && coarse_refs > std::size_t(config.max_references)) return plan;
+  if (config.vote.max_references > 0 && coarse_refs > std::size_t(config.vote.max_references)) return plan;
   plan.fast = true;
-  plan.first.reference_stride = f.reference_stride;
-  plan.first.max_hypotheses = f.max_hypotheses;
-  plan.first.refined_clusters = f.refined_clusters;
-  plan.first.refined_by_votes = f.refined_by_votes;
-  plan.first.min_references = f.min_references;
-  plan.first.second_pass = true;
+  plan.first.vote.reference_stride = f.reference_stride;
+  plan.first.cluster.max_hypotheses = f.max_hypotheses;
+  plan.first.cluster.refined_clusters = f.refined_clusters;
+  plan.first.cluster.refined_by_votes = f.refined_by_votes;
+  plan.first.vote.min_references = f.min_references;
+  plan.first.second_pass.enabled = true;
   plan.second = plan.first;
-  plan.second.reference_stride = f.second_pass_reference_stride;
-  plan.second.max_hypotheses = f.second_pass_max_hypotheses;
+  plan.second.vote.reference_stride = f.second_pass_reference_stride;
+  plan.second.cluster.max_hypotheses = f.second_pass_max_hypotheses;
   return plan;
 }
 
@@ -284,21 +284,21 @@ DetectResult Detect(const DetectScene& scene, const std::vector<const PartModel*
 
   if (const OrganizedScene* organized = view.organized()) {
     // 8. Near-symmetric readings, judged by the rendered depth.
-    if (config.resolve_near_symmetries) {
+    if (config.near_symmetry.enabled) {
       t0 = Clock::now();
       ResolveAllNearSymmetries(*organized, models, support, config, result.instances);
       result.timings.near_symmetry_ms = MsSince(t0);
     }
     // 8b. Parts resting on the support under the box: their height from every
     // pixel of their top faces, not only those that noise lifted into the box.
-    if (config.support_height_refine) {
+    if (config.support_height.enabled) {
       t0 = Clock::now();
       RefineHeightsOnSupport(*organized, models, roi, config, result.instances);
       result.timings.support_height_ms = MsSince(t0);
     }
     // 9. Plate-like parts lying flat on the support, where the voting cannot
     // tell them from it.
-    if (config.plates_on_support) {
+    if (config.plates.enabled) {
       t0 = Clock::now();
       if (const std::optional<PlateSupport> plate_support = PlateSupportOf(roi, result.support_plane, prepared.samples))
         AddPlatesOnSupport(*organized, models, *plate_support, roi, config, result.instances);

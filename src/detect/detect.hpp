@@ -54,7 +54,7 @@ struct DetectRoi {
   // box's face farthest from the camera: a box lifted off the floor by a
   // margin keeps the floor's pixels out of voting, while plate-like parts
   // lying on the floor inside that margin are searched on it
-  // (DetectConfig::plates_on_support). 0 = the box's face is the support.
+  // (DetectConfig::plates.enabled). 0 = the box's face is the support.
   double support_below_box_mm = 0;
   // Only these pixels are searched (organized input; a user who knows where
   // the bin is in the image). Verification still sees the whole image.
@@ -83,9 +83,9 @@ struct Detection {
   // instances of one part by how certain they are (the BOP results' score).
   double confidence = 0;
   // Other readings of the same scene points that also passed verification and
-  // came close in the conflict (DetectConfig::max_alternatives): a rod with its
+  // came close in the conflict (DetectConfig::conflicts.max_alternatives): a rod with its
   // collar at the other end, a disc flipped over. Poses turned by more than
-  // cluster_rotation_deg from this one and from each other, best first. Pick
+  // cluster.rotation_deg from this one and from each other, best first. Pick
   // planning wants a jaw grasp to clear the part under each of them.
   std::vector<Pose3d> alternatives;
 };
@@ -119,8 +119,8 @@ struct DetectResult {
   DetectTimings timings;
   std::size_t scene_points = 0;     // after ROI and subsampling
   double depth_noise_mm = 0;        // the sensor noise the tolerances followed (DetectConfig::depth_noise_mm)
-  std::optional<SupportPlane> support_plane;  // found without an ROI box (DetectConfig::support_plane_min_fraction)
-  int other_planes = 0;  // further planes kept out of the voting (DetectConfig::max_other_planes)
+  std::optional<SupportPlane> support_plane;  // found without an ROI box (DetectConfig::planes.support_min_fraction)
+  int other_planes = 0;  // further planes kept out of the voting (DetectConfig::planes.max_others)
   std::vector<std::string> warnings;  // data, not log lines (e.g. "ROI holds only 12 valid points")
   // The fast search ran (DetectConfig::fast_search asked for it and the
   // reference budget left it something to save).

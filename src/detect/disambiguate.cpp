@@ -80,7 +80,7 @@ Pose3d SlideAlongAxis(const OrganizedScene& scene, const PartModel& model, const
   // Ranked by the samples alone: the outline test of the verification
   // (OutlineContinuesFlush) is for the refined pose, and doubles the cost.
   DetectConfig ranking = config;
-  ranking.max_flush_outline_fraction = 1;
+  ranking.verify.max_flush_outline_fraction = 1;
   Pose3d best = T;
   double best_score = -1;
   for (int k = -8; k <= 8; ++k) {
@@ -180,7 +180,7 @@ bool ResolveNearSymmetries(const OrganizedScene& scene, const PartModel& model, 
   const LongAxis long_axis = LongAxisOf(model);
   // Readings that reach through the support (a bracket's upright pushed into
   // the floor) cannot be: they are neither verified nor rendered.
-  const double max_penetration = config.max_floor_penetration_rel * model.diameter;
+  const double max_penetration = config.refine.max_floor_penetration_diam * model.diameter;
   const auto possible = [&](const Pose3d& T) {
     return !support || !(max_penetration > 0) || detect_internal::FloorPenetration(model, T, *support) <= max_penetration;
   };
@@ -190,24 +190,24 @@ bool ResolveNearSymmetries(const OrganizedScene& scene, const PartModel& model, 
     const IcpResult icp = RefineIcpOrganized(scene, model, turned, config);
     if (icp.rms_mm < 0 || !possible(icp.T_camera_object)) continue;
     VerifyResult v = VerifyOrganized(scene, model, icp.T_camera_object, config);
-    if (v.score < std::max(config.min_score, config.near_symmetry_min_score_fraction * d.score)) continue;
+    if (v.score < std::max(config.min_score, config.near_symmetry.min_score_fraction * d.score)) continue;
     poses.push_back(icp.T_camera_object);
     rms.push_back(icp.rms_mm);
     verified.push_back(std::move(v));
   }
   if (poses.size() == 1) return false;
-  const double fine = config.depth_agreement_max_tolerance_rel * model.sampling_step;
-  const double tol = d.icp_rms_mm > 0 ? std::clamp(config.depth_agreement_rms_factor * d.icp_rms_mm, 0.5, fine) : fine;
+  const double fine = config.near_symmetry.max_tolerance_rel * model.sampling_step;
+  const double tol = d.icp_rms_mm > 0 ? std::clamp(config.near_symmetry.rms_factor * d.icp_rms_mm, 0.5, fine) : fine;
   const std::vector<DepthAgreement> agree =
-      MeasureDepthAgreement(scene, model, poses, tol, config.depth_agreement_violation_sigmas);
-  const double fsw = config.depth_agreement_free_space_weight;
+      MeasureDepthAgreement(scene, model, poses, tol, config.near_symmetry.violation_sigmas);
+  const double fsw = config.near_symmetry.free_space_weight;
   // The pose itself through the support: the best possible reading replaces
   // it, by any lead.
   const bool pose_possible = possible(d.T_camera_object);
   std::size_t best = pose_possible ? 0 : 1;
   for (std::size_t k = best + 1; k < poses.size(); ++k)
     if (agree[k].Net(fsw) > agree[best].Net(fsw)) best = k;
-  const double margin = std::max(3.0, config.depth_agreement_margin * double(agree[0].silhouette));
+  const double margin = std::max(3.0, config.near_symmetry.margin * double(agree[0].silhouette));
   if (pose_possible && (best == 0 || agree[best].Net(fsw) < agree[0].Net(fsw) + margin))
     return false;
   const VerifyResult& v = verified[best];
@@ -220,13 +220,13 @@ bool ResolveNearSymmetries(const OrganizedScene& scene, const PartModel& model, 
   d.occluded_fraction = v.occluded_fraction;
   // The reading it replaces stays an alternative (pick planning clears both).
   std::erase_if(d.alternatives, [&](const Pose3d& a) {
-    return RotationAngle(a.linear(), d.T_camera_object.linear()) <= config.cluster_rotation_deg * M_PI / 180.0;
+    return RotationAngle(a.linear(), d.T_camera_object.linear()) <= config.cluster.rotation_deg * M_PI / 180.0;
   });
-  if (config.max_alternatives > 0 &&
-      RotationAngle(previous.linear(), d.T_camera_object.linear()) > config.cluster_rotation_deg * M_PI / 180.0)
+  if (config.conflicts.max_alternatives > 0 &&
+      RotationAngle(previous.linear(), d.T_camera_object.linear()) > config.cluster.rotation_deg * M_PI / 180.0)
     d.alternatives.insert(d.alternatives.begin(), previous);
-  if (int(d.alternatives.size()) > std::max(0, config.max_alternatives))
-    d.alternatives.resize(std::size_t(std::max(0, config.max_alternatives)));
+  if (int(d.alternatives.size()) > std::max(0, config.conflicts.max_alternatives))
+    d.alternatives.resize(std::size_t(std::max(0, config.conflicts.max_alternatives)));
   return true;
 }
 

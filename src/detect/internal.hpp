@@ -27,7 +27,7 @@ const std::vector<std::uint32_t>& VisibleSamples(const PartModel& model, const M
                                                  const Vec3f& to_camera, std::vector<std::uint32_t>& all_storage);
 
 // Expected-visible points a hypothesis needs to be scored at all:
-// config.min_expected_points, and config.min_expected_view_fraction of the
+// config.verify.min_expected_points, and config.verify.min_expected_view_fraction of the
 // median count of samples visible from the trained views.
 int MinExpected(const PartModel& model, const DetectConfig& config);
 
@@ -35,7 +35,7 @@ int MinExpected(const PartModel& model, const DetectConfig& config);
 // larger of the step-relative setting and the noise-relative one
 // (DetectConfig::depth_noise_mm, resolved).
 inline double FlushTolerance(const DetectConfig& c, double step_mm) {
-  return std::max(c.outline_flush_tolerance_rel * step_mm, c.outline_flush_noise_sigmas * std::max(0.0, c.depth_noise_mm));
+  return std::max(c.verify.outline_flush_tolerance_rel * step_mm, c.verify.outline_flush_noise_sigmas * std::max(0.0, c.depth_noise_mm));
 }
 
 // Side of the square pixel cell in which verification claims scene pixels
@@ -46,7 +46,7 @@ int ClaimCellPixels(const OrganizedScene& scene, double step_mm);
 double PlanarOnlyFactor(const std::vector<Vec3f>& expected_normals, const std::vector<Vec3f>& explained_normals);
 
 // True when the scene continues the part's faces flush past almost its whole
-// judged outline (DetectConfig::max_flush_outline_fraction; see verify.cpp).
+// judged outline (DetectConfig::verify.max_flush_outline_fraction; see verify.cpp).
 bool OutlineContinuesFlush(const OrganizedScene& scene, const PartModel& model, const Pose3d& T_camera_object,
                            const DetectConfig& config);
 

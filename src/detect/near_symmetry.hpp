@@ -22,7 +22,7 @@ struct DepthAgreement {
   int silhouette = 0, explained = 0, violated = 0;  // silhouette: the pixels counted (inside the outline)
   double fit = 0;
   double noise_mm = 0;  // first pose only: robust per-pixel spread of its residuals (1.4826 MAD)
-  double Net(double free_space_weight) const;  // fit - free_space_weight * violated
+  double Net(double free_space_weight) const;  // fit - verify.free_space_weight * violated
 };
 // For each pose; all zero for a model without a mesh.
 // A pixel counts as violated when the scene lies farther than
@@ -34,13 +34,13 @@ std::vector<DepthAgreement> MeasureDepthAgreement(const OrganizedScene& scene, c
                                                   double violation_sigmas = 0);
 
 // Replaces d's pose by the reading that agrees best with the measured depth
-// (DetectConfig::resolve_near_symmetries) among d's pose and d's pose turned
+// (DetectConfig::near_symmetry.enabled) among d's pose and d's pose turned
 // by each of model.near_symmetries, refined. With a support (the floor or
 // table the parts lie on), readings whose surface reaches more than
-// config.max_floor_penetration_rel x the diameter below it are impossible:
+// config.refine.max_floor_penetration_diam x the diameter below it are impossible:
 // they are not taken, and d's pose, when it is one, gives way to the best
 // possible reading without the margin. The pose replaced becomes d's first
-// alternative (none when config.max_alternatives is 0 or less; at most that
+// alternative (none when config.conflicts.max_alternatives is 0 or less; at most that
 // many in all). Returns whether it changed.
 bool ResolveNearSymmetries(const OrganizedScene& scene, const PartModel& model, Detection& d, const DetectConfig& config,
                            const std::optional<Floor3d>& support = std::nullopt);

@@ -16,18 +16,18 @@
 namespace binpick {
 
 double SupportPlaneMargin(double step_mm, const DetectConfig& config) {
-  return std::max(config.support_plane_margin_rel * step_mm, 1.5 * std::max(0.0, config.depth_noise_mm));
+  return std::max(config.planes.margin_rel * step_mm, 1.5 * std::max(0.0, config.depth_noise_mm));
 }
 
 double SupportPlaneNormalDeg(double step_mm, const DetectConfig& config) {
   const double sigma = std::max(0.0, config.depth_noise_mm);
-  const double radius = std::max(1e-6, config.normal_radius_rel * step_mm);
-  return std::max(config.support_plane_normal_deg, std::atan(1.5 * sigma / radius) * 180.0 / M_PI);
+  const double radius = std::max(1e-6, config.scene.normal_radius_rel * step_mm);
+  return std::max(config.planes.normal_deg, std::atan(1.5 * sigma / radius) * 180.0 / M_PI);
 }
 
 std::optional<SupportPlane> FindSupportPlane(const ScenePoints& samples, double step_mm, double min_area_mm2,
                                              const DetectConfig& config) {
-  if (!(config.support_plane_min_fraction > 0) || samples.size() < 3) return std::nullopt;
+  if (!(config.planes.support_min_fraction > 0) || samples.size() < 3) return std::nullopt;
   const float margin = float(SupportPlaneMargin(step_mm, config));
   const float cos_normal = float(std::cos(SupportPlaneNormalDeg(step_mm, config) * M_PI / 180.0));
   // Candidates: planes through one sample along its normal, scored on a fixed
@@ -107,8 +107,8 @@ std::optional<SupportPlane> FindSupportPlane(const ScenePoints& samples, double 
     }
   // Only a surface much larger than the parts is a support: a large flat part
   // filling the view is not removed.
-  const double area = double(plane.points) * step_mm * step_mm * config.scene_sampling_rel * config.scene_sampling_rel;
-  if (double(plane.points) < config.support_plane_min_fraction * double(n) || area < min_area_mm2) return std::nullopt;
+  const double area = double(plane.points) * step_mm * step_mm * config.scene.sampling_rel * config.scene.sampling_rel;
+  if (double(plane.points) < config.planes.support_min_fraction * double(n) || area < min_area_mm2) return std::nullopt;
   return plane;
 }
 
@@ -194,9 +194,9 @@ bool IsNoiseTail(const SupportPlane& p, const std::vector<std::pair<Vec3f, float
 void KeepOtherPlanesOut(PreparedScene& prepared, double min_area, double step, const DetectConfig& config,
                         PlanesKeptOut& out) {
   DetectConfig any_share = config;
-  any_share.support_plane_min_fraction = 1e-9;
-  // Off with the support plane (support_plane_min_fraction 0).
-  const int other_planes = config.support_plane_min_fraction > 0 ? config.max_other_planes : 0;
+  any_share.planes.support_min_fraction = 1e-9;
+  // Off with the support plane (planes.support_min_fraction 0).
+  const int other_planes = config.planes.support_min_fraction > 0 ? config.planes.max_others : 0;
   // The samples of every plane found so far, kept out or not, are not
   // searched again: the search goes on past a plane of level part tops to
   // the walls behind it, and a plane kept out is not found twice.
@@ -218,7 +218,7 @@ void KeepOtherPlanesOut(PreparedScene& prepared, double min_area, double step, c
     const bool tail = IsNoiseTail(*wall, tail_of, cos_parallel, tail_band) && tails < kMaxNoiseTails;
     if (tail) ++tails, --tries;
     const std::vector<std::uint32_t> piece = LargestConnectedPiece(left, wall->on_plane, 1.5 * step);
-    if (double(piece.size()) * step * step * config.scene_sampling_rel * config.scene_sampling_rel < min_area) continue;
+    if (double(piece.size()) * step * step * config.scene.sampling_rel * config.scene.sampling_rel < min_area) continue;
     for (const std::uint32_t j : piece) out.excluded.on_plane[index[j]] = 1, ++out.excluded.points;
     if (prepared.organized) ExcludePlaneFromBox(*prepared.organized, *wall, SupportPlaneMargin(step, config));
     out.planes.emplace_back(wall->normal.cast<float>(), float(wall->offset));
@@ -232,7 +232,7 @@ void KeepOtherPlanesOut(PreparedScene& prepared, double min_area, double step, c
 PlanesKeptOut KeepPlanesOut(PreparedScene& prepared, double largest_diameter_mm, double step_mm,
                             const DetectConfig& config) {
   PlanesKeptOut out;
-  const double min_area = config.support_plane_min_area_rel * largest_diameter_mm * largest_diameter_mm;
+  const double min_area = config.planes.min_area_diam2 * largest_diameter_mm * largest_diameter_mm;
   out.support = FindSupportPlane(prepared.samples, step_mm, min_area, config);
   out.excluded.on_plane.assign(prepared.samples.size(), 0);
   if (out.support) out.excluded.on_plane = out.support->on_plane;

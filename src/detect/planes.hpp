@@ -11,16 +11,16 @@
 namespace binpick {
 
 // How parallel to a plane a sample's normal must be to count as the plane's:
-// within support_plane_normal_deg, or within the scatter that the sensor's
+// within planes.normal_deg, or within the scatter that the sensor's
 // noise (DetectConfig::depth_noise_mm) gives a normal estimated over the
-// normal radius (r = normal_radius_rel steps) when wider: atan(1.5 sigma /
+// normal radius (r = scene.normal_radius_rel steps) when wider: atan(1.5 sigma /
 // r), degrees. On a simulated Kinect bin floor (sigma 2 mm, r 2.6 mm) the
 // floor's normals lie 28 deg off its plane's at the median and 45 deg at the
 // 90th percentile, and the fixed 25 deg held 14 % of the samples where the
 // floor covers 56 %: the floor was not found, it voted, and tees sunk into it
 // outnumbered the real ones two to one.
 double SupportPlaneNormalDeg(double step_mm, const DetectConfig& config);
-// The distance band of a support or kept-out plane: support_plane_margin_rel
+// The distance band of a support or kept-out plane: planes.margin_rel
 // sampling steps, or 1.5 sigma of the sensor's noise where that is wider.
 double SupportPlaneMargin(double step_mm, const DetectConfig& config);
 
@@ -28,7 +28,7 @@ double SupportPlaneMargin(double step_mm, const DetectConfig& config);
 // and through three samples, whose normal does not scatter with the noise)
 // and a least-squares refit: samples within SupportPlaneMargin of it with
 // normals within SupportPlaneNormalDeg. nullopt when disabled, or when it
-// holds fewer than config.support_plane_min_fraction of the samples or covers
+// holds fewer than config.planes.support_min_fraction of the samples or covers
 // less than min_area_mm2. Deterministic.
 std::optional<SupportPlane> FindSupportPlane(const ScenePoints& samples, double step_mm, double min_area_mm2,
                                              const DetectConfig& config);
@@ -36,7 +36,7 @@ std::optional<SupportPlane> FindSupportPlane(const ScenePoints& samples, double 
 ScenePoints WithoutPlane(const ScenePoints& samples, const SupportPlane& plane);
 // Marks the pixels within margin_mm of the plane as outside the ROI box: like
 // a bin floor under the box's floor margin, they explain a model point with
-// DetectConfig::outside_box_weight only and claim nothing.
+// DetectConfig::verify.outside_box_weight only and claim nothing.
 void ExcludePlaneFromBox(OrganizedScene& scene, const SupportPlane& plane, double margin_mm);
 
 // The samples flagged in `on` that form the largest piece connected at
@@ -53,9 +53,9 @@ struct PlanesKeptOut {
   ScenePoints off_plane;                // the samples left to vote (empty when no plane is kept out)
   bool any() const { return support || other_planes > 0; }
 };
-// The support plane (config.support_plane_min_fraction; its area at least
-// support_plane_min_area_rel x the largest part's diameter squared), then up
-// to config.max_other_planes further planes too large to be a part's face (a
+// The support plane (config.planes.support_min_fraction; its area at least
+// planes.min_area_diam2 x the largest part's diameter squared), then up
+// to config.planes.max_others further planes too large to be a part's face (a
 // bin's inner walls seen by a tilted camera, a wall behind a table), each its
 // largest connected piece at 1.5 steps: the top faces of parts lying level
 // side by side are one plane too, but apart. A plane parallel to one kept out

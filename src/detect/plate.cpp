@@ -370,7 +370,7 @@ std::vector<Detection> SearchPlatesOnSupport(const OrganizedScene& scene, const 
   std::vector<Detection> out;
   const double thickness = double(model.bbox_size.minCoeff());
   if (!(thickness > 0) || scene.points.empty()) return out;
-  const double tall = thickness + config.plate_tall_rel * model.sampling_step;
+  const double tall = thickness + config.plates.tall_rel * model.sampling_step;
   HeightMap hm;
   hm.T_camera_support = support.T_camera_support;
   hm.K = scene.K;
@@ -391,7 +391,7 @@ std::vector<Detection> SearchPlatesOnSupport(const OrganizedScene& scene, const 
       if (support.half_extent_mm.x() > 0 &&
           (std::abs(q.x()) > support.half_extent_mm.x() || std::abs(q.y()) > support.half_extent_mm.y()))
         continue;
-      if (q.z() < -config.plate_below_support_rel * model.sampling_step) continue;  // a hole, not the support
+      if (q.z() < -config.plates.below_support_rel * model.sampling_step) continue;  // a hole, not the support
       hm.h.at(u, v) = float(q.z());
       if (q.z() <= tall) {
         lo_x = std::min(lo_x, q.x()), hi_x = std::max(hi_x, q.x());
@@ -412,7 +412,7 @@ std::vector<Detection> SearchPlatesOnSupport(const OrganizedScene& scene, const 
   R_up.row(0) = Mat3d::Identity().row((thin + 1) % 3);
   R_up.row(1) = Mat3d::Identity().row((thin + 2) % 3);
   const Mat3d R_down = Eigen::AngleAxisd(M_PI, Vec3d::UnitX()).toRotationMatrix() * R_up;
-  const double ring_from = std::max(config.plate_outline_margin_px * px_mm, 0.5);
+  const double ring_from = std::max(config.plates.outline_margin_px * px_mm, 0.5);
   const double ring_to = ring_from + std::max(2 * px_mm, model.sampling_step);
   // A pixel apart, and at most about 4000 points over the footprint (a large
   // sheet at a fine resolution would otherwise cost millions per look).
@@ -554,7 +554,7 @@ std::vector<Detection> SearchPlatesOnSupport(const OrganizedScene& scene, const 
     next_yaw[yi] = yi == last ? first : yi + 1;
   }
   std::vector<Pose2> seeds;
-  const float seed_min = float(config.plate_seed_fraction * config.min_score);
+  const float seed_min = float(config.plates.seed_fraction * config.min_score);
   for (std::size_t yi = 0; yi < yaws.size(); ++yi)
     for (int gy = 0; gy < gh; ++gy)
       for (int gx = 0; gx < gw; ++gx) {
@@ -580,7 +580,7 @@ std::vector<Detection> SearchPlatesOnSupport(const OrganizedScene& scene, const 
         seeds.push_back(p);
       }
   std::stable_sort(seeds.begin(), seeds.end(), [](const Pose2& a, const Pose2& b) { return a.score > b.score; });
-  if (seeds.size() > std::size_t(std::max(0, config.plate_max_seeds))) seeds.resize(std::size_t(std::max(0, config.plate_max_seeds)));
+  if (seeds.size() > std::size_t(std::max(0, config.plates.max_seeds))) seeds.resize(std::size_t(std::max(0, config.plates.max_seeds)));
 
   // 3. Refinement in the image: a pattern search over (x, y, yaw) on the
   // contrast (fit x coverage, not capped: the score's sectors saturate at a
@@ -678,7 +678,7 @@ std::vector<Detection> SearchPlatesOnSupport(const OrganizedScene& scene, const 
         const double x = c * pt.x() - s * pt.y() + p.x - q.x, y = s * pt.x() + c * pt.y() + p.y - q.y;
         on += g.At(cq * x + sq * y, -sq * x + cq * y) > 0;
       }
-      overlaps = double(on) > config.max_overlap * double(f.inside.size());
+      overlaps = double(on) > config.conflicts.max_overlap * double(f.inside.size());
       if (overlaps) break;
     }
     if (overlaps) continue;
@@ -751,7 +751,7 @@ void AddPlatesOnSupport(const OrganizedScene& scene, const std::vector<const Par
     const PartModel& model = *models[mi];
     std::vector<Vec3d> verified;
     for (const Detection& e : instances)
-      if (e.model_index == int(mi) && e.score >= config.plate_known_score) verified.push_back(e.T_camera_object.translation());
+      if (e.model_index == int(mi) && e.score >= config.plates.known_score) verified.push_back(e.T_camera_object.translation());
     for (Detection& d : SearchPlatesOnSupport(scene, model, int(mi), support, roi, config, verified)) {
       const auto same = std::find_if(instances.begin(), instances.end(), [&](const Detection& e) {
         return e.model_index == int(mi) &&
@@ -762,8 +762,8 @@ void AddPlatesOnSupport(const OrganizedScene& scene, const std::vector<const Par
     }
   }
   std::stable_sort(instances.begin(), instances.end(), [](const Detection& a, const Detection& b) { return a.score > b.score; });
-  if (config.max_instances > 0 && int(instances.size()) > config.max_instances)
-    instances.resize(std::size_t(config.max_instances));
+  if (config.conflicts.max_instances > 0 && int(instances.size()) > config.conflicts.max_instances)
+    instances.resize(std::size_t(config.conflicts.max_instances));
 }
 
 }  // namespace binpick

@@ -17,7 +17,7 @@ struct PlateSupport {
   Pose3d T_camera_support = Pose3d::Identity();
   Eigen::Vector2d half_extent_mm = Eigen::Vector2d::Zero();
 };
-// Plate-like parts lying flat on the support (DetectConfig::plates_on_support):
+// Plate-like parts lying flat on the support (DetectConfig::plates.enabled):
 // the footprint of the model lying on its largest face (face up, and face
 // down unless the footprint is the same) is matched over the measured
 // heights above the support, in the ROI's depth band: coarsely over cells of
@@ -30,7 +30,7 @@ struct PlateSupport {
 // points measured and not under something taller (occluded_fraction, those
 // under it). A fifth of the ring must be seen. Instances reach
 // config.min_score and overlap an accepted footprint by at most
-// config.max_overlap; best first. visible_fraction is the coverage,
+// config.conflicts.max_overlap; best first. visible_fraction is the coverage,
 // icp_rms_mm the RMS of the inside heights about the thickness, vote_score 0.
 // Seeds within a quarter of the diameter of a `known` position (camera
 // frame: instances found already, well verified) are not refined.
@@ -46,10 +46,10 @@ std::optional<PlateSupport> PlateSupportOf(const DetectRoi& roi, const std::opti
 
 // Stage 9: the plate-like models searched on `support` (SearchPlatesOnSupport)
 // and merged into `instances`: the voting's instances of the part scoring at
-// least config.plate_known_score are not searched again, and a plate the
+// least config.plates.known_score are not searched again, and a plate the
 // voting found too (a corner of it above the box's floor) is one instance,
 // the reading with the better score. Sorted by score, at most
-// config.max_instances.
+// config.conflicts.max_instances.
 void AddPlatesOnSupport(const OrganizedScene& scene, const std::vector<const PartModel*>& models,
                         const PlateSupport& support, const DetectRoi& roi, const DetectConfig& config,
                         std::vector<Detection>& instances);

@@ -58,7 +58,7 @@ IcpResult RunIcp(const PartModel& model, const Pose3d& T0, const DetectConfig& c
   IcpResult out;
   out.T_camera_object = T0;
   const double step = model.sampling_step;
-  const float c = float(config.icp_tukey_rel * step);
+  const float c = float(config.refine.tukey_rel * step);
   const float cos_normal = float(std::cos(60.0 * M_PI / 180.0));
   const Vec3f centre_obj = detect_internal::ModelCentre(model);
   std::vector<Match> matches;
@@ -67,7 +67,7 @@ IcpResult RunIcp(const PartModel& model, const Pose3d& T0, const DetectConfig& c
   for (int it = 0; it < iters; ++it) {
     const double f = iters > 1 ? double(it) / (iters - 1) : 1.0;
     const float max_dist =
-        float(step * (config.icp_max_distance_rel + f * (config.icp_final_distance_rel - config.icp_max_distance_rel)));
+        float(step * (config.refine.max_distance_rel + f * (config.refine.final_distance_rel - config.refine.max_distance_rel)));
     const Pose3f Tf = T.cast<float>();
     Collect(model, Tf, to_camera(Tf, centre_obj), max_dist, cos_normal, associate, matches);
     if (matches.size() < 6) break;
@@ -106,7 +106,7 @@ IcpResult RunIcp(const PartModel& model, const Pose3d& T0, const DetectConfig& c
   }
   // Final fit error at the final pose with the final association distance.
   const Pose3f Tf = T.cast<float>();
-  Collect(model, Tf, to_camera(Tf, centre_obj), float(step * config.icp_final_distance_rel), cos_normal, associate,
+  Collect(model, Tf, to_camera(Tf, centre_obj), float(step * config.refine.final_distance_rel), cos_normal, associate,
           matches);
   out.rms_mm = Rms(matches, c, out.inliers);
   out.T_camera_object = T;
@@ -152,12 +152,12 @@ IcpResult IcpCloud(const ScenePoints& scene, const SceneKdTree& tree, const Part
 
 IcpResult RefineIcpOrganized(const OrganizedScene& scene, const PartModel& model, const Pose3d& T_camera_object,
                              const DetectConfig& config) {
-  return IcpOrganized(scene, model, T_camera_object, config, config.icp_iterations);
+  return IcpOrganized(scene, model, T_camera_object, config, config.refine.iterations);
 }
 
 IcpResult RefineIcpCloud(const ScenePoints& scene, const SceneKdTree& tree, const PartModel& model,
                          const Pose3d& T_camera_object, const DetectConfig& config) {
-  return IcpCloud(scene, tree, model, T_camera_object, config, config.icp_iterations);
+  return IcpCloud(scene, tree, model, T_camera_object, config, config.refine.iterations);
 }
 
 IcpResult MeasureFitOrganized(const OrganizedScene& scene, const PartModel& model, const Pose3d& T_camera_object,

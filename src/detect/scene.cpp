@@ -341,8 +341,8 @@ ScenePoints VoxelSubsample(const std::vector<Vec3f>& points, const std::vector<V
 
 PreparedScene PrepareScene(const DetectScene& scene, const DetectRoi& roi, double step_mm, const DetectConfig& config) {
   if (!(step_mm > 0) || !std::isfinite(step_mm)) throw InputError("model", "sampling step must be positive");
-  const double voxel = step_mm * config.scene_sampling_rel;
-  const double normal_radius = step_mm * config.normal_radius_rel;
+  const double voxel = step_mm * config.scene.sampling_rel;
+  const double normal_radius = step_mm * config.scene.normal_radius_rel;
   PreparedScene out;
   if (scene.depth) {
     if (!scene.K) throw InputError("intrinsics", "a depth image needs camera intrinsics (fx, fy, cx, cy)");
@@ -386,7 +386,7 @@ PreparedScene PrepareScene(const DetectScene& scene, const DetectRoi& roi, doubl
       if (org.roi.data[i]) roi_depths.push_back(depth.data[i]);
     if (roi_depths.empty() && roi.support_below_box_mm > 0) {
       // Nothing above the box's floor, but plates may lie on the support
-      // below it (DetectConfig::plates_on_support): the scene is that band.
+      // below it (DetectConfig::plates.enabled): the scene is that band.
       const Mask band = SelectRoi(depth, K, SupportBandRoi(roi), config.threads);
       for (std::size_t i = 0; i < band.data.size(); ++i)
         if (band.data[i]) roi_depths.push_back(depth.data[i]);
@@ -396,7 +396,7 @@ PreparedScene PrepareScene(const DetectScene& scene, const DetectRoi& roi, doubl
     std::nth_element(roi_depths.begin(), roi_depths.begin() + roi_depths.size() / 2, roi_depths.end());
     org.median_depth_mm = roi_depths[roi_depths.size() / 2];
     Mask edge;
-    EstimateOrganizedNormals(org.points, org.in_box, K, normal_radius, config.depth_jump_rel, org.normals, edge,
+    EstimateOrganizedNormals(org.points, org.in_box, K, normal_radius, config.scene.depth_jump_rel, org.normals, edge,
                              config.threads);
     // The ROI pixels in row-major order, subsampled in place (no copy of them).
     out.samples = VoxelSubsampleOf(
@@ -405,7 +405,7 @@ PreparedScene PrepareScene(const DetectScene& scene, const DetectRoi& roi, doubl
           for (std::size_t i = 0; i < org.roi.data.size(); ++i)
             if (org.roi.data[i]) visit(org.points.data[i], org.normals.data[i], edge.data[i] != 0);
         },
-        voxel, config.voxel_normal_split_deg);
+        voxel, config.scene.voxel_normal_split_deg);
     if (roi_depths.size() < 100) {
       out.warnings.push_back("ROI holds only " + std::to_string(roi_depths.size()) + " valid depth pixels");
     }
@@ -419,9 +419,9 @@ PreparedScene PrepareScene(const DetectScene& scene, const DetectRoi& roi, doubl
     if (roi_cloud.HasNormals()) {
       // Given normals are kept as they are (a scan's normals face its sensor,
       // which need not be at the origin of the cloud's frame).
-      out.samples = VoxelSubsample(roi_cloud.positions, roi_cloud.normals, {}, voxel, config.voxel_normal_split_deg);
+      out.samples = VoxelSubsample(roi_cloud.positions, roi_cloud.normals, {}, voxel, config.scene.voxel_normal_split_deg);
     } else {
-      out.samples = VoxelSubsample(roi_cloud.positions, {}, {}, voxel, config.voxel_normal_split_deg);
+      out.samples = VoxelSubsample(roi_cloud.positions, {}, {}, voxel, config.scene.voxel_normal_split_deg);
       out.samples.normals = EstimateCloudNormals(out.samples.positions, 10, Vec3f::Zero(), config.threads);
       // Drop points whose normal could not be estimated.
       ScenePoints kept;

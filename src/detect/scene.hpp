@@ -30,7 +30,7 @@ struct OrganizedScene {
   Mask roi;                    // 255 inside the ROI with valid depth
   // 255 inside the ROI box (depth band ignored) with valid depth. Scene
   // pixels outside it (the floor under the box, the walls) explain a model
-  // point in verification with DetectConfig::outside_box_weight only (ICP
+  // point in verification with DetectConfig::verify.outside_box_weight only (ICP
   // still aligns with them: a part lying on the floor touches it); normals are
   // estimated inside it.
   Mask in_box;

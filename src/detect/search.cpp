@@ -22,13 +22,13 @@ std::vector<PoseHypothesis> Vote(const ScenePoints& samples, const PartModel& mo
                                  const DetectConfig& config) {
   ScenePoints coarser;
   const double voting_step = VotingStep(model);
-  const double model_step = config.scene_sampling_rel * voting_step;
+  const double model_step = config.scene.sampling_rel * voting_step;
   if (voting_step > 1.25 * step || voting_step > 1.01 * model.sampling_step)
-    coarser = VoxelSubsample(samples.positions, samples.normals, samples.edge, model_step, config.voxel_normal_split_deg);
+    coarser = VoxelSubsample(samples.positions, samples.normals, samples.edge, model_step, config.scene.voxel_normal_split_deg);
   return VotePairs(coarser.size() >= 2 ? coarser : samples, model, config);
 }
 
-// Stage 3, Cluster: the best max_hypotheses clusters by votes.
+// Stage 3, Cluster: the best cluster.max_hypotheses clusters by votes.
 std::vector<PoseCluster> Cluster(const std::vector<PoseHypothesis>& hypotheses, const PartModel& model,
                                  int max_hypotheses, const DetectConfig& config) {
   std::vector<PoseCluster> clusters = ClusterPoses(hypotheses, model, config);
@@ -47,7 +47,7 @@ std::vector<std::uint32_t> Screen(const std::vector<VerifyResult>& at_coarse, co
 }
 
 // The candidate of one refined cluster: the ICP pose, or the clustered one
-// when ICP failed or lowered the score beyond config.icp_score_tolerance
+// when ICP failed or lowered the score beyond config.refine.score_tolerance
 // (its fit error measured as it stands).
 Candidate ReadCandidate(const SceneView& scene, const PartModel& model, int model_index, const PoseCluster& cluster,
                         const IcpResult& icp, VerifyResult at_refined, VerifyResult& at_coarse,
@@ -60,7 +60,7 @@ Candidate ReadCandidate(const SceneView& scene, const PartModel& model, int mode
   d.icp_rms_mm = icp.rms_mm;
   d.icp_improved = icp.rms_mm >= 0;
   VerifyResult v = std::move(at_refined);
-  if (icp.rms_mm < 0 || at_coarse.score > v.score + config.icp_score_tolerance) {
+  if (icp.rms_mm < 0 || at_coarse.score > v.score + config.refine.score_tolerance) {
     v = std::move(at_coarse);
     d.T_camera_object = cluster.T_camera_object;
     d.icp_improved = false;
@@ -83,9 +83,9 @@ Candidate ReadCandidate(const SceneView& scene, const PartModel& model, int mode
 void RankForConflicts(const SceneView& scene, const PartModel& model, std::vector<Candidate>& candidates,
                       const DetectConfig& config) {
   DetectConfig fine = config;
-  fine.verify_tolerance_rel *= 0.5;
-  fine.verify_pixel_radius = 0;
-  fine.verify_pixel_radius_min_mm = 0;
+  fine.verify.tolerance_rel *= 0.5;
+  fine.verify.pixel_radius = 0;
+  fine.verify.pixel_radius_min_mm = 0;
   ParallelFor(candidates.size(), config.threads, [&](std::size_t i) {
     Candidate& c = candidates[i];
     if (c.detection.score < config.min_score) return;
@@ -104,7 +104,7 @@ std::vector<Candidate> SearchModel(const SceneView& scene, const PartModel& mode
   timings.voting_ms += MsSince(t0);
 
   t0 = Clock::now();
-  const std::vector<PoseCluster> clusters = Cluster(hypotheses, model, config.max_hypotheses, config);
+  const std::vector<PoseCluster> clusters = Cluster(hypotheses, model, config.cluster.max_hypotheses, config);
   timings.clustering_ms += MsSince(t0);
 
   t0 = Clock::now();
@@ -125,8 +125,8 @@ std::vector<Candidate> SearchModel(const SceneView& scene, const PartModel& mode
   ParallelFor(chosen.size(), config.threads,
               [&](std::size_t k) { at_refined[k] = scene.Verify(model, icp[k].T_camera_object, config); }, 1);
   std::vector<Candidate> refined(chosen.size());
-  const std::optional<Floor3d> floor = config.max_floor_penetration_rel > 0 ? support : std::nullopt;
-  const double max_penetration = config.max_floor_penetration_rel * model.diameter;
+  const std::optional<Floor3d> floor = config.refine.max_floor_penetration_diam > 0 ? support : std::nullopt;
+  const double max_penetration = config.refine.max_floor_penetration_diam * model.diameter;
   ParallelFor(chosen.size(), config.threads, [&](std::size_t k) {
     const std::size_t i = chosen[k];
     refined[k] = ReadCandidate(scene, model, model_index, clusters[i], icp[k], std::move(at_refined[k]), at_coarse[i],
@@ -158,7 +158,7 @@ ScenePoints UnexplainedSamples(const SceneView& scene, const std::optional<Suppo
     for (const Detection& d : instances)
       for (std::uint32_t c : scene.Verify(*models[std::size_t(d.model_index)], d.T_camera_object, config).claimed)
         if (c < taken.size()) taken[c] = 1;
-    const int grow = std::clamp(config.second_pass_grow_cells, 0, 8);
+    const int grow = std::clamp(config.second_pass.grow_cells, 0, 8);
     std::vector<std::uint8_t> grown(taken.size(), 0);
     for (int gy = 0; gy < cells_h; ++gy)
       for (int gx = 0; gx < cells_w; ++gx) {

@@ -14,11 +14,11 @@ namespace binpick {
 
 // The verified candidates of one model (model_index into Detect's models)
 // found on `samples`: voted on them (resampled at the model's own voting
-// step when that is coarser than step_mm), the best config.max_hypotheses clusters
+// step when that is coarser than step_mm), the best config.cluster.max_hypotheses clusters
 // verified as they stand, those ScreenClusters keeps refined and verified
 // again (the ICP result is discarded for the clustered pose when it lowers the
 // score), a pose reaching below `support` by more than
-// config.max_floor_penetration_rel x the diameter scored 0, and each one at
+// config.refine.max_floor_penetration_diam x the diameter scored 0, and each one at
 // config.min_score ranked for the conflicts (NetExplained at half the
 // tolerance, without the pixel neighbourhood). Timings are added per stage.
 std::vector<Candidate> SearchModel(const SceneView& scene, const PartModel& model, int model_index,
@@ -29,7 +29,7 @@ std::vector<Candidate> SearchModel(const SceneView& scene, const PartModel& mode
 // The scene samples that no instance explains, those of `kept_out` (the
 // planes kept out of the voting) left out as for the voting: on depth images
 // those outside the cells the instances claim (VerifyOrganized), grown by
-// second_pass_grow_cells (a part's rim explains less than its faces); on
+// second_pass.grow_cells (a part's rim explains less than its faces); on
 // clouds those the instances do not claim.
 ScenePoints UnexplainedSamples(const SceneView& scene, const std::optional<SupportPlane>& kept_out,
                                const std::vector<Detection>& instances, const std::vector<const PartModel*>& models,

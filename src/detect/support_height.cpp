@@ -26,7 +26,7 @@ namespace binpick {
 
 double RefineHeightOnSupport(const OrganizedScene& scene, const PartModel& model, const Floor3d& support,
                              double box_above_support_mm, Detection& d, const DetectConfig& config) {
-  if (!config.support_height_refine || !(box_above_support_mm > 0)) return 0;
+  if (!config.support_height.enabled || !(box_above_support_mm > 0)) return 0;
   // A plate-like part (a card) is within the noise of the floor: SearchPlatesOnSupport reads it.
   if (model.IsPlateLike()) return 0;
   const Vec3f up = support.up.cast<float>();
@@ -34,9 +34,9 @@ double RefineHeightOnSupport(const OrganizedScene& scene, const PartModel& model
   const float margin = float(box_above_support_mm);
   const float fx = float(scene.K.fx), fy = float(scene.K.fy), cx = float(scene.K.cx), cy = float(scene.K.cy);
   const int W = scene.points.width, H = scene.points.height;
-  const float c_kernel = float(config.icp_tukey_rel * model.sampling_step);
-  const float cos_top = float(std::cos(config.support_height_max_tilt_deg * M_PI / 180.0));
-  const float cos_incidence = float(std::cos(config.verify_max_incidence_deg * M_PI / 180.0));
+  const float c_kernel = float(config.refine.tukey_rel * model.sampling_step);
+  const float cos_top = float(std::cos(config.support_height.max_tilt_deg * M_PI / 180.0));
+  const float cos_incidence = float(std::cos(config.verify.max_incidence_deg * M_PI / 180.0));
 
   const Pose3f T = d.T_camera_object.cast<float>();
   const Mat3f R = T.linear();
@@ -64,7 +64,7 @@ double RefineHeightOnSupport(const OrganizedScene& scene, const PartModel& model
       ++under_box;
     if (n.dot(up) >= cos_top) top_p.push_back(p), top_n.push_back(n);
   }
-  if (facing == 0 || double(under_box) < config.support_height_min_under_fraction * double(facing)) return 0;
+  if (facing == 0 || double(under_box) < config.support_height.min_under_fraction * double(facing)) return 0;
 
   // Measured height above the support of pixel (u, v); NaN without depth.
   auto height = [&](int u, int v) {
@@ -103,13 +103,13 @@ double RefineHeightOnSupport(const OrganizedScene& scene, const PartModel& model
       den += double(w) * a * a;
       ++used;
     }
-    if (used < config.support_height_min_pixels || !(den > 0)) return 0;
+    if (used < config.support_height.min_pixels || !(den > 0)) return 0;
     const float step = float(num / den);
     shift += step;
     if (std::abs(shift) > margin + c_kernel) return 0;
     if (std::abs(step) < 0.01f) break;
   }
-  if (used < config.support_height_min_pixels) return 0;
+  if (used < config.support_height.min_pixels) return 0;
 
   Detection moved = d;
   moved.T_camera_object.translation() += double(shift) * support.up;
@@ -123,13 +123,13 @@ double RefineHeightOnSupport(const OrganizedScene& scene, const PartModel& model
   // Both poses judged with the pixels under the box counted in full: the
   // fit above took only pixels well above the support and inside the part's
   // image, the part's own top, which the verification would otherwise
-  // discount as floor (outside_box_weight) once the part sits at its true
+  // discount as floor (verify.outside_box_weight) once the part sits at its true
   // height.
   DetectConfig judge = config;
-  judge.outside_box_weight = 1;
+  judge.verify.outside_box_weight = 1;
   const VerifyResult before = VerifyOrganized(scene, model, d.T_camera_object, judge);
   const VerifyResult after = VerifyOrganized(scene, model, moved.T_camera_object, judge);
-  if (after.score < config.min_score || after.score + config.support_height_score_tolerance < before.score) return 0;
+  if (after.score < config.min_score || after.score + config.support_height.score_tolerance < before.score) return 0;
   moved.score = after.score;
   moved.visible_fraction = after.visible_fraction;
   moved.occluded_fraction = after.occluded_fraction;

@@ -25,17 +25,17 @@ std::optional<Floor3d> RoiSupport(const DetectRoi& roi);
 DetectRoi SupportBandRoi(const DetectRoi& roi);
 
 // A part resting on the support under the ROI box (DetectConfig::
-// support_height_refine): its top faces are fitted again, as one translation
+// support_height.enabled): its top faces are fitted again, as one translation
 // along the support's normal (`support`: the support itself, not the box's
 // floor, which lies box_above_support_mm above it), to every measured pixel
 // they cover, box or not. Pixels count when all four neighbours about 3 mm
 // (1-3 pixels) away lie above half the sample's height (not the floor beside the part),
-// with a Tukey kernel of min(icp_tukey_rel steps, 0.6 x the sample's height).
-// It runs when at least support_height_min_under_fraction of the visible
+// with a Tukey kernel of min(refine.tukey_rel steps, 0.6 x the sample's height).
+// It runs when at least support_height.min_under_fraction of the visible
 // samples fall on measured pixels outside the box (in_box), which ICP could
 // not use. The move is kept when the verification score (the pixels under
 // the box counted in full, for both poses) stays at min_score and within
-// support_height_score_tolerance of before, and the part's lowest
+// support_height.score_tolerance of before, and the part's lowest
 // point ends within half the kernel of the support (resting on it, not on
 // another part); d's pose and scores are updated then. Plate-like parts are left to SearchPlatesOnSupport. Returns the shift
 // along support.up (mm), 0 when nothing moved.

@@ -74,14 +74,14 @@ const std::vector<std::uint32_t>& VisibleSamples(const PartModel& model, const M
 }
 
 int MinExpected(const PartModel& model, const DetectConfig& config) {
-  int need = std::max(1, config.min_expected_points);
+  int need = std::max(1, config.verify.min_expected_points);
   const auto& vis = model.views.visible;
   if (!vis.empty()) {
     std::vector<std::size_t> sizes;
     sizes.reserve(vis.size());
     for (const auto& v : vis) sizes.push_back(v.size());
     std::nth_element(sizes.begin(), sizes.begin() + sizes.size() / 2, sizes.end());
-    need = std::max(need, int(config.min_expected_view_fraction * double(sizes[sizes.size() / 2])));
+    need = std::max(need, int(config.verify.min_expected_view_fraction * double(sizes[sizes.size() / 2])));
   }
   return need;
 }
@@ -176,7 +176,7 @@ OutlineContrast MeasureOutlineContrast(const OrganizedScene& scene, const PartMo
       if (zmin[at(gx, gy)] == kEmpty && ((zmin[at(gx - 1, gy)] < kEmpty && zmin[at(gx + 1, gy)] < kEmpty) ||
                                          (zmin[at(gx, gy - 1)] < kEmpty && zmin[at(gx, gy + 1)] < kEmpty)))
         inside[at(gx, gy)] = 1;
-  const float tol = float(config.verify_tolerance_rel * model.sampling_step);
+  const float tol = float(config.verify.tolerance_rel * model.sampling_step);
   // Measured depth over a cell's pixels (0 = too few measured): the mean of
   // those within the tolerance of their median. A median alone snaps to the
   // sensor's depth quantisation (about 3 mm for a Kinect at 1 m).
@@ -207,7 +207,7 @@ OutlineContrast MeasureOutlineContrast(const OrganizedScene& scene, const PartMo
   const float flush_tol = float(detect_internal::FlushTolerance(config, model.sampling_step));
   // Faces seen up to the incidence verification scores (a bin's wall seen
   // at 70 deg holds a ring laid into it as well as a floor does).
-  const float cos_grazing = std::cos(float(config.verify_max_incidence_deg * M_PI / 180.0));
+  const float cos_grazing = std::cos(float(config.verify.max_incidence_deg * M_PI / 180.0));
   constexpr int kDx[4] = {1, -1, 0, 0}, kDy[4] = {0, 0, 1, -1};
   for (int gy = 2; gy + 2 < gh; ++gy)
     for (int gx = 2; gx + 2 < gw; ++gx) {
@@ -261,15 +261,15 @@ double FloorPenetration(const PartModel& model, const Pose3d& T_camera_object, c
 
 bool OutlineContinuesFlush(const OrganizedScene& scene, const PartModel& model, const Pose3d& T_camera_object,
                            const DetectConfig& config) {
-  if (!(config.max_flush_outline_fraction < 1)) return false;
+  if (!(config.verify.max_flush_outline_fraction < 1)) return false;
   // A part thinner than twice the flush tolerance lying on a surface looks
   // flush at its true pose: the rule cannot tell it from a face in the floor.
   const double thickness = double(model.bbox_size.minCoeff());
   if (thickness < 2 * detect_internal::FlushTolerance(config, model.sampling_step)) return false;
   const OutlineContrast c = MeasureOutlineContrast(scene, model, T_camera_object, config);
   const int judged = c.flush + c.step;
-  if (judged < config.min_outline_probes || double(judged) < 0.25 * double(c.outline)) return false;
-  return double(c.flush) > config.max_flush_outline_fraction * double(judged);
+  if (judged < config.verify.min_outline_probes || double(judged) < 0.25 * double(c.outline)) return false;
+  return double(c.flush) > config.verify.max_flush_outline_fraction * double(judged);
 }
 
 }  // namespace detect_internal
@@ -284,19 +284,19 @@ VerifyResult VerifyOrganized(const OrganizedScene& scene, const PartModel& model
   std::vector<std::uint32_t> all;
   const Vec3f centre = ModelCentre(model);
   const auto& visible = VisibleSamples(model, R, -(T * centre).normalized(), all);
-  const float tol = float(config.verify_tolerance_rel * model.sampling_step);
-  const float cos_normal = float(std::cos(config.verify_normal_deg * M_PI / 180.0));
-  const float cos_incidence = float(std::cos(config.verify_max_incidence_deg * M_PI / 180.0));
+  const float tol = float(config.verify.tolerance_rel * model.sampling_step);
+  const float cos_normal = float(std::cos(config.verify.normal_deg * M_PI / 180.0));
+  const float cos_incidence = float(std::cos(config.verify.max_incidence_deg * M_PI / 180.0));
   const float fx = float(scene.K.fx), fy = float(scene.K.fy), cx = float(scene.K.cx), cy = float(scene.K.cy);
   const int W = scene.depth.width, H = scene.depth.height;
   const int cell = scene.claim_cell_px > 0 ? scene.claim_cell_px : ClaimCellPixels(scene, model.sampling_step);
   const int cells_w = (W + cell - 1) / cell;
   const double centre_z = std::max(1.0, double((T * centre).z()));
   const int radius = std::clamp(
-      std::max(config.verify_pixel_radius, int(std::lround(config.verify_pixel_radius_min_mm * scene.K.fx / centre_z))), 0, 8);
+      std::max(config.verify.pixel_radius, int(std::lround(config.verify.pixel_radius_min_mm * scene.K.fx / centre_z))), 0, 8);
   int violations = 0, occluded = 0, facing = 0;
   double weighted_explained = 0;
-  const double outside_weight = std::clamp(config.outside_box_weight, 0.0, 1.0);
+  const double outside_weight = std::clamp(config.verify.outside_box_weight, 0.0, 1.0);
   std::vector<Vec3f> expected_normals, explained_normals;
   for (std::uint32_t i : visible) {
     if (i >= model.samples.size()) continue;
@@ -313,7 +313,7 @@ VerifyResult VerifyOrganized(const OrganizedScene& scene, const PartModel& model
     // Something in front at the pixel itself is an occlusion whatever the
     // neighbours show (a thin feature standing on the surface); the point is
     // measured (expected, occluded), not unknown: skipping it had a disc half
-    // under a plate fail min_measured_fraction and report nothing occluded.
+    // under a plate fail verify.min_measured_fraction and report nothing occluded.
     const float z0 = scene.depth.at(u, v);
     const bool centre_nearer = z0 > 0 && std::isfinite(z0) && z0 - p.z() < -tol;
     bool any_valid = centre_nearer, explained = false, explained_outside = false, nearer = centre_nearer,
@@ -357,7 +357,7 @@ VerifyResult VerifyOrganized(const OrganizedScene& scene, const PartModel& model
   }
   // Too little of the facing surface measured (outside the image, no depth):
   // not enough evidence either way.
-  if (r.expected < MinExpected(model, config) || double(r.expected) < config.min_measured_fraction * double(facing)) {
+  if (r.expected < MinExpected(model, config) || double(r.expected) < config.verify.min_measured_fraction * double(facing)) {
     r.claimed.clear();
     r.explained = 0;
     return r;
@@ -365,11 +365,11 @@ VerifyResult VerifyOrganized(const OrganizedScene& scene, const PartModel& model
   r.visible_fraction = double(r.explained) / r.expected;
   r.free_space_violation = double(violations) / r.expected;
   r.occluded_fraction = double(occluded) / r.expected;
-  const double credit = std::clamp(config.occlusion_credit, 0.0, 1.0);
+  const double credit = std::clamp(config.verify.occlusion_credit, 0.0, 1.0);
   const double denominator = std::max(1.0, double(r.expected) - credit * double(occluded));
-  r.score = std::clamp((weighted_explained - config.free_space_weight * double(violations)) / denominator, 0.0, 1.0) *
+  r.score = std::clamp((weighted_explained - config.verify.free_space_weight * double(violations)) / denominator, 0.0, 1.0) *
             PlanarOnlyFactor(expected_normals, explained_normals) *
-            std::min(1.0, double(r.expected) / (std::max(1e-3, config.full_coverage_fraction) * double(facing)));
+            std::min(1.0, double(r.expected) / (std::max(1e-3, config.verify.full_coverage_fraction) * double(facing)));
   // A face laid into a larger surface (a ring's top face fitted into the bin
   // floor, its body below it, hidden): the scene continues flush past the
   // outline where a real part ends in a depth step.
@@ -389,8 +389,8 @@ VerifyResult VerifyCloud(const ScenePoints& scene, const SceneKdTree& tree, cons
   std::vector<std::uint32_t> all;
   const Vec3f& to_sensor = scene.towards_sensor;
   const auto& visible = VisibleSamples(model, R, to_sensor, all);
-  const float tol = float(config.verify_tolerance_rel * model.sampling_step);
-  const float cos_normal = float(std::cos(config.verify_normal_deg * M_PI / 180.0));
+  const float tol = float(config.verify.tolerance_rel * model.sampling_step);
+  const float cos_normal = float(std::cos(config.verify.normal_deg * M_PI / 180.0));
   std::vector<Vec3f> expected_normals, explained_normals;
   for (std::uint32_t i : visible) {
     if (i >= model.samples.size()) continue;

@@ -31,7 +31,7 @@ VerifyResult VerifyOrganized(const OrganizedScene& scene, const PartModel& model
 // silhouette is rasterised in cells of about 1.5 sampling steps; at each
 // outline cell where a face is seen (not edge-on) and the scene shows it, the
 // measured depth two cells outside is compared with that face's plane
-// continued there: flush (within outline_flush_tolerance_rel steps), a step
+// continued there: flush (within verify.outline_flush_tolerance_rel steps), a step
 // down to something farther, or nearer (an occluder or a taller neighbour).
 struct OutlineContrast {
   int outline = 0;  // outline probes (cell, outward direction) in the image

@@ -115,8 +115,8 @@ constexpr int kAlphaFixedBits = 16;
 constexpr float kAlphaFixed = float(1 << kAlphaFixedBits);
 
 struct ScaledEntry {
-  std::uint32_t cell_base;  // accumulator row of the model point * alpha_bins
-  std::int32_t alpha_fixed; // alpha_model * alpha_bins / (2 pi), fixed point (kAlphaFixed)
+  std::uint32_t cell_base;  // accumulator row of the model point * vote.alpha_bins
+  std::int32_t alpha_fixed; // alpha_model * vote.alpha_bins / (2 pi), fixed point (kAlphaFixed)
 };
 
 // acos on [-1, 1] (clamped), Abramowitz & Stegun 4.4.45: |error| <= 6.7e-5
@@ -172,7 +172,7 @@ struct PairQuant {
   float inv_dstep = 1, inv_astep = 1;  // feature value -> bin units
   int n_dist = 1, n_ang = 1, n_alpha = 1;
   float alpha_scale = 1, alpha_offset = 0;  // alpha -> accumulator bins (see VotePairs)
-  float spread = 0;                         // DetectConfig::spread_fraction, in bins
+  float spread = 0;                         // DetectConfig::vote.spread_fraction, in bins
 };
 
 // The neighbouring bin a feature value spreads into, as a step of its key
@@ -260,7 +260,7 @@ using AccCount = std::uint32_t;
 
 // Per-thread voting state (see the invariant in VotePairs).
 struct VoteScratch {
-  std::vector<AccCount> acc;        // reference model points x alpha_bins vote counts
+  std::vector<AccCount> acc;        // reference model points x vote.alpha_bins vote counts
   std::vector<AccCount> block_max;  // per kAccBlock cells of acc: the largest count
   std::vector<std::uint64_t> seen;  // per occupied key: bitmask over scene alpha bins
   std::vector<std::uint32_t> touched_keys;
@@ -502,7 +502,7 @@ BINPICK_VOTE_CLONES VoteStats VoteChunk(const VoteSetup& vs, VoteScratch& sc, st
       for (std::uint32_t slot : touched) seen[slot] = 0;
     touched.clear();
 
-    // Peaks: local maxima along alpha with at least peak_ratio of the best.
+    // Peaks: local maxima along alpha with at least vote.peak_ratio of the best.
     // The whole accumulator is searched (a reference casts more votes than
     // it has cells), in blocks whose maxima skip the quiet ones; the order
     // (votes, then cell) is total, so the search order does not matter.
@@ -573,18 +573,18 @@ std::vector<PoseHypothesis> VotePairs(const ScenePoints& scene, const PartModel&
       table.offsets.back() != table.entries.size())
     return out;
   VoteSetup vs;
-  const int n_alpha = std::clamp(config.alpha_bins, 4, 64);
+  const int n_alpha = std::clamp(config.vote.alpha_bins, 4, 64);
   const float max_dist = std::min(float(model.diameter), float(q.distance_bins) * q.distance_step);
   vs.max_dist2 = max_dist * max_dist;
   vs.pq.inv_dstep = 1.0f / q.distance_step, vs.pq.inv_astep = 1.0f / q.angle_step;
-  vs.spread = float(std::clamp(config.spread_fraction, 0.0, 0.5));
+  vs.spread = float(std::clamp(config.vote.spread_fraction, 0.0, 0.5));
   vs.pq.spread = vs.spread;
   vs.pq.alpha_scale = float(n_alpha) / kTwoPi;
-  vs.key_cap = std::uint32_t(std::max(1, config.max_key_entries));
+  vs.key_cap = std::uint32_t(std::max(1, config.vote.max_key_entries));
   // A plate-like part (thinner than two sampling steps, e.g. a card) is itself
   // one flat patch: its references look like a floor's, so none are skipped.
-  vs.planar_skip = model.IsPlateLike() ? 1.0f : float(config.planar_reference_fraction);
-  const float planar_rad = float(config.planar_angle_deg * M_PI / 180.0);
+  vs.planar_skip = model.IsPlateLike() ? 1.0f : float(config.vote.planar_reference_fraction);
+  const float planar_rad = float(config.vote.planar_angle_deg * M_PI / 180.0);
   vs.cos_planar = std::cos(planar_rad), vs.sin_planar2 = std::sin(planar_rad) * std::sin(planar_rad);
 
   // Second points of the pairs (Drost's s_i): the scene samples, as the
@@ -593,19 +593,19 @@ std::vector<PoseHypothesis> VotePairs(const ScenePoints& scene, const PartModel&
   const UniformGrid grid = BuildGrid(paired->positions, paired->normals, max_dist);
 
   std::vector<std::uint32_t> refs;
-  std::size_t stride = std::size_t(std::max(1, config.reference_stride));
+  std::size_t stride = std::size_t(std::max(1, config.vote.reference_stride));
   // A scene with few samples (one part, a bin nearly emptied) keeps at least
-  // min_references references: there the finer stride costs little.
-  const std::size_t at_least = std::size_t(std::max(0, config.min_references));
+  // vote.min_references references: there the finer stride costs little.
+  const std::size_t at_least = std::size_t(std::max(0, config.vote.min_references));
   if (at_least > 0 && scene.size() / stride < at_least) stride = std::max<std::size_t>(1, scene.size() / at_least);
   for (std::size_t i = 0; i < scene.size(); i += stride) {
-    if (config.skip_edge_references && !scene.edge.empty() && scene.edge[i]) continue;
+    if (config.vote.skip_edge_references && !scene.edge.empty() && scene.edge[i]) continue;
     refs.push_back(std::uint32_t(i));
   }
   if (refs.empty()) return out;
   // A reference budget: beyond it every k-th reference is kept, so that a
   // whole frame (no bin ROI) does not vote for seconds.
-  const std::size_t budget = std::size_t(std::max(0, config.max_references));
+  const std::size_t budget = std::size_t(std::max(0, config.vote.max_references));
   if (budget > 0 && refs.size() > budget) {
     const std::size_t k = (refs.size() + budget - 1) / budget;
     std::size_t kept = 0;
@@ -634,8 +634,8 @@ std::vector<PoseHypothesis> VotePairs(const ScenePoints& scene, const PartModel&
   const std::size_t num_chunks = (refs.size() + chunk - 1) / chunk;
   std::vector<std::vector<PoseHypothesis>> per_chunk(num_chunks);
   std::vector<VoteStats> chunk_stats(num_chunks);
-  vs.peaks_wanted = std::max(1, config.peaks_per_reference);
-  vs.peak_ratio = float(std::clamp(config.peak_ratio, 0.0, 1.0));
+  vs.peaks_wanted = std::max(1, config.vote.peaks_per_reference);
+  vs.peak_ratio = float(std::clamp(config.vote.peak_ratio, 0.0, 1.0));
 
   vs.n_cells = n_rows * std::size_t(n_alpha);
   const std::size_t n_keys = q.KeyCount();
@@ -667,7 +667,7 @@ std::vector<PoseHypothesis> VotePairs(const ScenePoints& scene, const PartModel&
   vs.pq.n_dist = q.distance_bins, vs.pq.n_ang = q.angle_bins;
   vs.scene = &scene, vs.grid = &grid, vs.refs = refs.data(), vs.entries = scaled.data(), vs.keys = &keys;
   vs.T_model_align = T_model_align.data();
-  vs.suppress_duplicates = config.suppress_duplicate_votes;
+  vs.suppress_duplicates = config.vote.suppress_duplicate_votes;
 
   ParallelForChunks(refs.size(), chunk, config.threads, [&](std::size_t c, std::size_t b, std::size_t e) {
     // Scratch reused across chunks and calls on this thread. Invariant between

@@ -18,7 +18,7 @@ struct PoseHypothesis {
 
 // Drost voting with Hinterstoisser/Vidal improvements. Pairs only within the
 // model's maximum feature distance (through a uniform grid); every
-// config.reference_stride-th sample is a reference point. The hypothesis list
+// config.vote.reference_stride-th sample is a reference point. The hypothesis list
 // is ordered by reference point, then peak rank: independent of the threads.
 // Work counters of one VotePairs call (for benchmarks and tuning).
 struct VoteStats {

@@ -120,7 +120,7 @@ struct PickConfig {
   double max_seen_through = 0.05;
   // The scene seen behind the rim counts only this far (mm) inside the
   // outline and beyond the eroded pixel (the lateral agreement of part, CAD
-  // and pose, as DetectConfig::verify_pixel_radius_min_mm): 1 pixel at 640 x
+  // and pose, as DetectConfig::verify.pixel_radius_min_mm): 1 pixel at 640 x
   // 480, 4 at a Zivid's 0.27 mm, where correct pins were seen through 8-16 %
   // along their rims.
   double seen_through_rim_mm = 1.0;

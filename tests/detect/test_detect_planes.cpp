@@ -91,7 +91,7 @@ TEST(DetectPlanes, AWallSeenObliquelyIsKeptOutOfTheVotingToo) {
   // Which is what the rule is for: with the support alone kept out, the
   // wall is tiled with discs.
   DetectConfig one_plane = dc;
-  one_plane.max_other_planes = 0;
+  one_plane.planes.max_others = 0;
   EXPECT_GT(Detect(scene, {&model}, one_plane).instances.size(), 10u);
 }
 
@@ -127,12 +127,12 @@ TEST(DetectPlanes, ARingLaidIntoASteepWallReadsFlushAlongItsOutline) {
   };
   const OutlineContrast in_wall = contrast(70, false);
   const int judged = in_wall.flush + in_wall.step;
-  EXPECT_GE(judged, dc.min_outline_probes);
+  EXPECT_GE(judged, dc.verify.min_outline_probes);
   EXPECT_GE(double(judged), 0.25 * in_wall.outline) << in_wall.outline << " outline probes";
-  EXPECT_GT(double(in_wall.flush), dc.max_flush_outline_fraction * judged)
+  EXPECT_GT(double(in_wall.flush), dc.verify.max_flush_outline_fraction * judged)
       << in_wall.flush << " flush, " << in_wall.step << " steps";
   const OutlineContrast on_floor = contrast(0, true);
-  EXPECT_GE(on_floor.flush + on_floor.step, dc.min_outline_probes);
+  EXPECT_GE(on_floor.flush + on_floor.step, dc.verify.min_outline_probes);
   EXPECT_LT(double(on_floor.flush), 0.2 * (on_floor.flush + on_floor.step))
       << on_floor.flush << " flush, " << on_floor.step << " steps";
 }

@@ -213,7 +213,7 @@ TEST(PlatesOnSupport, NothingAboveTheBoxFloorIsNotAnErrorWhenPlatesMayLieBelowIt
   EXPECT_THROW(Detect(c.scene, {&card}, Config(), no_support), InputError);
   // Turned off, the card on the floor is not found.
   DetectConfig off = Config();
-  off.plates_on_support = false;
+  off.plates.enabled = false;
   EXPECT_TRUE(Detect(c.scene, {&card}, off, c.roi).instances.empty());
 }
 
@@ -250,7 +250,7 @@ TEST_P(SupportHeight, PartsLyingOnTheFloorUnderTheBoxMarginAreReadAtTheirHeight)
     for (const std::string& n : names) models.push_back(&Model(n));
     const PlateCase c = MakeCase(parts, 7, 8.5, 1);
     DetectConfig off = config;
-    off.support_height_refine = false;
+    off.support_height.enabled = false;
     const DetectResult before = Detect(c.scene, models, off, c.roi);
     const DetectResult after = Detect(c.scene, models, config, c.roi);
     double sum_before = 0, sum_after = 0;

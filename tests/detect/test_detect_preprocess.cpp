@@ -210,7 +210,7 @@ Candidate ScoredCandidate(double score, std::vector<std::uint32_t> claimed) {
 
 TEST(DetectPreprocess, SuppressOverlapsKeepsTheExactNonConflictingSet) {
   DetectConfig config;
-  config.max_overlap = 0.3;
+  config.conflicts.max_overlap = 0.3;
   std::vector<Candidate> c;
   c.push_back(ScoredCandidate(0.9, {0, 1, 2, 3, 4, 5, 6, 7, 8, 9}));
   c.push_back(ScoredCandidate(0.8, {5, 6, 7, 8, 9, 10, 11, 12, 13, 14}));  // 50 % overlap: dropped
@@ -234,10 +234,10 @@ TEST(DetectPreprocess, SuppressOverlapsWantsTheScoreOnTheFreshPoints) {
   c.push_back(ScoredCandidate(0.95, {0, 1, 2, 3, 4, 5, 6, 7, 8, 9}));
   c.push_back(ScoredCandidate(0.9, {20, 21, 22, 23, 24, 25, 26, 27, 28, 29}));
   // 2 of its 10 points are the first instance's, 2 the second's (20 % from each:
-  // under max_overlap); 0.75 x 0.6 fresh = 0.45.
+  // under conflicts.max_overlap); 0.75 x 0.6 fresh = 0.45.
   c.push_back(ScoredCandidate(0.75, {0, 1, 20, 21, 40, 41, 42, 43, 44, 45}));
   DetectConfig config;
-  config.max_overlap = 0.3;
+  config.conflicts.max_overlap = 0.3;
   config.min_score = 0.6;
   EXPECT_EQ(SuppressOverlaps(c, config).size(), 2u);
   config.min_score = 0.4;  // 0.45 on its fresh points: enough
@@ -247,7 +247,7 @@ TEST(DetectPreprocess, SuppressOverlapsWantsTheScoreOnTheFreshPoints) {
 }
 
 // A candidate dropped for an instance is kept as one of its alternatives when
-// it is the same part, verified, within alternative_rank_fraction of its rank
+// it is the same part, verified, within conflicts.alternative_rank_fraction of its rank
 // and turned away from it (and from the alternatives already kept).
 TEST(DetectPreprocess, SuppressOverlapsKeepsCloseReadingsAsAlternatives) {
   DetectConfig config;
@@ -269,32 +269,32 @@ TEST(DetectPreprocess, SuppressOverlapsKeepsCloseReadingsAsAlternatives) {
   c.push_back(cand(70, 90, 0));          // under 0.8 of the rank: no
   c.push_back(cand(90, 90, 0, 0.4));     // under min_score: no
   c.push_back(cand(82, 90, 0));          // a third reading: yes
-  c.push_back(cand(81, 45, 0));          // 45 deg from all three: yes (Detect caps at max_alternatives)
+  c.push_back(cand(81, 45, 0));          // 45 deg from all three: yes (Detect caps at conflicts.max_alternatives)
   const std::vector<Detection> kept = SuppressOverlaps(c, config);
   ASSERT_EQ(kept.size(), 1u);
   ASSERT_EQ(kept[0].alternatives.size(), 3u);
   EXPECT_NEAR(RotationAngle(kept[0].alternatives[0].linear(), Mat3d::Identity()), M_PI, 1e-9);
   EXPECT_NEAR(RotationAngle(kept[0].alternatives[1].linear(), Mat3d::Identity()), M_PI / 2, 1e-9);
   EXPECT_NEAR(RotationAngle(kept[0].alternatives[2].linear(), Mat3d::Identity()), M_PI / 4, 1e-9);
-  config.max_alternatives = 0;
+  config.conflicts.max_alternatives = 0;
   EXPECT_TRUE(SuppressOverlaps(c, config)[0].alternatives.empty());
 }
 
 // ScreenClusters: everything without a limit (or with no more clusters than
-// it); with one, the first refined_by_votes (clusters come best votes first)
-// and the refined_clusters best unrefined scores, in cluster order.
+// it); with one, the first cluster.refined_by_votes (clusters come best votes first)
+// and the cluster.refined_clusters best unrefined scores, in cluster order.
 TEST(DetectPreprocess, ScreeningKeepsTheBestVotedAndTheBestScoredClusters) {
   std::vector<VerifyResult> v(8);
   const double scores[8] = {0.1, 0.9, 0.2, 0.8, 0.3, 0.95, 0.0, 0.8};
   for (std::size_t i = 0; i < v.size(); ++i) v[i].score = scores[i];
   DetectConfig config;
   EXPECT_EQ(ScreenClusters(v, config).size(), 8u);  // off by default
-  config.refined_clusters = 8;
+  config.cluster.refined_clusters = 8;
   EXPECT_EQ(ScreenClusters(v, config).size(), 8u);
-  config.refined_clusters = 3;
-  config.refined_by_votes = 0;
+  config.cluster.refined_clusters = 3;
+  config.cluster.refined_by_votes = 0;
   EXPECT_EQ(ScreenClusters(v, config), (std::vector<std::uint32_t>{1, 3, 5}));  // 0.8 tie: the earlier (more votes)
-  config.refined_by_votes = 2;
+  config.cluster.refined_by_votes = 2;
   EXPECT_EQ(ScreenClusters(v, config), (std::vector<std::uint32_t>{0, 1, 3, 5}));
   EXPECT_TRUE(ScreenClusters({}, config).empty());
 }

@@ -130,7 +130,7 @@ TEST_P(DetectSimBins, WellVisibleInstancesAreFoundWithinAFewMillimetresAndDegree
 // found, with about half the confidence (the score, a fraction of what is
 // expected visible, drops less: hidden points count only partly against it).
 // The fast search finds it too: its 24-sample stride would leave half a
-// lone bracket a handful of references, min_references keeps 300.
+// lone bracket a handful of references, vote.min_references keeps 300.
 class DetectSimConfidence : public ::testing::TestWithParam<bool> {};
 
 TEST_P(DetectSimConfidence, HidingHalfOfAPartHalvesItsConfidence) {
@@ -186,7 +186,7 @@ INSTANTIATE_TEST_SUITE_P(BuiltinParts, DetectSimBins,
 INSTANTIATE_TEST_SUITE_P(Search, DetectSimConfidence, ::testing::Bool(),
                          [](const auto& info) { return std::string(info.param ? "fast" : "default"); });
 
-// Screening (DetectConfig::refined_clusters): with only the 60 clustered
+// Screening (DetectConfig::cluster.refined_clusters): with only the 60 clustered
 // poses that score best as they stand refined (none kept for their votes),
 // the well-visible brackets of a 10-part bin are found as with every cluster
 // refined (at most one fewer; ADI within 0.1 d), and nothing found is false:
@@ -199,8 +199,8 @@ TEST(DetectSimScreening, RefiningOnlyTheBestScoredClustersStillFindsTheWellVisib
   DetectConfig all;
   all.threads = 2;
   DetectConfig screened = all;
-  screened.refined_clusters = 60;
-  screened.refined_by_votes = 0;
+  screened.cluster.refined_clusters = 60;
+  screened.cluster.refined_by_votes = 0;
   auto found = [&](const DetectResult& r) {
     int n = 0, visible = 0;
     for (std::size_t g = 0; g < c.bin.instances.size(); ++g) {
@@ -234,7 +234,7 @@ TEST(DetectSimScreening, RefiningOnlyTheBestScoredClustersStillFindsTheWellVisib
 
 // The fast search runs where its coarse first pass saves references and a
 // dense second pass follows it: on a bin. Where the reference budget
-// (max_references) would thin the coarse pass's references too, as on a
+// (vote.max_references) would thin the coarse pass's references too, as on a
 // whole frame, the configured search runs instead, and the result is the
 // default search's to the bit.
 TEST(DetectSimFastSearch, RunsOnlyWhereTheReferenceBudgetLeavesItSomethingToSave) {
@@ -249,7 +249,7 @@ TEST(DetectSimFastSearch, RunsOnlyWhereTheReferenceBudgetLeavesItSomethingToSave
   ASSERT_GT(by_default.scene_points, 24u * 60u);
   // A budget under the coarse pass's references: a whole frame's situation.
   DetectConfig budget = SearchConfig(false);
-  budget.max_references = int(by_default.scene_points / 24 / 2);
+  budget.vote.max_references = int(by_default.scene_points / 24 / 2);
   const DetectResult plain = Detect(c.scene, {&model}, budget, c.roi);
   const DetectResult asked_fast = Detect(c.scene, {&model}, WithFastSearch(budget), c.roi);
   EXPECT_FALSE(asked_fast.fast_search);

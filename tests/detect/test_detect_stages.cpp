@@ -113,7 +113,7 @@ TEST(DetectStages, VotingOnTheModelsOwnSurfaceFindsThePose) {
   const Pose3d T = MakePose(0.3, -0.5, 1.1, Vec3d(10, -20, 400));
   const ScenePoints scene = ModelSurfaceScene(model, T);
   DetectConfig config;
-  config.reference_stride = 2;
+  config.vote.reference_stride = 2;
   const auto hyps = VotePairs(scene, model, config);
   ASSERT_FALSE(hyps.empty());
   ExpectBestClusterAt(hyps, model, config, T);
@@ -127,8 +127,8 @@ TEST(DetectStages, PairsAreFormedWithinTheModelsDiameter) {
   const Pose3d T = MakePose(0.3, -0.5, 1.1, Vec3d(10, -20, 400));
   const ScenePoints scene = ModelSurfaceScene(model, T);
   DetectConfig config;
-  config.reference_stride = 1;
-  config.planar_reference_fraction = 1;  // every sample is a reference
+  config.vote.reference_stride = 1;
+  config.vote.planar_reference_fraction = 1;  // every sample is a reference
   VoteStats stats;
   const auto hyps = VotePairs(scene, model, config, &stats);
   const double r = std::min(model.diameter, double(model.ppf.quantizer.distance_bins) * model.ppf.quantizer.distance_step);
@@ -142,18 +142,18 @@ TEST(DetectStages, PairsAreFormedWithinTheModelsDiameter) {
   ExpectBestClusterAt(hyps, model, config, T);
 }
 
-// Above DetectConfig::max_references only every k-th strided reference
+// Above DetectConfig::vote.max_references only every k-th strided reference
 // votes (k the smallest that fits the budget); the part is still found.
 TEST(DetectStages, AReferenceBudgetThinsTheReferencesOfALargeScene) {
   const PartModel& model = Model("bracket");
   const Pose3d T = MakePose(0.3, -0.5, 1.1, Vec3d(10, -20, 400));
   const ScenePoints scene = ModelSurfaceScene(model, T);
   DetectConfig config;
-  config.planar_reference_fraction = 1;  // no reference skipped
-  config.reference_stride = 2;
+  config.vote.planar_reference_fraction = 1;  // no reference skipped
+  config.vote.reference_stride = 2;
   const std::size_t strided = (scene.size() + 1) / 2;
   auto vote = [&](int budget, VoteStats& stats) {
-    config.max_references = budget;
+    config.vote.max_references = budget;
     return VotePairs(scene, model, config, &stats);
   };
   VoteStats all, capped, loose;
@@ -234,7 +234,7 @@ TEST(DetectStages, VerificationScoresTrueDisplacedAndFloatingPoses) {
 // A plate lying 40 mm above half of a disc: the disc's points under it are
 // expected visible and occluded (the scene nearer at their own pixel), so
 // the occluded fraction says what lies on the part; the score credits them
-// half (occlusion_credit) and the part still passes.
+// half (verify.occlusion_credit) and the part still passes.
 TEST(DetectStages, APlateOverHalfADiscIsReportedAsItsOccludedFraction) {
   const PartModel& model = Model("disc");
   const CameraIntrinsics K = TestCamera();
@@ -407,16 +407,16 @@ TEST(DetectPipeline, TheSecondPassFindsAPartTheFirstLeft) {
                                  MakePose(2.1, 0.1, 1.0, Vec3d(0, 70, 470))};
   const DetectScene scene = DepthScene({{&mesh, T[0]}, {&mesh, T[1]}, {&mesh, T[2]}}, K, 0.5);
   DetectConfig config;
-  config.max_hypotheses = 1;
-  config.second_pass_max_hypotheses = 1;
-  config.second_pass = false;
+  config.cluster.max_hypotheses = 1;
+  config.second_pass.max_hypotheses = 1;
+  config.second_pass.enabled = false;
   const DetectResult one = Detect(scene, {&model}, config, AboveFloor());
   ASSERT_EQ(one.instances.size(), 1u);
-  config.second_pass = true;
+  config.second_pass.enabled = true;
   // One tee of three explains a third of the scene: by default that is too
   // little for a second search (it would repeat the first at its full cost).
   EXPECT_EQ(Detect(scene, {&model}, config, AboveFloor()).instances.size(), 1u);
-  config.second_pass_max_rest_fraction = 1.0;
+  config.second_pass.max_rest_fraction = 1.0;
   const DetectResult two = Detect(scene, {&model}, config, AboveFloor());
   ASSERT_EQ(two.instances.size(), 2u);
   std::set<std::size_t> matched;
@@ -480,7 +480,7 @@ TEST(DetectStages, AFlatFloorCastsNoVotes) {
   std::set<std::uint32_t> voting;
   for (const PoseHypothesis& h : hyps) voting.insert(h.reference);
   // A few at the image border, where the normals come from half neighbourhoods.
-  EXPECT_LT(voting.size(), prep.samples.size() / config.reference_stride / 100);
+  EXPECT_LT(voting.size(), prep.samples.size() / config.vote.reference_stride / 100);
 }
 
 // The same two readings seen by a Kinect from 1.2 m, the floor turned 20 deg
@@ -513,12 +513,12 @@ TEST(DetectStages, AFaceLaidIntoANoisyFloorReadsFlushAtTheMeasuredNoise) {
     DetectConfig c = config;
     c.depth_noise_mm = noise_mm;
     const OutlineContrast oc = MeasureOutlineContrast(*prep.organized, model, T, c);
-    EXPECT_GE(oc.flush + oc.step, config.min_outline_probes);
+    EXPECT_GE(oc.flush + oc.step, config.verify.min_outline_probes);
     return double(oc.flush) / double(std::max(1, oc.flush + oc.step));
   };
   // At the measured noise the floor fit's outline is flush past the rule's
   // share, the true ring's a step all round.
-  EXPECT_GT(flush_share(T_in_floor, config.depth_noise_mm), config.max_flush_outline_fraction);
+  EXPECT_GT(flush_share(T_in_floor, config.depth_noise_mm), config.verify.max_flush_outline_fraction);
   EXPECT_LT(flush_share(T_true, config.depth_noise_mm), 0.1);
   // The step-relative tolerance alone (an ideal sensor assumed) reads more of
   // the floor's staircase as steps: the floor fit's share falls below the rule's.
@@ -566,7 +566,7 @@ TEST(DetectStages, AFaceLaidIntoTheFloorIsRejected) {
   EXPECT_EQ(bad.score, 0);
   // Without the outline rule the floor fit scores as well as the true ring.
   DetectConfig no_rule = config;
-  no_rule.max_flush_outline_fraction = 1;
+  no_rule.verify.max_flush_outline_fraction = 1;
   EXPECT_GT(VerifyOrganized(*prep.organized, model, T_in_floor, no_rule).score, 0.8);
 
   // The whole pipeline without any ROI: the ring, and nothing in the floor.
@@ -596,8 +596,8 @@ TEST(DetectStages, ADiscFlippedOverLosesTheConflictToTheRightPose) {
   DetectConfig config;
   const PreparedScene prep = PrepareScene(scene, {}, model.sampling_step, config);
   DetectConfig fine = config;
-  fine.verify_tolerance_rel *= 0.5;
-  fine.verify_pixel_radius = 0;
+  fine.verify.tolerance_rel *= 0.5;
+  fine.verify.pixel_radius = 0;
   const VerifyResult right = VerifyOrganized(*prep.organized, model, T_true, fine);
   const VerifyResult flipped = VerifyOrganized(*prep.organized, model, T_flipped, fine);
   // A fraction of what it expects: nearly a tie (its hub's points behind the
@@ -659,8 +659,8 @@ TEST(DetectStages, WithoutAnRoiTheFloorPlaneNeitherVotesNorClaims) {
   // Disabled, the floor votes again: its fits (a ring's top face in the
   // floor) take every cluster and the rings are lost.
   DetectConfig no_plane = config;
-  no_plane.support_plane_min_fraction = 0;
-  no_plane.max_other_planes = 0;  // else the floor is kept out as one of the other planes
+  no_plane.planes.support_min_fraction = 0;
+  no_plane.planes.max_others = 0;  // else the floor is kept out as one of the other planes
   const DetectResult without = Detect(scene, {&model}, no_plane);
   EXPECT_FALSE(without.support_plane.has_value());
   std::size_t right = 0;
@@ -701,7 +701,7 @@ TeesOnAFloor KinectTeesOnAFloor(double floor_z, double x0, double dx, double y, 
   out.config.threads = 2;
   out.config.depth_noise_mm = EstimateDepthNoise(*out.scene.depth).sigma_mm;
   out.prep = PrepareScene(out.scene, {}, model.sampling_step, out.config);
-  const double min_area = out.config.support_plane_min_area_rel * model.diameter * model.diameter;
+  const double min_area = out.config.planes.min_area_diam2 * model.diameter * model.diameter;
   out.plane = FindSupportPlane(out.prep.samples, model.sampling_step, min_area, out.config);
   return out;
 }
@@ -726,10 +726,10 @@ TEST(DetectStages, ANoisyFloorIsFoundAsTheSupportAtTheMeasuredNoise) {
   EXPECT_NEAR(plane->offset, -1000, 2.0);  // the floor's front face, z = 1000
   // It holds the floor's samples; an ideal sensor's normal tolerance holds
   // few of them (a bin's floor, between the parts and the walls, then falls
-  // under support_plane_min_fraction).
+  // under planes.support_min_fraction).
   DetectConfig ideal = config;
   ideal.depth_noise_mm = 0;
-  EXPECT_EQ(SupportPlaneNormalDeg(model.sampling_step, ideal), ideal.support_plane_normal_deg);
+  EXPECT_EQ(SupportPlaneNormalDeg(model.sampling_step, ideal), ideal.planes.normal_deg);
   const auto fixed = FindSupportPlane(prep.samples, model.sampling_step, 0, ideal);
   ASSERT_TRUE(fixed.has_value());
   std::size_t floor = 0, on = 0, on_fixed = 0;
@@ -738,7 +738,7 @@ TEST(DetectStages, ANoisyFloorIsFoundAsTheSupportAtTheMeasuredNoise) {
   EXPECT_GT(double(on), 0.7 * double(floor));  // 79 %: 1 step = 1.1 sigma
   EXPECT_LT(double(on_fixed), 0.45 * double(floor));  // 37 %
   // The pipeline, noise measured, finds the tees and nothing sunk in the floor
-  // (nor reaching through it: max_floor_penetration_rel on the support).
+  // (nor reaching through it: refine.max_floor_penetration_diam on the support).
   DetectConfig measured;
   measured.threads = 2;
   const DetectResult r = Detect(scene, {&model}, measured);
@@ -790,7 +790,7 @@ TEST(DetectStages, AFlatPartFillingTheViewIsNoSupportPlane) {
   scene.K = K;
   DetectConfig config;
   const PreparedScene prep = PrepareScene(scene, {}, model.sampling_step, config);
-  const double min_area = config.support_plane_min_area_rel * model.diameter * model.diameter;
+  const double min_area = config.planes.min_area_diam2 * model.diameter * model.diameter;
   EXPECT_FALSE(FindSupportPlane(prep.samples, model.sampling_step, min_area, config).has_value());
   // The same plane is found when any area would do.
   const auto any = FindSupportPlane(prep.samples, model.sampling_step, 0, config);
@@ -909,7 +909,7 @@ TEST(DetectStages, ARodReadEndForEndIsTurnedBackByItsRenderedDepth) {
   // No alternatives asked for (0, or a negative count): the replaced pose is not kept either.
   for (const int none : {0, -1}) {
     DetectConfig no_alternatives = config;
-    no_alternatives.max_alternatives = none;
+    no_alternatives.conflicts.max_alternatives = none;
     Detection flipped;
     flipped.T_camera_object = read_flipped;
     flipped.icp_rms_mm = 0.5;
@@ -1006,7 +1006,7 @@ TEST(DetectStages, TheVerificationNeighbourhoodCoversAMillimetreAtAnyResolution)
     Pose3d off = T_true;
     off.translation() += 0.8 * (T_true.linear() * Vec3d::UnitY());  // across the rod's axis (object z), in the image
     DetectConfig one_pixel = config;
-    one_pixel.verify_pixel_radius_min_mm = 0;
+    one_pixel.verify.pixel_radius_min_mm = 0;
     const VerifyResult mm = VerifyOrganized(*prep.organized, model, off, config);
     const VerifyResult px = VerifyOrganized(*prep.organized, model, off, one_pixel);
     if (high) {

@@ -53,7 +53,7 @@ DetectConfig SimDetectConfig() {
 }
 
 // The card: 12 cards in a bin settle flat on the floor, most in pairs, and
-// are found by their footprints (DetectConfig::plates_on_support).
+// are found by their footprints (DetectConfig::plates.enabled).
 TEST(PickSim, TopPickIsCorrectUnoccludedAndCollisionFree) {
   for (const auto& [part, seed] : std::vector<std::pair<std::string, int>>{{"bracket", 3}, {"disc", 5}, {"card", 1001}}) {
     const PartModel& model = TrainedModel(part);
