@@ -200,8 +200,8 @@ const Registrar kTrain{
       app.add_option("--obj-id", o->obj_id, "The entry of --symmetries (needed when it lists several objects)");
       app.add_option("--symmetry-tol", o->config.symmetry_tolerance_rel, "Symmetry tolerance relative to the diameter")
           ->capture_default_str();
-      app.add_option("--cup-radius", o->config.suction_cup_radius_mm, "Suction cup radius, mm")->capture_default_str();
-      app.add_option("--max-jaw", o->config.max_jaw_width_mm, "Maximum parallel-jaw opening, mm")->capture_default_str();
+      app.add_option("--cup-radius", o->config.grasps.cup_radius_mm, "Suction cup radius, mm")->capture_default_str();
+      app.add_option("--max-jaw", o->config.grasps.max_jaw_width_mm, "Maximum parallel-jaw opening, mm")->capture_default_str();
       return [o, &g]() -> int {
         PartModel model = Train(*o, g);
         if (!o->grasps_file.empty()) model.grasps = ReadGraspsFile(o->grasps_file);

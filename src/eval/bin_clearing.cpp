@@ -308,12 +308,12 @@ Prepared Prepare(const BinClearingConfig& config, const ProgressFn& progress) {
   // The model's grasps must fit the gripper that executes them (either
   // preset's when the gripper is chosen for the part).
   if (config.choose_gripper) {
-    tc.suction_cup_radius_mm = SuctionGripperPreset().cup_radius_mm;
-    tc.max_jaw_width_mm = TwoFingerGripperPreset().max_opening_mm;
+    tc.grasps.cup_radius_mm = SuctionGripperPreset().cup_radius_mm;
+    tc.grasps.max_jaw_width_mm = TwoFingerGripperPreset().max_opening_mm;
   } else if (config.pick.gripper.type == GripperType::kSuction) {
-    tc.suction_cup_radius_mm = config.pick.gripper.cup_radius_mm;
+    tc.grasps.cup_radius_mm = config.pick.gripper.cup_radius_mm;
   } else {
-    tc.max_jaw_width_mm = config.pick.gripper.max_opening_mm;
+    tc.grasps.max_jaw_width_mm = config.pick.gripper.max_opening_mm;
   }
   const auto t0 = Clock::now();
   ProgressFn train_progress;

@@ -78,7 +78,7 @@ struct BinClearingConfig {
   // (DefaultGripperPresetFor); pick.gripper is ignored.
   bool choose_gripper = false;
   DetectConfig detect;
-  // Training; suction_cup_radius_mm / max_jaw_width_mm are taken from the gripper.
+  // Training; grasps.cup_radius_mm / grasps.max_jaw_width_mm are taken from the gripper.
   TrainConfig train;
   sim::BinGeometry bin;                   // inner 400 x 300 x 200 mm
   sim::PhysicsConfig physics;

@@ -13,28 +13,6 @@
 
 namespace binpick {
 
-struct GraspConfig {
-  double cup_radius_mm = 10.0;         // suction cup radius
-  // The cup seals where the patch under it deviates from its tangent plane by
-  // at most this (a bellows lip follows a cylinder of 35 mm radius or more:
-  // a sag of r^2 / 2R) with normals within max_normal_deviation_deg: the
-  // same bounds as the scene's support check (PickConfig::max_flatness_mm,
-  // max_support_normal_deg).
-  double flat_tolerance_mm = 1.5;
-  double max_normal_deviation_deg = 20.0;
-  std::size_t max_suction = 64;
-  double max_jaw_width_mm = 80.0;
-  double min_jaw_width_mm = 1.0;
-  double antipodal_angle_deg = 15.0;   // each contact normal within this of the closing axis
-  std::size_t max_parallel = 32;
-  // Spread over the part: at most this many parallel grasps are kept with
-  // centres within parallel_region_rel x diameter of each other. Ranked by
-  // quality alone, the list filled up with turns of one pinch near the centre
-  // of mass (the tee: 32 grasps at its junction, none on the run).
-  std::size_t max_parallel_per_region = 4;
-  double parallel_region_rel = 0.15;
-};
-
 // The surface the grasps are planned on: `dense` (mean spacing `dense_spacing`,
 // well below the cup radius) checks flatness and coverage; `samples` are the
 // candidates. `centre` is the centre of mass (surface centroid), `diameter` mm.

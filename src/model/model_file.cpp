@@ -143,8 +143,8 @@ void WriteConf(Writer& w, const TrainConfig& c) {
   w.Put(std::int32_t(c.view_count));
   w.Put(std::uint8_t(c.visible_pairs_only));
   w.Put(c.symmetry_tolerance_rel);
-  w.Put(c.suction_cup_radius_mm);
-  w.Put(c.max_jaw_width_mm);
+  w.Put(c.grasps.cup_radius_mm);
+  w.Put(c.grasps.max_jaw_width_mm);
   w.Put(c.seed);
   w.EndSection(s);
 }
@@ -259,8 +259,8 @@ void ReadConf(Reader& r, TrainConfig& c) {
   c.view_count = r.Get<std::int32_t>();
   c.visible_pairs_only = r.Get<std::uint8_t>() != 0;
   c.symmetry_tolerance_rel = r.Get<double>();
-  c.suction_cup_radius_mm = r.Get<double>();
-  c.max_jaw_width_mm = r.Get<double>();
+  c.grasps.cup_radius_mm = r.Get<double>();
+  c.grasps.max_jaw_width_mm = r.Get<double>();
   c.seed = r.Get<std::uint64_t>();
   c.threads = 0;
 }

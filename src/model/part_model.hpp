@@ -13,6 +13,29 @@
 
 namespace binpick {
 
+// How the grasps of a part are generated at training (GenerateGrasps).
+struct GraspConfig {
+  double cup_radius_mm = 10.0;         // suction cup radius
+  // The cup seals where the patch under it deviates from its tangent plane by
+  // at most this (a bellows lip follows a cylinder of 35 mm radius or more:
+  // a sag of r^2 / 2R) with normals within max_normal_deviation_deg: the
+  // same bounds as the scene's support check (PickConfig::max_flatness_mm,
+  // max_support_normal_deg).
+  double flat_tolerance_mm = 1.5;
+  double max_normal_deviation_deg = 20.0;
+  std::size_t max_suction = 64;
+  double max_jaw_width_mm = 80.0;
+  double min_jaw_width_mm = 1.0;
+  double antipodal_angle_deg = 15.0;   // each contact normal within this of the closing axis
+  std::size_t max_parallel = 32;
+  // Spread over the part: at most this many parallel grasps are kept with
+  // centres within parallel_region_rel x diameter of each other. Ranked by
+  // quality alone, the list filled up with turns of one pinch near the centre
+  // of mass (the tee: 32 grasps at its junction, none on the run).
+  std::size_t max_parallel_per_region = 4;
+  double parallel_region_rel = 0.15;
+};
+
 // Training parameters; stored in the model file. Defaults live here only.
 struct TrainConfig {
   // Sampling step relative to the model diameter (Drost 2010 uses 0.05;
@@ -27,10 +50,9 @@ struct TrainConfig {
   bool visible_pairs_only = true;
   // Symmetry detection tolerance, relative to the diameter.
   double symmetry_tolerance_rel = 0.01;
-  // Suction cup radius used to generate suction grasps, mm.
-  double suction_cup_radius_mm = 10.0;
-  // Maximum jaw opening used to generate parallel-jaw grasps, mm.
-  double max_jaw_width_mm = 80.0;
+  // The grasps generated; their cup radius and jaw width are stored in the
+  // model file.
+  GraspConfig grasps;
   // Which samples are PPF reference points (SymmetryReferenceMask): every
   // one, as Drost 2010 does (kNone), or one per orbit of a continuous
   // symmetry (kContinuous: a ring's or disc's table shrinks to its profile,

@@ -38,8 +38,8 @@ void ValidateConfig(const TrainConfig& c) {
   if (c.view_count < 0 || c.view_count > 10000) bad("view_count", "must be in [0, 10000]");
   if (c.visible_pairs_only && c.view_count == 0) bad("view_count", "must be positive when visible_pairs_only is set");
   if (!(c.symmetry_tolerance_rel > 0 && c.symmetry_tolerance_rel < 0.2)) bad("symmetry_tolerance_rel", "must be in (0, 0.2)");
-  if (!(c.suction_cup_radius_mm > 0 && std::isfinite(c.suction_cup_radius_mm))) bad("suction_cup_radius_mm", "must be positive");
-  if (!(c.max_jaw_width_mm > 0 && std::isfinite(c.max_jaw_width_mm))) bad("max_jaw_width_mm", "must be positive");
+  if (!(c.grasps.cup_radius_mm > 0 && std::isfinite(c.grasps.cup_radius_mm))) bad("grasps.cup_radius_mm", "must be positive");
+  if (!(c.grasps.max_jaw_width_mm > 0 && std::isfinite(c.grasps.max_jaw_width_mm))) bad("grasps.max_jaw_width_mm", "must be positive");
 }
 
 void SetExtent(PartModel& m, const std::vector<Vec3f>& points) {
@@ -168,10 +168,7 @@ void BuildDescriptors(PartModel& m, const std::vector<Vec3f>& dense_positions, c
   gs.centre = m.surface_centroid;
   gs.diameter = m.diameter;
   gs.sampling_step = m.sampling_step;
-  GraspConfig gc;
-  gc.cup_radius_mm = c.suction_cup_radius_mm;
-  gc.max_jaw_width_mm = c.max_jaw_width_mm;
-  m.grasps = GenerateGrasps(gs, gc, c.threads);
+  m.grasps = GenerateGrasps(gs, c.grasps, c.threads);
   Report(progress, 1.0, "done");
 }
 
@@ -262,7 +259,7 @@ PartModel TrainFromMesh(const TriangleMesh& mesh, const TrainConfig& config, con
   m.surface_centroid = SurfaceCentroid(m.mesh);
 
   Report(progress, 0.05, "sampling");
-  const double dense_spacing = std::min(m.sampling_step / 4.0, config.suction_cup_radius_mm / 6.0);
+  const double dense_spacing = std::min(m.sampling_step / 4.0, config.grasps.cup_radius_mm / 6.0);
   const DenseSurface dense = SampleSurfaceDense(m.mesh, dense_spacing, config.seed);
   if (dense.positions.empty()) throw InputError(name, "the mesh has no triangles with non-zero area");
   m.samples = SubsampleUniform(dense.positions, dense.normals, m.sampling_step, kClusterNormalAngle, config.seed + 1);

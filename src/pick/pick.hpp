@@ -221,7 +221,7 @@ struct PickConfig {
   // above, not along its axis).
   bool reaim_parallel_grasps = true;
   LayerSearchConfig layers;
-  int threads = 1;
+  int threads = 0;  // 0 = all cores; results do not depend on it
 };
 
 // Why an instance (or one of its grasps) was rejected.

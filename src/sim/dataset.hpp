@@ -59,7 +59,7 @@ struct DatasetConfig {
   std::string split = "test";
   double depth_scale = 0.1;               // mm per depth PNG unit (range up to 6553 mm)
   bool overwrite = false;                 // replace an existing dataset in ROOT
-  int threads = 1;                        // rendering threads (results do not depend on it)
+  int threads = 0;                        // rendering threads, 0 = all cores; results do not depend on it
 };
 
 struct DatasetSceneSummary {

@@ -116,7 +116,7 @@ struct SceneImageConfig {
   // intensity scaled by light_gain.
   std::optional<Vec3d> light_camera;
   double light_gain = 1.0;
-  int threads = 1;
+  int threads = 0;  // 0 = all cores; results do not depend on it
 };
 
 struct InstanceGt {

@@ -50,8 +50,8 @@ void ExpectSameModel(const PartModel& a, const PartModel& b) {
   EXPECT_EQ(a.config.view_count, b.config.view_count);
   EXPECT_EQ(a.config.visible_pairs_only, b.config.visible_pairs_only);
   EXPECT_EQ(a.config.symmetry_tolerance_rel, b.config.symmetry_tolerance_rel);
-  EXPECT_EQ(a.config.suction_cup_radius_mm, b.config.suction_cup_radius_mm);
-  EXPECT_EQ(a.config.max_jaw_width_mm, b.config.max_jaw_width_mm);
+  EXPECT_EQ(a.config.grasps.cup_radius_mm, b.config.grasps.cup_radius_mm);
+  EXPECT_EQ(a.config.grasps.max_jaw_width_mm, b.config.grasps.max_jaw_width_mm);
   EXPECT_EQ(a.config.seed, b.config.seed);
   EXPECT_EQ(a.mesh.vertices, b.mesh.vertices);
   EXPECT_EQ(a.mesh.faces, b.mesh.faces);

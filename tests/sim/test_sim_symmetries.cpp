@@ -341,7 +341,7 @@ TEST(SimSymmetries, DetectorAgreesWithTheAnalyticListExceptOnTheMeshedTee) {
     const MeshStats stats = ComputeMeshStats(part.mesh);
     const TrainConfig tc;
     const double step = tc.sampling_rel * stats.diameter;
-    const DenseSurface dense = SampleSurfaceDense(part.mesh, std::min(step / 4.0, tc.suction_cup_radius_mm / 6.0), tc.seed);
+    const DenseSurface dense = SampleSurfaceDense(part.mesh, std::min(step / 4.0, tc.grasps.cup_radius_mm / 6.0), tc.seed);
     const PointCloud probe = SubsampleUniform(dense.positions, dense.normals, step, 30.0 * kDeg, tc.seed + 1);
     SymmetrySurface surface;
     surface.dense_positions = &dense.positions;
