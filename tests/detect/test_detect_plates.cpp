@@ -125,7 +125,7 @@ TEST(PlatesOnSupport, CardsFlatOnTheFloorAreFoundByTheirFootprints) {
     // Each card seen whole (GT visib >= 0.95) is found within 5 mm and 10
     // degrees: its outline is all that places a 2 mm plate in its plane, and
     // at half resolution (3.8 mm pixels) the yaw comes out 2-8 degrees off.
-    int found = 0, seen = 0;
+    int seen = 0;
     for (std::size_t g = 0; g < c.bin.instances.size(); ++g) {
       if (c.image.gt[g].visib_fract < 0.95) continue;
       ++seen;
@@ -134,7 +134,6 @@ TEST(PlatesOnSupport, CardsFlatOnTheFloorAreFoundByTheirFootprints) {
         const PoseError e = ComputePoseError(card, d.T_camera_object, Gt(c, g));
         if (e.translation_mm < 5 && e.rotation_deg < 10) best = std::min(best, e.translation_mm);
       }
-      found += best < 5;
       EXPECT_LT(best, 5) << "seed " << seed << ": card " << g << " not found within 5 mm and 10 degrees";
     }
     EXPECT_EQ(seen, 5) << "the card under the pair is covered";
@@ -158,8 +157,6 @@ TEST(PlatesOnSupport, CardsFlatOnTheFloorAreFoundByTheirFootprints) {
       }
     }
     EXPECT_GE(r.timings.plates_ms, 0);
-    std::printf("[ info ] seed %d: %d of %d cards seen whole found, %zu detections\n", int(seed), found, seen,
-                r.instances.size());
   }
 }
 
@@ -281,10 +278,10 @@ TEST_P(SupportHeight, PartsLyingOnTheFloorUnderTheBoxMarginAreReadAtTheirHeight)
       }
     }
     ASSERT_GT(n, 0);
-    std::printf("[ info ] %s: mean height error %.2f mm without the refit, %.2f mm with it (%d parts)\n", name,
-                sum_before / n, sum_after / n, n);
     if (std::string(name) == "ring") {
-      EXPECT_GT(sum_before / n, 1.5) << "the rings lie under the margin: ICP alone reads them high";
+      EXPECT_GT(sum_before / n, 1.5) << "the rings lie under the margin: ICP alone reads them high (mean height error "
+                                     << sum_before / n << " mm without the refit, " << sum_after / n
+                                     << " mm with it, " << n << " parts)";
     }
   }
 }

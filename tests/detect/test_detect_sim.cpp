@@ -8,7 +8,6 @@
 
 #include <tuple>
 
-#include <cstdio>
 #include <cstdlib>
 #include <optional>
 #include <random>
@@ -114,15 +113,16 @@ TEST_P(DetectSimBins, WellVisibleInstancesAreFoundWithinAFewMillimetresAndDegree
         }
     }
   }
-  std::printf("[ info ] %s%s: %d of %d well-visible recovered (worst centre error %.1f mm, ADI %.1f mm); %d of %d detections real\n",
-              part.c_str(), fast ? " (fast search)" : "", recovered, well_visible, worst_t, worst_adi, real, detections);
   ASSERT_GE(well_visible, 6) << "the simulated bins should show several parts in full";
   // 0.7: the bracket's 20 well-visible instances include one whose best pose
   // is 4.5-5.2 mm off centre depending on which near-duplicate wins the
   // overlap conflict (14 or 15 of 20 within 5 mm); detect_stages measures the
   // rule on 590 instances (BENCHMARKS.md).
-  EXPECT_GE(double(recovered), 0.7 * well_visible) << part;
-  EXPECT_GE(double(real), 0.9 * detections) << part;
+  EXPECT_GE(double(recovered), 0.7 * well_visible)
+      << part << (fast ? " (fast search)" : "") << ": " << recovered << " of " << well_visible
+      << " well-visible recovered (worst centre error " << worst_t << " mm, ADI " << worst_adi << " mm)";
+  EXPECT_GE(double(real), 0.9 * detections)
+      << part << (fast ? " (fast search)" : "") << ": " << real << " of " << detections << " detections real";
 }
 
 // The confidence follows the surface the scene shows of an instance: with
@@ -165,8 +165,8 @@ TEST_P(DetectSimConfidence, HidingHalfOfAPartHalvesItsConfidence) {
       depth.at(u, v) = float(z_min - 30.0);
   const std::optional<Detection> half = find(covered);
   ASSERT_TRUE(half.has_value()) << "half of the part stays in view";
-  std::printf("[ info ] whole: score %.2f confidence %.2f; half hidden: score %.2f confidence %.2f\n", whole->score,
-              whole->confidence, half->score, half->confidence);
+  SCOPED_TRACE(::testing::Message() << "whole: score " << whole->score << " confidence " << whole->confidence
+                                    << "; half hidden: score " << half->score << " confidence " << half->confidence);
   for (const Detection* d : {&*whole, &*half}) {
     EXPECT_GE(d->confidence, 0.0);
     EXPECT_LE(d->confidence, 1.0);
@@ -219,11 +219,11 @@ TEST(DetectSimScreening, RefiningOnlyTheBestScoredClustersStillFindsTheWellVisib
   const DetectResult r_screened = Detect(c.scene, {&model}, screened, c.roi);
   const auto [n_all, visible] = found(r_all);
   const int n_screened = found(r_screened).first;
-  std::printf("[ info ] %d well-visible: %d found refining all clusters, %d refining 60; ICP stage %.0f / %.0f ms\n",
-              visible, n_all, n_screened, r_all.timings.icp_ms, r_screened.timings.icp_ms);
   ASSERT_GE(visible, 4);
-  EXPECT_GE(double(n_all), 0.7 * visible);  // as DetectSimBins asserts for the bracket
-  EXPECT_GE(n_screened, n_all - 1);
+  EXPECT_GE(double(n_all), 0.7 * visible)  // as DetectSimBins asserts for the bracket
+      << n_all << " of " << visible << " well-visible found refining all clusters";
+  EXPECT_GE(n_screened, n_all - 1) << visible << " well-visible: " << n_all << " found refining all clusters, "
+                                   << n_screened << " refining 60";
   for (const Detection& d : r_screened.instances) {
     bool real = false;
     for (const auto& inst : c.bin.instances)

@@ -4,7 +4,6 @@
 // known poses (accuracy, thread-count independence, negatives, bad input).
 #include <gtest/gtest.h>
 
-#include <cstdio>
 #include <memory>
 #include <random>
 #include <set>
@@ -554,13 +553,6 @@ TEST(DetectStages, AFaceLaidIntoTheFloorIsRejected) {
   const VerifyResult good = VerifyOrganized(*prep.organized, model, T_true, config);
   EXPECT_GT(good.score, 0.8);
   EXPECT_FALSE(good.outline_flush);
-  for (double nz : {0.0, config.depth_noise_mm}) {
-    DetectConfig c = config; c.depth_noise_mm = nz;
-    for (const Pose3d& T : {T_true, T_in_floor}) {
-      const OutlineContrast oc = MeasureOutlineContrast(*prep.organized, model, T, c);
-      std::printf("noise %.2f outline %d flush %d step %d nearer %d\n", nz, oc.outline, oc.flush, oc.step, oc.nearer);
-    }
-  }
   const VerifyResult bad = VerifyOrganized(*prep.organized, model, T_in_floor, config);
   EXPECT_TRUE(bad.outline_flush);
   EXPECT_EQ(bad.score, 0);

@@ -5,7 +5,6 @@
 // failures, and the same result for 1 and 2 threads.
 #include <gtest/gtest.h>
 
-#include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -289,9 +288,11 @@ TEST(BinClearing, TinyBinRunsToEmpty) {
   const BinClearingResult r = RunBinClearing(TinyConfig(2));
   ASSERT_EQ(r.bins.size(), 1u);
   const ClearingBin& b = r.bins[0];
+  ::testing::Message cycles;
   for (const ClearingCycle& c : r.cycles)
-    std::printf("[ info ] cycle %d: %d parts, %s (%s), layer %d, %.0f ms\n", c.cycle, c.parts_in_bin,
-                ToString(c.outcome).c_str(), c.reason.c_str(), c.layer, c.perception_ms);
+    cycles << "\ncycle " << c.cycle << ": " << c.parts_in_bin << " parts, " << ToString(c.outcome) << " (" << c.reason
+           << "), layer " << c.layer;
+  SCOPED_TRACE(cycles);
   EXPECT_EQ(b.parts, 3);
   EXPECT_TRUE(b.emptied) << b.stop_reason;
   EXPECT_EQ(b.stop_reason, "bin empty");

@@ -7,7 +7,6 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
-#include <iostream>
 #include <nlohmann/json.hpp>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -182,11 +181,10 @@ TEST(BopDataset, LmoGroundTruthScoresOne) {
     }
   }
   const EvalResult r = EvaluateBop(root.string(), "test", results, targets);
-  std::cout << "[ lmo GT ] targets " << r.targets << ", AR " << r.ar << " (VSD "
-            << r.Score(Metric::kVsd).average_recall << ", MSSD " << r.Score(Metric::kMssd).average_recall
-            << ", MSPD " << r.Score(Metric::kMspd).average_recall << ")\n";
   EXPECT_EQ(r.targets, 8);
-  EXPECT_DOUBLE_EQ(r.ar, 1.0);
+  EXPECT_DOUBLE_EQ(r.ar, 1.0) << "VSD " << r.Score(Metric::kVsd).average_recall << ", MSSD "
+                              << r.Score(Metric::kMssd).average_recall << ", MSPD "
+                              << r.Score(Metric::kMspd).average_recall;
   // Each object appears once in this image, so every estimate is its own GT:
   // all errors vanish.
   for (const auto& e : r.estimates) {

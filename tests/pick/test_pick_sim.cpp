@@ -6,7 +6,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <cstdio>
 #include <vector>
 
 #include "pick_sim_util.hpp"
@@ -199,7 +198,6 @@ TEST(PickSim, ARackOfBinsIsSearchedInTheBinThatHoldsTheParts) {
   bool told = false;
   for (const std::string& w : r.warnings) told |= w.find("3 bins in view") != std::string::npos;
   EXPECT_TRUE(told) << (r.warnings.empty() ? "" : r.warnings[0]);
-  std::printf("[ info ] %s\n", r.warnings.empty() ? "" : r.warnings[0].c_str());
   const Vec3d off = c.bin_model.T_camera_bin.inverse() * r.bin->T_camera_bin.translation();
   EXPECT_LT(off.head<2>().norm(), 10.0) << "the bin taken is not the tees'";
   ASSERT_EQ(r.bins_in_view.size(), 3u);
@@ -234,14 +232,14 @@ TEST(PickSim, LayerSearchAgreesWithTheFullSearchWhenTheTopIsClear) {
   bool clear = true;
   for (std::size_t i = 1; i < full.picks.size(); ++i) clear &= full.picks[i].height_mm < full.picks[0].height_mm - 10;
   if (clear) {
+    SCOPED_TRACE(::testing::Message() << "full: " << full.detections.size() << " detections; layered: "
+                                      << layered.detections.size() << " detections in " << layered.layers.size()
+                                      << " layers");
     ASSERT_FALSE(layered.picks.empty());
     EXPECT_LT((layered.picks[0].T_camera_object.translation() - full.picks[0].T_camera_object.translation()).norm(),
               0.1 * model.diameter);
     EXPECT_GE(layered.picks[0].layer, 1);
   }
-  std::printf("[ info ] full: %zu detections, %.0f ms detect; layered: %zu detections in %zu layers, %.0f ms detect\n",
-              full.detections.size(), full.timings.detect_ms, layered.detections.size(), layered.layers.size(),
-              layered.timings.detect_ms);
 }
 
 }  // namespace

@@ -2,8 +2,6 @@
 // RemoveAndSettle.
 #include <gtest/gtest.h>
 
-#include <cstdio>
-
 #include "core/error.hpp"
 #include "sim/simulate.hpp"
 
@@ -87,8 +85,8 @@ TEST(Physics, StirAndSettleTurnsThePartsOver) {
     const Mat3d R = before.instances[i].T_world_object.linear().transpose() * a.bin().instances[i].T_world_object.linear();
     turned += Eigen::AngleAxisd(R).angle() > 20.0 * M_PI / 180.0;
   }
-  EXPECT_GE(3 * turned, int(a.bin().instances.size()));
-  std::printf("[ info ] %d of %zu parts turned by more than 20 deg\n", turned, a.bin().instances.size());
+  EXPECT_GE(3 * turned, int(a.bin().instances.size()))
+      << turned << " of " << a.bin().instances.size() << " parts turned by more than 20 deg";
 }
 
 TEST(Physics, PartLargerThanTheBinIsRejected) {

@@ -13,7 +13,6 @@
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
-#include <iostream>
 #include <limits>
 #include <map>
 #include <memory>
@@ -251,14 +250,11 @@ TEST(SimSymmetries, DeclaredRotationsMapTheMeshOntoItself) {
     const Part& part = GetPart(n);
     const PartSymmetries s = BuiltinSymmetries(n);
     for (const Pose3d& D : s.discrete) {
-      const Deviation d = part.Measure(D);
-      std::cout << n << " discrete: " << Describe(d) << "\n";
-      EXPECT_TRUE(part.Fits(D)) << n << " discrete: " << Describe(d);
+      EXPECT_TRUE(part.Fits(D)) << n << " discrete: " << Describe(part.Measure(D));
     }
     for (const SymmetryAxis& a : s.continuous) {
       for (double deg : {17.0, 90.0, 133.0, 241.0}) {
         const Pose3d T = Turn(a.axis, deg * kDeg, a.offset);
-        if (deg == 17.0) std::cout << n << " continuous at 17 deg: " << Describe(part.Measure(T)) << "\n";
         EXPECT_TRUE(part.Fits(T)) << n << " continuous at " << deg << " deg: " << Describe(part.Measure(T));
         for (const Pose3d& D : s.discrete)  // the combinations BOP generates
           EXPECT_TRUE(part.Fits(T * D)) << n << " discrete x continuous at " << deg << " deg: " << Describe(part.Measure(T * D));
@@ -307,21 +303,18 @@ TEST(SimSymmetries, AmongAxisAlignedTurnsExactlyTheDeclaredOnesFit) {
   for (const std::string& n : Names()) {
     const Part& part = GetPart(n);
     const PartSymmetries s = BuiltinSymmetries(n);
-    int fitting = 0;
     for (const Mat3d& R : cube) {
       Pose3d T = Pose3d::Identity();
       T.linear() = R;
       T.translation() = part.centroid - R * part.centroid;
       const Deviation d = part.Measure(T);
       const bool fits = part.Fits(T);
-      fitting += fits;
       // The meshed tee's centroid lies 0.007 mm off its axis.
       EXPECT_EQ(fits, Declared(s, T, 0.05)) << n << " R =\n" << R << "\n" << Describe(d);
       if (!fits) {
         EXPECT_GT(d.max_mm, kMissMaxMm) << n << ": neither a fit nor a clear miss: " << Describe(d);
       }
     }
-    std::cout << n << ": " << fitting << " of the 24 axis-aligned turns fit\n";
   }
 }
 
@@ -354,14 +347,15 @@ TEST(SimSymmetries, DetectorAgreesWithTheAnalyticListExceptOnTheMeshedTee) {
     config.threads = 1;
     const Symmetries found = DetectSymmetries(surface, config);
     const PartSymmetries declared = BuiltinSymmetries(n);
-    std::cout << n << ": detector finds " << found.discrete.size() << " discrete, " << found.continuous.size()
-              << " continuous (tolerance " << config.tolerance_mm << " mm)\n";
+    SCOPED_TRACE(::testing::Message() << n << ": detector finds " << found.discrete.size() << " discrete, "
+                                      << found.continuous.size() << " continuous (tolerance " << config.tolerance_mm
+                                      << " mm)");
     if (n == "tee") {
       ASSERT_EQ(declared.discrete.size(), 1u);
       const SymmetryError e = MeasureSymmetryError(surface, declared.discrete[0], config);
-      std::cout << "tee: half turn, detector's mean " << e.mean_mm << " mm, outliers " << 100 * e.outlier_fraction << " %\n";
-      EXPECT_LT(e.mean_mm, config.tolerance_mm / 4);
-      EXPECT_GT(e.outlier_fraction, config.max_outlier_fraction);
+      EXPECT_LT(e.mean_mm, config.tolerance_mm / 4) << "tee: half turn, detector's mean " << e.mean_mm << " mm";
+      EXPECT_GT(e.outlier_fraction, config.max_outlier_fraction)
+          << "tee: half turn, outliers " << 100 * e.outlier_fraction << " %";
       EXPECT_TRUE(found.discrete.empty());
       EXPECT_TRUE(found.continuous.empty());
       SymmetryConfig lenient = config;
