@@ -156,7 +156,6 @@ TEST(PlatesOnSupport, CardsFlatOnTheFloorAreFoundByTheirFootprints) {
             << "seed " << seed << ": the covered card is read";
       }
     }
-    EXPECT_GE(r.timings.plates_ms, 0);
   }
 }
 

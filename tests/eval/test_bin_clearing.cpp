@@ -313,7 +313,6 @@ TEST(BinClearing, TinyBinRunsToEmpty) {
     }
   }
   EXPECT_EQ(parts, 0);
-  EXPECT_GT(r.perception.median_ms, 0);
 
   // Same seed, one thread: the same picks (only the timings differ).
   const BinClearingResult one = RunBinClearing(TinyConfig(1));

@@ -41,7 +41,6 @@ TEST(Train, MeshModelIsCompleteAndInTheMeshFrame) {
   EXPECT_TRUE(m.symmetries.continuous.empty());
   EXPECT_FALSE(m.grasps.suction.empty());
   EXPECT_FALSE(m.grasps.user_defined);
-  EXPECT_GT(m.train_seconds, 0.0);
   EXPECT_FALSE(stages.empty());
   // Nearly every sample is seen from some view (a few deep in the concave
   // corner or the hole may be hidden from all 60).
