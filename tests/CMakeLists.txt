@@ -2,8 +2,10 @@ include(GoogleTest)
 
 # binpick_add_test(NAME SOURCES a.cpp b.cpp LIBS binpick::io ...)
 # Test executables see BINPICK_TEST_DATA_DIR (tests/data, the malformed-file
-# corpus) and BINPICK_SHARED_DATA_DIR (../shared/data; tests that use it skip
-# when it is absent).
+# corpus), BINPICK_SHARED_DATA_DIR (../shared/data) and BINPICK_CLI_PATH (the
+# built CLI). A test that needs shared data or the CLI checks for it with
+# tests/shared_data.hpp: when it is missing the test fails under CI=true and
+# is skipped elsewhere.
 function(binpick_add_test name)
   cmake_parse_arguments(T "" "" "SOURCES;LIBS" ${ARGN})
   add_executable(${name} ${T_SOURCES})

@@ -17,6 +17,7 @@
 #include "core/error.hpp"
 #include "eval/bin_clearing.hpp"
 #include "sim/camera_presets.hpp"
+#include "shared_data.hpp"
 
 namespace binpick::eval {
 namespace {
@@ -393,7 +394,7 @@ TEST(BinClearing, APileNoPartOfWhichCanBeTakenIsStirred) {
 // counts of TinyBinRunsToEmpty, and --report writes a self-contained folder.
 TEST(BinClearing, CliPrintsTheSummaryAndWritesTheReport) {
   namespace fs = std::filesystem;
-  if (!fs::exists(BINPICK_CLI_PATH)) GTEST_SKIP() << "binpick not built at " << BINPICK_CLI_PATH;
+  REQUIRE_CLI();
   const fs::path dir = fs::temp_directory_path() / ("binpick_eval_clear_cli_" + std::to_string(::getpid()));
   fs::create_directories(dir);
   const std::string out = (dir / "out.json").string();

@@ -17,6 +17,7 @@
 #include "io/bop.hpp"
 #include "io/image_io.hpp"
 #include "io/mesh_io.hpp"
+#include "shared_data.hpp"
 
 namespace binpick::eval {
 namespace {
@@ -136,7 +137,7 @@ TEST(BopDataset, MissingFilesAreReported) {
 
 // The CLI adapter: `binpick --json eval --dataset DIR --results FILE` on the same tiny dataset.
 TEST(BopDataset, CliPrintsTheSummary) {
-  if (!fs::exists(BINPICK_CLI_PATH)) GTEST_SKIP() << "binpick not built at " << BINPICK_CLI_PATH;
+  REQUIRE_CLI();
   const Scene s = MakeScene();
   TempDir tmp;
   WriteDataset(s, tmp.path(), false);
@@ -162,8 +163,8 @@ TEST(BopDataset, CliPrintsTheSummary) {
 // LM-O (one real Kinect frame, 8 targets): the ground truth as results must
 // score AR = 1 with the real depth image and the models_eval meshes.
 TEST(BopDataset, LmoGroundTruthScoresOne) {
-  const fs::path root = fs::path(BINPICK_SHARED_DATA_DIR) / "lmo";
-  if (!fs::exists(root / "test_targets_bop19.json")) GTEST_SKIP() << "no " << root;
+  const fs::path root = test::SharedDataPath("lmo");
+  REQUIRE_SHARED_DATA("lmo/test_targets_bop19.json");
   const auto targets = io::ReadTargets((root / "test_targets_bop19.json").string());
   std::vector<io::BopResult> results;
   for (const auto& t : targets) {

@@ -20,6 +20,7 @@
 #include "io/atomic_file.hpp"
 #include "io/bop.hpp"
 #include "io/mesh_io.hpp"
+#include "shared_data.hpp"
 
 namespace binpick::eval {
 namespace {
@@ -243,8 +244,8 @@ TEST(PickMetrics, DatasetLayerReadsABopRoot) {
 // fraction of GT instances at least 95 % visible, read independently.
 TEST(PickMetrics, LmoGroundTruthPicksAreCorrect) {
   namespace fs = std::filesystem;
-  const fs::path root = fs::path(BINPICK_SHARED_DATA_DIR) / "lmo";
-  if (!fs::exists(root / "test_targets_bop19.json")) GTEST_SKIP() << "no " << root;
+  const fs::path root = test::SharedDataPath("lmo");
+  REQUIRE_SHARED_DATA("lmo/test_targets_bop19.json");
   const auto targets = io::ReadTargets((root / "test_targets_bop19.json").string());
   ASSERT_FALSE(targets.empty());
   const int scene_id = targets[0].scene_id, im_id = targets[0].im_id;
@@ -270,7 +271,7 @@ TEST(PickMetrics, LmoGroundTruthPicksAreCorrect) {
 // The CLI adapter on a hand-written dataset: `binpick --json eval picks`.
 TEST(PickMetrics, CliPrintsTheMetrics) {
   namespace fs = std::filesystem;
-  if (!fs::exists(BINPICK_CLI_PATH)) GTEST_SKIP() << "binpick not built at " << BINPICK_CLI_PATH;
+  REQUIRE_CLI();
   const fs::path root = fs::temp_directory_path() / ("binpick_pick_metrics_cli_" + std::to_string(::getpid()));
   fs::create_directories(root / "models");
   fs::create_directories(root / "test" / "000001");

@@ -22,6 +22,7 @@
 #include "io/image_io.hpp"
 #include "io/io_test_util.hpp"
 #include "io/mesh_io.hpp"
+#include "shared_data.hpp"
 
 namespace binpick::eval {
 namespace {
@@ -481,7 +482,7 @@ TEST(BopReport, LoadsGrayPhotos) {
 }
 
 TEST(BopReport, CliWritesTheReportAndRefusesForeignFolders) {
-  if (!fs::exists(BINPICK_CLI_PATH)) GTEST_SKIP() << "binpick not built at " << BINPICK_CLI_PATH;
+  REQUIRE_CLI();
   const testing::Scene s = testing::MakeScene();
   TempDir tmp;
   WriteDatasetWithPhoto(s, tmp.path);
@@ -507,8 +508,8 @@ TEST(BopReport, CliWritesTheReportAndRefusesForeignFolders) {
 
 // LM-O (one real frame): the ground truth as results draws every target as correct.
 TEST(BopReport, LmoGroundTruthIsAllCorrect) {
-  const fs::path root = fs::path(BINPICK_SHARED_DATA_DIR) / "lmo";
-  if (!fs::exists(root / "test_targets_bop19.json")) GTEST_SKIP() << "no " << root;
+  const fs::path root = test::SharedDataPath("lmo");
+  REQUIRE_SHARED_DATA("lmo/test_targets_bop19.json");
   const auto targets = io::ReadTargets((root / "test_targets_bop19.json").string());
   EvalConfig config;
   config.vsd = config.vsd_fixed = false;  // keeps the test fast; VSD is checked in test_bop_dataset

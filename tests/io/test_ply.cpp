@@ -12,6 +12,7 @@
 #include "core/error.hpp"
 #include "io/atomic_file.hpp"
 #include "io/mesh_io.hpp"
+#include "shared_data.hpp"
 
 namespace binpick::io {
 namespace {
@@ -222,8 +223,6 @@ TEST(Ply, TenMegabyteBinaryReadsBackWhole) {
 }
 
 TEST(Ply, ReadsTheSharedRealFiles) {
-  const std::string root = BINPICK_SHARED_DATA_DIR;
-  if (!fs::exists(root)) GTEST_SKIP() << "no shared data at " << root;
   struct Expect { const char* file; std::size_t vertices, faces; bool normals, colors; };
   const Expect cases[] = {
       {"lmo/models/obj_000001.ply", 5841, 11678, true, true},
@@ -232,9 +231,8 @@ TEST(Ply, ReadsTheSharedRealFiles) {
       {"icbin-cups/coffee_cup.ply", 32774, 65217, true, true},
   };
   for (const Expect& e : cases) {
-    const std::string path = root + "/" + e.file;
-    if (!fs::exists(path)) continue;
-    const TriangleMesh m = ReadMesh(path);
+    REQUIRE_SHARED_DATA(e.file);
+    const TriangleMesh m = ReadMesh(test::SharedDataPath(e.file).string());
     EXPECT_EQ(m.vertices.size(), e.vertices) << e.file;
     EXPECT_EQ(m.faces.size(), e.faces) << e.file;
     EXPECT_EQ(m.HasNormals(), e.normals) << e.file;

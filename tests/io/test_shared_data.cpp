@@ -1,7 +1,8 @@
 // Real scans in /work/shared/data (BINPICK_SHARED_DATA_DIR; see its README.md):
 // every file there is read and checked against the counts the README states
 // and against each other (model diameters against models_info, ground-truth
-// poses against the depth image). Skipped when the folder is absent.
+// poses against the depth image). A missing folder skips a test, or fails it
+// under CI=true (shared_data.hpp).
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -14,6 +15,7 @@
 #include "io/bop.hpp"
 #include "io/image_io.hpp"
 #include "io/mesh_io.hpp"
+#include "shared_data.hpp"
 
 namespace binpick::io {
 namespace {
@@ -22,9 +24,6 @@ namespace fs = std::filesystem;
 const std::string kShared = BINPICK_SHARED_DATA_DIR;
 const std::string kLmo = kShared + "/lmo";
 const std::vector<int> kLmoObjects = {1, 5, 6, 8, 9, 10, 11, 12};
-
-#define REQUIRE_SHARED_DATA(sub)                                                         \
-  if (!fs::exists(kShared + "/" sub)) GTEST_SKIP() << kShared << "/" sub " is absent";
 
 TEST(SharedLmo, DatasetIndexCameraAndTargets) {
   REQUIRE_SHARED_DATA("lmo");
