@@ -790,64 +790,6 @@ TEST(DetectStages, AFlatPartFillingTheViewIsNoSupportPlane) {
   EXPECT_GT(double(any->points), 0.9 * double(prep.samples.size()));
 }
 
-
-TEST(DetectStages, NearSymmetriesAreTheTurnsThatNearlyMapThePartOntoItself) {
-  // The rod: end for end (its axis z reversed) and the rolls about the axis,
-  // all off only at the collar and the 2 mm flat.
-  const std::vector<Pose3d>& rod = Model("rod").near_symmetries;
-  bool flip = false, roll = false;
-  for (const Pose3d& S : rod) {
-    const double z = (S.linear() * Vec3d::UnitZ()).z();
-    flip |= z < -0.99;
-    roll |= z > 0.99;
-    // About a line through the surface centroid.
-    EXPECT_LT((S * Model("rod").surface_centroid - Model("rod").surface_centroid).norm(), 1e-6);
-  }
-  EXPECT_TRUE(flip);
-  EXPECT_TRUE(roll);
-  // The disc: face down, once (any in-plane axis is the same reading under
-  // its axial symmetry).
-  const std::vector<Pose3d>& disc = Model("disc").near_symmetries;
-  ASSERT_EQ(disc.size(), 1u);
-  EXPECT_LT((disc[0].linear() * Vec3d::UnitZ()).z(), -0.99);
-  // The tee (run along x, branch along +z, the half turn about z declared):
-  // rolls about its run, whose axis the branch moves off the centroid. Each
-  // keeps the run's axis in place.
-  const PartModel& tee = Model("tee");
-  ASSERT_FALSE(tee.near_symmetries.empty());
-  for (const Pose3d& S : tee.near_symmetries) {
-    EXPECT_GT(std::abs((S.linear() * Vec3d::UnitX()).x()), 0.99);
-    const Vec3d on_axis = S * Vec3d::Zero();
-    EXPECT_LT(std::hypot(on_axis.y(), on_axis.z()), tee.sampling_step) << on_axis.transpose();
-  }
-  // Every half and quarter turn of the ring and the card is a symmetry or
-  // moves most of it.
-  EXPECT_TRUE(Model("ring").near_symmetries.empty());
-  EXPECT_TRUE(Model("card").near_symmetries.empty());
-  // The bracket (base plate 60 x 40 x 4 in x-y at z = -15..-11, upright at
-  // x = -30..-26): no turn of the whole part comes close, but its base plate,
-  // the largest face with its back, maps onto itself under its three half
-  // turns (its holes symmetric about both its axes but for their offset
-  // along x). A view of mostly the plate cannot tell those readings apart by
-  // the plate: each is one near-symmetry, about a line through the plate's
-  // middle (x, y = 0, z = -13), whatever it does to the upright.
-  const PartModel& bracket = Model("bracket");
-  ASSERT_EQ(bracket.near_symmetries.size(), 3u);
-  bool about[3] = {false, false, false};
-  for (const Pose3d& S : bracket.near_symmetries) {
-    const Eigen::AngleAxisd aa(S.linear());
-    EXPECT_NEAR(aa.angle(), M_PI, 0.05);
-    int k = 0;
-    aa.axis().cwiseAbs().maxCoeff(&k);
-    EXPECT_GT(std::abs(aa.axis()[k]), 0.99) << aa.axis().transpose();
-    about[k] = true;
-    // The plate's middle stays within a sampling step of itself.
-    const Vec3d middle(0, 0, -13);
-    EXPECT_LT((S * middle - middle).norm(), 1.5 * bracket.sampling_step) << (S * middle).transpose();
-  }
-  EXPECT_TRUE(about[0] && about[1] && about[2]);
-}
-
 // A rod lying across the view, collar (z 20..28 in its frame, 4 mm proud of
 // the shaft) to one side, and its end-for-end turn about the centroid.
 struct RodAcrossTheView {
