@@ -3,3 +3,4 @@ binpick_add_test(test_detect_stages SOURCES test_detect_stages.cpp LIBS binpick:
 binpick_add_test(test_detect_sim SOURCES test_detect_sim.cpp LIBS binpick::detect binpick::model binpick::sim binpick::eval)
 binpick_add_test(test_detect_plates SOURCES test_detect_plates.cpp LIBS binpick::detect binpick::model binpick::sim binpick::eval)
 binpick_add_test(test_detect_planes SOURCES test_detect_planes.cpp LIBS binpick::detect binpick::model binpick::sim)
+binpick_add_test(test_detect_cloud SOURCES test_detect_cloud.cpp LIBS binpick::detect binpick::model binpick::sim)
