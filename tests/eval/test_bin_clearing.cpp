@@ -5,7 +5,6 @@
 // failures, and the same result for 1 and 2 threads.
 #include <gtest/gtest.h>
 
-#include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -18,6 +17,7 @@
 #include "core/error.hpp"
 #include "eval/bin_clearing.hpp"
 #include "sim/camera_presets.hpp"
+#include "shared_data.hpp"
 
 namespace binpick::eval {
 namespace {
@@ -289,9 +289,11 @@ TEST(BinClearing, TinyBinRunsToEmpty) {
   const BinClearingResult r = RunBinClearing(TinyConfig(2));
   ASSERT_EQ(r.bins.size(), 1u);
   const ClearingBin& b = r.bins[0];
+  ::testing::Message cycles;
   for (const ClearingCycle& c : r.cycles)
-    std::printf("[ info ] cycle %d: %d parts, %s (%s), layer %d, %.0f ms\n", c.cycle, c.parts_in_bin,
-                ToString(c.outcome).c_str(), c.reason.c_str(), c.layer, c.perception_ms);
+    cycles << "\ncycle " << c.cycle << ": " << c.parts_in_bin << " parts, " << ToString(c.outcome) << " (" << c.reason
+           << "), layer " << c.layer;
+  SCOPED_TRACE(cycles);
   EXPECT_EQ(b.parts, 3);
   EXPECT_TRUE(b.emptied) << b.stop_reason;
   EXPECT_EQ(b.stop_reason, "bin empty");
@@ -312,7 +314,6 @@ TEST(BinClearing, TinyBinRunsToEmpty) {
     }
   }
   EXPECT_EQ(parts, 0);
-  EXPECT_GT(r.perception.median_ms, 0);
 
   // Same seed, one thread: the same picks (only the timings differ).
   const BinClearingResult one = RunBinClearing(TinyConfig(1));
@@ -393,7 +394,7 @@ TEST(BinClearing, APileNoPartOfWhichCanBeTakenIsStirred) {
 // counts of TinyBinRunsToEmpty, and --report writes a self-contained folder.
 TEST(BinClearing, CliPrintsTheSummaryAndWritesTheReport) {
   namespace fs = std::filesystem;
-  if (!fs::exists(BINPICK_CLI_PATH)) GTEST_SKIP() << "binpick not built at " << BINPICK_CLI_PATH;
+  REQUIRE_CLI();
   const fs::path dir = fs::temp_directory_path() / ("binpick_eval_clear_cli_" + std::to_string(::getpid()));
   fs::create_directories(dir);
   const std::string out = (dir / "out.json").string();

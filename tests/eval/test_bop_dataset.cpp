@@ -7,7 +7,6 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
-#include <iostream>
 #include <nlohmann/json.hpp>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -18,6 +17,7 @@
 #include "io/bop.hpp"
 #include "io/image_io.hpp"
 #include "io/mesh_io.hpp"
+#include "shared_data.hpp"
 
 namespace binpick::eval {
 namespace {
@@ -137,7 +137,7 @@ TEST(BopDataset, MissingFilesAreReported) {
 
 // The CLI adapter: `binpick --json eval --dataset DIR --results FILE` on the same tiny dataset.
 TEST(BopDataset, CliPrintsTheSummary) {
-  if (!fs::exists(BINPICK_CLI_PATH)) GTEST_SKIP() << "binpick not built at " << BINPICK_CLI_PATH;
+  REQUIRE_CLI();
   const Scene s = MakeScene();
   TempDir tmp;
   WriteDataset(s, tmp.path(), false);
@@ -163,8 +163,8 @@ TEST(BopDataset, CliPrintsTheSummary) {
 // LM-O (one real Kinect frame, 8 targets): the ground truth as results must
 // score AR = 1 with the real depth image and the models_eval meshes.
 TEST(BopDataset, LmoGroundTruthScoresOne) {
-  const fs::path root = fs::path(BINPICK_SHARED_DATA_DIR) / "lmo";
-  if (!fs::exists(root / "test_targets_bop19.json")) GTEST_SKIP() << "no " << root;
+  const fs::path root = test::SharedDataPath("lmo");
+  REQUIRE_SHARED_DATA("lmo/test_targets_bop19.json");
   const auto targets = io::ReadTargets((root / "test_targets_bop19.json").string());
   std::vector<io::BopResult> results;
   for (const auto& t : targets) {
@@ -182,11 +182,10 @@ TEST(BopDataset, LmoGroundTruthScoresOne) {
     }
   }
   const EvalResult r = EvaluateBop(root.string(), "test", results, targets);
-  std::cout << "[ lmo GT ] targets " << r.targets << ", AR " << r.ar << " (VSD "
-            << r.Score(Metric::kVsd).average_recall << ", MSSD " << r.Score(Metric::kMssd).average_recall
-            << ", MSPD " << r.Score(Metric::kMspd).average_recall << ")\n";
   EXPECT_EQ(r.targets, 8);
-  EXPECT_DOUBLE_EQ(r.ar, 1.0);
+  EXPECT_DOUBLE_EQ(r.ar, 1.0) << "VSD " << r.Score(Metric::kVsd).average_recall << ", MSSD "
+                              << r.Score(Metric::kMssd).average_recall << ", MSPD "
+                              << r.Score(Metric::kMspd).average_recall;
   // Each object appears once in this image, so every estimate is its own GT:
   // all errors vanish.
   for (const auto& e : r.estimates) {
