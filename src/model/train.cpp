@@ -57,7 +57,7 @@ void SetExtent(PartModel& m, const std::vector<Vec3f>& points) {
 
 // A declared symmetry is accepted as a fit with more outliers than detection
 // allows: a tessellation's noisy normals put about 6 % of the meshed tee's
-// samples off its true half turn (tests/sim/test_sim_symmetries.cpp).
+// samples off its true half turn (tests/model/test_builtin_symmetries.cpp).
 constexpr double kDeclaredMaxOutlierFraction = 0.15;
 
 void ValidateDeclared(const Symmetries& s) {
