@@ -4,9 +4,12 @@
 //   binpick detect --model part.bpm --cloud scene.ply|pcd --out result.json
 //   binpick detect --bop DIR [--targets test_targets_bop19.json] [--split test] [--bin bin.json]
 //                  [--min-depth-mm a] [--max-depth-mm b] --out results.csv   (one ROI for every image)
-// A thin adapter: files in, Detect() (detect/detect.hpp), files out.
+// A thin adapter: files in, Detect() (detect/detect.hpp), files out. A depth
+// image is searched inside its bin: the --bin one, else the one detected
+// (DetectInBin, pick/pick.hpp; --no-bin: the whole image).
 //
-// bin.json (all fields optional, mm):
+// bin.json: the bin JSON of `binpick bin detect` (pick/pick_json.hpp), or a
+// search box (all fields optional, mm):
 //   {"T_camera_box": {"R": [9 numbers, row-major], "t": [x, y, z]}, "size_mm": [x, y, z],
 //    "min_depth_mm": 400, "max_depth_mm": 900}
 #include <algorithm>
@@ -43,18 +46,27 @@ struct DetectOptions {
   double depth_scale = 1.0;
   double min_depth_mm = 0, max_depth_mm = 0;
   bool fast = false;
+  bool detect_bin = true;
   DetectConfig config;
 };
 
 
-DetectRoi ReadBinJson(const std::string& path, double min_step_mm) {
+// --bin: a bin (searched as DetectInBin does), or a search box; either with
+// a depth band.
+struct BinOption {
+  std::optional<BinModel> bin;
+  DetectRoi roi;  // the box and the depth band
+};
+
+BinOption ReadBinOption(const std::string& path) {
   nlohmann::json j;
   try {
     j = nlohmann::json::parse(io::ReadFileBytes(path));
   } catch (const nlohmann::json::exception& e) {
     throw InputError(path, std::string("not valid JSON: ") + e.what());
   }
-  DetectRoi roi;
+  BinOption option;
+  DetectRoi& roi = option.roi;
   auto number = [&](const nlohmann::json& v, const std::string& field) {
     if (!v.is_number()) throw InputError(path, "field '" + field + "' must be a number (mm)");
     return v.get<double>();
@@ -68,11 +80,9 @@ DetectRoi ReadBinJson(const std::string& path, double min_step_mm) {
   };
   if (!j.is_object()) throw InputError(path, "expected a JSON object");
   if (j.contains("T_camera_bin")) {
-    // The bin JSON of `binpick bin detect` and `binpick pick --bin`: its inner
-    // volume from 1.5 sampling steps of the finest model above the floor (the
-    // pick planner's default floor margin) up to the rim.
+    // The bin JSON of `binpick bin detect` and `binpick pick --bin`.
     if (j.contains("T_camera_box")) throw InputError(path, "give either a bin (T_camera_bin) or a box (T_camera_box), not both");
-    roi = BinRoi(BinFromJson(j, path), 0, LayerSearchConfig{}.floor_margin_steps * min_step_mm);
+    option.bin = BinFromJson(j, path);
   }
   if (j.contains("min_depth_mm")) roi.min_depth_mm = number(j["min_depth_mm"], "min_depth_mm");
   if (j.contains("max_depth_mm")) roi.max_depth_mm = number(j["max_depth_mm"], "max_depth_mm");
@@ -94,7 +104,7 @@ DetectRoi ReadBinJson(const std::string& path, double min_step_mm) {
     if ((roi.box_size.array() <= 0).any()) throw InputError(path, "'size_mm' must be three positive extents in mm");
   }
   if (roi.min_depth_mm < 0 || roi.max_depth_mm < 0) throw InputError(path, "depth limits must be >= 0 (0 = none)");
-  return roi;
+  return option;
 }
 
 nlohmann::json PoseJson(const Pose3d& T) {
@@ -105,7 +115,7 @@ nlohmann::json PoseJson(const Pose3d& T) {
   return {{"R", R}, {"t", t}};
 }
 
-nlohmann::json ResultJson(const DetectResult& r, bool o_noise_given) {
+nlohmann::json ResultJson(const DetectResult& r, bool o_noise_given, const std::optional<BinSearchResult>& searched) {
   nlohmann::json inst = nlohmann::json::array();
   for (const Detection& d : r.instances) {
     nlohmann::json alternatives = nlohmann::json::array();
@@ -130,7 +140,13 @@ nlohmann::json ResultJson(const DetectResult& r, bool o_noise_given) {
     plane = {{"normal", {r.support_plane->normal.x(), r.support_plane->normal.y(), r.support_plane->normal.z()}},
              {"offset_mm", r.support_plane->offset},
              {"scene_points", r.support_plane->points}};
+  // The bin searched (bin JSON, as `binpick bin detect` writes it), null when none.
+  nlohmann::json bin = nullptr;
+  if (searched && searched->bin) bin = BinToJson(*searched->bin);
   return {{"instances", inst},
+          {"bin", bin},
+          {"bin_source", !searched ? "none" : searched->bin ? (searched->bin_detected ? "detected" : "given") : "none"},
+          {"bins_in_view", searched ? std::max<std::size_t>(searched->bins_in_view.size(), searched->bin ? 1 : 0) : 0},
           {"scene_points", r.scene_points},
           {"depth_noise", {{"sigma_mm", r.depth_noise_mm}, {"source", o_noise_given ? "given" : "estimated"}}},
           {"search", r.fast_search ? "fast" : "default"},
@@ -147,6 +163,7 @@ nlohmann::json ResultJson(const DetectResult& r, bool o_noise_given) {
             {"near_symmetry", t.near_symmetry_ms},
             {"support_height", t.support_height_ms},
             {"plates", t.plates_ms},
+            {"bin", searched ? searched->bin_ms : 0.0},
             {"total", t.total_ms}}}};
 }
 
@@ -169,15 +186,47 @@ void WriteOverlay(const std::string& path, const DetectScene& scene, const std::
   io::WriteRgbPng(path, cv.img);
 }
 
-// The region of interest of --bin, --min-depth-mm and --max-depth-mm (the
-// depth band overrides the bin file's).
-// `min_step_mm`: the finest sampling step of the models searched.
-DetectRoi RoiFromOptions(const DetectOptions& o, double min_step_mm) {
-  DetectRoi roi;
-  if (!o.bin.empty()) roi = ReadBinJson(o.bin, min_step_mm);
-  if (o.min_depth_mm > 0) roi.min_depth_mm = o.min_depth_mm;
-  if (o.max_depth_mm > 0) roi.max_depth_mm = o.max_depth_mm;
-  return roi;
+// --bin, --min-depth-mm and --max-depth-mm (the depth band overrides the bin
+// file's).
+BinOption BinFromOptions(const DetectOptions& o) {
+  BinOption option;
+  if (!o.bin.empty()) option = ReadBinOption(o.bin);
+  if (o.min_depth_mm > 0) option.roi.min_depth_mm = o.min_depth_mm;
+  if (o.max_depth_mm > 0) option.roi.max_depth_mm = o.max_depth_mm;
+  return option;
+}
+
+// The detection of one scene. A depth image is searched in its bin (the
+// given one, else the one detected: DetectInBin), a cloud or a search box as
+// given. `searched` gets the bin search when there was one.
+DetectResult DetectIn(const DetectScene& scene, const std::vector<const PartModel*>& models, const DetectConfig& config,
+                      const BinOption& option, const std::optional<PixelRect>& pixels, bool detect_bin,
+                      std::optional<BinSearchResult>* searched) {
+  searched->reset();
+  if (!scene.depth || option.roi.T_camera_box || (!option.bin && !detect_bin)) {
+    DetectRoi roi = option.roi;
+    roi.pixels = pixels;
+    return Detect(scene, models, config, roi);
+  }
+  PickConfig pc;
+  pc.bin = option.bin;
+  pc.detect_bin = detect_bin && !option.bin;
+  pc.roi_px = pixels;
+  pc.depth_noise_mm = config.depth_noise_mm;
+  pc.threads = config.threads;
+  const DetectFn detect = [&](const DetectRoi& bin_roi, double depth_noise_mm) {
+    DetectRoi roi = bin_roi;
+    if (option.roi.min_depth_mm > 0) roi.min_depth_mm = option.roi.min_depth_mm;
+    if (option.roi.max_depth_mm > 0) roi.max_depth_mm = option.roi.max_depth_mm;
+    DetectConfig c = config;
+    if (c.depth_noise_mm < 0) c.depth_noise_mm = std::max(0.0, depth_noise_mm);
+    return Detect(scene, models, c, roi);
+  };
+  *searched = DetectInBin(scene, models, detect, pc);
+  DetectResult r = (*searched)->found;
+  r.warnings.insert(r.warnings.begin(), (*searched)->warnings.begin(), (*searched)->warnings.end());
+  r.timings.total_ms += (*searched)->bin_ms;
+  return r;
 }
 
 int RunSingle(const DetectOptions& o, const GlobalOptions& g) {
@@ -200,17 +249,17 @@ int RunSingle(const DetectOptions& o, const GlobalOptions& g) {
   }
   DetectConfig config = o.fast ? WithFastSearch(o.config) : o.config;
   config.threads = g.threads;
-  double min_step = 0;
-  for (const PartModel& m : models) min_step = min_step > 0 ? std::min(min_step, m.sampling_step) : m.sampling_step;
-  DetectRoi roi = RoiFromOptions(o, min_step);
+  const BinOption bin = BinFromOptions(o);
+  std::optional<PixelRect> pixels;
   if (!o.roi.empty()) {
     if (!scene.depth) throw UsageError("--roi needs --depth (a pixel rectangle of the depth image)");
-    roi.pixels = ParseRoiRect(o.roi, scene.depth->width, scene.depth->height);
+    pixels = ParseRoiRect(o.roi, scene.depth->width, scene.depth->height);
   }
   std::optional<io::RgbImage> background;
   if (!o.gray.empty()) background = ReadOverlayBackground(o.gray, *scene.depth);  // before detecting: a bad file fails fast
-  const DetectResult r = Detect(scene, ptrs, config, roi);
-  const nlohmann::json j = ResultJson(r, o.config.depth_noise_mm >= 0);
+  std::optional<BinSearchResult> searched;
+  const DetectResult r = DetectIn(scene, ptrs, config, bin, pixels, o.detect_bin, &searched);
+  const nlohmann::json j = ResultJson(r, o.config.depth_noise_mm >= 0, searched);
   io::WriteFileAtomic(o.out, j.dump(2) + "\n");
   if (!o.overlay.empty()) WriteOverlay(o.overlay, scene, ptrs, r, background);
   for (const std::string& w : r.warnings) LogWarn(w);
@@ -268,9 +317,7 @@ int RunBop(const DetectOptions& o, const GlobalOptions& g) {
   std::vector<io::BopResult> results;
   DetectConfig config = o.fast ? WithFastSearch(o.config) : o.config;
   config.threads = g.threads;
-  double min_step = 0;
-  for (const auto& [obj, m] : models) min_step = min_step > 0 ? std::min(min_step, m.sampling_step) : m.sampling_step;
-  const DetectRoi roi = RoiFromOptions(o, min_step);  // the same for every image of the dataset
+  const BinOption bin = BinFromOptions(o);  // the same for every image of the dataset
   std::map<int, std::map<int, io::BopSceneCamera>> cameras;
   for (const auto& [key, objs] : wanted) {
     const auto [scene_id, im_id] = key;
@@ -293,7 +340,8 @@ int RunBop(const DetectOptions& o, const GlobalOptions& g) {
     }
     DetectResult r;
     try {
-      r = Detect(scene, ptrs, config, roi);
+      std::optional<BinSearchResult> searched;
+      r = DetectIn(scene, ptrs, config, bin, std::nullopt, o.detect_bin, &searched);
     } catch (const InputError& e) {
       throw InputError(depth_path, e.what());  // which image of the dataset
     }
@@ -323,7 +371,8 @@ const Registrar kDetect{
       AddModelAndDepthOptions(app, o->models, o->depth, o->K, o->depth_scale);
       app.add_option("--rgb,--gray", o->gray, "Colour or gray image registered with the depth: the background of --overlay (default: the depth in gray)");
       app.add_option("--cloud", o->cloud, "Unorganized scene cloud (.ply or .pcd, mm) instead of --depth");
-      app.add_option("--bin", o->bin, "Bin JSON from `binpick bin detect` (T_camera_bin, inner_size_mm), or a search box (T_camera_box, size_mm); min_depth_mm, max_depth_mm");
+      auto* bin = app.add_option("--bin", o->bin, "Bin JSON from `binpick bin detect` (T_camera_bin, inner_size_mm), or a search box (T_camera_box, size_mm); min_depth_mm, max_depth_mm. Default: the bin is detected in the depth image (of several, the one holding the parts) and only its inside searched");
+      app.add_flag("!--no-bin", o->detect_bin, "Do not detect a bin: search the whole depth image")->excludes(bin);
       app.add_option("--min-depth-mm", o->min_depth_mm, "Depth band: nearest depth kept (0 = no limit)");
       app.add_option("--max-depth-mm", o->max_depth_mm, "Depth band: farthest depth kept (0 = no limit)");
       app.add_option("--min-score", o->config.min_score, "Reject instances scoring below this")->capture_default_str();

@@ -13,6 +13,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <optional>
+#include <string>
 
 #include "detect/scene.hpp"
 #include "detect/support_height.hpp"
@@ -361,10 +362,11 @@ double HoldsTheParts(const std::vector<Detection>& detections, const std::vector
 // Of several bins in view, the one holding the parts: the parts are
 // detected in each (one search over its whole volume), and the bin whose
 // instances explain its content best (HoldsTheParts) is taken. `held` gets
-// each bin's explained fraction, `detect_ms` the time the detections took.
+// each bin's explained fraction, `detect_ms` the time the detections took,
+// `found` (when given) each bin's detections.
 int ChooseBinHoldingTheParts(const PickScene& ps, const std::vector<const PartModel*>& models, const DetectFn& detect,
                              const PickConfig& config, const std::vector<BinModel>& bins, std::vector<double>* held,
-                             double* detect_ms) {
+                             double* detect_ms, std::vector<DetectResult>* found_in_bin = nullptr) {
   double best = -1;
   int chosen = 0;
   for (std::size_t k = 0; k < bins.size(); ++k) {
@@ -379,8 +381,21 @@ int ChooseBinHoldingTheParts(const PickScene& ps, const std::vector<const PartMo
     const double h = HoldsTheParts(found.instances, models, f.occupied_mm2);
     held->push_back(h);
     if (h > best) best = h, chosen = int(k);
+    if (found_in_bin) found_in_bin->push_back(found);
   }
   return chosen;
+}
+
+// The message of a choice among several bins in view.
+std::string DescribeBinChoice(const std::vector<BinModel>& bins, int chosen, const std::vector<double>& held) {
+  char buf[200];
+  std::snprintf(buf, sizeof buf, "%zu bins in view: the parts were searched in each, and bin %d (%.0f x %.0f mm) holds them",
+                bins.size(), chosen + 1, bins[std::size_t(chosen)].inner_size_mm.x(),
+                bins[std::size_t(chosen)].inner_size_mm.y());
+  std::string msg = buf;
+  msg += " (surface explained:";
+  for (double h : held) std::snprintf(buf, sizeof buf, " %.0f %%", 100 * h), msg += buf;
+  return msg + ")";
 }
 
 // What both searches start from: the scene, and the bin resolved once.
@@ -448,14 +463,7 @@ PickResult LayeredSearch(const DetectScene& scene, const std::vector<const PartM
     result.bin = bins_in_view[std::size_t(chosen)];
     result.bins_in_view = bins_in_view;
     result.bins_explained = held;
-    char buf[200];
-    std::snprintf(buf, sizeof buf, "%zu bins in view: the parts were searched in each, and bin %d (%.0f x %.0f mm) holds them",
-                  bins_in_view.size(), chosen + 1, result.bin->inner_size_mm.x(), result.bin->inner_size_mm.y());
-    std::string msg = buf;
-    msg += " (surface explained:";
-    for (double h : held) std::snprintf(buf, sizeof buf, " %.0f %%", 100 * h), msg += buf;
-    msg += ")";
-    warnings.push_back(msg);
+    warnings.push_back(DescribeBinChoice(bins_in_view, chosen, held));
   }
   result.bin_detected = start.bin_detected;
   for (auto it = warnings.rbegin(); it != warnings.rend(); ++it) result.warnings.insert(result.warnings.begin(), *it);
@@ -474,28 +482,73 @@ int ChooseBinHoldingTheParts(const DetectScene& scene, const std::vector<const P
   return chosen;
 }
 
+BinSearchResult DetectInBin(const DetectScene& scene, const std::vector<const PartModel*>& models, const DetectFn& detect,
+                            const PickConfig& config) {
+  SearchStart start = StartSearch(scene, config);
+  const PickScene& ps = start.ps;
+  BinSearchResult out;
+  out.bin_detected = start.bin_detected;
+  out.warnings = std::move(start.warnings);
+  out.bins_in_view = start.bins_in_view;
+  out.bin_ms = start.bin_ms;
+  out.pixels = config.roi_px;
+  if (start.bins_in_view.size() > 1) {
+    // The detections that chose the bin are the result: each searched the
+    // bin's whole volume.
+    std::vector<DetectResult> found_in_bin;
+    double detect_ms = 0;
+    const int chosen = ChooseBinHoldingTheParts(ps, models, detect, config, start.bins_in_view, &out.bins_explained,
+                                                &detect_ms, &found_in_bin);
+    out.bin = start.bins_in_view[std::size_t(chosen)];
+    out.found = std::move(found_in_bin[std::size_t(chosen)]);
+    out.pixels = BinPixels(*out.bin, ps.K, config.roi_px);
+    out.depth_noise_mm = ResolveDepthNoise(ps, out.bin, config, &out.depth_noise_estimated);
+    out.warnings.push_back(DescribeBinChoice(start.bins_in_view, chosen, out.bins_explained));
+    out.bin_ms += detect_ms - out.found.timings.total_ms;  // the other bins' searches chose this one
+    return out;
+  }
+  out.bin = start.cfg.bin;
+  out.depth_noise_mm = ResolveDepthNoise(ps, out.bin, config, &out.depth_noise_estimated);
+  const DetectRoi roi =
+      WithPixels(out.bin ? BinRoi(*out.bin, LayerHeight(models, config.layers),
+                                  FloorMargin(models, config.layers, out.depth_noise_mm))
+                         : DetectRoi{},
+                 config.roi_px);
+  out.found = detect(roi, out.depth_noise_mm);
+  if (out.bin_detected && out.found.instances.empty()) {
+    // A bin found but nothing in it: the parts may lie beside it (a table,
+    // a tray the detector did not take for the bin).
+    DetectResult whole = detect(WithPixels(DetectRoi{}, config.roi_px), out.depth_noise_mm);
+    if (!whole.instances.empty()) {
+      out.warnings.push_back("the detected bin holds no part: the whole scene was searched");
+      out.bin.reset();
+      out.bin_detected = false;
+      out.bins_in_view.clear();
+      out.found = std::move(whole);
+    }
+  }
+  return out;
+}
+
 PickResult FullSearch(const DetectScene& scene, const std::vector<const PartModel*>& models, const DetectFn& detect,
                       const PickConfig& config) {
   const auto t_start = Clock::now();
-  SearchStart start = StartSearch(scene, config);
-  const PickScene& ps = start.ps;
-  PickConfig& cfg = start.cfg;
-  bool noise_estimated = false;
-  cfg.depth_noise_mm = ResolveDepthNoise(ps, cfg.bin, config, &noise_estimated);
-  const DetectRoi roi = WithPixels(cfg.bin ? BinRoi(*cfg.bin, LayerHeight(models, config.layers),
-                                                    FloorMargin(models, config.layers, cfg.depth_noise_mm))
-                                           : DetectRoi{},
-                                  config.roi_px);
-  auto t0 = Clock::now();
-  const DetectResult found = detect(roi, cfg.depth_noise_mm);
-  const double detect_ms = Ms(t0, Clock::now());
-  PickResult result = PlanPicks(scene, models, found, cfg);
-  result.bin_detected = start.bin_detected;
-  result.depth_noise_mm = cfg.depth_noise_mm;
-  result.depth_noise_estimated = noise_estimated;
-  for (const std::string& w : start.warnings) result.warnings.insert(result.warnings.begin(), w);
-  for (const std::string& w : found.warnings) result.warnings.push_back(w);
-  result.timings.detect_ms = detect_ms;
+  const BinSearchResult s = DetectInBin(scene, models, detect, config);
+  PickConfig cfg = config;
+  cfg.bin = s.bin;
+  cfg.detect_bin = false;
+  cfg.roi_px = s.pixels;
+  cfg.depth_noise_mm = s.depth_noise_mm;
+  PickResult result = PlanPicks(scene, models, s.found, cfg);
+  result.bin_detected = s.bin_detected;
+  result.bins_in_view = s.bins_in_view;
+  result.bins_explained = s.bins_explained;
+  result.depth_noise_mm = s.depth_noise_mm;
+  result.depth_noise_estimated = s.depth_noise_estimated;
+  for (auto it = s.warnings.rbegin(); it != s.warnings.rend(); ++it) result.warnings.insert(result.warnings.begin(), *it);
+  for (const std::string& w : s.found.warnings) result.warnings.push_back(w);
+  result.timings.detect_ms = s.found.timings.total_ms;
+  result.timings.bin_ms += s.bin_ms;
   result.timings.total_ms = Ms(t_start, Clock::now());
   return result;
 }

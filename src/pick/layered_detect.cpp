@@ -30,6 +30,11 @@ PickResult FullSearch(const DetectScene& scene, const std::vector<const PartMode
                     pick_config);
 }
 
+BinSearchResult DetectInBin(const DetectScene& scene, const std::vector<const PartModel*>& models,
+                            const DetectConfig& detect_config, const PickConfig& pick_config) {
+  return DetectInBin(scene, models, DetectWith(scene, models, detect_config), pick_config);
+}
+
 int ChooseBinHoldingTheParts(const DetectScene& scene, const std::vector<const PartModel*>& models,
                              const DetectConfig& detect_config, const PickConfig& pick_config,
                              const std::vector<BinModel>& bins, std::vector<double>* explained) {

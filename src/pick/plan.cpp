@@ -44,7 +44,7 @@ std::optional<BinModel> ResolveBin(const PickScene& scene, const PickConfig& con
   if (config.roi_px) bc.pixels = config.roi_px;
   BinDetectResult r = DetectBin(scene.depth, scene.K, bc);
   if (!r.bin) {
-    if (warnings) warnings->push_back("no bin given and none detected (" + r.message + "); bin walls are not checked");
+    if (warnings) warnings->push_back("no bin given and none detected (" + r.message + "): the whole image is searched, and no bin walls are checked");
     return std::nullopt;
   }
   if (detected) *detected = true;

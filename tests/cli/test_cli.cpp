@@ -283,6 +283,22 @@ TEST(Cli, BinDetectWritesTheBinThatDetectAndPickRead) {
   ASSERT_EQ(RunCli("train ring --out " + model).exit_code, 0);
   const auto det = RunCli("detect --model " + model + " --depth " + depth + " " + K + " --bin " + bin + " --out " + (tmp / "d.json"));
   EXPECT_EQ(det.exit_code, 0) << det.err;
+  // Without --bin, detect finds the same bin itself; --no-bin searches the whole image.
+  ASSERT_EQ(RunCli("detect --model " + model + " --depth " + depth + " " + K + " --out " + (tmp / "e.json")).exit_code, 0);
+  ASSERT_EQ(RunCli("detect --model " + model + " --depth " + depth + " " + K + " --no-bin --out " + (tmp / "f.json")).exit_code, 0);
+  for (const auto& [file, source] : std::vector<std::pair<std::string, std::string>>{{"d.json", "given"}, {"e.json", "detected"}, {"f.json", "none"}}) {
+    std::ifstream f(tmp / file);
+    const nlohmann::json r = nlohmann::json::parse(f);
+    EXPECT_EQ(r["bin_source"], source) << file;
+    if (source == "none") {
+      EXPECT_TRUE(r["bin"].is_null()) << file;
+      continue;
+    }
+    ASSERT_TRUE(r["bin"].contains("T_camera_bin")) << file;
+    EXPECT_NEAR(r["bin"]["T_camera_bin"]["t"][2].get<double>(), j["T_camera_bin"]["t"][2].get<double>(), 1e-6) << file;
+    EXPECT_GE(r["instances"].size(), 1u) << file;
+  }
+  EXPECT_NE(RunCli("detect --model " + model + " --depth " + depth + " " + K + " --no-bin --bin " + bin + " --out " + (tmp / "g.json")).exit_code, 0);
   const auto pick = RunCli("pick --model " + model + " --depth " + depth + " " + K + " --bin " + bin + " --roi 100,60,440,360 --out " + (tmp / "p.json"));
   EXPECT_EQ(pick.exit_code, 0) << pick.err;
   const auto bad = RunCli("pick --model " + model + " --depth " + depth + " " + K + " --roi 600,400,100,100 --out " + (tmp / "q.json"));

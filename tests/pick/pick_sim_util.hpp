@@ -36,13 +36,14 @@ struct SimCase {
   }
 };
 
-inline SimCase MakeSimCase(const std::string& part, int count, std::uint64_t seed, int downscale = 2) {
+inline SimCase MakeSimCase(const std::string& part, int count, std::uint64_t seed, int downscale = 2,
+                           const std::string& camera = "kinect-640x480") {
   SimCase c;
   sim::SimConfig cfg;
   cfg.parts.push_back({sim::BuiltinSimPart(part), count});
   cfg.seed = seed;
   c.bin = sim::SimulateBin(cfg);
-  const sim::CameraPreset preset = sim::FindCameraPreset("kinect-640x480");
+  const sim::CameraPreset preset = sim::FindCameraPreset(camera);
   // Half resolution (downscale 2) keeps detection fast enough for a unit test.
   c.K = preset.K.Scaled(preset.K.width / downscale, preset.K.height / downscale);
   std::mt19937_64 rng(seed);

@@ -242,5 +242,41 @@ TEST(PickSim, LayerSearchAgreesWithTheFullSearchWhenTheTopIsClear) {
   }
 }
 
+// A ring's outer face fits the convex edge of a bin's rim (the rim's top and
+// the inner wall): searched over the whole image, rings are reported along
+// the rim. DetectInBin searches the bin it finds, up to a layer above the
+// rim: every instance it reports is a ring in the bin, and every ring that
+// shows half its surface is found.
+TEST(PickSim, DetectInBinReportsNoPartOnTheBinsRim) {
+  const PartModel& model = TrainedModel("ring");
+  const SimCase c = MakeSimCase("ring", 12, 9301, 2, "realsense-d415");
+  PickConfig cfg;
+  cfg.threads = 2;
+  const DetectResult whole = Detect(c.Scene(), {&model}, SimDetectConfig());
+  int off_parts = 0;
+  for (const Detection& d : whole.instances) {
+    double adi = 0;
+    off_parts += MatchGt(c, model, d.T_camera_object, &adi) < 0 || adi > 0.1 * model.diameter;
+  }
+  EXPECT_GT(off_parts, 0) << "the whole image gives no false ring: the case tests nothing";
+  const BinSearchResult r = DetectInBin(c.Scene(), {&model}, SimDetectConfig(), cfg);
+  ASSERT_TRUE(r.bin.has_value());
+  EXPECT_TRUE(r.bin_detected);
+  const Vec3d off = c.bin_model.T_camera_bin.inverse() * r.bin->T_camera_bin.translation();
+  EXPECT_LT(off.head<2>().norm(), 5.0);
+  std::vector<int> found(c.bin.instances.size(), 0);
+  for (const Detection& d : r.found.instances) {
+    double adi = 0;
+    const int gt = MatchGt(c, model, d.T_camera_object, &adi);
+    ASSERT_GE(gt, 0) << "an instance where no ring is";
+    EXPECT_LE(adi, 0.1 * model.diameter) << "ring " << gt << " read wrong";
+    ++found[std::size_t(gt)];
+  }
+  for (std::size_t i = 0; i < found.size(); ++i) {
+    EXPECT_LE(found[i], 1) << "ring " << i << " reported twice";
+    if (c.image.gt[i].visib_fract >= 0.5) EXPECT_EQ(found[i], 1) << "ring " << i << " not found";
+  }
+}
+
 }  // namespace
 }  // namespace binpick::test
