@@ -482,39 +482,73 @@ int ChooseBinHoldingTheParts(const DetectScene& scene, const std::vector<const P
   return chosen;
 }
 
-BinSearchResult DetectInBin(const DetectScene& scene, const std::vector<const PartModel*>& models, const DetectFn& detect,
-                            const PickConfig& config) {
-  SearchStart start = StartSearch(scene, config);
-  const PickScene& ps = start.ps;
-  BinSearchResult out;
+namespace {
+
+// The bin a search runs in: given, detected, or of several in view the one
+// holding the parts (its box search kept in `found`), with the noise measured
+// inside it.
+struct SearchBin {
+  BinSearchResult r;  // all but `found`
+  std::optional<DetectResult> chosen_by_box;  // several bins: the chosen one's box search
+};
+
+SearchBin ResolveSearchBin(const PickScene& ps, const SearchStart& start, const std::vector<const PartModel*>& models,
+                           const DetectFn& detect, const PickConfig& config) {
+  SearchBin s;
+  BinSearchResult& out = s.r;
   out.bin_detected = start.bin_detected;
-  out.warnings = std::move(start.warnings);
+  out.warnings = start.warnings;
   out.bins_in_view = start.bins_in_view;
   out.bin_ms = start.bin_ms;
   out.pixels = config.roi_px;
+  out.bin = start.cfg.bin;
   if (start.bins_in_view.size() > 1) {
-    // The detections that chose the bin are the result: each searched the
-    // bin's whole volume.
     std::vector<DetectResult> found_in_bin;
     double detect_ms = 0;
     const int chosen = ChooseBinHoldingTheParts(ps, models, detect, config, start.bins_in_view, &out.bins_explained,
                                                 &detect_ms, &found_in_bin);
     out.bin = start.bins_in_view[std::size_t(chosen)];
-    out.found = std::move(found_in_bin[std::size_t(chosen)]);
     out.pixels = BinPixels(*out.bin, ps.K, config.roi_px);
-    out.depth_noise_mm = ResolveDepthNoise(ps, out.bin, config, &out.depth_noise_estimated);
     out.warnings.push_back(DescribeBinChoice(start.bins_in_view, chosen, out.bins_explained));
-    out.bin_ms += detect_ms - out.found.timings.total_ms;  // the other bins' searches chose this one
+    s.chosen_by_box = std::move(found_in_bin[std::size_t(chosen)]);
+    out.bin_ms += detect_ms - s.chosen_by_box->timings.total_ms;  // the other bins' searches chose this one
+  }
+  out.depth_noise_mm = ResolveDepthNoise(ps, out.bin, config, &out.depth_noise_estimated);
+  return s;
+}
+
+// Whether the part at its pose lies where a part can be: not further into
+// the bin's floor or walls than the pick planner allows (PlanPicks' outside_bin).
+bool InsideBin(const PartModel& model, const Pose3d& T_camera_object, const BinModel& bin, const PickConfig& config,
+               double depth_noise_mm) {
+  const BinPenetration pen = MeasureBinPenetration(model, T_camera_object, bin);
+  const double tol = config.max_bin_penetration_mm + 2 * depth_noise_mm;
+  return pen.floor_mm <= tol && pen.wall_mm <= tol;
+}
+
+}  // namespace
+
+BinSearchResult DetectInBin(const DetectScene& scene, const std::vector<const PartModel*>& models, const DetectFn& detect,
+                            const PickConfig& config) {
+  const SearchStart start = StartSearch(scene, config);
+  SearchBin s = ResolveSearchBin(start.ps, start, models, detect, config);
+  BinSearchResult out = std::move(s.r);
+  if (!out.bin) {
+    out.found = detect(WithPixels(DetectRoi{}, config.roi_px), out.depth_noise_mm);
     return out;
   }
-  out.bin = start.cfg.bin;
-  out.depth_noise_mm = ResolveDepthNoise(ps, out.bin, config, &out.depth_noise_estimated);
-  const DetectRoi roi =
-      WithPixels(out.bin ? BinRoi(*out.bin, LayerHeight(models, config.layers),
-                                  FloorMargin(models, config.layers, out.depth_noise_mm))
-                         : DetectRoi{},
-                 config.roi_px);
-  out.found = detect(roi, out.depth_noise_mm);
+  // The bin's image rectangle searched as a scene of its own (the floor and
+  // the walls found as planes and kept out of the voting, the parts lying on
+  // the floor whole); then every pose the bin makes impossible goes (a ring
+  // fitted into the rim, a part sunk into a wall).
+  const std::optional<PixelRect> pixels = BinPixels(*out.bin, start.ps.K, config.roi_px);
+  DetectResult found = detect(WithPixels(DetectRoi{}, pixels), out.depth_noise_mm);
+  std::vector<Detection> inside;
+  for (Detection& d : found.instances)
+    if (InsideBin(*models[std::size_t(d.model_index)], d.T_camera_object, *out.bin, config, out.depth_noise_mm))
+      inside.push_back(std::move(d));
+  found.instances = std::move(inside);
+  out.found = std::move(found);
   if (out.bin_detected && out.found.instances.empty()) {
     // A bin found but nothing in it: the parts may lie beside it (a table,
     // a tray the detector did not take for the bin).
@@ -524,31 +558,46 @@ BinSearchResult DetectInBin(const DetectScene& scene, const std::vector<const Pa
       out.bin.reset();
       out.bin_detected = false;
       out.bins_in_view.clear();
+      out.bins_explained.clear();
       out.found = std::move(whole);
+      return out;
     }
   }
+  out.pixels = pixels;
   return out;
 }
 
 PickResult FullSearch(const DetectScene& scene, const std::vector<const PartModel*>& models, const DetectFn& detect,
                       const PickConfig& config) {
   const auto t_start = Clock::now();
-  const BinSearchResult s = DetectInBin(scene, models, detect, config);
+  const SearchStart start = StartSearch(scene, config);
+  SearchBin s = ResolveSearchBin(start.ps, start, models, detect, config);
+  const BinSearchResult& b = s.r;
+  DetectResult found;
+  if (s.chosen_by_box) {
+    found = std::move(*s.chosen_by_box);
+  } else {
+    found = detect(WithPixels(b.bin ? BinRoi(*b.bin, LayerHeight(models, config.layers),
+                                             FloorMargin(models, config.layers, b.depth_noise_mm))
+                                    : DetectRoi{},
+                              config.roi_px),
+                   b.depth_noise_mm);
+  }
   PickConfig cfg = config;
-  cfg.bin = s.bin;
+  cfg.bin = b.bin;
   cfg.detect_bin = false;
-  cfg.roi_px = s.pixels;
-  cfg.depth_noise_mm = s.depth_noise_mm;
-  PickResult result = PlanPicks(scene, models, s.found, cfg);
-  result.bin_detected = s.bin_detected;
-  result.bins_in_view = s.bins_in_view;
-  result.bins_explained = s.bins_explained;
-  result.depth_noise_mm = s.depth_noise_mm;
-  result.depth_noise_estimated = s.depth_noise_estimated;
-  for (auto it = s.warnings.rbegin(); it != s.warnings.rend(); ++it) result.warnings.insert(result.warnings.begin(), *it);
-  for (const std::string& w : s.found.warnings) result.warnings.push_back(w);
-  result.timings.detect_ms = s.found.timings.total_ms;
-  result.timings.bin_ms += s.bin_ms;
+  cfg.roi_px = b.pixels;
+  cfg.depth_noise_mm = b.depth_noise_mm;
+  PickResult result = PlanPicks(scene, models, found, cfg);
+  result.bin_detected = b.bin_detected;
+  result.bins_in_view = b.bins_in_view;
+  result.bins_explained = b.bins_explained;
+  result.depth_noise_mm = b.depth_noise_mm;
+  result.depth_noise_estimated = b.depth_noise_estimated;
+  for (auto it = b.warnings.rbegin(); it != b.warnings.rend(); ++it) result.warnings.insert(result.warnings.begin(), *it);
+  for (const std::string& w : found.warnings) result.warnings.push_back(w);
+  result.timings.detect_ms = found.timings.total_ms;
+  result.timings.bin_ms += b.bin_ms;
   result.timings.total_ms = Ms(t_start, Clock::now());
   return result;
 }

@@ -587,19 +587,23 @@ using DetectFn = std::function<DetectResult(const DetectRoi& roi, double depth_n
 // does, or stop_at_first_pick = false), with per-layer stats.
 PickResult LayeredSearch(const DetectScene& scene, const std::vector<const PartModel*>& models, const DetectFn& detect,
                          const PickConfig& config);
-// Whole-bin search for comparison: DetectInBin, then PlanPicks.
+// Whole-bin search for comparison: one detection over the bin's inner volume
+// (the ROI box LayeredSearch's bands cut from), then PlanPicks.
 PickResult FullSearch(const DetectScene& scene, const std::vector<const PartModel*>& models, const DetectFn& detect,
                       const PickConfig& config);
 
 // Detection in the bin that holds the parts, as `binpick detect` runs it on a
 // depth image: the bin (config.bin, else DetectBin when config.detect_bin); of
-// several in view, the one ChooseBinHoldingTheParts takes; one detection over
-// its inner volume, from the floor margin (LayerSearchConfig::floor_margin_steps)
-// to a layer (the largest part) above the rim, with the noise ResolveDepthNoise
-// measures inside it. Without a bin, one detection over the whole scene (within
-// config.roi_px). The bin's rim and walls, and the world around it, vote for
-// no part. A detected bin in which nothing is found gives way to the whole
-// scene (the parts lie beside it), with a warning.
+// several in view, the one ChooseBinHoldingTheParts takes. Its image
+// rectangle is searched as a scene of its own (the floor and the walls found
+// as planes and kept out of the voting, a part lying flat on the floor seen
+// whole), with the noise ResolveDepthNoise measures inside it, and every
+// instance the bin makes impossible is dropped: one reaching further into its
+// floor or walls than PlanPicks allows (PickConfig::max_bin_penetration_mm +
+// 2 sigma; a ring fitted into the rim, a part sunk into a wall). Without a
+// bin, one detection over the whole scene (within config.roi_px). A detected
+// bin in which nothing is found gives way to the whole scene (the parts lie
+// beside it), with a warning.
 struct BinSearchResult {
   DetectResult found;
   std::optional<BinModel> bin;  // the bin searched (given or detected); none: the whole scene
@@ -608,7 +612,7 @@ struct BinSearchResult {
   std::vector<double> bins_explained;
   double depth_noise_mm = 0;  // 1 sigma, what the detection was given
   bool depth_noise_estimated = false;
-  std::optional<PixelRect> pixels;  // the pixels searched: config.roi_px, within the chosen bin's when several
+  std::optional<PixelRect> pixels;  // the pixels searched: the bin's image rectangle within config.roi_px; config.roi_px without a bin
   std::vector<std::string> warnings;  // about the bin; found.warnings has the detector's
   double bin_ms = 0;  // finding the bin, and with several the detections that chose one
 };

@@ -217,6 +217,15 @@ TEST(PickSim, ARackOfBinsIsSearchedInTheBinThatHoldsTheParts) {
   EXPECT_GE(in_tee_bin, 1);
   EXPECT_LE(int(r.detections.size()), tees + 2);
   ExpectTopPickIsSound(c, model, r, cfg, "tees in a rack");
+  // Detection alone searches the same bin, and reports nothing outside it.
+  const BinSearchResult d = DetectInBin(c.Scene(), {&model}, SimDetectConfig(), cfg);
+  ASSERT_TRUE(d.bin.has_value());
+  EXPECT_TRUE(d.bin->T_camera_bin.isApprox(r.bin->T_camera_bin));
+  ASSERT_FALSE(d.found.instances.empty());
+  for (const Detection& det : d.found.instances) {
+    const Vec3d p = c.bin_model.T_camera_bin.inverse() * det.T_camera_object.translation();
+    EXPECT_LT(std::abs(p.x()), 0.5 * geometry.inner_size_mm.x()) << "a detection outside the tees' bin";
+  }
 }
 
 TEST(PickSim, LayerSearchAgreesWithTheFullSearchWhenTheTopIsClear) {
@@ -244,9 +253,9 @@ TEST(PickSim, LayerSearchAgreesWithTheFullSearchWhenTheTopIsClear) {
 
 // A ring's outer face fits the convex edge of a bin's rim (the rim's top and
 // the inner wall): searched over the whole image, rings are reported along
-// the rim. DetectInBin searches the bin it finds, up to a layer above the
-// rim: every instance it reports is a ring in the bin, and every ring that
-// shows half its surface is found.
+// the rim. DetectInBin searches the bin it finds and drops the poses the bin
+// makes impossible: every instance it reports is a ring in the bin, and every
+// ring that shows half its surface is found.
 TEST(PickSim, DetectInBinReportsNoPartOnTheBinsRim) {
   const PartModel& model = TrainedModel("ring");
   const SimCase c = MakeSimCase("ring", 12, 9301, 2, "realsense-d415");
@@ -274,7 +283,9 @@ TEST(PickSim, DetectInBinReportsNoPartOnTheBinsRim) {
   }
   for (std::size_t i = 0; i < found.size(); ++i) {
     EXPECT_LE(found[i], 1) << "ring " << i << " reported twice";
-    if (c.image.gt[i].visib_fract >= 0.5) EXPECT_EQ(found[i], 1) << "ring " << i << " not found";
+    if (c.image.gt[i].visib_fract >= 0.5) {
+      EXPECT_EQ(found[i], 1) << "ring " << i << " not found";
+    }
   }
 }
 
