@@ -51,7 +51,7 @@ void BM_VsdPerEstimate(benchmark::State& state) {
 
 void BM_MssdContinuousSymmetry(benchmark::State& state) {
   const Fixture& f = F();
-  io::BopModelInfo info;
+  BopModelInfo info;
   info.diameter = f.diameter;
   info.symmetries_continuous.push_back({Vec3d::UnitZ(), Vec3d::Zero()});
   const auto syms = SymmetryTransformations(info);  // 315 rotations
@@ -60,7 +60,7 @@ void BM_MssdContinuousSymmetry(benchmark::State& state) {
 
 void BM_Mspd(benchmark::State& state) {
   const Fixture& f = F();
-  const auto syms = SymmetryTransformations(io::BopModelInfo{});
+  const auto syms = SymmetryTransformations(BopModelInfo{});
   for (auto _ : state) benchmark::DoNotOptimize(Mspd(f.T_est, f.T_gt, f.K, f.mesh.vertices, syms));
 }
 

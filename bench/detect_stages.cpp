@@ -112,7 +112,7 @@ bench::SimBinScene BopFrame(const std::string& dir) {
   std::snprintf(name, sizeof name, "%06d.png", im);
   DepthImage depth = io::ReadDepthImage(dir + "/depth/" + name);
   const auto cams = io::ReadSceneCamera(dir + "/scene_camera.json", depth.width, depth.height);
-  const io::BopSceneCamera& cam = cams.at(im);
+  const BopSceneCamera& cam = cams.at(im);
   for (float& z : depth.data) z *= float(cam.depth_scale);
   s.scene.depth = std::move(depth);
   s.scene.K = cam.K;

@@ -303,12 +303,12 @@ void EnsureSimDataset(const SuiteSpec& s, const Options& o) {
   std::cerr << "compare: simulating " << s.name << " (" << s.scenes << " scenes)\n";
   sim::WriteBopDataset(dc, s.root);
   // Targets: every image, the part, inst_count = GT with visib_fract >= 0.1 (BOP19).
-  std::vector<io::BopTarget> targets;
+  std::vector<BopTarget> targets;
   for (int scene = 0; scene < s.scenes; ++scene) {
     const std::string dir = io::BopSceneDir(s.root, "test", scene);
     const auto info = io::ReadSceneGtInfo((fs::path(dir) / "scene_gt_info.json").string());
     int n = 0;
-    for (const io::BopGtInfo& gi : info.at(0)) n += gi.visib_fract >= 0.1;
+    for (const BopGtInfo& gi : info.at(0)) n += gi.visib_fract >= 0.1;
     targets.push_back({scene, 0, 1, n});
   }
   io::WriteTargets((fs::path(s.root) / "test_targets_bop19.json").string(), targets);
@@ -467,8 +467,8 @@ void FillLatency(const MethodRun& run, RunMetrics& m) {
   m.wall_s = run.wall_s;
 }
 
-std::vector<io::BopResult> ToBopResults(const json& output) {
-  std::vector<io::BopResult> results;
+std::vector<BopResult> ToBopResults(const json& output) {
+  std::vector<BopResult> results;
   for (const json& s : output.at("scenes")) {
     const double t = (s.at("detect_ms").get<double>() + s.at("pick_ms").get<double>()) / 1000.0;
     for (const json& e : s.at("estimates"))
@@ -486,7 +486,7 @@ void ApplySymmetries(const json& sym, eval::EvalDataset& dataset) {
     object.info.symmetries_continuous.clear();
     for (const json& m : it->at("discrete")) object.info.symmetries_discrete.push_back(PoseFromJson(m));
     for (const json& c : it->at("continuous")) {
-      io::BopContinuousSymmetry s;
+      BopContinuousSymmetry s;
       s.axis = Vec3d(c.at("axis")[0], c.at("axis")[1], c.at("axis")[2]);
       s.offset = Vec3d(c.at("offset")[0], c.at("offset")[1], c.at("offset")[2]);
       object.info.symmetries_continuous.push_back(s);
@@ -499,18 +499,18 @@ void ApplySymmetries(const json& sym, eval::EvalDataset& dataset) {
 // returned estimate evaluated; an estimate on a GT instance less visible than
 // that is not judged (eval::EvaluateBop). The stricter ADD recall (ADI only
 // for the parts with symmetries) is reported beside it.
-void FillAccuracy(const eval::EvalDataset& dataset, const std::vector<io::BopTarget>& all_targets, const MethodRun& run,
+void FillAccuracy(const eval::EvalDataset& dataset, const std::vector<BopTarget>& all_targets, const MethodRun& run,
                   RunMetrics& m) {
-  const std::vector<io::BopResult> results = ToBopResults(run.output);
+  const std::vector<BopResult> results = ToBopResults(run.output);
   // Only the images this method ran on (peers may run on fewer scenes).
-  std::vector<io::BopTarget> ran;
-  for (const io::BopTarget& t : all_targets)
+  std::vector<BopTarget> ran;
+  for (const BopTarget& t : all_targets)
     for (const json& s : run.output.at("scenes"))
       if (s.at("scene_id").get<int>() == t.scene_id && s.at("im_id").get<int>() == t.im_id) {
         ran.push_back(t);
         break;
       }
-  const std::vector<io::BopTarget>& targets = ran;
+  const std::vector<BopTarget>& targets = ran;
   eval::EvalConfig ar_cfg;
   ar_cfg.add = ar_cfg.adi = ar_cfg.vsd_fixed = false;
   ar_cfg.threads = 2;
@@ -604,10 +604,10 @@ CupCheck CheckCups(const DepthImage& depth, const CameraIntrinsics& K, const std
 // The photo, dimmed; every returned cup's camera-facing points (green: the
 // first pick, yellow: other picks, cyan: plausible, not picked, red: not
 // plausible) and a white circle of the suction cup's lip at each pick.
-void WriteIcbinOverlay(const std::string& path, const io::RgbImage& photo, const CameraIntrinsics& K,
+void WriteIcbinOverlay(const std::string& path, const RgbImage& photo, const CameraIntrinsics& K,
                        const std::vector<Vec3f>& model_points, const std::vector<Vec3f>& model_normals,
                        const std::vector<Pose3d>& poses, const CupCheck& check, const json& picks) {
-  io::RgbImage img = photo;
+  RgbImage img = photo;
   for (unsigned char& c : img.data) c = static_cast<unsigned char>(c * 6 / 10);
   auto put = [&](const Vec3d& p, std::array<unsigned char, 3> col) {
     const auto uv = K.Project(p);
@@ -692,7 +692,7 @@ SuiteResult RunSuite(SuiteSpec s, const Options& o) {
   SuiteResult result;
   result.spec = s;
   std::optional<eval::EvalDataset> dataset;
-  std::vector<io::BopTarget> targets;
+  std::vector<BopTarget> targets;
   if (s.kind == "bop") {
     targets = io::ReadTargets((fs::path(s.root) / "test_targets_bop19.json").string());
     eval::EvalConfig cfg;

@@ -30,7 +30,7 @@ struct MethodObject {
   // convention); both empty = none stated. The simulated bins' built-in parts
   // list their exact ones.
   std::vector<Pose3d> symmetries_discrete;
-  std::vector<io::BopContinuousSymmetry> symmetries_continuous;
+  std::vector<BopContinuousSymmetry> symmetries_continuous;
 };
 
 // One scene as every method sees it: the same depth (or cloud), the same ROI.

@@ -16,16 +16,16 @@ namespace fs = std::filesystem;
 
 BopSuite LoadBopSuite(const std::string& root, const Vec3d& bin_inner_mm, bool oracle_from_targets,
                       int max_scenes) {
-  const std::vector<io::BopTarget> targets = io::ReadTargets((fs::path(root) / "test_targets_bop19.json").string());
+  const std::vector<BopTarget> targets = io::ReadTargets((fs::path(root) / "test_targets_bop19.json").string());
   if (targets.empty()) throw InputError(root, "test_targets_bop19.json names no targets");
-  const io::BopCamera camera = io::ReadBopCamera((fs::path(root) / "camera.json").string());
+  const BopCamera camera = io::ReadBopCamera((fs::path(root) / "camera.json").string());
 
   BopSuite suite;
   std::set<int> obj_ids;
-  for (const io::BopTarget& t : targets) obj_ids.insert(t.obj_id);
+  for (const BopTarget& t : targets) obj_ids.insert(t.obj_id);
   const fs::path models_info = fs::path(root) / "models" / "models_info.json";
   const auto info = fs::is_regular_file(models_info) ? io::ReadModelsInfo(models_info.string())
-                                                      : std::map<int, io::BopModelInfo>{};
+                                                      : std::map<int, BopModelInfo>{};
   for (int obj : obj_ids) {
     MethodObject o;
     o.obj_id = obj;
@@ -39,7 +39,7 @@ BopSuite LoadBopSuite(const std::string& root, const Vec3d& bin_inner_mm, bool o
   }
 
   std::vector<std::pair<int, int>> images;
-  for (const io::BopTarget& t : targets)
+  for (const BopTarget& t : targets)
     if (std::find(images.begin(), images.end(), std::pair{t.scene_id, t.im_id}) == images.end())
       images.emplace_back(t.scene_id, t.im_id);
   if (max_scenes > 0 && int(images.size()) > max_scenes) images.resize(std::size_t(max_scenes));
@@ -64,7 +64,7 @@ BopSuite LoadBopSuite(const std::string& root, const Vec3d& bin_inner_mm, bool o
       s.roi = BinRoi(bin, kRoiAboveRimMm);
     }
     if (oracle_from_targets) {
-      for (const io::BopTarget& t : targets)
+      for (const BopTarget& t : targets)
         if (t.scene_id == scene_id && t.im_id == im_id) s.oracle_count.emplace_back(t.obj_id, t.inst_count);
     } else {
       const auto gt = io::ReadSceneGt((fs::path(dir) / "scene_gt.json").string());

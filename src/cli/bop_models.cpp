@@ -35,14 +35,14 @@ bool SameSymmetries(const Symmetries& a, const Symmetries& b) {
 
 }  // namespace
 
-std::map<int, io::BopModelInfo> ReadModelsInfoIfPresent(const std::string& bop_dir) {
+std::map<int, BopModelInfo> ReadModelsInfoIfPresent(const std::string& bop_dir) {
   const fs::path path = fs::path(bop_dir) / "models" / "models_info.json";
   std::error_code ec;
   if (!fs::is_regular_file(path, ec)) return {};
   return io::ReadModelsInfo(path.string());
 }
 
-PartModel BopObjectModel(const std::string& bop_dir, int obj_id, const std::map<int, io::BopModelInfo>& info,
+PartModel BopObjectModel(const std::string& bop_dir, int obj_id, const std::map<int, BopModelInfo>& info,
                          const fs::path& cache_dir, int threads) {
   char name[32];
   std::snprintf(name, sizeof(name), "obj_%06d", obj_id);

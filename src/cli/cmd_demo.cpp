@@ -151,7 +151,7 @@ int RunDemo(const DemoOptions& o, const GlobalOptions& g) {
 
   io::WriteFileAtomic(o.out + "/picks.json", PickResultToJson(r).dump(2) + "\n");
   // Over the simulated camera's gray image, as over a real cell's.
-  io::RgbImage gray;
+  RgbImage gray;
   gray.width = image.gray.width, gray.height = image.gray.height;
   for (const std::uint8_t g : image.gray.data) gray.data.insert(gray.data.end(), {g, g, g});
   WritePickOverlay(o.out + "/overlay.png", scene, r, pc, models, gray);

@@ -171,7 +171,7 @@ nlohmann::json ResultJson(const DetectResult& r, bool o_noise_given, const std::
 // coloured from red (score 0) to green (score 1), with its rank, over the
 // colour or gray image (--rgb) or the depth in gray.
 void WriteOverlay(const std::string& path, const DetectScene& scene, const std::vector<const PartModel*>& models,
-                  const DetectResult& r, const std::optional<io::RgbImage>& background) {
+                  const DetectResult& r, const std::optional<RgbImage>& background) {
   if (!scene.depth || !scene.K) throw UsageError("--overlay needs a depth image (not a cloud)");
   Canvas cv = CanvasOver(*scene.depth, background);
   const CameraIntrinsics& K = *scene.K;
@@ -255,7 +255,7 @@ int RunSingle(const DetectOptions& o, const GlobalOptions& g) {
     if (!scene.depth) throw UsageError("--roi needs --depth (a pixel rectangle of the depth image)");
     pixels = ParseRoiRect(o.roi, scene.depth->width, scene.depth->height);
   }
-  std::optional<io::RgbImage> background;
+  std::optional<RgbImage> background;
   if (!o.gray.empty()) background = ReadOverlayBackground(o.gray, *scene.depth);  // before detecting: a bad file fails fast
   std::optional<BinSearchResult> searched;
   const DetectResult r = DetectIn(scene, ptrs, config, bin, pixels, o.detect_bin, &searched);
@@ -277,14 +277,14 @@ int RunSingle(const DetectOptions& o, const GlobalOptions& g) {
 int RunBop(const DetectOptions& o, const GlobalOptions& g) {
   if (o.out.empty()) throw UsageError("--out results.csv is required");
   const io::BopDatasetIndex index = io::IndexBopDataset(o.bop, o.split);
-  const io::BopCamera cam = io::ReadBopCamera((fs::path(o.bop) / "camera.json").string());
+  const BopCamera cam = io::ReadBopCamera((fs::path(o.bop) / "camera.json").string());
   // Targets: the file when given or present, else every object of every image's ground truth.
   std::map<std::pair<int, int>, std::map<int, int>> wanted;  // (scene, im) -> obj -> inst_count
   std::string targets = o.targets;
   if (targets.empty() && fs::exists(fs::path(o.bop) / "test_targets_bop19.json"))
     targets = (fs::path(o.bop) / "test_targets_bop19.json").string();
   if (!targets.empty()) {
-    for (const io::BopTarget& t : io::ReadTargets(targets)) wanted[{t.scene_id, t.im_id}][t.obj_id] += t.inst_count;
+    for (const BopTarget& t : io::ReadTargets(targets)) wanted[{t.scene_id, t.im_id}][t.obj_id] += t.inst_count;
   } else {
     for (const auto& [scene_id, ims] : index.images) {
       const std::string dir = io::BopSceneDir(o.bop, index.split, scene_id);
@@ -314,11 +314,11 @@ int RunBop(const DetectOptions& o, const GlobalOptions& g) {
   const auto info = ReadModelsInfoIfPresent(o.bop);
   for (int obj : obj_ids) models[obj] = BopObjectModel(o.bop, obj, info, cache, g.threads);
 
-  std::vector<io::BopResult> results;
+  std::vector<BopResult> results;
   DetectConfig config = o.fast ? WithFastSearch(o.config) : o.config;
   config.threads = g.threads;
   const BinOption bin = BinFromOptions(o);  // the same for every image of the dataset
-  std::map<int, std::map<int, io::BopSceneCamera>> cameras;
+  std::map<int, std::map<int, BopSceneCamera>> cameras;
   for (const auto& [key, objs] : wanted) {
     const auto [scene_id, im_id] = key;
     const std::string dir = io::BopSceneDir(o.bop, index.split, scene_id);
@@ -347,7 +347,7 @@ int RunBop(const DetectOptions& o, const GlobalOptions& g) {
     }
     const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     for (const Detection& d : r.instances) {
-      io::BopResult b;
+      BopResult b;
       b.scene_id = scene_id;
       b.im_id = im_id;
       b.obj_id = ids[std::size_t(d.model_index)];

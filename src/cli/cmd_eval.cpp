@@ -103,8 +103,8 @@ void PrintTable(const eval::EvalResult& r) {
 }
 
 // --report DIR: the BOP report over the photos (rgb/ or gray/) of the target images.
-void WriteReport(const EvalOptions& o, const eval::EvalDataset& dataset, const std::vector<io::BopResult>& results,
-                 const std::vector<io::BopTarget>& targets, const eval::EvalResult& r, int threads) {
+void WriteReport(const EvalOptions& o, const eval::EvalDataset& dataset, const std::vector<BopResult>& results,
+                 const std::vector<BopTarget>& targets, const eval::EvalResult& r, int threads) {
   std::vector<std::pair<int, int>> images;
   for (const auto& [key, image] : dataset.images) images.push_back(key);
   const eval::PhotoMap photos = eval::LoadBopPhotos(o.dataset, o.split, images);

@@ -136,13 +136,13 @@ Description DescribeGeometryFile(const std::string& path) {
 
 // -------------------------------------------------------------------- images
 
-std::optional<io::BopCamera> FindDatasetCamera(const fs::path& scene_dir);
+std::optional<BopCamera> FindDatasetCamera(const fs::path& scene_dir);
 
 // Image size of a scene's images: from the dataset's camera.json, else a size
 // that accepts any principal point (the size is unknown; the file is checked all the same).
 constexpr int kUnknownSize = 1 << 20;
-int SceneWidth(const std::optional<io::BopCamera>& cam) { return cam ? cam->K.width : kUnknownSize; }
-int SceneHeight(const std::optional<io::BopCamera>& cam) { return cam ? cam->K.height : kUnknownSize; }
+int SceneWidth(const std::optional<BopCamera>& cam) { return cam ? cam->K.width : kUnknownSize; }
+int SceneHeight(const std::optional<BopCamera>& cam) { return cam ? cam->K.height : kUnknownSize; }
 
 // For ROOT/<split>/NNNNNN/depth/IIIIII.png: the image's depth_scale from the
 // scene's scene_camera.json, if that file lists the image.
@@ -191,27 +191,27 @@ Description DescribeImage(const std::string& path, const InfoOptions& opts) {
 
 // ----------------------------------------------------------------- BOP files
 
-json CameraJson(const io::BopCamera& c) {
+json CameraJson(const BopCamera& c) {
   return {{"width", c.K.width}, {"height", c.K.height}, {"fx", c.K.fx}, {"fy", c.K.fy},
           {"cx", c.K.cx},       {"cy", c.K.cy},         {"depth_scale", c.depth_scale}};
 }
-std::string CameraText(const io::BopCamera& c) {
+std::string CameraText(const BopCamera& c) {
   return std::to_string(c.K.width) + "x" + std::to_string(c.K.height) + ", fx " + Num(c.K.fx, 10) + " fy " + Num(c.K.fy, 10) +
          " cx " + Num(c.K.cx, 10) + " cy " + Num(c.K.cy, 10) + ", depth scale " + Num(c.depth_scale, 10);
 }
 
 // camera.json of the dataset a scene file belongs to (ROOT/<split>/NNNNNN/file), if any.
-std::optional<io::BopCamera> FindDatasetCamera(const fs::path& scene_dir) {
+std::optional<BopCamera> FindDatasetCamera(const fs::path& scene_dir) {
   const fs::path camera = fs::absolute(scene_dir).parent_path().parent_path() / "camera.json";
   std::error_code ec;
   if (!fs::is_regular_file(camera, ec)) return std::nullopt;
   return io::ReadBopCamera(camera.string());
 }
 
-std::map<int, int> CountObjects(const std::map<int, std::vector<io::BopGtInstance>>& gt) {
+std::map<int, int> CountObjects(const std::map<int, std::vector<BopGtInstance>>& gt) {
   std::map<int, int> counts;
   for (const auto& [im_id, list] : gt)
-    for (const io::BopGtInstance& g : list) ++counts[g.obj_id];
+    for (const BopGtInstance& g : list) ++counts[g.obj_id];
   return counts;
 }
 
@@ -273,7 +273,7 @@ Description DescribeSceneGtInfo(const std::string& path) {
   std::size_t entries = 0, visible = 0;
   double fract = 0;
   for (const auto& [id, list] : info)
-    for (const io::BopGtInfo& g : list) {
+    for (const BopGtInfo& g : list) {
       ++entries;
       visible += g.px_count_visib > 0;
       fract += g.visib_fract;
@@ -317,7 +317,7 @@ Description DescribeTargets(const std::string& path) {
   std::set<int> scenes, objects;
   std::set<std::pair<int, int>> images;
   std::size_t instances = 0;
-  for (const io::BopTarget& t : targets) {
+  for (const BopTarget& t : targets) {
     scenes.insert(t.scene_id);
     objects.insert(t.obj_id);
     images.insert({t.scene_id, t.im_id});
@@ -335,7 +335,7 @@ Description DescribeResults(const std::string& path) {
   const auto results = io::ReadResultsCsv(path);
   std::set<int> objects;
   std::set<std::pair<int, int>> images;
-  for (const io::BopResult& r : results) {
+  for (const BopResult& r : results) {
     objects.insert(r.obj_id);
     images.insert({r.scene_id, r.im_id});
   }
@@ -355,7 +355,7 @@ bool IsBopJsonName(const std::string& path) {
 Description DescribeBopJson(const std::string& path) {
   const std::string name = fs::path(path).filename().string();
   if (name == "camera.json") {
-    const io::BopCamera c = io::ReadBopCamera(path);
+    const BopCamera c = io::ReadBopCamera(path);
     return {{{"kind", "bop_camera"}, {"camera", CameraJson(c)}}, "BOP camera: " + CameraText(c)};
   }
   if (name == "scene_camera.json") return DescribeSceneCamera(path);
@@ -404,7 +404,7 @@ Description DescribeBopScene(const std::string& dir) {
 }
 
 Description DescribeBopDataset(const std::string& root) {
-  const io::BopCamera camera = io::ReadBopCamera((fs::path(root) / "camera.json").string());
+  const BopCamera camera = io::ReadBopCamera((fs::path(root) / "camera.json").string());
   const io::BopDatasetIndex index = io::IndexBopDataset(root, "");
   std::size_t images = 0, instances = 0;
   std::set<int> gt_objects;
@@ -412,7 +412,7 @@ Description DescribeBopDataset(const std::string& root) {
     images += ids.size();
     const io::BopScene scene = io::ReadBopScene(io::BopSceneDir(root, index.split, scene_id), camera.K.width, camera.K.height);
     for (const auto& [id, list] : scene.gt)
-      for (const io::BopGtInstance& g : list) {
+      for (const BopGtInstance& g : list) {
         ++instances;
         gt_objects.insert(g.obj_id);
       }

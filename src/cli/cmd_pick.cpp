@@ -125,7 +125,7 @@ int RunImage(const PickOptions& o, const GlobalOptions& g) {
   scene.depth = io::ReadDepthImage(o.depth, o.depth_scale);
   scene.K = ParseK(o.K, scene.depth->width, scene.depth->height);
   if (!o.roi.empty()) cfg.roi_px = ParseRoiRect(o.roi, scene.depth->width, scene.depth->height);
-  std::optional<io::RgbImage> background;
+  std::optional<RgbImage> background;
   if (!o.rgb.empty()) background = ReadOverlayBackground(o.rgb, *scene.depth);  // before planning: a bad file fails fast
   const PickResult r = Search(scene, ptrs, o, cfg, g);
   const nlohmann::json j = PickResultToJson(r);
@@ -144,7 +144,7 @@ int RunImage(const PickOptions& o, const GlobalOptions& g) {
 int RunBop(const PickOptions& o, const GlobalOptions& g) {
   if (o.out.empty()) throw UsageError("--out picks.json is required");
   const io::BopDatasetIndex index = io::IndexBopDataset(o.bop, o.split);
-  const io::BopCamera cam = io::ReadBopCamera((fs::path(o.bop) / "camera.json").string());
+  const BopCamera cam = io::ReadBopCamera((fs::path(o.bop) / "camera.json").string());
   const auto info = io::ReadModelsInfo((fs::path(o.bop) / "models" / "models_info.json").string());
   if (info.empty()) throw InputError(o.bop + "/models/models_info.json", "lists no objects");
   const fs::path cache = fs::absolute(fs::path(o.out)).parent_path() / (fs::path(o.out).stem().string() + ".models");

@@ -57,7 +57,7 @@ void Scale(TriangleMesh& mesh, double s) {
 PointCloud DepthSegment(const TrainOptions& o) {
   if (o.camera.empty()) throw UsageError("a depth image input needs --camera camera.json (BOP format) and --mask");
   if (o.mask.empty()) throw UsageError("a depth image input needs --mask (the part's pixels, non-zero)");
-  const io::BopCamera cam = io::ReadBopCamera(o.camera);
+  const BopCamera cam = io::ReadBopCamera(o.camera);
   const DepthImage depth = io::ReadDepthImage(o.input, cam.depth_scale);
   const Mask mask = io::ReadMask(o.mask);
   if (mask.width != depth.width || mask.height != depth.height)

@@ -52,7 +52,7 @@ void Canvas::Contour(const PartModel& model, const Pose3d& T, const CameraIntrin
     }
 }
 
-Canvas CanvasOver(const DepthImage& depth, const std::optional<io::RgbImage>& background) {
+Canvas CanvasOver(const DepthImage& depth, const std::optional<RgbImage>& background) {
   Canvas cv;
   cv.img.width = depth.width, cv.img.height = depth.height;
   cv.img.data.assign(std::size_t(depth.width) * depth.height * 3, 0);
@@ -72,8 +72,8 @@ Canvas CanvasOver(const DepthImage& depth, const std::optional<io::RgbImage>& ba
   return cv;
 }
 
-io::RgbImage ReadOverlayBackground(const std::string& path, const DepthImage& depth) {
-  io::RgbImage img = io::ReadRgbImage(path);
+RgbImage ReadOverlayBackground(const std::string& path, const DepthImage& depth) {
+  RgbImage img = io::ReadRgbImage(path);
   if (img.width != depth.width || img.height != depth.height)
     throw InputError(path, "image is " + std::to_string(img.width) + "x" + std::to_string(img.height) +
                                " but the depth image is " + std::to_string(depth.width) + "x" + std::to_string(depth.height) +

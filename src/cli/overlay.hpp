@@ -16,7 +16,7 @@ namespace binpick::cli {
 using Colour = std::array<unsigned char, 3>;
 
 struct Canvas {
-  io::RgbImage img;
+  RgbImage img;
   void Put(int u, int v, const Colour& c);
   void Line(double u0, double v0, double u1, double v1, const Colour& c);
   // A number in a 3 x 5 pixel font, scaled by 2, its top left at (u, v).
@@ -28,10 +28,10 @@ struct Canvas {
 // The canvas over `background` (an image of the depth's size, drawn at 70 %
 // brightness so that the contours stand out), else over the depth in gray
 // (near bright, far dark).
-Canvas CanvasOver(const DepthImage& depth, const std::optional<io::RgbImage>& background);
+Canvas CanvasOver(const DepthImage& depth, const std::optional<RgbImage>& background);
 
 // The colour or gray image at `path` as the overlay's background; InputError
 // naming the file when its size is not the depth image's.
-io::RgbImage ReadOverlayBackground(const std::string& path, const DepthImage& depth);
+RgbImage ReadOverlayBackground(const std::string& path, const DepthImage& depth);
 
 }  // namespace binpick::cli

@@ -13,7 +13,7 @@
 namespace binpick::cli {
 
 void WritePickOverlay(const std::string& path, const DetectScene& scene, const PickResult& r, const PickConfig& cfg,
-                      const std::vector<const PartModel*>& models, const std::optional<io::RgbImage>& background) {
+                      const std::vector<const PartModel*>& models, const std::optional<RgbImage>& background) {
   const DepthImage& d = *scene.depth;
   const CameraIntrinsics& K = *scene.K;
   Canvas cv = CanvasOver(d, background);

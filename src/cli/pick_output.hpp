@@ -18,7 +18,7 @@ namespace binpick::cli {
 // depth in gray. Needs scene.depth and scene.K.
 void WritePickOverlay(const std::string& path, const DetectScene& scene, const PickResult& r, const PickConfig& cfg,
                       const std::vector<const PartModel*>& models,
-                      const std::optional<io::RgbImage>& background = std::nullopt);
+                      const std::optional<RgbImage>& background = std::nullopt);
 
 // The ranked table, then every rejected instance with its reason, on stdout.
 void PrintPickTable(const PickResult& r);

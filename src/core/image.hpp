@@ -1,5 +1,5 @@
 #pragma once
-// Plain row-major images, owned by value. No I/O here (see io/depth_image.hpp).
+// Plain row-major images, owned by value. No I/O here (see io/image_io.hpp).
 #include <cstdint>
 #include <vector>
 
@@ -25,6 +25,12 @@ using DepthImage = Image<float>;
 using GrayImage = Image<std::uint8_t>;
 // Binary mask: 0 = outside, 255 = inside (BOP convention for mask PNGs).
 using Mask = Image<std::uint8_t>;
+
+// 8-bit RGB image (overlays, reports): data holds r,g,b interleaved, width*height*3.
+struct RgbImage {
+  int width = 0, height = 0;
+  std::vector<unsigned char> data;
+};
 
 // An axis-aligned rectangle of pixels [x, x + w) x [y, y + h).
 struct PixelRect {

@@ -9,8 +9,8 @@ add_library(binpick_eval
   pick_metrics.cpp)
 add_library(binpick::eval ALIAS binpick_eval)
 target_link_libraries(binpick_eval
-  PUBLIC binpick::core binpick::io
-  PRIVATE nanoflann::nanoflann binpick::warnings)
+  PUBLIC binpick::core
+  PRIVATE binpick::io nanoflann::nanoflann binpick::warnings)
 # Bin clearing (bin_clearing.cpp) runs the simulator, training, detection and
 # pick planning; pick metrics read the picks JSON of binpick::pick.
 target_link_libraries(binpick_eval PUBLIC binpick::sim binpick::pick binpick::model binpick::detect)

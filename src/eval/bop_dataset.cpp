@@ -6,6 +6,7 @@
 
 #include "core/error.hpp"
 #include "eval/bop_eval.hpp"
+#include "io/bop.hpp"
 #include "io/image_io.hpp"
 #include "io/mesh_io.hpp"
 
@@ -30,15 +31,15 @@ std::string ModelFile(const std::string& models_dir, int obj_id) {
 }  // namespace
 
 EvalDataset LoadEvalDataset(const std::string& dataset_root, const std::string& split,
-                            const std::vector<io::BopTarget>& targets, const EvalConfig& config) {
+                            const std::vector<BopTarget>& targets, const EvalConfig& config) {
   if (!fs::is_directory(dataset_root)) throw InputError(dataset_root, "is not a folder (expected a BOP dataset root)");
   EvalDataset dataset;
 
   const std::string models_dir = ModelsDir(dataset_root);
   const std::string info_path = (fs::path(models_dir) / "models_info.json").string();
-  const std::map<int, io::BopModelInfo> infos = io::ReadModelsInfo(info_path);
+  const std::map<int, BopModelInfo> infos = io::ReadModelsInfo(info_path);
   std::set<int> obj_ids;
-  for (const io::BopTarget& t : targets) obj_ids.insert(t.obj_id);
+  for (const BopTarget& t : targets) obj_ids.insert(t.obj_id);
   for (int obj_id : obj_ids) {
     const auto it = infos.find(obj_id);
     if (it == infos.end())
@@ -53,10 +54,10 @@ EvalDataset LoadEvalDataset(const std::string& dataset_root, const std::string& 
     dataset.objects.emplace(obj_id, std::move(object));
   }
 
-  const io::BopCamera camera = io::ReadBopCamera((fs::path(dataset_root) / "camera.json").string());
+  const BopCamera camera = io::ReadBopCamera((fs::path(dataset_root) / "camera.json").string());
   const bool need_depth = config.vsd || config.vsd_fixed;
   std::map<int, std::set<int>> images;  // scene -> image ids named by the targets
-  for (const io::BopTarget& t : targets) images[t.scene_id].insert(t.im_id);
+  for (const BopTarget& t : targets) images[t.scene_id].insert(t.im_id);
   for (const auto& [scene_id, im_ids] : images) {
     const std::string scene_dir = io::BopSceneDir(dataset_root, split, scene_id);
     const auto cameras = io::ReadSceneCamera((fs::path(scene_dir) / "scene_camera.json").string(), camera.K.width,
@@ -90,7 +91,7 @@ EvalDataset LoadEvalDataset(const std::string& dataset_root, const std::string& 
 }
 
 EvalResult EvaluateBop(const std::string& dataset_root, const std::string& split,
-                       const std::vector<io::BopResult>& results, const std::vector<io::BopTarget>& targets,
+                       const std::vector<BopResult>& results, const std::vector<BopTarget>& targets,
                        const EvalConfig& config, const ProgressFn& progress) {
   const EvalDataset dataset = LoadEvalDataset(dataset_root, split, targets, config);
   return EvaluateBop(dataset, results, targets, config, progress);

@@ -29,17 +29,17 @@ std::string ImageName(const ImageKey& k) {
 
 // targets_org of eval_calc_errors.py: (scene, image) -> obj_id -> target (a
 // later duplicate replaces an earlier one, as the toolkit's dict does).
-std::map<ImageKey, std::map<int, io::BopTarget>> OrganizeTargets(const std::vector<io::BopTarget>& targets) {
-  std::map<ImageKey, std::map<int, io::BopTarget>> org;
-  for (const io::BopTarget& t : targets) org[{t.scene_id, t.im_id}][t.obj_id] = t;
+std::map<ImageKey, std::map<int, BopTarget>> OrganizeTargets(const std::vector<BopTarget>& targets) {
+  std::map<ImageKey, std::map<int, BopTarget>> org;
+  for (const BopTarget& t : targets) org[{t.scene_id, t.im_id}][t.obj_id] = t;
   return org;
 }
 
 // Step 1 (eval_calc_errors.py): per target, the estimates of its object in its
 // image sorted by decreasing score (stable: ties keep file order), the first
 // n_top of them (inst_count for n_top = -1, all for 0).
-std::vector<EstimateEval> SelectEstimates(const EvalDataset& dataset, const std::vector<io::BopResult>& results,
-                                          const std::map<ImageKey, std::map<int, io::BopTarget>>& targets_org,
+std::vector<EstimateEval> SelectEstimates(const EvalDataset& dataset, const std::vector<BopResult>& results,
+                                          const std::map<ImageKey, std::map<int, BopTarget>>& targets_org,
                                           int n_top) {
   std::map<std::tuple<int, int, int>, std::vector<std::size_t>> ests_org;
   for (std::size_t i = 0; i < results.size(); ++i) {
@@ -143,7 +143,7 @@ void CalcPairErrors(const Pose3d& T_est, const Pose3d& T_gt, const EvalObject& o
 // Step 2 (eval_calc_errors.py): errors of every selected estimate w.r.t. every
 // GT of its object. Image by image, so that at most one image's renders are
 // held; within an image the GT renders and the estimates run in parallel.
-void CalcErrors(const EvalDataset& dataset, const std::vector<io::BopResult>& results, const EvalConfig& config,
+void CalcErrors(const EvalDataset& dataset, const std::vector<BopResult>& results, const EvalConfig& config,
                 std::vector<EstimateEval>& estimates, const ProgressFn& progress) {
   std::map<int, ObjectPrecomputed> precomputed;
   for (const EstimateEval& e : estimates) {
@@ -200,7 +200,7 @@ void CalcErrors(const EvalDataset& dataset, const std::vector<io::BopResult>& re
 
 // eval_calc_scores.py: which GT instances are valid targets, per image.
 std::map<ImageKey, std::vector<bool>> ValidGtMask(const EvalDataset& dataset,
-                                                  const std::map<ImageKey, std::map<int, io::BopTarget>>& targets_org,
+                                                  const std::map<ImageKey, std::map<int, BopTarget>>& targets_org,
                                                   double visib_gt_min) {
   std::map<ImageKey, std::vector<bool>> valid;
   for (const auto& [key, im_targets] : targets_org) {
@@ -376,9 +376,9 @@ const char* MetricName(Metric m) {
   return "?";
 }
 
-void CheckConsistentTimings(const std::vector<io::BopResult>& results) {
+void CheckConsistentTimings(const std::vector<BopResult>& results) {
   std::map<ImageKey, double> times;
-  for (const io::BopResult& r : results) {
+  for (const BopResult& r : results) {
     if (r.time_s < 0) return;  // times not available (the toolkit stops checking here)
     const auto [it, inserted] = times.emplace(ImageKey{r.scene_id, r.im_id}, r.time_s);
     if (!inserted && std::abs(it->second - r.time_s) > 0.001) {
@@ -390,8 +390,8 @@ void CheckConsistentTimings(const std::vector<io::BopResult>& results) {
   }
 }
 
-EvalResult EvaluateBop(const EvalDataset& dataset, const std::vector<io::BopResult>& results,
-                       const std::vector<io::BopTarget>& targets, const EvalConfig& config,
+EvalResult EvaluateBop(const EvalDataset& dataset, const std::vector<BopResult>& results,
+                       const std::vector<BopTarget>& targets, const EvalConfig& config,
                        const ProgressFn& progress) {
   CheckConsistentTimings(results);
   const auto targets_org = OrganizeTargets(targets);
@@ -473,7 +473,7 @@ EvalResult EvaluateBop(const EvalDataset& dataset, const std::vector<io::BopResu
   // Times: mean over images (eval_bop19_pose.py), and per object over the images with its estimates.
   std::map<ImageKey, double> image_time;
   bool times_available = !results.empty();
-  for (const io::BopResult& r : results) {
+  for (const BopResult& r : results) {
     if (r.time_s < 0) times_available = false;
     image_time.emplace(ImageKey{r.scene_id, r.im_id}, r.time_s);
   }
@@ -483,7 +483,7 @@ EvalResult EvaluateBop(const EvalDataset& dataset, const std::vector<io::BopResu
     out.average_time_per_image_s = sum / double(image_time.size());
     for (ObjectScore& os : out.objects) {
       std::set<ImageKey> images;
-      for (const io::BopResult& r : results)
+      for (const BopResult& r : results)
         if (r.obj_id == os.obj_id) images.insert({r.scene_id, r.im_id});
       if (images.empty()) continue;
       double s = 0;

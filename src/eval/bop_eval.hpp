@@ -24,7 +24,7 @@
 #include "core/mesh.hpp"
 #include "core/progress.hpp"
 #include "core/types.hpp"
-#include "io/bop.hpp"
+#include "core/bop_types.hpp"
 
 namespace binpick::eval {
 
@@ -77,14 +77,14 @@ struct EvalConfig {
 
 struct EvalObject {
   TriangleMesh mesh;         // the models_eval mesh (mm, object frame); vertices are the metric points
-  io::BopModelInfo info;     // diameter and symmetries from models_info.json
+  BopModelInfo info;     // diameter and symmetries from models_info.json
 };
 
 struct EvalImage {
   CameraIntrinsics K;                      // with the image size
   DepthImage depth;                        // mm; needed for VSD only (empty otherwise)
-  std::vector<io::BopGtInstance> gt;       // scene_gt order; gt_id = index
-  std::vector<io::BopGtInfo> gt_info;      // same order as gt
+  std::vector<BopGtInstance> gt;       // scene_gt order; gt_id = index
+  std::vector<BopGtInfo> gt_info;      // same order as gt
 };
 
 struct EvalDataset {
@@ -146,7 +146,7 @@ struct EvalResult {
 
 // Throws InputError when estimates of one image carry different times (BOP
 // requires one time per image; inout.check_consistent_timings).
-void CheckConsistentTimings(const std::vector<io::BopResult>& results);
+void CheckConsistentTimings(const std::vector<BopResult>& results);
 
 // The pure evaluation: no I/O. Throws InputError when a target names an image
 // or object that `dataset` lacks, or VSD is requested and an image has no depth.
@@ -155,8 +155,8 @@ void CheckConsistentTimings(const std::vector<io::BopResult>& results);
 // target (less visible than visib_gt_min, or past the inst_count most
 // visible) found a real part recall does not ask for, and is left out.
 // Recall and AR are as in the BOP toolkit.
-EvalResult EvaluateBop(const EvalDataset& dataset, const std::vector<io::BopResult>& results,
-                       const std::vector<io::BopTarget>& targets, const EvalConfig& config = {},
+EvalResult EvaluateBop(const EvalDataset& dataset, const std::vector<BopResult>& results,
+                       const std::vector<BopTarget>& targets, const EvalConfig& config = {},
                        const ProgressFn& progress = {});
 
 // ---- Dataset layer (reads files) ----
@@ -166,11 +166,11 @@ EvalResult EvaluateBop(const EvalDataset& dataset, const std::vector<io::BopResu
 // scene_camera, scene_gt, scene_gt_info and (when config.vsd or vsd_fixed) the
 // depth image. Only objects named by targets are loaded.
 EvalDataset LoadEvalDataset(const std::string& dataset_root, const std::string& split,
-                            const std::vector<io::BopTarget>& targets, const EvalConfig& config);
+                            const std::vector<BopTarget>& targets, const EvalConfig& config);
 
 // eval_bop19_pose.py on a dataset root: LoadEvalDataset + EvaluateBop.
 EvalResult EvaluateBop(const std::string& dataset_root, const std::string& split,
-                       const std::vector<io::BopResult>& results, const std::vector<io::BopTarget>& targets,
+                       const std::vector<BopResult>& results, const std::vector<BopTarget>& targets,
                        const EvalConfig& config = {}, const ProgressFn& progress = {});
 
 }  // namespace binpick::eval

@@ -13,6 +13,8 @@
 
 #include "core/error.hpp"
 #include "core/render.hpp"
+#include "io/bop.hpp"
+#include "io/image_io.hpp"
 
 namespace binpick::eval {
 namespace {
@@ -289,7 +291,7 @@ void AddRecallPlot(Report& report, const EvalResult& r, Metric m, const std::vec
 // ADD / ADI at every k of the grid: the same estimates and matching, re-scored
 // by EvaluateBop with only ADD and ADI enabled.
 void AddAddRecallPlots(Report& report, const EvalResult& r, const EvalDataset& dataset,
-                       const std::vector<io::BopResult>& results, const std::vector<io::BopTarget>& targets,
+                       const std::vector<BopResult>& results, const std::vector<BopTarget>& targets,
                        const BopReportConfig& c) {
   const bool add = r.Score(Metric::kAdd).computed, adi = r.Score(Metric::kAdi).computed;
   if ((!add && !adi) || c.add_k_grid.empty()) return;
@@ -324,7 +326,7 @@ void AddAddRecallPlots(Report& report, const EvalResult& r, const EvalDataset& d
 }
 
 void AddRecallPlots(Report& report, const EvalResult& r, const EvalDataset& dataset,
-                    const std::vector<io::BopResult>& results, const std::vector<io::BopTarget>& targets,
+                    const std::vector<BopResult>& results, const std::vector<BopTarget>& targets,
                     const BopReportConfig& c) {
   report.Heading("Recall against threshold");
   report.Paragraph("BOP19 recall (greedy matching of estimates by decreasing score to valid ground truth) at each "
@@ -342,9 +344,9 @@ void AddRecallPlots(Report& report, const EvalResult& r, const EvalDataset& data
   AddAddRecallPlots(report, r, dataset, results, targets, c);
 }
 
-void AddTimePlot(Report& report, const std::vector<io::BopResult>& results) {
+void AddTimePlot(Report& report, const std::vector<BopResult>& results) {
   std::map<ImageKey, double> image_time;
-  for (const io::BopResult& res : results) image_time.emplace(ImageKey{res.scene_id, res.im_id}, res.time_s);
+  for (const BopResult& res : results) image_time.emplace(ImageKey{res.scene_id, res.im_id}, res.time_s);
   report.Heading("Time");
   const bool known = !image_time.empty() &&
                      std::all_of(image_time.begin(), image_time.end(), [](const auto& kv) { return kv.second >= 0; });
@@ -380,7 +382,7 @@ void AddTimePlot(Report& report, const std::vector<io::BopResult>& results) {
 
 // ---- Overlays ----
 
-cv::Mat AsMat(io::RgbImage& image) { return cv::Mat(image.height, image.width, CV_8UC3, image.data.data()); }
+cv::Mat AsMat(RgbImage& image) { return cv::Mat(image.height, image.width, CV_8UC3, image.data.data()); }
 
 struct OverlayItem {
   const Detection* detection;
@@ -405,7 +407,7 @@ std::string DetectionCaption(const Detection& d, const EvalResult& r, const Eval
 
 // Draws the contours of `items` (missed first, then wrong, then correct on
 // top) and the object id next to each silhouette.
-void DrawDetections(io::RgbImage& canvas, const EvalImage& image, const std::vector<OverlayItem>& items, int threads) {
+void DrawDetections(RgbImage& canvas, const EvalImage& image, const std::vector<OverlayItem>& items, int threads) {
   cv::Mat m = AsMat(canvas);
   for (DetectionKind kind : {DetectionKind::kMissed, DetectionKind::kWrong, DetectionKind::kCorrect})
     for (const OverlayItem& it : items) {
@@ -426,7 +428,7 @@ void DrawDetections(io::RgbImage& canvas, const EvalImage& image, const std::vec
 // The crop around `mask`'s bounding box, magnified by the smallest whole
 // factor (at most 4) that makes its longer side at least 200 px (nearest
 // neighbour: pixels stay pixels).
-io::RgbImage CropAround(const io::RgbImage& canvas, const Mask& mask, int margin) {
+RgbImage CropAround(const RgbImage& canvas, const Mask& mask, int margin) {
   const cv::Mat mm(mask.height, mask.width, CV_8U, const_cast<std::uint8_t*>(mask.data.data()));
   cv::Rect box = cv::boundingRect(mm);
   if (box.area() == 0) box = cv::Rect(0, 0, canvas.width, canvas.height);
@@ -436,14 +438,14 @@ io::RgbImage CropAround(const io::RgbImage& canvas, const Mask& mask, int margin
   const int factor = std::clamp(int(std::ceil(200.0 / std::max(box.width, box.height))), 1, 4);
   cv::Mat crop;
   cv::resize(src(box), crop, cv::Size(box.width * factor, box.height * factor), 0, 0, cv::INTER_NEAREST);
-  io::RgbImage out;
+  RgbImage out;
   out.width = crop.cols;
   out.height = crop.rows;
   out.data.assign(crop.data, crop.data + std::size_t(crop.cols) * std::size_t(crop.rows) * 3);
   return out;
 }
 
-const io::RgbImage* FindPhoto(const PhotoMap& photos, const ImageKey& key) {
+const RgbImage* FindPhoto(const PhotoMap& photos, const ImageKey& key) {
   const auto it = photos.find(key);
   return it == photos.end() ? nullptr : &it->second;
 }
@@ -463,7 +465,7 @@ void AddOverlays(Report& report, const EvalResult& r, const EvalDataset& dataset
     if (shown >= c.overview_images) break;
     ++shown;
     const EvalImage& image = dataset.images.at(key);
-    io::RgbImage canvas = OverlayBackground(image, FindPhoto(photos, key));
+    RgbImage canvas = OverlayBackground(image, FindPhoto(photos, key));
     std::vector<OverlayItem> items;
     int counts[3] = {0, 0, 0};
     for (const Detection* d : list) {
@@ -488,7 +490,7 @@ void AddOverlays(Report& report, const EvalResult& r, const EvalDataset& dataset
     const ImageKey key{d.scene_id, d.im_id};
     const EvalImage& image = dataset.images.at(key);
     const TriangleMesh& mesh = dataset.objects.at(d.obj_id).mesh;
-    io::RgbImage canvas = OverlayBackground(image, FindPhoto(photos, key));
+    RgbImage canvas = OverlayBackground(image, FindPhoto(photos, key));
     std::vector<OverlayItem> items{{&d, &mesh}};
     DrawDetections(canvas, image, items, c.threads);
     Mask region = RenderSilhouette(mesh, d.T_camera_object, image.K, c.threads);
@@ -524,10 +526,10 @@ std::array<unsigned char, 3> DetectionColor(DetectionKind k) {
 }
 
 std::vector<Detection> ClassifyDetections(const EvalResult& result, const EvalDataset& dataset,
-                                          const std::vector<io::BopResult>& results,
-                                          const std::vector<io::BopTarget>& targets, const BopReportConfig& config) {
+                                          const std::vector<BopResult>& results,
+                                          const std::vector<BopTarget>& targets, const BopReportConfig& config) {
   std::map<ImageKey, std::set<int>> target_objects;
-  for (const io::BopTarget& t : targets) target_objects[{t.scene_id, t.im_id}].insert(t.obj_id);
+  for (const BopTarget& t : targets) target_objects[{t.scene_id, t.im_id}].insert(t.obj_id);
   const Metric nearest_metric = NearestMetric(result);
 
   std::map<ImageKey, std::vector<Detection>> by_image;
@@ -595,8 +597,8 @@ std::vector<Detection> SelectExamples(const std::vector<Detection>& detections, 
   return out;
 }
 
-io::RgbImage ColorizeDepth(const DepthImage& depth) {
-  io::RgbImage out;
+RgbImage ColorizeDepth(const DepthImage& depth) {
+  RgbImage out;
   out.width = depth.width;
   out.height = depth.height;
   out.data.assign(std::size_t(depth.width) * std::size_t(depth.height) * 3, 0);
@@ -645,7 +647,7 @@ Mask RenderSilhouette(const TriangleMesh& mesh, const Pose3d& T_camera_object, c
   return mask;
 }
 
-void DrawMaskContour(io::RgbImage& image, const Mask& mask, const std::array<unsigned char, 3>& color,
+void DrawMaskContour(RgbImage& image, const Mask& mask, const std::array<unsigned char, 3>& color,
                      int thickness) {
   if (mask.width != image.width || mask.height != image.height)
     throw InputError("overlay", "mask is " + std::to_string(mask.width) + "x" + std::to_string(mask.height) +
@@ -660,7 +662,7 @@ void DrawMaskContour(io::RgbImage& image, const Mask& mask, const std::array<uns
   cv::drawContours(canvas, contours, -1, cv::Scalar(color[0], color[1], color[2]), thickness, cv::LINE_8);
 }
 
-io::RgbImage OverlayBackground(const EvalImage& image, const io::RgbImage* photo) {
+RgbImage OverlayBackground(const EvalImage& image, const RgbImage* photo) {
   if (photo) {
     if (photo->width != image.K.width || photo->height != image.K.height)
       throw InputError("overlay", "photo is " + std::to_string(photo->width) + "x" + std::to_string(photo->height) +
@@ -670,7 +672,7 @@ io::RgbImage OverlayBackground(const EvalImage& image, const io::RgbImage* photo
   }
   if (image.depth.width == image.K.width && image.depth.height == image.K.height && !image.depth.empty())
     return ColorizeDepth(image.depth);
-  io::RgbImage gray;
+  RgbImage gray;
   gray.width = image.K.width;
   gray.height = image.K.height;
   gray.data.assign(std::size_t(gray.width) * std::size_t(gray.height) * 3, 96);
@@ -678,11 +680,11 @@ io::RgbImage OverlayBackground(const EvalImage& image, const io::RgbImage* photo
 }
 
 Report BuildBopReport(const EvalResult& result, const EvalDataset& dataset,
-                      const std::vector<io::BopResult>& results, const std::vector<io::BopTarget>& targets,
+                      const std::vector<BopResult>& results, const std::vector<BopTarget>& targets,
                       const PhotoMap& photos, const BopReportConfig& config) {
   Report report(config.title);
   std::set<ImageKey> images;
-  for (const io::BopTarget& t : targets) images.insert({t.scene_id, t.im_id});
+  for (const BopTarget& t : targets) images.insert({t.scene_id, t.im_id});
   std::string summary = (config.dataset_label.empty() ? std::string() : config.dataset_label + ": ") +
                         std::to_string(images.size()) + " target images, " + std::to_string(result.targets) +
                         " ground-truth targets (of " + std::to_string(result.gt_count) + " instances), " +
@@ -706,7 +708,7 @@ Report BuildBopReport(const EvalResult& result, const EvalDataset& dataset,
 PhotoMap LoadBopPhotos(const std::string& dataset_root, const std::string& split,
                        const std::vector<std::pair<int, int>>& images) {
   namespace fs = std::filesystem;
-  const io::BopCamera camera = io::ReadBopCamera((fs::path(dataset_root) / "camera.json").string());
+  const BopCamera camera = io::ReadBopCamera((fs::path(dataset_root) / "camera.json").string());
   PhotoMap photos;
   for (const auto& [scene_id, im_id] : images) {
     const std::string scene_dir = io::BopSceneDir(dataset_root, split, scene_id);
@@ -714,7 +716,7 @@ PhotoMap LoadBopPhotos(const std::string& dataset_root, const std::string& split
       const std::string path = io::BopImagePath(scene_dir, kind, im_id);
       std::error_code ec;
       if (!fs::is_regular_file(path, ec)) continue;
-      io::RgbImage photo = io::ReadRgbImage(path);
+      RgbImage photo = io::ReadRgbImage(path);
       if (photo.width != camera.K.width || photo.height != camera.K.height)
         throw InputError(path, "is " + std::to_string(photo.width) + "x" + std::to_string(photo.height) +
                                    " but camera.json says " + std::to_string(camera.K.width) + "x" +

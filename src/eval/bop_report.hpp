@@ -22,13 +22,12 @@
 #include "core/types.hpp"
 #include "eval/bop_eval.hpp"
 #include "eval/report.hpp"
-#include "io/bop.hpp"
-#include "io/image_io.hpp"
+#include "core/bop_types.hpp"
 
 namespace binpick::eval {
 
 // Photos (rgb/ or gray/ images of the dataset) by (scene_id, im_id), RGB.
-using PhotoMap = std::map<std::pair<int, int>, io::RgbImage>;
+using PhotoMap = std::map<std::pair<int, int>, RgbImage>;
 
 struct BopReportConfig {
   std::string title = "binpick eval";
@@ -75,8 +74,8 @@ struct Detection {
 // max(0, visib_gt_min) that no correct estimate lies nearest to. Order: by
 // image, estimates in EvalResult order, then missed GT by gt_id. Pure.
 std::vector<Detection> ClassifyDetections(const EvalResult& result, const EvalDataset& dataset,
-                                          const std::vector<io::BopResult>& results,
-                                          const std::vector<io::BopTarget>& targets, const BopReportConfig& config);
+                                          const std::vector<BopResult>& results,
+                                          const std::vector<BopTarget>& targets, const BopReportConfig& config);
 
 // At most `per_kind` of each kind: correct and wrong by decreasing score,
 // missed by decreasing visibility (ties: image, then list order). Pure.
@@ -92,7 +91,7 @@ std::array<unsigned char, 3> DetectionColor(DetectionKind k);
 // Depth (mm, 0 = no measurement) as a colour-mapped image: near is bright,
 // the 2nd to 98th percentile of valid depths spans the colour map ("bone"),
 // invalid pixels are black.
-io::RgbImage ColorizeDepth(const DepthImage& depth);
+RgbImage ColorizeDepth(const DepthImage& depth);
 
 // The full silhouette (ignoring occluders) of `mesh` at T_camera_object: 255
 // where the mesh covers the pixel centre.
@@ -102,17 +101,17 @@ Mask RenderSilhouette(const TriangleMesh& mesh, const Pose3d& T_camera_object, c
 // Draws the outer contour of `mask` on `image` (same size) in `color`,
 // `thickness` px wide over a dark outline so it reads on any background.
 // Pixels on the mask's boundary take exactly `color`.
-void DrawMaskContour(io::RgbImage& image, const Mask& mask, const std::array<unsigned char, 3>& color,
+void DrawMaskContour(RgbImage& image, const Mask& mask, const std::array<unsigned char, 3>& color,
                      int thickness = 2);
 
 // The background of an image's overlays: its photo when `photo` is non-null
 // (must match the intrinsics' size), else its colour-mapped depth, else gray.
-io::RgbImage OverlayBackground(const EvalImage& image, const io::RgbImage* photo);
+RgbImage OverlayBackground(const EvalImage& image, const RgbImage* photo);
 
 // ---- The report ----
 
 Report BuildBopReport(const EvalResult& result, const EvalDataset& dataset,
-                      const std::vector<io::BopResult>& results, const std::vector<io::BopTarget>& targets,
+                      const std::vector<BopResult>& results, const std::vector<BopTarget>& targets,
                       const PhotoMap& photos, const BopReportConfig& config = {});
 
 // ---- Dataset layer (reads files) ----

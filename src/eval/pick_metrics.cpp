@@ -12,6 +12,7 @@
 #include "core/error.hpp"
 #include "eval/pose_error.hpp"
 #include "io/atomic_file.hpp"
+#include "io/bop.hpp"
 #include "io/mesh_io.hpp"
 #include "pick/pick_json.hpp"
 

@@ -19,7 +19,7 @@
 
 
 #include "core/types.hpp"
-#include "io/bop.hpp"
+#include "core/bop_types.hpp"
 
 namespace binpick::eval {
 
@@ -49,8 +49,8 @@ struct PickMetricsObject {
   double diameter = 0;        // mm, models_info.json
 };
 struct PickMetricsImage {
-  std::vector<io::BopGtInstance> gt;
-  std::vector<io::BopGtInfo> gt_info;  // same order as gt
+  std::vector<BopGtInstance> gt;
+  std::vector<BopGtInfo> gt_info;  // same order as gt
 };
 struct PickMetricsDataset {
   std::map<int, PickMetricsObject> objects;                 // by obj_id

@@ -423,7 +423,7 @@ std::array<unsigned char, 3> PlotColor(std::size_t series_index) {
 
 PlotFrame ComputePlotFrame(const PlotSpec& spec) { return Frame(spec, nullptr); }
 
-io::RgbImage RenderPlot(const PlotSpec& spec) {
+RgbImage RenderPlot(const PlotSpec& spec) {
   Ticks ticks;
   const PlotFrame f = Frame(spec, &ticks);
   // Channels are R, G, B in this Mat (every colour here is given as RGB).
@@ -435,7 +435,7 @@ io::RgbImage RenderPlot(const PlotSpec& spec) {
   cv::rectangle(img, {f.left, f.top}, {f.right, f.bottom}, kBlack, 1);
   DrawLegend(img, spec, f);
 
-  io::RgbImage out;
+  RgbImage out;
   out.width = spec.width;
   out.height = spec.height;
   out.data.assign(img.data, img.data + std::size_t(spec.width) * std::size_t(spec.height) * 3);

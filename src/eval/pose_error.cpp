@@ -127,14 +127,14 @@ double Adi(const Pose3d& T_camera_est, const Pose3d& T_camera_gt, const std::vec
   return sum / double(points.size());
 }
 
-std::vector<Pose3d> SymmetryTransformations(const io::BopModelInfo& info, double max_sym_disc_step) {
+std::vector<Pose3d> SymmetryTransformations(const BopModelInfo& info, double max_sym_disc_step) {
   if (!(max_sym_disc_step > 0) || !std::isfinite(max_sym_disc_step))
     throw InputError("max_sym_disc_step", "must be a positive fraction of the diameter");
   std::vector<Pose3d> discrete{Pose3d::Identity()};
   discrete.insert(discrete.end(), info.symmetries_discrete.begin(), info.symmetries_discrete.end());
 
   std::vector<Pose3d> continuous;
-  for (const io::BopContinuousSymmetry& sym : info.symmetries_continuous) {
+  for (const BopContinuousSymmetry& sym : info.symmetries_continuous) {
     const double axis_norm = sym.axis.norm();
     if (!(axis_norm > 0) || !std::isfinite(axis_norm))
       throw InputError("models_info.json", "a continuous symmetry has a zero or non-finite axis");

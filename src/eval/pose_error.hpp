@@ -15,7 +15,7 @@
 #include "core/image.hpp"
 #include "core/mesh.hpp"
 #include "core/types.hpp"
-#include "io/bop.hpp"
+#include "core/bop_types.hpp"
 
 namespace binpick::eval {
 
@@ -51,7 +51,7 @@ class ModelPointIndex {
 // point farthest from the axis moves at most max_sym_disc_step * diameter per
 // step). The rotations of `symmetries_discrete` are used as given (BOP files
 // hold them with ~1e-3 of non-orthogonality, and so does the toolkit).
-std::vector<Pose3d> SymmetryTransformations(const io::BopModelInfo& info, double max_sym_disc_step = 0.01);
+std::vector<Pose3d> SymmetryTransformations(const BopModelInfo& info, double max_sym_disc_step = 0.01);
 
 // MSSD: min over symmetries S of max_i || T_est p_i - T_gt S p_i || (mm).
 // `symmetries` must hold at least the identity (see SymmetryTransformations).

@@ -12,6 +12,7 @@
 
 #include "core/error.hpp"
 #include "io/atomic_file.hpp"
+#include "io/image_io.hpp"
 
 namespace binpick::eval {
 namespace {
@@ -128,7 +129,7 @@ void Report::Table(const std::vector<std::string>& header, const std::vector<std
   blocks_.push_back(std::move(b));
 }
 
-void Report::Figure(const std::string& file_name, const io::RgbImage& image, const std::string& caption) {
+void Report::Figure(const std::string& file_name, const RgbImage& image, const std::string& caption) {
   Block b;
   b.kind = Block::Kind::kFigure;
   b.file_name = file_name;

@@ -15,7 +15,7 @@
 #include <string>
 #include <vector>
 
-#include "io/image_io.hpp"
+#include "core/image.hpp"
 
 namespace binpick::eval {
 
@@ -75,7 +75,7 @@ std::array<unsigned char, 3> PlotColor(std::size_t series_index);
 // series (a fixed palette, so the same series order gives the same colours).
 // Empty series are allowed (an empty plot with axes). Throws InputError when
 // x and y lengths differ or a size is not positive.
-io::RgbImage RenderPlot(const PlotSpec& spec);
+RgbImage RenderPlot(const PlotSpec& spec);
 
 class Report {
  public:
@@ -86,7 +86,7 @@ class Report {
   void Table(const std::vector<std::string>& header, const std::vector<std::vector<std::string>>& rows);
   // An image shown in the report, stored as DIR/file_name (a plain file name
   // ending in .png, no directories).
-  void Figure(const std::string& file_name, const io::RgbImage& image, const std::string& caption);
+  void Figure(const std::string& file_name, const RgbImage& image, const std::string& caption);
   void Plot(const std::string& file_name, const PlotSpec& spec, const std::string& caption);
 
   // Writes DIR/index.html, DIR/report.md and every figure, creating DIR.
@@ -112,7 +112,7 @@ class Report {
     std::vector<std::string> header;
     std::vector<std::vector<std::string>> rows;
     std::string file_name;
-    io::RgbImage image;
+    RgbImage image;
   };
   std::string title_;
   std::vector<Block> blocks_;

@@ -24,11 +24,6 @@ void WriteGrayPng(const std::string& path, const GrayImage& image);
 Mask ReadMask(const std::string& path);
 void WriteMaskPng(const std::string& path, const Mask& mask);
 
-// 8-bit RGB image (for overlays): data holds r,g,b interleaved, width*height*3.
-struct RgbImage {
-  int width = 0, height = 0;
-  std::vector<unsigned char> data;
-};
 RgbImage ReadRgbImage(const std::string& path);
 void WriteRgbPng(const std::string& path, const RgbImage& image);
 

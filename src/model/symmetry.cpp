@@ -163,10 +163,10 @@ bool IsAboutAxis(const Pose3d& T, const ContinuousSymmetry& c, double tol_mm) {
 }  // namespace
 
 Symmetries DeclaredSymmetries(const std::vector<Pose3d>& discrete,
-                              const std::vector<io::BopContinuousSymmetry>& continuous) {
+                              const std::vector<BopContinuousSymmetry>& continuous) {
   Symmetries s;
   s.discrete = discrete;
-  for (const io::BopContinuousSymmetry& c : continuous) {
+  for (const BopContinuousSymmetry& c : continuous) {
     const double n = c.axis.norm();
     s.continuous.push_back({n > 0 ? Vec3d(c.axis / n) : c.axis, c.offset});
   }

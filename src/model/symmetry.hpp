@@ -6,7 +6,7 @@
 #include <vector>
 
 #include "core/point_cloud.hpp"
-#include "io/bop.hpp"
+#include "core/bop_types.hpp"
 #include "model/part_model.hpp"
 
 namespace binpick {
@@ -49,7 +49,7 @@ Symmetries DetectSymmetries(const SymmetrySurface& surface, const SymmetryConfig
 // `declared`; both lists empty declares the part asymmetric. Axes are
 // normalised.
 Symmetries DeclaredSymmetries(const std::vector<Pose3d>& discrete,
-                              const std::vector<io::BopContinuousSymmetry>& continuous);
+                              const std::vector<BopContinuousSymmetry>& continuous);
 
 // Is the rotation R_rel (object frame) one of the symmetries, up to
 // `min_angle` radians? A turn about a continuous axis up to min_angle counts.

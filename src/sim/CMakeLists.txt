@@ -13,8 +13,8 @@ add_library(binpick_sim
   dataset.cpp)
 add_library(binpick::sim ALIAS binpick_sim)
 target_link_libraries(binpick_sim
-  PUBLIC binpick::core binpick::io
-  PRIVATE BulletDynamics BulletCollision LinearMath binpick::warnings)
+  PUBLIC binpick::core
+  PRIVATE binpick::io BulletDynamics BulletCollision LinearMath binpick::warnings)
 # Bullet's headers are third-party: include them as system headers so their
 # warnings do not trip -Werror.
 target_include_directories(binpick_sim SYSTEM PRIVATE ${BULLET_ROOT_DIR}/${BULLET_INCLUDE_DIRS})

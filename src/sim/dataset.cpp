@@ -43,7 +43,7 @@ void PrepareRoot(const std::string& root, const std::string& split, bool overwri
 
 // The analytic symmetries of a built-in part (KnownSymmetries), else those
 // measured for a mesh from a file (SimPartType::measured_symmetries), else none.
-void FillSymmetries(const SimPartType& t, io::BopModelInfo& m) {
+void FillSymmetries(const SimPartType& t, BopModelInfo& m) {
   std::optional<PartSymmetries> sym = KnownSymmetries(t);
   if (!sym) sym = t.measured_symmetries;
   if (!sym) return;
@@ -52,12 +52,12 @@ void FillSymmetries(const SimPartType& t, io::BopModelInfo& m) {
 }
 
 void WriteModels(const std::string& root, const std::vector<SimPartType>& types) {
-  std::map<int, io::BopModelInfo> info;
+  std::map<int, BopModelInfo> info;
   for (std::size_t i = 0; i < types.size(); ++i) {
     const int obj_id = int(i) + 1;
     io::WritePly(io::BopModelPath(root, obj_id), types[i].mesh);
     const MeshStats s = ComputeMeshStats(types[i].mesh);
-    io::BopModelInfo m;
+    BopModelInfo m;
     m.diameter = s.diameter;
     m.min_x = s.min_corner.x(), m.min_y = s.min_corner.y(), m.min_z = s.min_corner.z();
     const Vec3f e = s.max_corner - s.min_corner;
@@ -74,14 +74,14 @@ void WriteScene(const std::string& scene_dir, const SimBin& bin, std::size_t tar
   for (const char* sub : {"depth", "gray", "mask", "mask_visib"}) fs::create_directories(fs::path(scene_dir) / sub);
   io::WriteDepthPng(io::BopImagePath(scene_dir, "depth", 0), depth, depth_scale);
   io::WriteGrayPng(io::BopImagePath(scene_dir, "gray", 0), image.gray);
-  std::vector<io::BopGtInstance> gt;
-  std::vector<io::BopGtInfo> info;
+  std::vector<BopGtInstance> gt;
+  std::vector<BopGtInfo> info;
   for (std::size_t i = 0; i < targets; ++i) {
     io::WriteMaskPng(io::BopMaskPath(scene_dir, "mask", 0, int(i)), image.gt[i].mask);
     io::WriteMaskPng(io::BopMaskPath(scene_dir, "mask_visib", 0, int(i)), image.gt[i].mask_visib);
     gt.push_back({bin.instances[i].type + 1, T_camera_world * bin.instances[i].T_world_object});
     const InstanceGt& g = image.gt[i];
-    io::BopGtInfo gi;
+    BopGtInfo gi;
     gi.bbox_obj = g.bbox_obj;
     gi.bbox_visib = g.bbox_visib;
     gi.px_count_all = g.px_count_all;
@@ -90,7 +90,7 @@ void WriteScene(const std::string& scene_dir, const SimBin& bin, std::size_t tar
     gi.visib_fract = g.visib_fract;
     info.push_back(gi);
   }
-  io::BopSceneCamera cam;
+  BopSceneCamera cam;
   cam.K = K;
   cam.depth_scale = depth_scale;
   cam.T_camera_world = T_camera_world;
@@ -222,7 +222,7 @@ DatasetSummary WriteBopDataset(const DatasetConfig& config, const std::string& r
     for (const PartCount& pc : config.sim.parts) cad.push_back(pc.type);
     WriteModels(root, cad);
   }
-  std::vector<io::BopTarget> targets;
+  std::vector<BopTarget> targets;
   int held = 0, done = 0;  // this shard's scenes, and those written
   for (int scene = 0; scene < config.scenes; ++scene) held += config.shard.Holds(scene);
   for (int scene = 0; scene < config.scenes; ++scene) {

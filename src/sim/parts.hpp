@@ -6,7 +6,7 @@
 
 #include "core/mesh.hpp"
 #include "core/types.hpp"
-#include "io/bop.hpp"
+#include "core/bop_types.hpp"
 
 namespace binpick::sim {
 
@@ -25,7 +25,7 @@ TriangleMesh MakeBuiltinPart(const std::string& name);
 // `offset` (mm, object frame) along unit `axis` maps the part onto itself
 // (the models_info.json entry's type, so that the list goes to BOP files and
 // to training, model/symmetry.hpp DeclaredSymmetries, as it is).
-using SymmetryAxis = io::BopContinuousSymmetry;
+using SymmetryAxis = BopContinuousSymmetry;
 // The proper rotational symmetries of a built-in part, exact by construction
 // of its shape (not measured from the mesh), in BOP's models_info.json
 // convention: `discrete` holds T_object_object' (identity excluded) and, for a

@@ -322,13 +322,13 @@ TEST(Cli, OverlaysAreDrawnOverTheGivenImage) {
   const std::string K = "--K 585.6,585.6,319.5,239.5 --depth-scale 0.1";
   const std::string model = tmp / "ring.bpm";
   ASSERT_EQ(RunCli("train ring --out " + model).exit_code, 0);
-  const io::RgbImage g = io::ReadRgbImage(gray);
+  const RgbImage g = io::ReadRgbImage(gray);
   for (const std::string cmd : {"pick", "detect"}) {
     const std::string ov = tmp / (cmd + ".png"), out = tmp / (cmd + ".json");
     const auto r = RunCli(cmd + " --model " + model + " --depth " + depth + " " + K + " --rgb " + gray + " --overlay " + ov +
                           " --out " + out);
     ASSERT_EQ(r.exit_code, 0) << r.err;
-    const io::RgbImage o = io::ReadRgbImage(ov);
+    const RgbImage o = io::ReadRgbImage(ov);
     ASSERT_EQ(o.width, g.width);
     ASSERT_EQ(o.height, g.height);
     // The top-left corner lies outside the bin, far from any contour.

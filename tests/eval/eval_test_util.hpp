@@ -86,8 +86,8 @@ inline CameraIntrinsics TestCamera() {
 // (object 1) and one of a box declared symmetric under 180 deg about z (object 2).
 struct Scene {
   EvalDataset dataset;
-  std::vector<io::BopTarget> targets;
-  std::vector<io::BopResult> gt_results;  // the GT as results, score 1, time 0.5 s
+  std::vector<BopTarget> targets;
+  std::vector<BopResult> gt_results;  // the GT as results, score 1, time 0.5 s
 };
 
 inline Scene MakeScene() {
@@ -111,14 +111,14 @@ inline Scene MakeScene() {
   for (const auto& g : image.gt) instances.push_back({&s.dataset.objects.at(g.obj_id).mesh, g.T_camera_object});
   image.depth = RenderDepth(instances, image.K).depth;
   for (std::size_t g = 0; g < image.gt.size(); ++g) {
-    io::BopGtInfo info;
+    BopGtInfo info;
     info.visib_fract = 1.0;
     image.gt_info.push_back(info);
   }
   s.dataset.images.emplace(std::make_pair(1, 1), image);
   s.targets = {{1, 1, 1, 2}, {1, 1, 2, 1}};
   for (const auto& g : image.gt) {
-    io::BopResult r;
+    BopResult r;
     r.scene_id = 1;
     r.im_id = 1;
     r.obj_id = g.obj_id;

@@ -30,10 +30,10 @@ using testing::Scene;
 void WriteDataset(const Scene& s, const fs::path& root, bool models_eval) {
   fs::create_directories(root / "models");
   const EvalImage& image = s.dataset.images.at({1, 1});
-  io::BopCamera camera;
+  BopCamera camera;
   camera.K = image.K;
   io::WriteBopCamera((root / "camera.json").string(), camera);
-  std::map<int, io::BopModelInfo> infos;
+  std::map<int, BopModelInfo> infos;
   for (const auto& [obj_id, object] : s.dataset.objects) {
     infos[obj_id] = object.info;
     io::WritePly(io::BopModelPath(root.string(), obj_id), object.mesh);
@@ -51,7 +51,7 @@ void WriteDataset(const Scene& s, const fs::path& root, bool models_eval) {
   }
   const std::string scene_dir = io::BopSceneDir(root.string(), "test", 1);
   fs::create_directories(fs::path(scene_dir) / "depth");
-  io::BopSceneCamera sc;
+  BopSceneCamera sc;
   sc.K = image.K;
   sc.depth_scale = 0.1;
   io::WriteSceneCamera((fs::path(scene_dir) / "scene_camera.json").string(), {{1, sc}});
@@ -166,12 +166,12 @@ TEST(BopDataset, LmoGroundTruthScoresOne) {
   const fs::path root = test::SharedDataPath("lmo");
   REQUIRE_SHARED_DATA("lmo/test_targets_bop19.json");
   const auto targets = io::ReadTargets((root / "test_targets_bop19.json").string());
-  std::vector<io::BopResult> results;
+  std::vector<BopResult> results;
   for (const auto& t : targets) {
     const auto gt = io::ReadSceneGt(io::BopSceneDir(root.string(), "test", t.scene_id) + "/scene_gt.json");
     for (const auto& g : gt.at(t.im_id)) {
       if (g.obj_id != t.obj_id) continue;
-      io::BopResult r;
+      BopResult r;
       r.scene_id = t.scene_id;
       r.im_id = t.im_id;
       r.obj_id = g.obj_id;

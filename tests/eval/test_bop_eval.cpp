@@ -101,7 +101,7 @@ TEST(BopEval, SymmetricFlipIsCorrectExceptForAdd) {
 
 TEST(BopEval, OnlyTheInstCountTopScoringEstimatesAreEvaluated) {
   const Scene s = MakeScene();
-  io::BopResult wrong = s.gt_results[2];
+  BopResult wrong = s.gt_results[2];
   wrong.T_camera_object.translation().y() += 40;
   {
     auto results = s.gt_results;
@@ -143,7 +143,7 @@ TEST(BopEval, AnEstimateOnAnInstanceTooLittleVisibleIsNotJudged) {
   EXPECT_DOUBLE_EQ(r.Score(Metric::kMssd).average_precision, 1.0);
   EXPECT_DOUBLE_EQ(r.Score(Metric::kAdi).average_precision, 1.0);
   auto results = s.gt_results;
-  io::BopResult stray = s.gt_results[0];
+  BopResult stray = s.gt_results[0];
   stray.T_camera_object.translation().y() += 150;
   stray.score = 0.1;
   results.push_back(stray);

@@ -41,8 +41,8 @@ PickMetricsDataset HandBuiltDataset() {
   return d;
 }
 
-io::BopGtInfo Visib(double fract) {
-  io::BopGtInfo info;
+BopGtInfo Visib(double fract) {
+  BopGtInfo info;
   info.px_count_all = 1000;
   info.px_count_visib = int(1000 * fract);
   info.px_count_valid = info.px_count_visib;
@@ -216,7 +216,7 @@ TEST(PickMetrics, DatasetLayerReadsABopRoot) {
   fs::create_directories(root / "test" / "000001");
   const TriangleMesh box = MakeBox(60, 40, 20, 6);
   io::WritePly((root / "models" / "obj_000001.ply").string(), box);
-  io::BopModelInfo info;
+  BopModelInfo info;
   info.diameter = std::sqrt(60.0 * 60 + 40 * 40 + 20 * 20);
   io::WriteModelsInfo((root / "models" / "models_info.json").string(), {{kBox, info}});
   const Pose3d gt = MakePose(Vec3d(0, 0, 1), 0.3, Vec3d(10, 20, 800));
@@ -276,7 +276,7 @@ TEST(PickMetrics, CliPrintsTheMetrics) {
   fs::create_directories(root / "models");
   fs::create_directories(root / "test" / "000001");
   io::WritePly((root / "models" / "obj_000001.ply").string(), MakeBox(60, 40, 20, 6));
-  io::BopModelInfo info;
+  BopModelInfo info;
   info.diameter = std::sqrt(60.0 * 60 + 40 * 40 + 20 * 20);
   io::WriteModelsInfo((root / "models" / "models_info.json").string(), {{kBox, info}});
   // The picks file's pose: identity rotation at (10, 20, 800).

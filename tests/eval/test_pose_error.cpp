@@ -20,7 +20,7 @@ const Pose3d kGt = MakePose(Vec3d(1, 2, 3), 0.7, Vec3d(10, -20, 800));
 
 TEST(PoseError, IdentityGivesZeroErrors) {
   const TriangleMesh box = MakeBox(60, 40, 20);
-  const auto syms = SymmetryTransformations(io::BopModelInfo{});
+  const auto syms = SymmetryTransformations(BopModelInfo{});
   EXPECT_DOUBLE_EQ(Add(kGt, kGt, box.vertices), 0.0);
   EXPECT_DOUBLE_EQ(Adi(kGt, kGt, box.vertices), 0.0);
   EXPECT_DOUBLE_EQ(Mssd(kGt, kGt, box.vertices, syms), 0.0);
@@ -29,7 +29,7 @@ TEST(PoseError, IdentityGivesZeroErrors) {
 
 TEST(PoseError, TranslationOffsetGivesItsLengthForAddAndMssd) {
   const TriangleMesh box = MakeBox(60, 40, 20);
-  const auto syms = SymmetryTransformations(io::BopModelInfo{});
+  const auto syms = SymmetryTransformations(BopModelInfo{});
   Pose3d est = kGt;
   est.translation() += Vec3d(3, 4, 12);  // length 13
   EXPECT_NEAR(Add(est, kGt, box.vertices), 13.0, 1e-9);
@@ -69,7 +69,7 @@ TEST(PoseError, ModelPointIndexGivesTheSameAdi) {
 TEST(PoseError, FlippedSymmetricBoxIsCorrectUnderMssdAndAdiButNotAdd) {
   // A box is symmetric under 180 deg about z; the flipped pose is equivalent.
   const TriangleMesh box = MakeBox(80, 40, 20);
-  io::BopModelInfo info;
+  BopModelInfo info;
   info.diameter = std::sqrt(80.0 * 80 + 40 * 40 + 20 * 20);
   info.symmetries_discrete.push_back(MakePose(Vec3d::UnitZ(), M_PI, Vec3d::Zero()));
   const auto syms = SymmetryTransformations(info);
@@ -79,12 +79,12 @@ TEST(PoseError, FlippedSymmetricBoxIsCorrectUnderMssdAndAdiButNotAdd) {
   EXPECT_NEAR(Adi(est, kGt, box.vertices), 0.0, 1e-9);
   EXPECT_NEAR(Mspd(est, kGt, TestCamera(), box.vertices, syms), 0.0, 1e-6);
   // Without the symmetry, MSSD is the largest displacement: a corner moves by 2 * its xy radius.
-  EXPECT_NEAR(Mssd(est, kGt, box.vertices, SymmetryTransformations(io::BopModelInfo{})), 2 * std::hypot(40.0, 20.0), 1e-6);
+  EXPECT_NEAR(Mssd(est, kGt, box.vertices, SymmetryTransformations(BopModelInfo{})), 2 * std::hypot(40.0, 20.0), 1e-6);
   EXPECT_GT(Add(est, kGt, box.vertices), 0.1 * info.diameter);
 }
 
 TEST(PoseError, ContinuousSymmetryIsDiscretisedAsTheToolkit) {
-  io::BopModelInfo info;
+  BopModelInfo info;
   info.diameter = 100;
   info.symmetries_continuous.push_back({Vec3d(0, 0, 2), Vec3d(0, 0, 0)});
   EXPECT_EQ(SymmetryTransformations(info, 0.01).size(), 315u);  // ceil(pi / 0.01)
@@ -94,7 +94,7 @@ TEST(PoseError, ContinuousSymmetryIsDiscretisedAsTheToolkit) {
   // A cylinder turned by any angle about its axis: MSSD is at most the
   // discretisation error (r * step / 2 along the rim), ADD is large.
   const TriangleMesh cyl = MakeCylinder(40, 60, 90);
-  io::BopModelInfo cyl_info;
+  BopModelInfo cyl_info;
   cyl_info.diameter = std::hypot(80.0, 60.0);
   cyl_info.symmetries_continuous.push_back({Vec3d::UnitZ(), Vec3d::Zero()});
   const auto syms = SymmetryTransformations(cyl_info);
@@ -105,7 +105,7 @@ TEST(PoseError, ContinuousSymmetryIsDiscretisedAsTheToolkit) {
 
 TEST(PoseError, SymmetryOffsetMovesTheAxis) {
   // Symmetry axis through (10, 0, 0): a 180 deg turn maps the origin to (20, 0, 0).
-  io::BopModelInfo info;
+  BopModelInfo info;
   info.symmetries_continuous.push_back({Vec3d::UnitZ(), Vec3d(10, 0, 0)});
   const auto syms = SymmetryTransformations(info, 0.01);
   bool found = false;
@@ -124,7 +124,7 @@ TEST(PoseError, MspdOfAKnownPixelShift) {
   const Pose3d gt = MakePose(Vec3d::UnitZ(), 0.3, Vec3d(0, 0, 1000));
   Pose3d est = gt;
   est.translation().x() += 10;
-  const auto syms = SymmetryTransformations(io::BopModelInfo{});
+  const auto syms = SymmetryTransformations(BopModelInfo{});
   EXPECT_NEAR(Mspd(est, gt, TestCamera(), pts, syms), 5.0, 1e-9);
 }
 

@@ -32,7 +32,7 @@ using Rgb = std::array<unsigned char, 3>;
 
 using io::testutil::TempDir;  // a fresh folder per test, removed afterwards
 
-Rgb Pixel(const io::RgbImage& img, int u, int v) {
+Rgb Pixel(const RgbImage& img, int u, int v) {
   const std::size_t i = (std::size_t(v) * std::size_t(img.width) + std::size_t(u)) * 3;
   return {img.data[i], img.data[i + 1], img.data[i + 2]};
 }
@@ -42,7 +42,7 @@ bool Near(const Rgb& a, const Rgb& b, int tol = 40) {
 }
 
 // Whether any pixel within `r` px of (u, v) has colour c.
-bool ColourNear(const io::RgbImage& img, double u, double v, const Rgb& c, int r = 1) {
+bool ColourNear(const RgbImage& img, double u, double v, const Rgb& c, int r = 1) {
   for (int dv = -r; dv <= r; ++dv)
     for (int du = -r; du <= r; ++du) {
       const int x = int(std::lround(u)) + du, y = int(std::lround(v)) + dv;
@@ -67,7 +67,7 @@ TEST(RenderPlot, LinesLandOnTheMappedPixels) {
   PlotSpec spec = LineSpec();
   spec.series.push_back({"", {0, 10}, {0.5, 0.5}});  // horizontal
   spec.series.push_back({"", {0, 10}, {0, 1}});      // diagonal
-  const io::RgbImage img = RenderPlot(spec);
+  const RgbImage img = RenderPlot(spec);
   const PlotFrame f = ComputePlotFrame(spec);
   ASSERT_EQ(img.width, spec.width);
   ASSERT_EQ(img.height, spec.height);
@@ -98,7 +98,7 @@ TEST(RenderPlot, StepsHoldEachValueUntilTheNextPoint) {
   PlotSpec spec = LineSpec();
   spec.kind = PlotSpec::Kind::kSteps;
   spec.series.push_back({"ecdf", {0, 2, 6}, {0, 0.25, 0.75}});
-  const io::RgbImage img = RenderPlot(spec);
+  const RgbImage img = RenderPlot(spec);
   const PlotFrame f = ComputePlotFrame(spec);
   const Rgb c = PlotColor(0);
   EXPECT_TRUE(ColourNear(img, f.PixelX(1), f.PixelY(0), c));
@@ -118,7 +118,7 @@ TEST(RenderPlot, BarHeightsAreProportional) {
   spec.series.push_back({"", {}, {1, 2, 4}});
   spec.y_min = 0;
   spec.y_max = 5;
-  const io::RgbImage img = RenderPlot(spec);
+  const RgbImage img = RenderPlot(spec);
   const PlotFrame f = ComputePlotFrame(spec);
   ASSERT_EQ(f.categories, 3u);
   const Rgb c = PlotColor(0);
@@ -148,7 +148,7 @@ TEST(RenderPlot, ReferenceLinesAndRangesFromData) {
   EXPECT_GE(f.y_max, 50);
   EXPECT_LE(f.x_min, 1);
   EXPECT_GE(f.x_max, 3);
-  const io::RgbImage img = RenderPlot(spec);
+  const RgbImage img = RenderPlot(spec);
   // The dashed reference is dark red on part of its row.
   int red = 0;
   const int row = int(std::lround(f.PixelY(50)));
@@ -201,8 +201,8 @@ void ExpectSelfContained(const fs::path& dir) {
   EXPECT_EQ(html.find("http"), std::string::npos) << "the page must not load anything from the network";
 }
 
-io::RgbImage SolidImage(int w, int h, Rgb c) {
-  io::RgbImage img;
+RgbImage SolidImage(int w, int h, Rgb c) {
+  RgbImage img;
   img.width = w;
   img.height = h;
   for (int i = 0; i < w * h; ++i) img.data.insert(img.data.end(), c.begin(), c.end());
@@ -235,7 +235,7 @@ TEST(Report, WritesASelfContainedFolder) {
   EXPECT_NE(md.find("| a\\|b | 1 |"), std::string::npos) << md;
   EXPECT_NE(md.find("| c |   |"), std::string::npos) << md;  // short rows are padded
   EXPECT_NE(md.find("a \\<b\\>bold"), std::string::npos) << md;
-  const io::RgbImage solid = io::ReadRgbImage((dir / "solid.png").string());
+  const RgbImage solid = io::ReadRgbImage((dir / "solid.png").string());
   EXPECT_EQ(Pixel(solid, 7, 5), (Rgb{1, 2, 3}));
   EXPECT_EQ(InspectReportDir(dir.string()), ReportDirState::kPreviousReport);
 
@@ -266,7 +266,7 @@ TEST(Report, BadFigureNamesAreRejectedBeforeWriting) {
   }
   EXPECT_FALSE(fs::exists(tmp.path / "dup"));
   Report empty_image("t");
-  empty_image.Figure("e.png", io::RgbImage{}, "empty");
+  empty_image.Figure("e.png", RgbImage{}, "empty");
   EXPECT_THROW(empty_image.Write((tmp.path / "e").string()), InputError);
   EXPECT_THROW(Report("t").Table({"a"}, {{"1", "2"}}), InputError);
 }
@@ -312,7 +312,7 @@ TEST(Report, RewritingAPreviousReportDropsItsOldFigures) {
 // 60 mm sideways (0.8 diameters: wrong at every BOP19 threshold), so GT 1 is missed.
 struct BopCase {
   testing::Scene scene = testing::MakeScene();
-  std::vector<io::BopResult> results;
+  std::vector<BopResult> results;
   EvalResult result;
   BopCase() {
     results = scene.gt_results;
@@ -333,7 +333,7 @@ Mask OracleSilhouette(const TriangleMesh& mesh, const Pose3d& T, const CameraInt
 
 // Fraction of the silhouette's boundary pixels (inside, with a 4-neighbour
 // outside) that have exactly colour c in `img`.
-double BoundaryFraction(const io::RgbImage& img, const Mask& m, const Rgb& c) {
+double BoundaryFraction(const RgbImage& img, const Mask& m, const Rgb& c) {
   int n = 0, hit = 0;
   for (int v = 1; v + 1 < m.height; ++v)
     for (int u = 1; u + 1 < m.width; ++u) {
@@ -384,7 +384,7 @@ TEST(BopReport, OverlaysColourTheKnownErrors) {
   BuildBopReport(bc.result, bc.scene.dataset, bc.results, bc.scene.targets, {}, config).Write(dir.string());
   ExpectSelfContained(dir);
 
-  const io::RgbImage overlay = io::ReadRgbImage((dir / "overlay_000001_000001.png").string());
+  const RgbImage overlay = io::ReadRgbImage((dir / "overlay_000001_000001.png").string());
   ASSERT_EQ(overlay.width, image.K.width);
   const Mask est0 = OracleSilhouette(box1, bc.results[0].T_camera_object, image.K);
   const Mask est1 = OracleSilhouette(box1, bc.results[1].T_camera_object, image.K);
@@ -435,13 +435,13 @@ TEST(BopReport, PhotosAreTheBackgroundWhenGiven) {
   PhotoMap photos;
   photos[{1, 1}] = SolidImage(image.K.width, image.K.height, {200, 180, 160});
   EXPECT_EQ(Pixel(OverlayBackground(image, &photos.at({1, 1})), 2, 2), (Rgb{200, 180, 160}));
-  const io::RgbImage wrong_size = SolidImage(10, 10, {0, 0, 0});
+  const RgbImage wrong_size = SolidImage(10, 10, {0, 0, 0});
   EXPECT_THROW(OverlayBackground(image, &wrong_size), InputError);
   // Colour-mapped depth: nearer is brighter.
   DepthImage depth(3, 1, 0.f);
   depth.at(1, 0) = 500;
   depth.at(2, 0) = 900;
-  const io::RgbImage c = ColorizeDepth(depth);
+  const RgbImage c = ColorizeDepth(depth);
   EXPECT_EQ(Pixel(c, 0, 0), (Rgb{0, 0, 0}));
   EXPECT_GT(int(Pixel(c, 1, 0)[1]), int(Pixel(c, 2, 0)[1]));
 }
@@ -449,10 +449,10 @@ TEST(BopReport, PhotosAreTheBackgroundWhenGiven) {
 // A BOP dataset root on disk with a gray photo, for the loader and the CLI.
 void WriteDatasetWithPhoto(const testing::Scene& s, const fs::path& root) {
   const EvalImage& image = s.dataset.images.at({1, 1});
-  io::BopCamera camera;
+  BopCamera camera;
   camera.K = image.K;
   io::WriteBopCamera((root / "camera.json").string(), camera);
-  std::map<int, io::BopModelInfo> infos;
+  std::map<int, BopModelInfo> infos;
   fs::create_directories(root / "models");
   for (const auto& [obj_id, object] : s.dataset.objects) {
     infos[obj_id] = object.info;
@@ -462,7 +462,7 @@ void WriteDatasetWithPhoto(const testing::Scene& s, const fs::path& root) {
   const fs::path scene = io::BopSceneDir(root.string(), "test", 1);
   fs::create_directories(scene / "depth");
   fs::create_directories(scene / "gray");
-  io::BopSceneCamera sc;
+  BopSceneCamera sc;
   sc.K = image.K;
   io::WriteSceneCamera((scene / "scene_camera.json").string(), {{1, sc}});
   io::WriteSceneGt((scene / "scene_gt.json").string(), {{1, image.gt}});
@@ -514,7 +514,7 @@ TEST(BopReport, LmoGroundTruthIsAllCorrect) {
   EvalConfig config;
   config.vsd = config.vsd_fixed = false;  // keeps the test fast; VSD is checked in test_bop_dataset
   const EvalDataset dataset = LoadEvalDataset(root.string(), "test", targets, config);
-  std::vector<io::BopResult> results;
+  std::vector<BopResult> results;
   for (const auto& t : targets)
     for (const auto& g : dataset.images.at({t.scene_id, t.im_id}).gt)
       if (g.obj_id == t.obj_id) results.push_back({t.scene_id, t.im_id, g.obj_id, 1.0, g.T_camera_object, 1.0});

@@ -50,7 +50,7 @@ TEST(Dataset, ReadsBackThroughTheBopReaderAndMatchesTheSimulation) {
   const DatasetConfig c = Small();
   const DatasetSummary s = WriteBopDataset(c, root.string());
   ASSERT_EQ(s.scenes.size(), 2u);
-  const io::BopCamera cam = io::ReadBopCamera((root / "camera.json").string());
+  const BopCamera cam = io::ReadBopCamera((root / "camera.json").string());
   EXPECT_EQ(cam.K.width, 640);
   const auto models = io::ReadModelsInfo((root / "models" / "models_info.json").string());
   ASSERT_EQ(models.size(), 2u);
@@ -68,7 +68,7 @@ TEST(Dataset, ReadsBackThroughTheBopReaderAndMatchesTheSimulation) {
       int expect = 0;
       for (std::size_t i = 0; i < gt.size(); ++i) expect += gt[i].obj_id == obj_id && info[i].visib_fract >= 0.1;
       int listed = 0;
-      for (const io::BopTarget& t : targets)
+      for (const BopTarget& t : targets)
         if (t.scene_id == scene && t.im_id == 0 && t.obj_id == obj_id) listed += t.inst_count;
       EXPECT_EQ(listed, expect) << "scene " << scene << " object " << obj_id;
     }
@@ -162,7 +162,7 @@ TEST(Dataset, TheCadMismatchScalesTheRenderedPartsAndNotTheModelFiles) {
     for (std::size_t i = 0; i < m.vertices.size(); ++i)
       ASSERT_LT((m.vertices[i] - c.sim.parts[k].type.mesh.vertices[i]).norm(), 1e-3f);
   }
-  const io::BopCamera cam = io::ReadBopCamera((root / "camera.json").string());
+  const BopCamera cam = io::ReadBopCamera((root / "camera.json").string());
   bool off = false;
   for (int scene = 0; scene < c.scenes; ++scene) {
     const std::vector<double>& scale = s.scenes[std::size_t(scene)].part_scale;
@@ -309,7 +309,7 @@ TEST(Dataset, SurroundingsAddNeighbourBinsATableAndDistractorsOutsideTheGroundTr
     const std::string dir = io::BopSceneDir(root.string(), "test", scene);
     const auto gt = io::ReadSceneGt(dir + "/scene_gt.json").at(0);
     const auto cams = io::ReadSceneCamera(dir + "/scene_camera.json", 640, 480);
-    const io::BopSceneCamera& cam = cams.at(0);
+    const BopSceneCamera& cam = cams.at(0);
     ASSERT_TRUE(cam.T_camera_world.has_value());
     const Pose3d T_world_camera = cam.T_camera_world->inverse();
     ASSERT_EQ(int(gt.size()), s.scenes[std::size_t(scene)].settled);

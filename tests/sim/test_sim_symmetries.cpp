@@ -143,13 +143,13 @@ TEST(SimSymmetries, DatasetWritesThemIntoModelsInfo) {
   WriteBopDataset(c, root.string());
   const auto info = io::ReadModelsInfo((root / "models" / "models_info.json").string());
   ASSERT_EQ(info.size(), 4u);
-  const io::BopModelInfo& ring = info.at(1);
+  const BopModelInfo& ring = info.at(1);
   ASSERT_EQ(ring.symmetries_continuous.size(), 1u);
   EXPECT_LT((ring.symmetries_continuous[0].axis - Vec3d::UnitZ()).norm(), 1e-9);
   EXPECT_LT(ring.symmetries_continuous[0].offset.norm(), 1e-9);
   ASSERT_EQ(ring.symmetries_discrete.size(), 1u);
   EXPECT_LT((ring.symmetries_discrete[0].matrix() - Turn(Vec3d::UnitX(), M_PI).matrix()).norm(), 1e-6);
-  const io::BopModelInfo& card = info.at(2);
+  const BopModelInfo& card = info.at(2);
   EXPECT_TRUE(card.symmetries_continuous.empty());
   ASSERT_EQ(card.symmetries_discrete.size(), 3u);
   for (std::size_t i = 0; i < 3; ++i)
