@@ -43,6 +43,7 @@
 #include <unordered_map>
 
 #include "core/error.hpp"
+#include "detect/scene.hpp"
 #include "model/sampling.hpp"
 #endif
 

@@ -274,7 +274,9 @@ TEST(PickSim, DetectInBinReportsNoPartOnTheBinsRim) {
   }
   for (std::size_t i = 0; i < found.size(); ++i) {
     EXPECT_LE(found[i], 1) << "ring " << i << " reported twice";
-    if (c.image.gt[i].visib_fract >= 0.5) EXPECT_EQ(found[i], 1) << "ring " << i << " not found";
+    if (c.image.gt[i].visib_fract >= 0.5) {
+      EXPECT_EQ(found[i], 1) << "ring " << i << " not found";
+    }
   }
 }
 
