@@ -11,6 +11,9 @@ add_library(binpick_detect
   refine.cpp
   disambiguate.cpp
   plate.cpp
+  plate_footprint.cpp
+  plate_coarse.cpp
+  plate_fit.cpp
   support_height.cpp
   detect.cpp)
 add_library(binpick::detect ALIAS binpick_detect)
