@@ -6,6 +6,7 @@ add_library(binpick_detect
   search.cpp
   conflicts.cpp
   vote.cpp
+  vote_chunk.cpp
   cluster.cpp
   verify.cpp
   refine.cpp
@@ -18,9 +19,9 @@ add_library(binpick_detect
   detect.cpp)
 add_library(binpick::detect ALIAS binpick_detect)
 target_link_libraries(binpick_detect PUBLIC binpick::core binpick::model PRIVATE nanoflann::nanoflann binpick::warnings)
-# The pair-feature loop of the voting (vote.cpp) vectorises only when the
+# The pair-feature loop of the voting (vote_chunk.cpp) vectorises only when the
 # compiler may evaluate both sides of a select and skip errno for sqrt; no
 # binpick code reads floating-point exception flags or errno. No contraction
-# into fused multiply-adds: the AVX2 clones of the voting loops (vote.cpp)
+# into fused multiply-adds: the AVX2 clones of the voting loops (vote_chunk.cpp)
 # then give the same bits as the baseline code.
 target_compile_options(binpick_detect PRIVATE -fno-trapping-math -fno-math-errno -ffp-contract=off)
