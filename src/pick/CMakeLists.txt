@@ -4,6 +4,7 @@
 add_library(binpick_pick
   gripper.cpp
   bin.cpp
+  bin_openings.cpp
   sweep.cpp
   scene.cpp
   occlusion.cpp

@@ -9,6 +9,7 @@
 #include <random>
 
 #include "core/error.hpp"
+#include "pick/bin_internal.hpp"
 
 namespace binpick {
 
@@ -84,21 +85,19 @@ double RimCoverage(const DepthImage& depth, const CameraIntrinsics& K, const Vec
   return counted ? double(on) / double(counted) : 0.0;
 }
 
-// Steps 2 and 3 on one ring of rim points: its rectangle, the rim's
-// continuity, and the floor inside it.
-BinDetectResult FitBinToRing(const std::vector<Vec3d>& ring, const std::vector<Vec3d>& valid, const DepthImage& depth,
-                             const CameraIntrinsics& K, const BinDetectConfig& config) {
-  BinDetectResult res;
-  Vec3d n, c0;
-  FitPlane(ring, n, c0, res.rim_rms_mm);
-  res.rim_inliers = ring.size();
-  // 2. The rim's rectangle: minimum-area bounding rectangle of the ring in the plane.
-  const Vec3d e1 = (Vec3d::UnitX() - Vec3d::UnitX().dot(n) * n).normalized();
-  const Vec3d e2 = n.cross(e1);
-  // The orientation search runs on at most 4000 ring points (fixed stride).
-  std::vector<Eigen::Vector2d> q;
-  const std::size_t ring_stride = std::max<std::size_t>(1, ring.size() / 4000);
-  for (std::size_t i = 0; i < ring.size(); i += ring_stride) q.emplace_back((ring[i] - c0).dot(e1), (ring[i] - c0).dot(e2));
+// The rim's rectangle in its plane: the axes of the minimum-area bounding
+// rectangle of the ring, its outer edges and its inner edges, as coordinates
+// along ax and ay from the plane's point c0.
+struct RimRectangle {
+  Vec3d ax = Vec3d::UnitX(), ay = Vec3d::UnitY();
+  double x0 = 0, x1 = 0, y0 = 0, y1 = 0;      // outer edges
+  double ix0 = 0, ix1 = 0, iy0 = 0, iy1 = 0;  // inner edges
+};
+
+// The angle (from e1 towards e2, radians) of the minimum-area bounding
+// rectangle of the ring's points q (plane coordinates), at 0.2 % / 99.8 %
+// quantiles: every degree of a quarter turn, then tenths about the best.
+double MinAreaAngle(const std::vector<Eigen::Vector2d>& q) {
   auto area_at = [&](double th) {
     const double cs = std::cos(th), sn = std::sin(th);
     std::vector<double> xs, ys;
@@ -114,37 +113,111 @@ BinDetectResult FitBinToRing(const std::vector<Vec3d>& ring, const std::vector<V
     const double th = best_th + k * 0.1 * M_PI / 180.0, a = area_at(th);
     if (a < best_area) best_area = a, best_th = th;
   }
-  const Vec3d ax = std::cos(best_th) * e1 + std::sin(best_th) * e2;
-  const Vec3d ay = n.cross(ax);
+  return best_th;
+}
+
+// The ring's inner boundary on one side of the rectangle r (its outer edges
+// set; xs, ys: the ring's coordinates), from the side's middle half; the
+// outer edge when the side has under 5 points there.
+double SideInner(const std::vector<double>& xs, const std::vector<double>& ys, const RimRectangle& r, bool along_x,
+                 bool low) {
+  std::vector<double> v;
+  const double lo = along_x ? r.x0 : r.y0, hi = along_x ? r.x1 : r.y1;
+  const double olo = along_x ? r.y0 : r.x0, ohi = along_x ? r.y1 : r.x1;
+  const double quarter = 0.25 * (hi - lo);
+  for (std::size_t i = 0; i < xs.size(); ++i) {
+    const double a = along_x ? xs[i] : ys[i], o = along_x ? ys[i] : xs[i];
+    if (o < olo + 0.25 * (ohi - olo) || o > ohi - 0.25 * (ohi - olo)) continue;
+    if (low ? a < lo + quarter : a > hi - quarter) v.push_back(a);
+  }
+  if (v.size() < 5) return low ? lo : hi;
+  return low ? Quantile(v, 0.99) : Quantile(v, 0.01);
+}
+
+// Step 2: the rim's rectangle, the minimum-area bounding rectangle of the
+// ring in its plane (normal n through c0).
+RimRectangle FitRimRectangle(const std::vector<Vec3d>& ring, const Vec3d& n, const Vec3d& c0) {
+  const Vec3d e1 = (Vec3d::UnitX() - Vec3d::UnitX().dot(n) * n).normalized();
+  const Vec3d e2 = n.cross(e1);
+  // The orientation search runs on at most 4000 ring points (fixed stride).
+  std::vector<Eigen::Vector2d> q;
+  const std::size_t ring_stride = std::max<std::size_t>(1, ring.size() / 4000);
+  for (std::size_t i = 0; i < ring.size(); i += ring_stride) q.emplace_back((ring[i] - c0).dot(e1), (ring[i] - c0).dot(e2));
+  const double best_th = MinAreaAngle(q);
+  RimRectangle r;
+  r.ax = std::cos(best_th) * e1 + std::sin(best_th) * e2;
+  r.ay = n.cross(r.ax);
   std::vector<double> xs, ys;
-  for (const Vec3d& p : ring) xs.push_back((p - c0).dot(ax)), ys.push_back((p - c0).dot(ay));
-  const double x0 = Quantile(xs, 0.002), x1 = Quantile(xs, 0.998), y0 = Quantile(ys, 0.002), y1 = Quantile(ys, 0.998);
+  for (const Vec3d& p : ring) xs.push_back((p - c0).dot(r.ax)), ys.push_back((p - c0).dot(r.ay));
+  r.x0 = Quantile(xs, 0.002), r.x1 = Quantile(xs, 0.998), r.y0 = Quantile(ys, 0.002), r.y1 = Quantile(ys, 0.998);
   // Inner edges: the ring's inner boundary on each side, from the side's middle half.
-  auto side_inner = [&](bool along_x, bool low) {
-    std::vector<double> v;
-    const double lo = along_x ? x0 : y0, hi = along_x ? x1 : y1;
-    const double olo = along_x ? y0 : x0, ohi = along_x ? y1 : x1;
-    const double quarter = 0.25 * (hi - lo);
-    for (std::size_t i = 0; i < xs.size(); ++i) {
-      const double a = along_x ? xs[i] : ys[i], o = along_x ? ys[i] : xs[i];
-      if (o < olo + 0.25 * (ohi - olo) || o > ohi - 0.25 * (ohi - olo)) continue;
-      if (low ? a < lo + quarter : a > hi - quarter) v.push_back(a);
-    }
-    if (v.size() < 5) return low ? lo : hi;
-    return low ? Quantile(v, 0.99) : Quantile(v, 0.01);
-  };
-  const double ix0 = side_inner(true, true), ix1 = side_inner(true, false);
-  const double iy0 = side_inner(false, true), iy1 = side_inner(false, false);
-  if (!(ix1 - ix0 > 10 && iy1 - iy0 > 10)) {
+  r.ix0 = SideInner(xs, ys, r, true, true), r.ix1 = SideInner(xs, ys, r, true, false);
+  r.iy0 = SideInner(xs, ys, r, false, true), r.iy1 = SideInner(xs, ys, r, false, false);
+  return r;
+}
+
+// The points of `valid` inside the inner rectangle (5 mm in from its edges)
+// that stand below the rim (beyond the plane tolerance), and how far below it.
+void PointsBelowRim(const std::vector<Vec3d>& valid, const Vec3d& rim_centre, const Vec3d& n, const RimRectangle& r,
+                    const BinDetectConfig& config, std::vector<Vec3d>& inside, std::vector<double>& below) {
+  for (const Vec3d& p : valid) {
+    const Vec3d d = p - rim_centre;
+    const double a = d.dot(r.ax), b = d.dot(r.ay), h = -d.dot(n);
+    if (std::abs(a) > 0.5 * (r.ix1 - r.ix0) - 5 || std::abs(b) > 0.5 * (r.iy1 - r.iy0) - 5 || h < config.plane_tolerance_mm) continue;
+    inside.push_back(p);
+    below.push_back(h);
+  }
+}
+
+// The floor's bin in the histogram of the depths below the rim: the farthest
+// level with config.min_floor_points (two neighbouring bins together, so a
+// level split across a bin edge still counts); -1 when none has.
+int FloorBin(const std::vector<double>& below, const BinDetectConfig& config) {
+  const double hmax = *std::max_element(below.begin(), below.end());
+  const int bins = int(hmax / config.histogram_bin_mm) + 1;
+  std::vector<int> hist(std::size_t(bins), 0);
+  for (double h : below) ++hist[std::size_t(std::min(bins - 1, int(h / config.histogram_bin_mm)))];
+  for (int k = bins - 1; k >= 0; --k) {
+    const int cnt = hist[std::size_t(k)] + (k > 0 ? hist[std::size_t(k - 1)] : 0);
+    if (cnt >= config.min_floor_points) return k;
+  }
+  return -1;
+}
+
+// The bin of rim rectangle r (plane normal n, up), its rim centre at
+// rim_centre, its floor `height` below it.
+BinModel BinOfRim(const RimRectangle& r, const Vec3d& n, const Vec3d& rim_centre, double height, double wall) {
+  BinModel bin;
+  bin.T_camera_bin.setIdentity();
+  bin.T_camera_bin.linear().col(0) = r.ax;
+  bin.T_camera_bin.linear().col(1) = n.cross(r.ax);
+  bin.T_camera_bin.linear().col(2) = n;  // up, towards the camera
+  bin.T_camera_bin.translation() = rim_centre - height * n;
+  bin.inner_size_mm = Vec3d(r.ix1 - r.ix0, r.iy1 - r.iy0, height);
+  bin.wall_thickness_mm = std::max(0.0, wall);
+  return bin;
+}
+
+// Steps 2 and 3 on one ring of rim points: its rectangle, the rim's
+// continuity, and the floor inside it.
+BinDetectResult FitBinToRing(const std::vector<Vec3d>& ring, const std::vector<Vec3d>& valid, const DepthImage& depth,
+                             const CameraIntrinsics& K, const BinDetectConfig& config) {
+  BinDetectResult res;
+  Vec3d n, c0;
+  FitPlane(ring, n, c0, res.rim_rms_mm);
+  res.rim_inliers = ring.size();
+  // 2. The rim's rectangle: minimum-area bounding rectangle of the ring in the plane.
+  const RimRectangle r = FitRimRectangle(ring, n, c0);
+  if (!(r.ix1 - r.ix0 > 10 && r.iy1 - r.iy0 > 10)) {
     res.message = "the rim ring has no open inside";
     return res;
   }
-  const double wall = 0.25 * ((ix0 - x0) + (x1 - ix1) + (iy0 - y0) + (y1 - iy1));
-  const Vec3d rim_centre = c0 + 0.5 * (ix0 + ix1) * ax + 0.5 * (iy0 + iy1) * ay;
+  const double wall = 0.25 * ((r.ix0 - r.x0) + (r.x1 - r.ix1) + (r.iy0 - r.y0) + (r.y1 - r.iy1));
+  const Vec3d rim_centre = c0 + 0.5 * (r.ix0 + r.ix1) * r.ax + 0.5 * (r.iy0 + r.iy1) * r.ay;
   // A rim is one continuous band at one height: the top faces of a pile (cups
   // heaped on a table) also give a plane near the camera with a gap inside,
   // but their band is broken by gaps down to what lies below.
-  res.rim_coverage = RimCoverage(depth, K, c0, n, ax, ay, {x0, x1, y0, y1}, {ix0, ix1, iy0, iy1},
+  res.rim_coverage = RimCoverage(depth, K, c0, n, r.ax, r.ay, {r.x0, r.x1, r.y0, r.y1}, {r.ix0, r.ix1, r.iy0, r.iy1},
                                  config.plane_tolerance_mm);
   if (res.rim_coverage < config.min_rim_coverage) {
     char buf[160];
@@ -156,30 +229,12 @@ BinDetectResult FitBinToRing(const std::vector<Vec3d>& ring, const std::vector<V
   // 3. The floor: the farthest well-populated level below the rim inside the inner rectangle.
   std::vector<Vec3d> inside;
   std::vector<double> below;
-  for (const Vec3d& p : valid) {
-    const Vec3d d = p - rim_centre;
-    const double a = d.dot(ax), b = d.dot(ay), h = -d.dot(n);
-    if (std::abs(a) > 0.5 * (ix1 - ix0) - 5 || std::abs(b) > 0.5 * (iy1 - iy0) - 5 || h < config.plane_tolerance_mm) continue;
-    inside.push_back(p);
-    below.push_back(h);
-  }
+  PointsBelowRim(valid, rim_centre, n, r, config, inside, below);
   if (double(inside.size()) < config.min_floor_points) {
     res.message = "no floor visible inside the rim";
     return res;
   }
-  const double hmax = *std::max_element(below.begin(), below.end());
-  const int bins = int(hmax / config.histogram_bin_mm) + 1;
-  std::vector<int> hist(std::size_t(bins), 0);
-  for (double h : below) ++hist[std::size_t(std::min(bins - 1, int(h / config.histogram_bin_mm)))];
-  int floor_bin = -1;
-  for (int k = bins - 1; k >= 0; --k) {
-    // Two neighbouring bins together, so a level split across a bin edge still counts.
-    const int cnt = hist[std::size_t(k)] + (k > 0 ? hist[std::size_t(k - 1)] : 0);
-    if (cnt >= config.min_floor_points) {
-      floor_bin = k;
-      break;
-    }
-  }
+  const int floor_bin = FloorBin(below, config);
   if (floor_bin < 0) {
     res.message = "no floor level with enough points";
     return res;
@@ -194,21 +249,14 @@ BinDetectResult FitBinToRing(const std::vector<Vec3d>& ring, const std::vector<V
   const double height = -(fc - rim_centre).dot(n);
   // A bin's walls stand high over its opening; a ring a few mm above what it
   // bounds is a step (the top face of a part tilted in a pile, a tray's lip).
-  if (height < config.min_wall_height_rel * std::min(ix1 - ix0, iy1 - iy0)) {
+  if (height < config.min_wall_height_rel * std::min(r.ix1 - r.ix0, r.iy1 - r.iy0)) {
     char why[160];
     std::snprintf(why, sizeof why, "the ring stands %.0f mm above what it bounds (%.0f x %.0f mm): a step, no bin's walls",
-                  height, ix1 - ix0, iy1 - iy0);
+                  height, r.ix1 - r.ix0, r.iy1 - r.iy0);
     res.message = why;
     return res;
   }
-  BinModel bin;
-  bin.T_camera_bin.setIdentity();
-  bin.T_camera_bin.linear().col(0) = ax;
-  bin.T_camera_bin.linear().col(1) = n.cross(ax);
-  bin.T_camera_bin.linear().col(2) = n;  // up, towards the camera
-  bin.T_camera_bin.translation() = rim_centre - height * n;
-  bin.inner_size_mm = Vec3d(ix1 - ix0, iy1 - iy0, height);
-  bin.wall_thickness_mm = std::max(0.0, wall);
+  const BinModel bin = BinOfRim(r, n, rim_centre, height, wall);
   res.bin = bin;
   char buf[160];
   std::snprintf(buf, sizeof buf, "bin %.0f x %.0f x %.0f mm, rim %zu points (rms %.2f mm), floor %zu points (rms %.2f mm)",
@@ -216,151 +264,6 @@ BinDetectResult FitBinToRing(const std::vector<Vec3d>& ring, const std::vector<V
                 res.floor_inliers, res.floor_rms_mm);
   res.message = buf;
   return res;
-}
-
-// The openings of the rim plane (every s-th pixel, as read): the connected
-// regions of pixels off the plane (below it, above it or unmeasured) that the
-// plane's band encloses, i.e. that do not reach the image's (or the read
-// rectangle's) border. Each one's ring is the rim around it: the plane's
-// points within ring_mm of it. Bins side by side in a rack share the walls
-// between them, so their rims are one connected band with one opening per
-// bin; bins standing apart each have their own. Largest opening first.
-std::vector<std::vector<Vec3d>> RimOpenings(const DepthImage& depth, const CameraIntrinsics& K, int s,
-                                            const std::optional<PixelRect>& pixels, const Vec3d& n, const Vec3d& c0,
-                                            double tol_mm, double ring_mm, double max_opening_mm) {
-  const int gw = (depth.width + s - 1) / s, gh = (depth.height + s - 1) / s;
-  const auto at = [&](int x, int y) { return std::size_t(y) * std::size_t(gw) + std::size_t(x); };
-  // 1 = on the rim plane, 0 = off it, 2 = not read (outside the rectangle).
-  std::vector<std::uint8_t> cls(std::size_t(gw) * gh, 0);
-  std::vector<Vec3d> pt(cls.size(), Vec3d::Zero());
-  double z_sum = 0;
-  std::size_t z_n = 0;
-  for (int y = 0; y < gh; ++y)
-    for (int x = 0; x < gw; ++x) {
-      const int u = x * s, v = y * s;
-      if (pixels && !pixels->Contains(u, v)) {
-        cls[at(x, y)] = 2;
-        continue;
-      }
-      const float z = depth.at(u, v);
-      if (!(z > 0) || !std::isfinite(z)) continue;
-      const Vec3d p = Vec3f(float((u - K.cx) * z / K.fx), float((v - K.cy) * z / K.fy), z).cast<double>();
-      if (std::abs((p - c0).dot(n)) <= tol_mm) cls[at(x, y)] = 1, pt[at(x, y)] = p, z_sum += p.z(), ++z_n;
-    }
-  if (z_n == 0) return {};
-  const double cell_mm = double(s) * (z_sum / double(z_n)) / std::min(K.fx, K.fy);
-  // A rim pixel lost to a glint must not join an opening to the outside: the
-  // rim is closed by one cell first.
-  std::vector<std::uint8_t> rim(cls.size(), 0);
-  for (int y = 0; y < gh; ++y)
-    for (int x = 0; x < gw; ++x) {
-      if (cls[at(x, y)] == 1) {
-        rim[at(x, y)] = 1;
-        continue;
-      }
-      const bool lr = x > 0 && x + 1 < gw && cls[at(x - 1, y)] == 1 && cls[at(x + 1, y)] == 1;
-      const bool ud = y > 0 && y + 1 < gh && cls[at(x, y - 1)] == 1 && cls[at(x, y + 1)] == 1;
-      rim[at(x, y)] = lr || ud;
-    }
-  // Enclosed: rim met along at least kEnclosingRays of 8 directions within
-  // max_opening_mm. A rack bin's front wall may stand lower than its rim (a
-  // sloped lip the hand reaches in over), so an opening is not always closed
-  // all round: its inside still meets the rim on the other three sides in 5
-  // directions or more, the outside beyond the lip in 3 or fewer.
-  constexpr int kEnclosingRays = 5;
-  const int max_cells = int(std::ceil(max_opening_mm / cell_mm));
-  std::vector<std::uint8_t> hits(cls.size(), 0);
-  for (const auto& [dx, dy] : {std::pair{1, 0}, std::pair{-1, 0}, std::pair{0, 1}, std::pair{0, -1}, std::pair{1, 1},
-                               std::pair{-1, -1}, std::pair{1, -1}, std::pair{-1, 1}}) {
-    // Walk each line of the grid in the direction opposite to the ray,
-    // remembering how far back the rim was last seen.
-    const auto walk = [&](int x, int y) {
-      int since = std::numeric_limits<int>::max() / 2;
-      for (; x >= 0 && y >= 0 && x < gw && y < gh; x -= dx, y -= dy) {
-        const std::size_t c = at(x, y);
-        if (rim[c]) {
-          since = 0;
-          continue;
-        }
-        if (cls[c] == 2) since = std::numeric_limits<int>::max() / 2;
-        ++since;
-        hits[c] += since <= max_cells;
-      }
-    };
-    // Starts: every cell on the border the walk begins from.
-    for (int x = 0; x < gw; ++x)
-      for (int y = 0; y < gh; ++y) {
-        const bool start_x = dx == 0 ? false : (dx > 0 ? x == gw - 1 : x == 0);
-        const bool start_y = dy == 0 ? false : (dy > 0 ? y == gh - 1 : y == 0);
-        if (start_x || start_y) walk(x, y);
-      }
-  }
-  std::vector<int> label(cls.size(), -1);
-  std::vector<std::vector<std::size_t>> regions;
-  std::vector<std::size_t> stack;
-  for (std::size_t start = 0; start < cls.size(); ++start) {
-    if (rim[start] || cls[start] == 2 || hits[start] < kEnclosingRays || label[start] >= 0) continue;
-    const int id = int(regions.size());
-    std::vector<std::size_t> cells;
-    bool open = false;  // reaches the border: a bin cut by it, or the outside
-    label[start] = id;
-    stack.assign(1, start);
-    while (!stack.empty()) {
-      const std::size_t c = stack.back();
-      stack.pop_back();
-      cells.push_back(c);
-      const int x = int(c % std::size_t(gw)), y = int(c / std::size_t(gw));
-      open |= x == 0 || y == 0 || x + 1 == gw || y + 1 == gh;
-      for (const auto& [dx, dy] : {std::pair{1, 0}, std::pair{-1, 0}, std::pair{0, 1}, std::pair{0, -1}}) {
-        const int xx = x + dx, yy = y + dy;
-        if (xx < 0 || yy < 0 || xx >= gw || yy >= gh) continue;
-        const std::size_t j = at(xx, yy);
-        if (cls[j] == 2) open = true;
-        if (rim[j] || cls[j] == 2 || hits[j] < kEnclosingRays || label[j] >= 0) continue;
-        label[j] = id;
-        stack.push_back(j);
-      }
-    }
-    regions.push_back(open ? std::vector<std::size_t>{} : std::move(cells));
-  }
-  // The ring of each opening: rim points within ring_mm of it (a distance
-  // transform from the opening, city-block in cells, bounded).
-  const int reach = std::max(1, int(std::ceil(ring_mm / cell_mm)));
-  std::vector<std::vector<Vec3d>> out;
-  std::vector<int> dist(cls.size());
-  for (const auto& cells : regions) {
-    if (cells.size() < 16) continue;
-    int x0 = gw, x1 = -1, y0 = gh, y1 = -1;
-    for (std::size_t c : cells) {
-      const int x = int(c % std::size_t(gw)), y = int(c / std::size_t(gw));
-      x0 = std::min(x0, x), x1 = std::max(x1, x), y0 = std::min(y0, y), y1 = std::max(y1, y);
-    }
-    x0 = std::max(0, x0 - reach), y0 = std::max(0, y0 - reach), x1 = std::min(gw - 1, x1 + reach), y1 = std::min(gh - 1, y1 + reach);
-    for (int y = y0; y <= y1; ++y)
-      for (int x = x0; x <= x1; ++x) dist[at(x, y)] = reach + 1;
-    std::vector<std::size_t> frontier(cells.begin(), cells.end()), next;
-    for (std::size_t c : cells) dist[c] = 0;
-    std::vector<Vec3d> ring;
-    for (int d = 1; d <= reach && !frontier.empty(); ++d) {
-      next.clear();
-      for (std::size_t c : frontier) {
-        const int x = int(c % std::size_t(gw)), y = int(c / std::size_t(gw));
-        for (const auto& [dx, dy] : {std::pair{1, 0}, std::pair{-1, 0}, std::pair{0, 1}, std::pair{0, -1}}) {
-          const int xx = x + dx, yy = y + dy;
-          if (xx < x0 || yy < y0 || xx > x1 || yy > y1) continue;
-          const std::size_t j = at(xx, yy);
-          if (dist[j] <= d || !rim[j]) continue;
-          dist[j] = d;
-          next.push_back(j);
-          if (cls[j] == 1) ring.push_back(pt[j]);
-        }
-      }
-      frontier.swap(next);
-    }
-    out.push_back(std::move(ring));
-  }
-  std::stable_sort(out.begin(), out.end(), [](const auto& a, const auto& b) { return a.size() > b.size(); });
-  return out;
 }
 
 // Points inside the bin's inner footprint standing clear of its floor: what
@@ -408,7 +311,8 @@ BinDetectResult BinOnRimPlane(const Vec3d& plane_n, const Vec3d& plane_p, const 
   FitPlane(ring, rim_n, rim_c, rim_rms);
   std::vector<std::pair<BinDetectResult, std::size_t>> found;
   for (const std::vector<Vec3d>& around :
-       RimOpenings(depth, K, s, config.pixels, rim_n, rim_c, config.plane_tolerance_mm, config.opening_ring_mm, config.max_opening_mm)) {
+       pick_internal::RimOpenings(depth, K, s, config.pixels, rim_n, rim_c, config.plane_tolerance_mm,
+                                  config.opening_ring_mm, config.max_opening_mm)) {
     if (double(around.size()) < 0.25 * config.min_ring_fraction * double(valid.size())) break;
     BinDetectResult r = FitBinToRing(around, valid, depth, K, config);
     if (!r.bin) continue;
