@@ -116,135 +116,205 @@ double PlanarOnlyFactor(const std::vector<Vec3f>& expected_normals, const std::v
 
 }  // namespace detect_internal
 
+namespace {
+
+// The model's silhouette on a grid of image cells (`cell` pixels a side, cell
+// (0, 0)'s corner at pixel (u0, v0)): per cell the nearest sample's depth
+// (kEmptyCell where none), the surface seen there (its normal, cosine
+// towards the camera and point), and whether it is inside the silhouette.
+struct SilhouetteGrid {
+  int cell = 0, u0 = 0, v0 = 0, gw = 0, gh = 0;
+  std::vector<float> zmin, front_cos;
+  std::vector<Vec3f> front_normal, front_point;
+  std::vector<std::uint8_t> inside;
+
+  std::size_t At(int gx, int gy) const { return std::size_t(gy) * std::size_t(gw) + std::size_t(gx); }
+};
+constexpr float kEmptyCell = std::numeric_limits<float>::infinity();
+
+// The samples at pose T (camera frame) and their pixels; false when the part
+// reaches behind the camera.
+bool ProjectSamples(const PartModel& model, const Pose3f& T, const CameraIntrinsics& K, std::vector<Vec3f>& pts,
+                    std::vector<Eigen::Vector2f>& uv) {
+  const float fx = float(K.fx), fy = float(K.fy), cx = float(K.cx), cy = float(K.cy);
+  pts.resize(model.samples.size());
+  uv.resize(pts.size());
+  for (std::size_t i = 0; i < pts.size(); ++i) {
+    pts[i] = T * model.samples.positions[i];
+    if (!(pts[i].z() > 0)) return false;
+    const float u = fx * pts[i].x() / pts[i].z() + cx, v = fy * pts[i].y() / pts[i].z() + cy;
+    uv[i] = Eigen::Vector2f(u, v);
+  }
+  return true;
+}
+
+// The grid over the pixels uv with a margin of 3 cells, each sample's cell
+// (cell_of) and the cells' nearest depths; false when it would be empty or
+// over 4 million cells.
+bool NearestDepths(const std::vector<Vec3f>& pts, const std::vector<Eigen::Vector2f>& uv, int cell,
+                   SilhouetteGrid& g, std::vector<std::uint32_t>& cell_of) {
+  float umin = 1e30f, vmin = 1e30f, umax = -1e30f, vmax = -1e30f;
+  for (const Eigen::Vector2f& p : uv) {
+    const float u = p.x(), v = p.y();
+    umin = std::min(umin, u), umax = std::max(umax, u), vmin = std::min(vmin, v), vmax = std::max(vmax, v);
+  }
+  constexpr int kMargin = 3;
+  g.cell = cell;
+  g.u0 = int(std::floor(umin)) - kMargin * cell, g.v0 = int(std::floor(vmin)) - kMargin * cell;
+  g.gw = int(std::ceil((umax - float(g.u0)) / float(cell))) + kMargin + 1;
+  g.gh = int(std::ceil((vmax - float(g.v0)) / float(cell))) + kMargin + 1;
+  if (g.gw <= 0 || g.gh <= 0 || std::int64_t(g.gw) * g.gh > 4'000'000) return false;
+  g.zmin.assign(std::size_t(g.gw) * g.gh, kEmptyCell);
+  cell_of.resize(pts.size());
+  for (std::size_t i = 0; i < pts.size(); ++i) {
+    const int gx = std::clamp(int((uv[i].x() - float(g.u0)) / float(cell)), 0, g.gw - 1);
+    const int gy = std::clamp(int((uv[i].y() - float(g.v0)) / float(cell)), 0, g.gh - 1);
+    cell_of[i] = std::uint32_t(g.At(gx, gy));
+    g.zmin[cell_of[i]] = std::min(g.zmin[cell_of[i]], pts[i].z());
+  }
+  return true;
+}
+
+// The surface seen at each cell: of the samples near its front depth, the
+// one facing the camera most (a face's sample rather than its rim's).
+void FrontSurfaces(const PartModel& model, const Mat3f& R, const std::vector<Vec3f>& pts,
+                   const std::vector<std::uint32_t>& cell_of, SilhouetteGrid& g) {
+  g.front_normal.assign(g.zmin.size(), Vec3f::Zero());
+  g.front_cos.assign(g.zmin.size(), -2.f);
+  g.front_point.assign(g.zmin.size(), Vec3f::Zero());
+  const float near_band = 0.5f * float(model.sampling_step);
+  for (std::size_t i = 0; i < pts.size(); ++i) {
+    const std::uint32_t c = cell_of[i];
+    if (pts[i].z() > g.zmin[c] + near_band) continue;
+    const Vec3f n = R * model.samples.normals[i];
+    const float facing = -n.dot(pts[i].normalized());
+    if (facing > g.front_cos[c]) g.front_cos[c] = facing, g.front_normal[c] = n, g.front_point[c] = pts[i];
+  }
+}
+
+// The silhouette: the cells with a sample, and the single empty cells
+// between two of them (in a row or a column).
+void FillSilhouette(SilhouetteGrid& g) {
+  g.inside.assign(g.zmin.size(), 0);
+  for (std::size_t k = 0; k < g.zmin.size(); ++k) g.inside[k] = g.zmin[k] < kEmptyCell;
+  const auto full = [&](int gx, int gy) { return g.zmin[g.At(gx, gy)] < kEmptyCell; };
+  for (int gy = 1; gy + 1 < g.gh; ++gy)
+    for (int gx = 1; gx + 1 < g.gw; ++gx)
+      if (g.zmin[g.At(gx, gy)] == kEmptyCell &&
+          ((full(gx - 1, gy) && full(gx + 1, gy)) || (full(gx, gy - 1) && full(gx, gy + 1))))
+        g.inside[g.At(gx, gy)] = 1;
+}
+
+// Measured depth over a cell's pixels (0 = too few measured): the mean of
+// those within `tol` of their median. A median alone snaps to the sensor's
+// depth quantisation (about 3 mm for a Kinect at 1 m). `buf` is scratch.
+float CellDepth(const OrganizedScene& scene, const SilhouetteGrid& g, int gx, int gy, float tol,
+                std::vector<float>& buf) {
+  const int W = scene.depth.width, H = scene.depth.height, cell = g.cell;
+  buf.clear();
+  const int pu = g.u0 + gx * cell, pv = g.v0 + gy * cell;
+  for (int v = std::max(0, pv); v < std::min(H, pv + cell); ++v)
+    for (int u = std::max(0, pu); u < std::min(W, pu + cell); ++u) {
+      const float z = scene.depth.at(u, v);
+      if (z > 0 && std::isfinite(z)) buf.push_back(z);
+    }
+  // A quarter of the cell suffices: a steep wall or a metal face drops
+  // half its pixels, and the rest still give its depth.
+  if (buf.size() < 2 || buf.size() * 4 < std::size_t(cell) * std::size_t(cell)) return 0.f;
+  std::nth_element(buf.begin(), buf.begin() + buf.size() / 2, buf.end());
+  const float median = buf[buf.size() / 2];
+  double sum = 0;
+  int n = 0;
+  for (float z : buf)
+    if (std::abs(z - median) <= tol) sum += z, ++n;
+  return float(sum / n);
+}
+
+// The ray (z = 1) through a cell's centre.
+Vec3f CellRay(const CameraIntrinsics& K, const SilhouetteGrid& g, int gx, int gy) {
+  const float fx = float(K.fx), fy = float(K.fy), cx = float(K.cx), cy = float(K.cy);
+  const float u = float(g.u0) + (float(gx) + 0.5f) * float(g.cell);
+  const float v = float(g.v0) + (float(gy) + 0.5f) * float(g.cell);
+  return Vec3f((u - cx) / fx, (v - cy) / fy, 1.f);
+}
+
+// What a probe from outline cell (gx, gy) to the cell (bx, by) two cells out
+// finds: nothing judged (the outline or the probe not measured, the outline
+// not seen at the face's depth, the probe's ray along the face), the scene
+// flush with the face's plane, a step down from it, or something nearer.
+enum class Probe { kUnjudged, kFlush, kStep, kNearer };
+Probe ProbeOutward(const OrganizedScene& scene, const SilhouetteGrid& g, int gx, int gy, int bx, int by, float tol,
+                   float flush_tol, std::vector<float>& buf) {
+  const std::size_t c = g.At(gx, gy);
+  const float z_in = CellDepth(scene, g, gx, gy, tol, buf);
+  if (!(z_in > 0)) return Probe::kUnjudged;
+  // The face's depth at the cell's centre (a steep face spans many
+  // millimetres of depth across one cell; its nearest sample does not
+  // stand for the cell's measured mean).
+  const Vec3f& n = g.front_normal[c];
+  const Vec3f r_in = CellRay(scene.K, g, gx, gy);
+  const float denom_in = n.dot(r_in);
+  const float z_face = std::abs(denom_in) < 1e-3f ? g.zmin[c] : n.dot(g.front_point[c]) / denom_in;
+  if (std::abs(z_in - z_face) > tol) return Probe::kUnjudged;  // the outline itself is not seen
+  const float z_out = CellDepth(scene, g, bx, by, tol, buf);
+  if (!(z_out > 0)) return Probe::kUnjudged;
+  // The measured surface at the outline, continued to the probe in the
+  // plane of the model's face there (the pose's tilt fitted over the
+  // whole face; the measured depth anchors it).
+  const Vec3f P = r_in * z_in;
+  const Vec3f r = CellRay(scene.K, g, bx, by);
+  const float denom = n.dot(r);
+  if (std::abs(denom) < 1e-3f) return Probe::kUnjudged;
+  const float z_plane = n.dot(P) / denom;
+  const float dz = z_out - z_plane;
+  if (std::abs(dz) <= flush_tol) return Probe::kFlush;
+  return dz > 0 ? Probe::kStep : Probe::kNearer;
+}
+
+}  // namespace
+
 OutlineContrast MeasureOutlineContrast(const OrganizedScene& scene, const PartModel& model,
                                        const Pose3d& T_camera_object, const DetectConfig& config) {
   OutlineContrast out;
   if (model.samples.empty() || scene.depth.empty()) return out;
   const Pose3f T = T_camera_object.cast<float>();
-  const Mat3f R = T.linear();
-  const float fx = float(scene.K.fx), fy = float(scene.K.fy), cx = float(scene.K.cx), cy = float(scene.K.cy);
-  const int W = scene.depth.width, H = scene.depth.height;
   const Vec3f centre = T * detect_internal::ModelCentre(model);
   if (!(centre.z() > 0)) return out;
   // Cells of about 1.5 sampling steps at the part's depth: the projected
   // samples (about a step apart on the surface, closer where it is tilted)
   // leave few cells of the part's silhouette empty; single gaps are closed.
-  const float step_px = float(model.sampling_step) * fx / centre.z();
+  const float step_px = float(model.sampling_step) * float(scene.K.fx) / centre.z();
   const int cell = std::clamp(int(std::lround(1.5f * step_px)), 2, 24);
-  std::vector<Vec3f> pts(model.samples.size());
-  std::vector<Eigen::Vector2f> uv(pts.size());
-  float umin = 1e30f, vmin = 1e30f, umax = -1e30f, vmax = -1e30f;
-  for (std::size_t i = 0; i < pts.size(); ++i) {
-    pts[i] = T * model.samples.positions[i];
-    if (!(pts[i].z() > 0)) return out;  // the part reaches behind the camera
-    const float u = fx * pts[i].x() / pts[i].z() + cx, v = fy * pts[i].y() / pts[i].z() + cy;
-    uv[i] = Eigen::Vector2f(u, v);
-    umin = std::min(umin, u), umax = std::max(umax, u), vmin = std::min(vmin, v), vmax = std::max(vmax, v);
-  }
-  constexpr int kMargin = 3;
-  const int u0 = int(std::floor(umin)) - kMargin * cell, v0 = int(std::floor(vmin)) - kMargin * cell;
-  const int gw = int(std::ceil((umax - float(u0)) / float(cell))) + kMargin + 1;
-  const int gh = int(std::ceil((vmax - float(v0)) / float(cell))) + kMargin + 1;
-  if (gw <= 0 || gh <= 0 || std::int64_t(gw) * gh > 4'000'000) return out;
-  const auto at = [&](int gx, int gy) { return std::size_t(gy) * std::size_t(gw) + std::size_t(gx); };
-  constexpr float kEmpty = std::numeric_limits<float>::infinity();
-  std::vector<float> zmin(std::size_t(gw) * gh, kEmpty);
-  std::vector<std::uint32_t> cell_of(pts.size());
-  for (std::size_t i = 0; i < pts.size(); ++i) {
-    const int gx = std::clamp(int((uv[i].x() - float(u0)) / float(cell)), 0, gw - 1);
-    const int gy = std::clamp(int((uv[i].y() - float(v0)) / float(cell)), 0, gh - 1);
-    cell_of[i] = std::uint32_t(at(gx, gy));
-    zmin[cell_of[i]] = std::min(zmin[cell_of[i]], pts[i].z());
-  }
-  // The surface seen at each cell: of the samples near its front depth, the
-  // one facing the camera most (a face's sample rather than its rim's).
-  std::vector<Vec3f> front_normal(zmin.size(), Vec3f::Zero());
-  std::vector<float> front_cos(zmin.size(), -2.f);
-  std::vector<Vec3f> front_point(zmin.size(), Vec3f::Zero());
-  const float near_band = 0.5f * float(model.sampling_step);
-  for (std::size_t i = 0; i < pts.size(); ++i) {
-    const std::uint32_t c = cell_of[i];
-    if (pts[i].z() > zmin[c] + near_band) continue;
-    const Vec3f n = R * model.samples.normals[i];
-    const float facing = -n.dot(pts[i].normalized());
-    if (facing > front_cos[c]) front_cos[c] = facing, front_normal[c] = n, front_point[c] = pts[i];
-  }
-  std::vector<std::uint8_t> inside(zmin.size(), 0);
-  for (std::size_t k = 0; k < zmin.size(); ++k) inside[k] = zmin[k] < kEmpty;
-  for (int gy = 1; gy + 1 < gh; ++gy)
-    for (int gx = 1; gx + 1 < gw; ++gx)
-      if (zmin[at(gx, gy)] == kEmpty && ((zmin[at(gx - 1, gy)] < kEmpty && zmin[at(gx + 1, gy)] < kEmpty) ||
-                                         (zmin[at(gx, gy - 1)] < kEmpty && zmin[at(gx, gy + 1)] < kEmpty)))
-        inside[at(gx, gy)] = 1;
+  std::vector<Vec3f> pts;
+  std::vector<Eigen::Vector2f> uv;
+  if (!ProjectSamples(model, T, scene.K, pts, uv)) return out;  // the part reaches behind the camera
+  SilhouetteGrid g;
+  std::vector<std::uint32_t> cell_of;
+  if (!NearestDepths(pts, uv, cell, g, cell_of)) return out;
+  FrontSurfaces(model, T.linear(), pts, cell_of, g);
+  FillSilhouette(g);
   const float tol = float(config.verify.tolerance_rel * model.sampling_step);
-  // Measured depth over a cell's pixels (0 = too few measured): the mean of
-  // those within the tolerance of their median. A median alone snaps to the
-  // sensor's depth quantisation (about 3 mm for a Kinect at 1 m).
-  std::vector<float> buf;
-  const auto cell_depth = [&](int gx, int gy) {
-    buf.clear();
-    const int pu = u0 + gx * cell, pv = v0 + gy * cell;
-    for (int v = std::max(0, pv); v < std::min(H, pv + cell); ++v)
-      for (int u = std::max(0, pu); u < std::min(W, pu + cell); ++u) {
-        const float z = scene.depth.at(u, v);
-        if (z > 0 && std::isfinite(z)) buf.push_back(z);
-      }
-    // A quarter of the cell suffices: a steep wall or a metal face drops
-    // half its pixels, and the rest still give its depth.
-    if (buf.size() < 2 || buf.size() * 4 < std::size_t(cell) * std::size_t(cell)) return 0.f;
-    std::nth_element(buf.begin(), buf.begin() + buf.size() / 2, buf.end());
-    const float median = buf[buf.size() / 2];
-    double sum = 0;
-    int n = 0;
-    for (float z : buf)
-      if (std::abs(z - median) <= tol) sum += z, ++n;
-    return float(sum / n);
-  };
-  const auto ray = [&](int gx, int gy) {
-    const float u = float(u0) + (float(gx) + 0.5f) * float(cell), v = float(v0) + (float(gy) + 0.5f) * float(cell);
-    return Vec3f((u - cx) / fx, (v - cy) / fy, 1.f);
-  };
   const float flush_tol = float(detect_internal::FlushTolerance(config, model.sampling_step));
   // Faces seen up to the incidence verification scores (a bin's wall seen
   // at 70 deg holds a ring laid into it as well as a floor does).
   const float cos_grazing = std::cos(float(config.verify.max_incidence_deg * M_PI / 180.0));
   constexpr int kDx[4] = {1, -1, 0, 0}, kDy[4] = {0, 0, 1, -1};
-  for (int gy = 2; gy + 2 < gh; ++gy)
-    for (int gx = 2; gx + 2 < gw; ++gx) {
-      const std::size_t c = at(gx, gy);
-      if (zmin[c] == kEmpty || front_cos[c] < cos_grazing) continue;  // no face here, or seen edge-on
+  std::vector<float> buf;
+  for (int gy = 2; gy + 2 < g.gh; ++gy)
+    for (int gx = 2; gx + 2 < g.gw; ++gx) {
+      const std::size_t c = g.At(gx, gy);
+      if (g.zmin[c] == kEmptyCell || g.front_cos[c] < cos_grazing) continue;  // no face here, or seen edge-on
       for (int d = 0; d < 4; ++d) {
         // Probe two cells out, past the mixed pixels of the outline itself.
         const int ax = gx + kDx[d], ay = gy + kDy[d], bx = gx + 2 * kDx[d], by = gy + 2 * kDy[d];
-        if (inside[at(ax, ay)] || inside[at(bx, by)]) continue;
+        if (g.inside[g.At(ax, ay)] || g.inside[g.At(bx, by)]) continue;
         ++out.outline;
-        const float z_in = cell_depth(gx, gy);
-        if (!(z_in > 0)) continue;
-        // The face's depth at the cell's centre (a steep face spans many
-        // millimetres of depth across one cell; its nearest sample does not
-        // stand for the cell's measured mean).
-        const Vec3f& n = front_normal[c];
-        const Vec3f r_in = ray(gx, gy);
-        const float denom_in = n.dot(r_in);
-        const float z_face = std::abs(denom_in) < 1e-3f ? zmin[c] : n.dot(front_point[c]) / denom_in;
-        if (std::abs(z_in - z_face) > tol) continue;  // the outline itself is not seen
-        const float z_out = cell_depth(bx, by);
-        if (!(z_out > 0)) continue;
-        // The measured surface at the outline, continued to the probe in the
-        // plane of the model's face there (the pose's tilt fitted over the
-        // whole face; the measured depth anchors it).
-        const Vec3f P = r_in * z_in;
-        const Vec3f r = ray(bx, by);
-        const float denom = n.dot(r);
-        if (std::abs(denom) < 1e-3f) continue;
-        const float z_plane = n.dot(P) / denom;
-        const float dz = z_out - z_plane;
-        if (std::abs(dz) <= flush_tol)
-          ++out.flush;
-        else if (dz > 0)
-          ++out.step;
-        else
-          ++out.nearer;
+        switch (ProbeOutward(scene, g, gx, gy, bx, by, tol, flush_tol, buf)) {
+          case Probe::kUnjudged: break;
+          case Probe::kFlush: ++out.flush; break;
+          case Probe::kStep: ++out.step; break;
+          case Probe::kNearer: ++out.nearer; break;
+        }
       }
     }
   return out;
