@@ -194,114 +194,151 @@ std::size_t MergeDetections(const DetectResult& found, int layer, const PickScen
   return added;
 }
 
-// Algorithm 1 in one bin (or, without one, in the whole view): config.bin is
-// the bin, config.detect_bin is off. `occupied_mm2` gets what stands above
-// its floor (MeasureDepthFrame).
-PickResult SearchLayers(const DetectScene& scene, const PickScene& ps, const std::vector<const PartModel*>& models,
-                        const DetectFn& detect, const PickConfig& config, double* occupied_mm2) {
-  PickConfig cfg = config;
-  auto t0 = Clock::now();
-  bool noise_estimated = false;
-  cfg.depth_noise_mm = ResolveDepthNoise(ps, cfg.bin, config, &noise_estimated);
-  const LayerSearchConfig& lc = config.layers;
-  const double L = LayerHeight(models, lc);
-  const DepthFrame f = MeasureDepthFrame(ps, cfg.bin, lc, config.roi_px, FloorMargin(models, lc, cfg.depth_noise_mm));
-  const double start = lc.start_at_pile_top ? std::max(f.rim_z, f.pile_top_z) : f.rim_z;
-  const int n_layers = L > 0 ? std::max(1, int(std::ceil((f.floor_z - start) / L))) : 1;
-  const DetectRoi roi_base =
-      WithPixels(cfg.bin ? BinRoi(*cfg.bin, L, FloorMargin(models, lc, cfg.depth_noise_mm)) : DetectRoi{}, config.roi_px);
+// The layers of one bin (Algorithm 1): their height L, the depth frame, the
+// depth (mm) the first starts at, how many there are, and the ROI every band
+// narrows in depth.
+struct LayerPlan {
+  double L = 0;
+  DepthFrame f;
+  double start = 0;
+  int n_layers = 1;
+  DetectRoi roi_base;
+};
 
+// The layers of the bin cfg.bin (or of the whole view), with cfg.depth_noise_mm resolved.
+LayerPlan PlanLayers(const PickScene& ps, const std::vector<const PartModel*>& models, const PickConfig& cfg) {
+  const LayerSearchConfig& lc = cfg.layers;
+  LayerPlan lp;
+  lp.L = LayerHeight(models, lc);
+  lp.f = MeasureDepthFrame(ps, cfg.bin, lc, cfg.roi_px, FloorMargin(models, lc, cfg.depth_noise_mm));
+  lp.start = lc.start_at_pile_top ? std::max(lp.f.rim_z, lp.f.pile_top_z) : lp.f.rim_z;
+  lp.n_layers = lp.L > 0 ? std::max(1, int(std::ceil((lp.f.floor_z - lp.start) / lp.L))) : 1;
+  lp.roi_base = WithPixels(cfg.bin ? BinRoi(*cfg.bin, lp.L, FloorMargin(models, lc, cfg.depth_noise_mm)) : DetectRoi{},
+                           cfg.roi_px);
+  return lp;
+}
+
+// What the search has found so far: the detections of all bands (with their
+// renders, where made, and their layers), the latest plan, the bands'
+// statistics and the time spent detecting.
+struct LayerSearchState {
   DetectResult all;
   std::vector<InstanceRender> renders;  // of all.instances
   std::vector<int> layer_of;
   PickResult result;
   std::vector<LayerStats> stats;
   double detect_ms = 0;
-  for (int k = 1; k <= n_layers; ++k) {
+};
+
+// The detections in one band: none where the band has no measured pixel (an
+// empty layer, not an error; plates on the floor count).
+DetectResult DetectBand(const PickScene& ps, const DetectFn& detect, const DetectRoi& roi, double noise_mm) {
+  const Mask band = SelectRoi(ps.depth, ps.K, SupportBandRoi(roi));
+  const bool empty_band = std::none_of(band.data.begin(), band.data.end(), [](std::uint8_t m) { return m != 0; });
+  return empty_band ? DetectResult{} : detect(roi, noise_mm);
+}
+
+// The detections in the band [lo, hi] (mm from the camera), widened by
+// lc.delta_mm on both sides until its best score passes lc.s_min, after
+// lc.max_widenings, or once it covers the whole bin; `st` gets the band's
+// depths, widenings, detection time and best score.
+DetectResult SearchBand(const PickScene& ps, const DetectFn& detect, const LayerPlan& lp, const LayerSearchConfig& lc,
+                        double noise_mm, double lo, double hi, LayerStats& st) {
+  DetectResult found;
+  for (int w = 0;; ++w) {
+    DetectRoi roi = lp.roi_base;
+    roi.min_depth_mm = std::max(1.0, lo - w * lc.delta_mm);
+    roi.max_depth_mm = hi + w * lc.delta_mm;
+    st.min_depth_mm = roi.min_depth_mm, st.max_depth_mm = roi.max_depth_mm, st.widenings = w;
+    const auto t0 = Clock::now();
+    found = DetectBand(ps, detect, roi, noise_mm);
+    st.detect_ms += Ms(t0, Clock::now());
+    st.best_score = 0;
+    for (const Detection& d : found.instances) st.best_score = std::max(st.best_score, d.score);
+    const bool covers_all = roi.min_depth_mm <= lp.start && roi.max_depth_mm >= lp.f.floor_z;
+    if (st.best_score > lc.s_min || w >= lc.max_widenings || covers_all) break;
+  }
+  return found;
+}
+
+// Whether a plan holds a pick that is clear (not tight, no pose conflict).
+bool HasClearPick(const PickResult& r) {
+  return std::any_of(r.picks.begin(), r.picks.end(),
+                     [](const Pick& p) { return !p.tight_clearance && p.conflicting_instance < 0; });
+}
+
+// The picks planned over all detections so far, timed into `st`.
+void Replan(const DetectScene& scene, const std::vector<const PartModel*>& models, const PickConfig& cfg,
+            LayerSearchState& s, LayerStats& st) {
+  const auto t0 = Clock::now();
+  s.result = PlanPicks(scene, models, s.all, cfg, s.layer_of);
+  st.plan_ms = Ms(t0, Clock::now());
+  st.feasible_picks = s.result.picks.size();
+}
+
+// The layers top down: each band's detections merged into those above it, the
+// picks planned when the band found a part; the search stops at the first
+// layer with a clear pick (LayerSearchConfig::stop_at_first_pick).
+void SearchBands(const DetectScene& scene, const PickScene& ps, const std::vector<const PartModel*>& models,
+                 const DetectFn& detect, const PickConfig& cfg, const LayerPlan& lp, LayerSearchState& s) {
+  const LayerSearchConfig& lc = cfg.layers;
+  for (int k = 1; k <= lp.n_layers; ++k) {
     LayerStats st;
     st.layer = k;
     // Nothing lies above the top layer: its band reaches up to the nearest
     // surface, and beyond it by the noise that scatters that surface's pixels.
-    const double top = std::min(start, f.nearest_z) - std::max(0.0, lc.top_edge_noise_sigmas) * cfg.depth_noise_mm;
-    const double lo = k == 1 ? top : start + (k - 1) * L, hi = start + k * L;
-    DetectResult found;
-    for (int w = 0;; ++w) {
-      DetectRoi roi = roi_base;
-      roi.min_depth_mm = std::max(1.0, lo - w * lc.delta_mm);
-      roi.max_depth_mm = hi + w * lc.delta_mm;
-      st.min_depth_mm = roi.min_depth_mm, st.max_depth_mm = roi.max_depth_mm, st.widenings = w;
-      t0 = Clock::now();
-      // A band without a single measured pixel is an empty layer, not an error.
-      const Mask band = SelectRoi(ps.depth, ps.K, SupportBandRoi(roi));  // plates on the floor count
-      const bool empty_band = std::none_of(band.data.begin(), band.data.end(), [](std::uint8_t m) { return m != 0; });
-      found = empty_band ? DetectResult{} : detect(roi, cfg.depth_noise_mm);
-      st.detect_ms += Ms(t0, Clock::now());
-      st.best_score = 0;
-      for (const Detection& d : found.instances) st.best_score = std::max(st.best_score, d.score);
-      const bool covers_all = roi.min_depth_mm <= start && roi.max_depth_mm >= f.floor_z;
-      if (st.best_score > lc.s_min || w >= lc.max_widenings || covers_all) break;
-    }
-    detect_ms += st.detect_ms;
+    const double top =
+        std::min(lp.start, lp.f.nearest_z) - std::max(0.0, lc.top_edge_noise_sigmas) * cfg.depth_noise_mm;
+    const double lo = k == 1 ? top : lp.start + (k - 1) * lp.L, hi = lp.start + k * lp.L;
+    const DetectResult found = SearchBand(ps, detect, lp, lc, cfg.depth_noise_mm, lo, hi, st);
+    s.detect_ms += st.detect_ms;
     st.detections = found.instances.size();
-    MergeDetections(found, k, ps, models, all, renders, layer_of);
-    for (const std::string& w : found.warnings) all.warnings.push_back("layer " + std::to_string(k) + ": " + w);
-    if (st.best_score > lc.s_min) {
-      t0 = Clock::now();
-      result = PlanPicks(scene, models, all, cfg, layer_of);
-      st.plan_ms = Ms(t0, Clock::now());
-      st.feasible_picks = result.picks.size();
-    }
-    stats.push_back(st);
+    MergeDetections(found, k, ps, models, s.all, s.renders, s.layer_of);
+    for (const std::string& w : found.warnings) s.all.warnings.push_back("layer " + std::to_string(k) + ": " + w);
+    if (st.best_score > lc.s_min) Replan(scene, models, cfg, s, st);
+    s.stats.push_back(st);
     // A layer whose picks are all tight (PickConfig::clearance_*) does not stop
     // the search: a clear pick further down ranks before them.
-    const bool clear_pick = std::any_of(result.picks.begin(), result.picks.end(), [](const Pick& p) { return !p.tight_clearance && p.conflicting_instance < 0; });
-    if (clear_pick && lc.stop_at_first_pick) break;
+    if (HasClearPick(s.result) && lc.stop_at_first_pick) break;
   }
-  // Nothing clear to pick: a part lying flat on the floor may be thinner than
-  // the floor margin. The bottom layer once more, down to the floor.
-  const auto has_clear_pick = [](const PickResult& r) {
-    return std::any_of(r.picks.begin(), r.picks.end(), [](const Pick& p) { return !p.tight_clearance && p.conflicting_instance < 0; });
-  };
+}
+
+// Nothing clear to pick: a part lying flat on the floor may be thinner than
+// the floor margin. The bottom layer once more, down to the floor (with
+// LayerSearchConfig::floor_pass_margin_steps), in a bin only.
+void FloorPass(const DetectScene& scene, const PickScene& ps, const std::vector<const PartModel*>& models,
+               const DetectFn& detect, const PickConfig& cfg, const LayerPlan& lp, LayerSearchState& s) {
+  const LayerSearchConfig& lc = cfg.layers;
   const double floor_margin = FloorMargin(models, lc, cfg.depth_noise_mm);
   LayerSearchConfig floor_lc = lc;
   floor_lc.floor_margin_steps = lc.floor_pass_margin_steps;
   const double floor_pass_margin = FloorMargin(models, floor_lc, cfg.depth_noise_mm);
-  if (cfg.bin && floor_pass_margin < floor_margin && !(result.detections.size() == all.instances.size() && has_clear_pick(result))) {
-    LayerStats st;
-    st.layer = n_layers + 1;
-    DetectRoi roi = WithPixels(BinRoi(*cfg.bin, L, floor_pass_margin), config.roi_px);
-    roi.min_depth_mm = std::max(1.0, start + (n_layers - 1) * L);
-    roi.max_depth_mm = f.floor_z + L;
-    st.min_depth_mm = roi.min_depth_mm, st.max_depth_mm = roi.max_depth_mm;
-    t0 = Clock::now();
-    const Mask band = SelectRoi(ps.depth, ps.K, SupportBandRoi(roi));
-    const bool empty_band = std::none_of(band.data.begin(), band.data.end(), [](std::uint8_t m) { return m != 0; });
-    const DetectResult found = empty_band ? DetectResult{} : detect(roi, cfg.depth_noise_mm);
-    st.detect_ms = Ms(t0, Clock::now());
-    detect_ms += st.detect_ms;
-    st.detections = found.instances.size();
-    for (const Detection& d : found.instances) st.best_score = std::max(st.best_score, d.score);
-    const std::size_t added = MergeDetections(found, st.layer, ps, models, all, renders, layer_of);
-    for (const std::string& w : found.warnings) all.warnings.push_back("floor pass: " + w);
-    if (added > 0) {
-      t0 = Clock::now();
-      result = PlanPicks(scene, models, all, cfg, layer_of);
-      st.plan_ms = Ms(t0, Clock::now());
-      st.feasible_picks = result.picks.size();
-    }
-    stats.push_back(st);
-  }
-  if (!lc.stop_at_first_pick || result.detections.size() != all.instances.size())
-    result = PlanPicks(scene, models, all, cfg, layer_of);
-  result.layers = std::move(stats);
-  result.depth_noise_mm = cfg.depth_noise_mm;
-  result.depth_noise_estimated = noise_estimated;
-  for (const std::string& w : all.warnings) result.warnings.push_back(w);
-  result.timings.detect_ms = detect_ms;
-  if (occupied_mm2) *occupied_mm2 = f.occupied_mm2;
-  result.advice = AdviseCell(result);
-  // Nothing detected in a bin that is not empty (a part standing on edge
-  // against a wall, in a pose the model does not match as it lies): stir.
+  if (!(cfg.bin && floor_pass_margin < floor_margin &&
+        !(s.result.detections.size() == s.all.instances.size() && HasClearPick(s.result))))
+    return;
+  LayerStats st;
+  st.layer = lp.n_layers + 1;
+  DetectRoi roi = WithPixels(BinRoi(*cfg.bin, lp.L, floor_pass_margin), cfg.roi_px);
+  roi.min_depth_mm = std::max(1.0, lp.start + (lp.n_layers - 1) * lp.L);
+  roi.max_depth_mm = lp.f.floor_z + lp.L;
+  st.min_depth_mm = roi.min_depth_mm, st.max_depth_mm = roi.max_depth_mm;
+  const auto t0 = Clock::now();
+  const DetectResult found = DetectBand(ps, detect, roi, cfg.depth_noise_mm);
+  st.detect_ms = Ms(t0, Clock::now());
+  s.detect_ms += st.detect_ms;
+  st.detections = found.instances.size();
+  for (const Detection& d : found.instances) st.best_score = std::max(st.best_score, d.score);
+  const std::size_t added = MergeDetections(found, st.layer, ps, models, s.all, s.renders, s.layer_of);
+  for (const std::string& w : found.warnings) s.all.warnings.push_back("floor pass: " + w);
+  if (added > 0) Replan(scene, models, cfg, s, st);
+  s.stats.push_back(st);
+}
+
+// Nothing detected in a bin that is not empty (a part standing on edge
+// against a wall, in a pose the model does not match as it lies): the
+// advice is to stir.
+void AdviseStirring(const std::vector<const PartModel*>& models, const PickConfig& cfg, const DepthFrame& f,
+                    PickResult& result) {
   double d_min = 0;
   for (const PartModel* m : models)
     if (m && m->diameter > 0) d_min = d_min > 0 ? std::min(d_min, m->diameter) : m->diameter;
@@ -313,6 +350,31 @@ PickResult SearchLayers(const DetectScene& scene, const PickScene& ps, const std
                   f.occupied_mm2);
     result.advice.reason = buf;
   }
+}
+
+// Algorithm 1 in one bin (or, without one, in the whole view): config.bin is
+// the bin, config.detect_bin is off. `occupied_mm2` gets what stands above
+// its floor (MeasureDepthFrame).
+PickResult SearchLayers(const DetectScene& scene, const PickScene& ps, const std::vector<const PartModel*>& models,
+                        const DetectFn& detect, const PickConfig& config, double* occupied_mm2) {
+  PickConfig cfg = config;
+  bool noise_estimated = false;
+  cfg.depth_noise_mm = ResolveDepthNoise(ps, cfg.bin, config, &noise_estimated);
+  const LayerPlan lp = PlanLayers(ps, models, cfg);
+  LayerSearchState s;
+  SearchBands(scene, ps, models, detect, cfg, lp, s);
+  FloorPass(scene, ps, models, detect, cfg, lp, s);
+  if (!cfg.layers.stop_at_first_pick || s.result.detections.size() != s.all.instances.size())
+    s.result = PlanPicks(scene, models, s.all, cfg, s.layer_of);
+  PickResult result = std::move(s.result);
+  result.layers = std::move(s.stats);
+  result.depth_noise_mm = cfg.depth_noise_mm;
+  result.depth_noise_estimated = noise_estimated;
+  for (const std::string& w : s.all.warnings) result.warnings.push_back(w);
+  result.timings.detect_ms = s.detect_ms;
+  if (occupied_mm2) *occupied_mm2 = lp.f.occupied_mm2;
+  result.advice = AdviseCell(result);
+  AdviseStirring(models, cfg, lp.f, result);
   return result;
 }
 
