@@ -8,7 +8,7 @@
 #include <string>
 
 #include "io/mesh_io.hpp"
-#include "model/model_file.hpp"
+#include "io/model_file.hpp"
 #include "model/train.hpp"
 #if __has_include("sim/parts.hpp")
 #include "sim/parts.hpp"
@@ -30,7 +30,7 @@ void RunTraining(benchmark::State& state, const TriangleMesh& mesh, const std::s
   state.counters["points"] = double(model.samples.size());
   state.counters["pairs"] = double(model.ppf.entries.size());
   state.counters["ppf_MiB"] = double(model.ppf.MemoryBytes()) / (1024.0 * 1024.0);
-  state.counters["file_MiB"] = double(SerializeModel(model).size()) / (1024.0 * 1024.0);
+  state.counters["file_MiB"] = double(io::SerializeModel(model).size()) / (1024.0 * 1024.0);
   state.counters["sym_discrete"] = double(model.symmetries.discrete.size());
   state.counters["sym_continuous"] = double(model.symmetries.continuous.size());
   state.counters["suction"] = double(model.grasps.suction.size());

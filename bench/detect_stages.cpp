@@ -56,17 +56,17 @@
 #include "detect/refine.hpp"
 #include "detect/verify.hpp"
 #include "detect/vote.hpp"
+#include "eval/pose_error.hpp"
 #include "io/bop.hpp"
 #include "io/image_io.hpp"
-#include "model/model_file.hpp"
-#include "sim_bin_scene.hpp"
-#include "eval/pose_error.hpp"
+#include "io/model_file.hpp"
 #include "model/symmetry.hpp"
 #include "model/train.hpp"
 #include "sim/camera_presets.hpp"
 #include "sim/noise.hpp"
 #include "sim/parts.hpp"
 #include "sim/simulate.hpp"
+#include "sim_bin_scene.hpp"
 
 using namespace binpick;
 
@@ -201,7 +201,7 @@ int main(int argc, char** argv) {
       declared = DeclaredSymmetries(known.discrete, known.continuous);
     }
     if (std::getenv("BINPICK_BENCH_DETECTED_SYM")) declared.reset();
-    const PartModel model = bop_scene ? ReadModel(part) : TrainFromMesh(sim::MakeBuiltinPart(part), tc, part, {}, declared);
+    const PartModel model = bop_scene ? io::ReadModel(part) : TrainFromMesh(sim::MakeBuiltinPart(part), tc, part, {}, declared);
     std::vector<Vec3f> pts;
     for (std::size_t i = 0; i < model.samples.size(); i += std::max<std::size_t>(1, model.samples.size() / 150))
       pts.push_back(model.samples.positions[i]);

@@ -8,7 +8,7 @@
 #include "core/error.hpp"
 #include "io/atomic_file.hpp"
 #include "io/mesh_io.hpp"
-#include "model/model_file.hpp"
+#include "io/model_file.hpp"
 #include "model/symmetry.hpp"
 #include "model/train.hpp"
 
@@ -63,7 +63,7 @@ PartModel BopObjectModel(const std::string& bop_dir, int obj_id, const std::map<
   const fs::path bpm = cache_dir / (std::string(name) + key + ".bpm");
   if (fs::exists(bpm)) {
     try {
-      PartModel cached = ReadModel(bpm.string());
+      PartModel cached = io::ReadModel(bpm.string());
       if (!declared || SameSymmetries(cached.symmetries, *declared)) {
         LogInfo("loaded cached model " + bpm.string());
         return cached;
@@ -78,7 +78,7 @@ PartModel BopObjectModel(const std::string& bop_dir, int obj_id, const std::map<
   ProgressBar bar(std::string("train ") + name);
   PartModel model = TrainFromMesh(io::ReadMesh(mesh_path), tc, name, bar.AsCallback(), declared);
   for (const std::string& w : model.warnings) LogWarn(mesh_path + ": " + w);
-  WriteModel(bpm.string(), model);
+  io::WriteModel(bpm.string(), model);
   return model;
 }
 

@@ -9,9 +9,9 @@
 
 #include "cli/command.hpp"
 #include "core/error.hpp"
-#include "io/image_io.hpp"
 #include "detect/detect.hpp"
-#include "model/model_file.hpp"
+#include "io/image_io.hpp"
+#include "io/model_file.hpp"
 #include "pick/bin.hpp"
 #include "pick/pick.hpp"
 #include "pick/pick_json.hpp"
@@ -54,7 +54,7 @@ const Registrar kBinDetect{
         std::string how = r.message;
         if (!o->models.empty() && r.bins_in_view.size() >= 2) {
           std::vector<PartModel> owned;
-          for (const std::string& p : o->models) owned.push_back(ReadModel(p));
+          for (const std::string& p : o->models) owned.push_back(io::ReadModel(p));
           std::vector<const PartModel*> models;
           for (const PartModel& m : owned) models.push_back(&m);
           DetectScene scene;

@@ -30,7 +30,7 @@
 #include "io/bop.hpp"
 #include "io/image_io.hpp"
 #include "io/mesh_io.hpp"
-#include "model/model_file.hpp"
+#include "io/model_file.hpp"
 #include "model/train.hpp"
 #include "pick/pick.hpp"
 #include "pick/pick_json.hpp"
@@ -234,7 +234,7 @@ int RunSingle(const DetectOptions& o, const GlobalOptions& g) {
   if (o.depth.empty() == o.cloud.empty()) throw UsageError("give exactly one of --depth d.png or --cloud scene.ply|pcd");
   if (o.out.empty()) throw UsageError("--out result.json is required");
   std::vector<PartModel> models;
-  for (const std::string& p : o.models) models.push_back(ReadModel(p));
+  for (const std::string& p : o.models) models.push_back(io::ReadModel(p));
   std::vector<const PartModel*> ptrs;
   for (const PartModel& m : models) ptrs.push_back(&m);
   DetectScene scene;

@@ -15,13 +15,13 @@
 
 #include "cli/command.hpp"
 #include "cli/model_summary.hpp"
-#include "model/model_file.hpp"
 #include "core/error.hpp"
 #include "core/mesh.hpp"
 #include "io/atomic_file.hpp"
 #include "io/bop.hpp"
 #include "io/image_io.hpp"
 #include "io/mesh_io.hpp"
+#include "io/model_file.hpp"
 
 namespace binpick::cli {
 
@@ -558,7 +558,7 @@ int RunInfo(const InfoOptions& opts, const GlobalOptions& g) {
   for (const std::string& path : opts.paths) {
     if (KindOf(path) == FileKind::kModel && !fs::is_directory(path)) {
       // Model files: the training component's summary, the same as `binpick train` prints.
-      const PartModel model = ReadModel(path);
+      const PartModel model = io::ReadModel(path);
       if (g.json) all.push_back(ModelSummaryJson(model, path));
       else PrintModelSummary(model, path, false);
       continue;

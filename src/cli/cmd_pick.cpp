@@ -28,10 +28,10 @@
 #include "detect/detect.hpp"
 #include "io/atomic_file.hpp"
 #include "io/bop.hpp"
-#include "io/merge.hpp"
 #include "io/image_io.hpp"
+#include "io/merge.hpp"
 #include "io/mesh_io.hpp"
-#include "model/model_file.hpp"
+#include "io/model_file.hpp"
 #include "model/train.hpp"
 #include "pick/pick.hpp"
 #include "pick/pick_json.hpp"
@@ -117,7 +117,7 @@ int RunImage(const PickOptions& o, const GlobalOptions& g) {
   if (o.out.empty()) throw UsageError("--out picks.json is required");
   if (!o.rgb.empty() && o.overlay.empty()) throw UsageError("--rgb is the background of --overlay: give --overlay o.png too");
   std::vector<PartModel> models;
-  for (const std::string& p : o.models) models.push_back(ReadModel(p));
+  for (const std::string& p : o.models) models.push_back(io::ReadModel(p));
   std::vector<const PartModel*> ptrs;
   for (const PartModel& m : models) ptrs.push_back(&m);
   PickConfig cfg = Finish(o, g, ptrs);

@@ -17,13 +17,13 @@
 #include "io/bop.hpp"
 #include "io/image_io.hpp"
 #include "io/mesh_io.hpp"
+#include "io/model_file.hpp"
 #include "model/grasps.hpp"
-#include "model/model_file.hpp"
 #include "model/resting.hpp"
 #include "model/symmetry.hpp"
 #include "model/train.hpp"
-#include "pick/pick.hpp"
 #include "model/units.hpp"
+#include "pick/pick.hpp"
 #if __has_include("sim/parts.hpp")
 #include "sim/parts.hpp"
 #define BINPICK_TRAIN_HAS_BUILTIN_PARTS 1
@@ -204,12 +204,12 @@ const Registrar kTrain{
       app.add_option("--max-jaw", o->config.grasps.max_jaw_width_mm, "Maximum parallel-jaw opening, mm")->capture_default_str();
       return [o, &g]() -> int {
         PartModel model = Train(*o, g);
-        if (!o->grasps_file.empty()) model.grasps = ReadGraspsFile(o->grasps_file);
+        if (!o->grasps_file.empty()) model.grasps = io::ReadGraspsFile(o->grasps_file);
         const std::string out = o->out.empty() ? Stem(o->input) + ".bpm" : o->out;
-        WriteModel(out, model);
+        io::WriteModel(out, model);
         if (!o->models_info.empty()) {
           nlohmann::json info;
-          info[model.name] = ModelsInfoEntry(model);
+          info[model.name] = io::ModelsInfoEntry(model);
           io::WriteFileAtomic(o->models_info, info.dump(2) + "\n");
         }
         for (const auto& w : model.warnings) LogWarn(o->input + ": " + w);
@@ -269,7 +269,7 @@ nlohmann::json ModelSummaryJson(const PartModel& m, const std::string& path) {
   j["grasps"] = {{"suction", m.grasps.suction.size()},
                  {"parallel", m.grasps.parallel.size()},
                  {"user_defined", m.grasps.user_defined}};
-  j["models_info"] = ModelsInfoEntry(m);
+  j["models_info"] = io::ModelsInfoEntry(m);
   j["warnings"] = m.warnings;
   if (m.train_seconds > 0) j["train_seconds"] = m.train_seconds;
   return j;

@@ -6,7 +6,6 @@
 
 #include "core/error.hpp"
 #include "core/parallel.hpp"
-#include "io/atomic_file.hpp"
 #include "model/point_index.hpp"
 
 namespace binpick {
@@ -239,7 +238,6 @@ Grasps ParseGraspsJson(std::string_view text, const std::string& source) {
   return g;
 }
 
-Grasps ReadGraspsFile(const std::string& path) { return ParseGraspsJson(io::ReadFileBytes(path), path); }
 
 nlohmann::json GraspsToJson(const Grasps& grasps) {
   nlohmann::json j;

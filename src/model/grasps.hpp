@@ -46,7 +46,6 @@ Grasps GenerateGrasps(const GraspSurface& surface, const GraspConfig& config, in
 // mm, object frame. Directions are normalised; "quality" defaults to 1 and
 // "flat_radius_mm" to 0. Throws InputError(source, ...) naming the entry and field.
 Grasps ParseGraspsJson(std::string_view text, const std::string& source);
-Grasps ReadGraspsFile(const std::string& path);
 nlohmann::json GraspsToJson(const Grasps& grasps);
 
 }  // namespace binpick

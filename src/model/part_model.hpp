@@ -1,6 +1,6 @@
 #pragma once
 // Everything detection and pick planning need about one part, built once by
-// training (model/train.hpp) and stored in a .bpm file (model/model_file.hpp).
+// training (model/train.hpp) and stored in a .bpm file (io/model_file.hpp).
 // All geometry in the object frame, mm.
 #include <cstdint>
 #include <string>

@@ -4,7 +4,7 @@
 #include <cmath>
 
 #include "core/error.hpp"
-#include "model/model_file.hpp"
+#include "io/model_file.hpp"
 #include "model/sampling.hpp"
 #include "model/symmetry.hpp"
 #include "model/test_meshes.hpp"
@@ -53,9 +53,9 @@ TEST(Train, MeshModelIsCompleteAndInTheMeshFrame) {
 TEST(Train, ThreadCountDoesNotChangeTheFile) {
   TrainConfig c = Fast();
   c.threads = 1;
-  const std::string one = SerializeModel(TrainFromMesh(Annulus(30, 18, 12, 48), c, "ring"));
+  const std::string one = io::SerializeModel(TrainFromMesh(Annulus(30, 18, 12, 48), c, "ring"));
   c.threads = 2;
-  const std::string two = SerializeModel(TrainFromMesh(Annulus(30, 18, 12, 48), c, "ring"));
+  const std::string two = io::SerializeModel(TrainFromMesh(Annulus(30, 18, 12, 48), c, "ring"));
   EXPECT_TRUE(one == two);
 }
 
@@ -103,7 +103,7 @@ TEST(Train, CloudModelEstimatesNormalsTowardsTheSensor) {
   EXPECT_TRUE(m.mesh.faces.empty());
   for (const Vec3f& n : m.samples.normals) EXPECT_LT(n.z(), -0.99f);
   EXPECT_GT(m.ppf.entries.size(), 0u);
-  const PartModel back = ParseModel(SerializeModel(m), "scan.bpm");
+  const PartModel back = io::ParseModel(io::SerializeModel(m), "scan.bpm");
   EXPECT_EQ(back.samples.positions, m.samples.positions);
 }
 

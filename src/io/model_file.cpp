@@ -1,4 +1,4 @@
-#include "model/model_file.hpp"
+#include "io/model_file.hpp"
 
 #include <bit>
 #include <cstring>
@@ -8,7 +8,7 @@
 #include "io/atomic_file.hpp"
 #include "model/symmetry.hpp"
 
-namespace binpick {
+namespace binpick::io {
 namespace {
 
 static_assert(std::endian::native == std::endian::little, "the .bpm writer and reader assume a little-endian host");
@@ -472,9 +472,11 @@ PartModel ParseModel(std::string_view bytes, const std::string& source) {
   return m;
 }
 
-void WriteModel(const std::string& path, const PartModel& model) { io::WriteFileAtomic(path, SerializeModel(model)); }
+void WriteModel(const std::string& path, const PartModel& model) { WriteFileAtomic(path, SerializeModel(model)); }
 
-PartModel ReadModel(const std::string& path) { return ParseModel(io::ReadFileBytes(path), path); }
+PartModel ReadModel(const std::string& path) { return ParseModel(ReadFileBytes(path), path); }
+
+Grasps ReadGraspsFile(const std::string& path) { return ParseGraspsJson(ReadFileBytes(path), path); }
 
 nlohmann::json ModelsInfoEntry(const PartModel& m) {
   nlohmann::json j;
@@ -502,4 +504,4 @@ nlohmann::json ModelsInfoEntry(const PartModel& m) {
   return j;
 }
 
-}  // namespace binpick
+}  // namespace binpick::io

@@ -9,7 +9,7 @@
 
 #include "core/error.hpp"
 #include "io/atomic_file.hpp"
-#include "model/model_file.hpp"
+#include "io/model_file.hpp"
 #include "model/test_meshes.hpp"
 #include "model/train.hpp"
 
@@ -30,7 +30,7 @@ const PartModel& TrainedBox() {
 
 std::string ErrorOf(std::string_view bytes) {
   try {
-    ParseModel(bytes, "x.bpm");
+    io::ParseModel(bytes, "x.bpm");
   } catch (const InputError& e) {
     return e.what();
   }
@@ -84,10 +84,10 @@ TEST(ModelFile, RoundTripKeepsEverything) {
   ASSERT_GT(m.ppf.entries.size(), 0u);
   ASSERT_EQ(m.symmetries.discrete.size(), 3u);
   EXPECT_TRUE(m.mesh_closed_outward);  // derived again on reading
-  const std::string bytes = SerializeModel(m);
-  const PartModel back = ParseModel(bytes, "box.bpm");
+  const std::string bytes = io::SerializeModel(m);
+  const PartModel back = io::ParseModel(bytes, "box.bpm");
   ExpectSameModel(m, back);
-  EXPECT_EQ(SerializeModel(back), bytes);
+  EXPECT_EQ(io::SerializeModel(back), bytes);
   EXPECT_EQ(back.train_seconds, 0.0);
 }
 
@@ -100,33 +100,33 @@ TEST(ModelFile, NearSymmetriesAreStoredAndComputedForOlderFiles) {
   const PartModel m = TrainFromMesh(Voxels(8, 2, 3, 8.f, [](int i, int, int k) { return k < 2 || i == 0; }), c, "bar");
   ASSERT_FALSE(m.near_symmetries.empty());
   for (const Pose3d& S : m.near_symmetries) EXPECT_TRUE(IsRotation(S.linear(), 1e-9));
-  const std::string bytes = SerializeModel(m);
-  ExpectSameModel(m, ParseModel(bytes, "bar.bpm"));
+  const std::string bytes = io::SerializeModel(m);
+  ExpectSameModel(m, io::ParseModel(bytes, "bar.bpm"));
   // A file from before the NSYM section (the last one): they are computed on reading.
   const std::size_t at = bytes.find("NSYM");
   ASSERT_NE(at, std::string::npos);
   std::string old = bytes.substr(0, at);
-  const std::uint64_t size = old.size() - kModelHeaderBytes, sum = Fnv1a64(std::string_view(old).substr(kModelHeaderBytes));
+  const std::uint64_t size = old.size() - io::kModelHeaderBytes, sum = io::Fnv1a64(std::string_view(old).substr(io::kModelHeaderBytes));
   std::memcpy(old.data() + 16, &size, 8);
   std::memcpy(old.data() + 24, &sum, 8);
-  ExpectSameModel(m, ParseModel(old, "old.bpm"));
+  ExpectSameModel(m, io::ParseModel(old, "old.bpm"));
 }
 
 TEST(ModelFile, WritesAtomicallyAndReadsBack) {
   const auto dir = std::filesystem::temp_directory_path() / ("binpick_model_test_" + std::to_string(::getpid()));
   std::filesystem::create_directories(dir);
   const std::string path = (dir / "box.bpm").string();
-  WriteModel(path, TrainedBox());
-  ExpectSameModel(TrainedBox(), ReadModel(path));
+  io::WriteModel(path, TrainedBox());
+  ExpectSameModel(TrainedBox(), io::ReadModel(path));
   std::size_t files = 0;
   for (const auto& e : std::filesystem::directory_iterator(dir)) files += e.is_regular_file();
   EXPECT_EQ(files, 1u) << "no temporary left behind";
   std::filesystem::remove_all(dir);
-  EXPECT_THROW(ReadModel(path), InputError);
+  EXPECT_THROW(io::ReadModel(path), InputError);
 }
 
 TEST(ModelFile, RejectsForeignCorruptTruncatedAndOtherVersions) {
-  const std::string good = SerializeModel(TrainedBox());
+  const std::string good = io::SerializeModel(TrainedBox());
   EXPECT_EQ(ErrorOf(""), "x.bpm: not a binpick model file");
   EXPECT_EQ(ErrorOf("ply\nformat ascii 1.0\n"), "x.bpm: not a binpick model file");
   EXPECT_EQ(ErrorOf(good.substr(0, 20)), "x.bpm: truncated (expected at least 32 bytes, found 20)");
@@ -147,36 +147,36 @@ TEST(ModelFile, RejectsForeignCorruptTruncatedAndOtherVersions) {
 
 // A payload that passes the checksum but lies about its contents is still refused.
 TEST(ModelFile, RejectsInconsistentPayloadWithValidChecksum) {
-  const std::string good = SerializeModel(TrainedBox());
+  const std::string good = io::SerializeModel(TrainedBox());
   auto reseal = [](std::string bytes) {
-    const std::uint64_t sum = Fnv1a64(std::string_view(bytes).substr(kModelHeaderBytes));
+    const std::uint64_t sum = io::Fnv1a64(std::string_view(bytes).substr(io::kModelHeaderBytes));
     std::memcpy(bytes.data() + 24, &sum, 8);
     return bytes;
   };
   // Section length of the first section (INFO) set beyond the file.
   std::string bad = good;
   const std::uint64_t huge = 1ull << 40;
-  std::memcpy(bad.data() + kModelHeaderBytes + 4, &huge, 8);
+  std::memcpy(bad.data() + io::kModelHeaderBytes + 4, &huge, 8);
   EXPECT_NE(ErrorOf(reseal(bad)).find("section length exceeds the file"), std::string::npos);
   // The name length inside INFO claims more than the section holds.
   bad = good;
   const std::uint32_t long_name = 1u << 30;
-  std::memcpy(bad.data() + kModelHeaderBytes + 12, &long_name, 4);
+  std::memcpy(bad.data() + io::kModelHeaderBytes + 12, &long_name, 4);
   EXPECT_NE(ErrorOf(reseal(bad)).find("section INFO"), std::string::npos);
   // Random payload bytes, resealed: refused, never a crash.
   std::mt19937 rng(9);
   for (int trial = 0; trial < 200; ++trial) {
     std::string r = good;
-    for (int k = 0; k < 4; ++k) r[kModelHeaderBytes + rng() % (r.size() - kModelHeaderBytes)] = char(rng());
+    for (int k = 0; k < 4; ++k) r[io::kModelHeaderBytes + rng() % (r.size() - io::kModelHeaderBytes)] = char(rng());
     try {
-      ParseModel(reseal(r), "x.bpm");
+      io::ParseModel(reseal(r), "x.bpm");
     } catch (const InputError&) {
     }
   }
 }
 
 TEST(ModelFile, ModelsInfoEntryHasBopFields) {
-  const nlohmann::json j = ModelsInfoEntry(TrainedBox());
+  const nlohmann::json j = io::ModelsInfoEntry(TrainedBox());
   EXPECT_NEAR(j["diameter"].get<double>(), std::sqrt(40.0 * 40 + 30 * 30 + 20 * 20), 1e-4);
   EXPECT_NEAR(j["min_x"].get<double>(), -20.0, 1e-5);
   EXPECT_NEAR(j["size_y"].get<double>(), 30.0, 1e-5);

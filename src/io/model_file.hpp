@@ -18,9 +18,10 @@
 
 #include <nlohmann/json.hpp>
 
+#include "model/grasps.hpp"
 #include "model/part_model.hpp"
 
-namespace binpick {
+namespace binpick::io {
 
 inline constexpr std::uint32_t kModelFormatVersion = 1;
 inline constexpr std::size_t kModelHeaderBytes = 32;
@@ -31,7 +32,7 @@ std::string SerializeModel(const PartModel& model);
 // format version V, this binpick reads version 1 — retrain with `binpick train`".
 PartModel ParseModel(std::string_view bytes, const std::string& source);
 
-// Atomic (io::WriteFileAtomic).
+// Atomic (WriteFileAtomic).
 void WriteModel(const std::string& path, const PartModel& model);
 PartModel ReadModel(const std::string& path);
 
@@ -42,4 +43,7 @@ std::uint64_t Fnv1a64(std::string_view bytes);
 // symmetries_discrete (row-major 4x4, mm) and symmetries_continuous (axis, offset).
 nlohmann::json ModelsInfoEntry(const PartModel& model);
 
-}  // namespace binpick
+// A grasp file (the JSON of model/grasps.hpp, ParseGraspsJson).
+Grasps ReadGraspsFile(const std::string& path);
+
+}  // namespace binpick::io
