@@ -6,7 +6,7 @@ if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
   message(FATAL_ERROR "BINPICK_BUILD_FUZZ needs clang (libFuzzer); configure with CXX=clang++")
 endif()
 
-set(BINPICK_FUZZ_TARGETS fuzz_ply fuzz_stl fuzz_obj fuzz_pcd fuzz_bop_json)
+set(BINPICK_FUZZ_TARGETS fuzz_ply fuzz_stl fuzz_obj fuzz_pcd fuzz_bop_json fuzz_model fuzz_pick_json)
 foreach(target ${BINPICK_FUZZ_TARGETS})
   add_executable(${target} ${target}.cpp)
   target_link_libraries(${target} PRIVATE binpick::io binpick::warnings)

@@ -12,9 +12,9 @@
 #include "detect/detect.hpp"
 #include "io/image_io.hpp"
 #include "io/model_file.hpp"
+#include "io/pick_json.hpp"
 #include "pick/bin.hpp"
 #include "pick/pick.hpp"
-#include "pick/pick_json.hpp"
 
 namespace binpick::cli {
 namespace {
@@ -74,9 +74,9 @@ const Registrar kBinDetect{
                         100 * explained[std::size_t(k)]);
           how = buf;
         }
-        WriteBinJson(o->out, bin);
+        io::WriteBinJson(o->out, bin);
         if (g.json)
-          PrintJson(BinToJson(bin));
+          PrintJson(io::BinToJson(bin));
         else
           LogInfo(how + "; wrote " + o->out);
         return kExitOk;

@@ -17,12 +17,12 @@
 #include "detect/detect.hpp"
 #include "io/atomic_file.hpp"
 #include "io/image_io.hpp"
+#include "io/pick_json.hpp"
+#include "model/symmetry.hpp"
 #include "model/train.hpp"
 #include "pick/pick.hpp"
-#include "pick/pick_json.hpp"
 #include "sim/camera_presets.hpp"
 #include "sim/simulate.hpp"
-#include "model/symmetry.hpp"
 
 namespace binpick::cli {
 namespace {
@@ -149,7 +149,7 @@ int RunDemo(const DemoOptions& o, const GlobalOptions& g) {
   }
   std::printf("%s\n", check.c_str());
 
-  io::WriteFileAtomic(o.out + "/picks.json", PickResultToJson(r).dump(2) + "\n");
+  io::WriteFileAtomic(o.out + "/picks.json", io::PickResultToJson(r).dump(2) + "\n");
   // Over the simulated camera's gray image, as over a real cell's.
   RgbImage gray;
   gray.width = image.gray.width, gray.height = image.gray.height;

@@ -8,7 +8,7 @@
 // image is searched inside its bin: the --bin one, else the one detected
 // (DetectInBin, pick/pick.hpp; --no-bin: the whole image).
 //
-// bin.json: the bin JSON of `binpick bin detect` (pick/pick_json.hpp), or a
+// bin.json: the bin JSON of `binpick bin detect` (io/pick_json.hpp), or a
 // search box (all fields optional, mm):
 //   {"T_camera_box": {"R": [9 numbers, row-major], "t": [x, y, z]}, "size_mm": [x, y, z],
 //    "min_depth_mm": 400, "max_depth_mm": 900}
@@ -31,9 +31,9 @@
 #include "io/image_io.hpp"
 #include "io/mesh_io.hpp"
 #include "io/model_file.hpp"
+#include "io/pick_json.hpp"
 #include "model/train.hpp"
 #include "pick/pick.hpp"
-#include "pick/pick_json.hpp"
 
 namespace binpick::cli {
 namespace {
@@ -82,7 +82,7 @@ BinOption ReadBinOption(const std::string& path) {
   if (j.contains("T_camera_bin")) {
     // The bin JSON of `binpick bin detect` and `binpick pick --bin`.
     if (j.contains("T_camera_box")) throw InputError(path, "give either a bin (T_camera_bin) or a box (T_camera_box), not both");
-    option.bin = BinFromJson(j, path);
+    option.bin = io::BinFromJson(j, path);
   }
   if (j.contains("min_depth_mm")) roi.min_depth_mm = number(j["min_depth_mm"], "min_depth_mm");
   if (j.contains("max_depth_mm")) roi.max_depth_mm = number(j["max_depth_mm"], "max_depth_mm");
@@ -142,7 +142,7 @@ nlohmann::json ResultJson(const DetectResult& r, bool o_noise_given, const std::
              {"scene_points", r.support_plane->points}};
   // The bin searched (bin JSON, as `binpick bin detect` writes it), null when none.
   nlohmann::json bin = nullptr;
-  if (searched && searched->bin) bin = BinToJson(*searched->bin);
+  if (searched && searched->bin) bin = io::BinToJson(*searched->bin);
   return {{"instances", inst},
           {"bin", bin},
           {"bin_source", !searched ? "none" : searched->bin ? (searched->bin_detected ? "detected" : "given") : "none"},

@@ -14,7 +14,7 @@
 #include "io/atomic_file.hpp"
 #include "io/merge.hpp"
 #include "io/mesh_io.hpp"
-#include "pick/pick_json.hpp"
+#include "io/pick_json.hpp"
 #include "sim/parts.hpp"
 
 namespace binpick::cli {
@@ -75,7 +75,7 @@ int RunClear(ClearOptions& o, const GlobalOptions& g) {
     sim::MakeBuiltinPart(o.part);  // throws UsageError listing the built-in parts
   }
   cfg.choose_gripper = o.gripper == "auto";
-  if (!cfg.choose_gripper) cfg.pick.gripper = LoadGripper(o.gripper == "parallel" ? "two-finger" : o.gripper);
+  if (!cfg.choose_gripper) cfg.pick.gripper = io::LoadGripper(o.gripper == "parallel" ? "two-finger" : o.gripper);
   cfg.camera_tilt_deg = o.tilt_deg;
   cfg.sensor_noise = !o.no_noise;
   cfg.material = sim::ParseMaterial(o.material);

@@ -8,7 +8,7 @@
 // one whole-bin detection, then PlanPicks), files out.
 //
 // he.json: {"T_base_camera": {"R": [9 numbers, row-major], "t": [x, y, z]}} (mm).
-// bin.json: see pick/pick_json.hpp. Without --bin the bin is detected from the depth image (--no-bin: none).
+// bin.json: see io/pick_json.hpp. Without --bin the bin is detected from the depth image (--no-bin: none).
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -32,9 +32,9 @@
 #include "io/merge.hpp"
 #include "io/mesh_io.hpp"
 #include "io/model_file.hpp"
+#include "io/pick_json.hpp"
 #include "model/train.hpp"
 #include "pick/pick.hpp"
-#include "pick/pick_json.hpp"
 
 namespace binpick::cli {
 namespace {
@@ -76,28 +76,16 @@ std::vector<RankTerm> ParseStrategy(const std::string& s) {
   return terms;
 }
 
-Pose3d ReadHandEye(const std::string& path) {
-  const std::string bytes = io::ReadFileBytes(path);
-  nlohmann::json j;
-  try {
-    j = nlohmann::json::parse(bytes);
-  } catch (const nlohmann::json::parse_error& e) {
-    throw InputError(path, std::string("not valid JSON: ") + e.what());
-  }
-  if (!j.is_object() || !j.contains("T_base_camera")) throw InputError(path, "T_base_camera is missing");
-  return PoseFromJson(j["T_base_camera"], path, "T_base_camera");
-}
-
 // --gripper auto: suction when every part has a flat patch for the cup that faces up in most of its
 // resting poses, else two fingers.
 PickConfig Finish(const PickOptions& o, const GlobalOptions& g, const std::vector<const PartModel*>& models) {
   PickConfig cfg = o.config;
   const std::string gripper = o.gripper == "auto" ? DefaultGripperPresetFor(models, o.config.max_tilt_deg * M_PI / 180) : o.gripper;
   if (o.gripper == "auto") LogInfo("gripper: " + gripper + " (--gripper auto)");
-  cfg.gripper = LoadGripper(gripper);
+  cfg.gripper = io::LoadGripper(gripper);
   cfg.strategy = ParseStrategy(o.strategy);
-  if (!o.bin.empty()) cfg.bin = ReadBinJson(o.bin);
-  if (!o.hand_eye.empty()) cfg.T_base_camera = ReadHandEye(o.hand_eye);
+  if (!o.bin.empty()) cfg.bin = io::ReadBinJson(o.bin);
+  if (!o.hand_eye.empty()) cfg.T_base_camera = io::ReadHandEyeJson(o.hand_eye);
   cfg.threads = g.threads;
   cfg.bin_detect.seed = g.seed;
   return cfg;
@@ -128,7 +116,7 @@ int RunImage(const PickOptions& o, const GlobalOptions& g) {
   std::optional<RgbImage> background;
   if (!o.rgb.empty()) background = ReadOverlayBackground(o.rgb, *scene.depth);  // before planning: a bad file fails fast
   const PickResult r = Search(scene, ptrs, o, cfg, g);
-  const nlohmann::json j = PickResultToJson(r);
+  const nlohmann::json j = io::PickResultToJson(r);
   io::WriteFileAtomic(o.out, j.dump(2) + "\n");
   if (!o.overlay.empty()) WritePickOverlay(o.overlay, scene, r, cfg, ptrs, background);
   for (const std::string& w : r.warnings) LogWarn(w);
@@ -176,12 +164,12 @@ int RunBop(const PickOptions& o, const GlobalOptions& g) {
       for (const Pick& p : r.picks)
         picks.push_back({{"scene_id", scene_id}, {"im_id", im}, {"obj_id", obj_ids[std::size_t(p.model_index)]},
                          {"score", p.score}, {"layer", p.layer}, {"occluded_fraction", p.occluded_fraction},
-                         {"tight_clearance", p.tight_clearance}, {"conflicting_instance", p.conflicting_instance}, {"T_camera_object", PoseToJson(p.T_camera_object)}, {"T_camera_grasp", PoseToJson(p.T_camera_grasp)},
-                         {"T_base_grasp", PoseToJson(p.T_base_grasp)}});
+                         {"tight_clearance", p.tight_clearance}, {"conflicting_instance", p.conflicting_instance}, {"T_camera_object", io::PoseToJson(p.T_camera_object)}, {"T_camera_grasp", io::PoseToJson(p.T_camera_grasp)},
+                         {"T_base_grasp", io::PoseToJson(p.T_base_grasp)}});
       for (const Rejection& x : r.rejected)
         rejected.push_back({{"scene_id", scene_id}, {"im_id", im}, {"obj_id", obj_ids[std::size_t(x.model_index)]},
                             {"score", x.score}, {"code", ToString(x.code)}, {"reason", x.reason},
-                            {"T_camera_object", PoseToJson(x.T_camera_object)}});
+                            {"T_camera_object", io::PoseToJson(x.T_camera_object)}});
       images.push_back({{"scene_id", scene_id}, {"im_id", im}, {"strategy", r.strategy}, {"picks", picks},
                         {"rejected", rejected}, {"depth_noise_mm", r.depth_noise_mm},
                         {"advice", {{"action", ToString(r.advice.action)}, {"reason", r.advice.reason}}}, {"time_ms", r.timings.total_ms}});

@@ -14,7 +14,7 @@
 #include "io/atomic_file.hpp"
 #include "io/bop.hpp"
 #include "io/mesh_io.hpp"
-#include "pick/pick_json.hpp"
+#include "io/pick_json.hpp"
 
 namespace binpick::eval {
 namespace {
@@ -124,7 +124,7 @@ std::vector<PickImage> ParsePickImages(std::string_view bytes, const std::string
   json j;
   try {
     j = json::parse(bytes);
-  } catch (const json::parse_error& e) {
+  } catch (const json::exception& e) {  // parse_error, and out_of_range for a number that overflows
     throw InputError(source, std::string("not valid JSON: ") + e.what());
   }
   if (!j.is_object() || !j.contains("images") || !j["images"].is_array())
@@ -155,7 +155,7 @@ std::vector<PickImage> ParsePickImages(std::string_view bytes, const std::string
         throw InputError(source, pw + ".occluded_fraction must be in [0, 1]");
       if (pj.contains("layer")) p.layer = IntField(pj, "layer", source, pw);
       if (!pj.contains("T_camera_object")) throw InputError(source, pw + ".T_camera_object is missing");
-      p.T_camera_object = PoseFromJson(pj["T_camera_object"], source, pw + ".T_camera_object");
+      p.T_camera_object = io::PoseFromJson(pj["T_camera_object"], source, pw + ".T_camera_object");
       im.picks.push_back(p);
     }
     out.push_back(std::move(im));

@@ -195,7 +195,7 @@ Grasps ParseGraspsJson(std::string_view text, const std::string& source) {
   nlohmann::json j;
   try {
     j = nlohmann::json::parse(text);
-  } catch (const nlohmann::json::parse_error& e) {
+  } catch (const nlohmann::json::exception& e) {  // parse_error, and out_of_range for a number that overflows
     throw InputError(source, std::string("not valid JSON (") + e.what() + "); YAML is not supported");
   }
   if (!j.is_object()) throw InputError(source, "expected a JSON object with \"suction\" and/or \"parallel\" arrays");

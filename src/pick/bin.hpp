@@ -1,6 +1,6 @@
 #pragma once
 // The bin (load carrier): an open box the parts lie in. No I/O (JSON lives in
-// pick/pick_json.hpp).
+// io/pick_json.hpp).
 //
 // Bin frame: origin at the centre of the inner floor, +z up (out of the bin,
 // towards the camera), x and y along the walls. The inner volume is

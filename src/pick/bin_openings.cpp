@@ -81,8 +81,9 @@ constexpr int kEnclosingRays = 5;
 std::vector<std::uint8_t> EnclosingHits(const RimGrid& g, int max_cells) {
   const int gw = g.gw, gh = g.gh;
   std::vector<std::uint8_t> hits(g.cls.size(), 0);
-  for (const auto& [dx, dy] : {std::pair{1, 0}, std::pair{-1, 0}, std::pair{0, 1}, std::pair{0, -1}, std::pair{1, 1},
-                               std::pair{-1, -1}, std::pair{1, -1}, std::pair{-1, 1}}) {
+  for (const auto& d : {std::pair{1, 0}, std::pair{-1, 0}, std::pair{0, 1}, std::pair{0, -1}, std::pair{1, 1},
+                        std::pair{-1, -1}, std::pair{1, -1}, std::pair{-1, 1}}) {
+    const int dx = d.first, dy = d.second;  // not a structured binding: clang before 16 cannot capture one
     // Walk each line of the grid in the direction opposite to the ray,
     // remembering how far back the rim was last seen.
     const auto walk = [&](int x, int y) {

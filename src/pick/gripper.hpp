@@ -1,6 +1,6 @@
 #pragma once
 // Gripper geometry for collision checking: a few convex primitives (cylinders
-// and boxes) in the grasp frame. No I/O (JSON lives in pick/pick_json.hpp).
+// and boxes) in the grasp frame. No I/O (JSON lives in io/pick_json.hpp).
 //
 // Grasp frame convention (shared by every pick-planning step):
 //   origin  = the contact point (suction: centre of the cup's lip on the

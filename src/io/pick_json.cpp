@@ -1,4 +1,4 @@
-#include "pick/pick_json.hpp"
+#include "io/pick_json.hpp"
 
 #include <cmath>
 #include <filesystem>
@@ -6,7 +6,7 @@
 #include "core/error.hpp"
 #include "io/atomic_file.hpp"
 
-namespace binpick {
+namespace binpick::io {
 namespace {
 
 using nlohmann::json;
@@ -40,10 +40,10 @@ Vec3d Vector3(const json& v, const std::string& source, const std::string& field
 json Vec(const Vec3d& v) { return json::array({v.x(), v.y(), v.z()}); }
 
 json ParseFile(const std::string& path) {
-  const std::string bytes = io::ReadFileBytes(path);
+  const std::string bytes = ReadFileBytes(path);
   try {
     return json::parse(bytes);
-  } catch (const json::parse_error& e) {
+  } catch (const json::exception& e) {  // parse_error, and out_of_range for a number that overflows
     throw InputError(path, std::string("not valid JSON: ") + e.what());
   }
 }
@@ -180,7 +180,7 @@ json GripperToJson(const GripperModel& g) {
 GripperModel ReadGripperJson(const std::string& path) { return GripperFromJson(ParseFile(path), path); }
 
 void WriteGripperJson(const std::string& path, const GripperModel& gripper) {
-  io::WriteFileAtomic(path, GripperToJson(gripper).dump(2) + "\n");
+  WriteFileAtomic(path, GripperToJson(gripper).dump(2) + "\n");
 }
 
 GripperModel LoadGripper(const std::string& preset_or_path) {
@@ -214,7 +214,14 @@ json BinToJson(const BinModel& b) {
 
 BinModel ReadBinJson(const std::string& path) { return BinFromJson(ParseFile(path), path); }
 
-void WriteBinJson(const std::string& path, const BinModel& bin) { io::WriteFileAtomic(path, BinToJson(bin).dump(2) + "\n"); }
+void WriteBinJson(const std::string& path, const BinModel& bin) { WriteFileAtomic(path, BinToJson(bin).dump(2) + "\n"); }
+
+Pose3d HandEyeFromJson(const json& j, const std::string& source) {
+  if (!j.is_object() || !j.contains("T_base_camera")) throw InputError(source, "T_base_camera is missing");
+  return PoseFromJson(j["T_base_camera"], source, "T_base_camera");
+}
+
+Pose3d ReadHandEyeJson(const std::string& path) { return HandEyeFromJson(ParseFile(path), path); }
 
 namespace {
 // The largest regions where the scene lies in front of a part: what the occlusion test judged.
@@ -320,4 +327,4 @@ json PickResultToJson(const PickResult& r) {
   return j;
 }
 
-}  // namespace binpick
+}  // namespace binpick::io

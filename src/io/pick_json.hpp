@@ -1,6 +1,6 @@
 #pragma once
 // JSON adapters for pick planning: gripper and bin descriptions, and the pick
-// result. The only part of binpick::pick that touches files. Readers validate
+// result (the types of pick/). Readers validate
 // and throw InputError naming the file and the field ("suction.json:
 // primitives[1].radius_mm must be a positive number of mm"). Writers are atomic.
 //
@@ -24,7 +24,7 @@
 #include "pick/gripper.hpp"
 #include "pick/pick.hpp"
 
-namespace binpick {
+namespace binpick::io {
 
 GripperModel GripperFromJson(const nlohmann::json& j, const std::string& source);
 nlohmann::json GripperToJson(const GripperModel& gripper);
@@ -38,6 +38,10 @@ nlohmann::json BinToJson(const BinModel& bin);
 BinModel ReadBinJson(const std::string& path);
 void WriteBinJson(const std::string& path, const BinModel& bin);
 
+// Hand-eye file: {"T_base_camera": {"R": [9], "t": [3]}} (robot base <- camera, mm).
+Pose3d HandEyeFromJson(const nlohmann::json& j, const std::string& source);
+Pose3d ReadHandEyeJson(const std::string& path);
+
 // {"R": [row-major 9], "t": [3]} (mm). PoseFromJson throws InputError(source, field ...).
 nlohmann::json PoseToJson(const Pose3d& T);
 Pose3d PoseFromJson(const nlohmann::json& j, const std::string& source, const std::string& field);
@@ -45,4 +49,4 @@ Pose3d PoseFromJson(const nlohmann::json& j, const std::string& source, const st
 // The whole result: strategy, bin, picks (rank order) and rejections with reasons, layers, timings.
 nlohmann::json PickResultToJson(const PickResult& result);
 
-}  // namespace binpick
+}  // namespace binpick::io
