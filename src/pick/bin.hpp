@@ -53,32 +53,29 @@ struct BinDetectConfig {
   double min_floor_points = 50;     // points needed on the floor level
   double histogram_bin_mm = 2;      // height histogram resolution for the floor level
   int ransac_iterations = 300;
-  // When the nearest points' plane is no rim (a wall or a rack behind the
-  // bins stands nearer): this many levels of the camera-facing surfaces are
-  // tried as the rim, nearest first (see DetectBin).
+  // When the nearest points' plane is no rim (a wall or a rack behind the bins stands nearer): this many levels of the
+  // camera-facing surfaces are tried as the rim, nearest first (see DetectBin); 0 = none. Higher: more candidates,
+  // more time.
   int rim_levels_tried = 2;
   std::uint64_t seed = 1;
-  // Pixels read: every s-th in both directions, s the smallest that keeps
-  // (W / s) x (H / s) within this (0 = every pixel). A rim and a floor are
-  // large planes: a 2.3 MP frame read at every 3rd pixel fits them as well,
-  // in a ninth of the time, and min_floor_points then counts as at 640 x 480.
+  // Pixels read: every s-th in both directions, s the smallest that keeps (W / s) x (H / s) within this (0 = every
+  // pixel); min_floor_points counts the pixels read. Lower: faster; rim and floor are large planes and fit as well.
   std::size_t max_pixels = 400000;
   // Only these pixels are read (PickConfig::roi_px); none: the whole image.
   std::optional<PixelRect> pixels;
-  // Of the rim band's pixels measured at the rim plane or below it, the
-  // fraction on the plane: a bin's rim is one continuous band, the tops of a
-  // heap of parts are not.
+  // Of the rim band's pixels measured at the rim plane or below it, the fraction on the plane a rim needs: a bin's rim
+  // is one continuous band, the tops of a heap of parts are not. Higher: fewer heaps taken for a bin, partly seen rims
+  // rejected.
   double min_rim_coverage = 0.7;
-  // A ring counts as a bin's rim only with walls at least this fraction of
-  // its shorter inner side high (less is a step: the top face of a part
-  // tilted in a pile, a tray's lip).
+  // A ring counts as a bin's rim only with walls at least this fraction of its shorter inner side high (here "_rel" is
+  // of that side, not of a sampling step); less is a step (the top face of a part tilted in a pile, a tray's lip).
+  // Higher: shallow bins are missed.
   double min_wall_height_rel = 0.15;
-  // With several bins in view, the ring of rim taken around each opening of
-  // the rim plane: wide enough for the rectangle's fit, narrower than the
-  // walls between bins in a rack (a WRS kitting rack: about 15 mm).
+  // With several bins in view, the width of the ring of rim taken around each opening of the rim plane, mm: wide enough
+  // for the rectangle's fit, narrower than the walls between bins in a rack.
   double opening_ring_mm = 8;
-  // ... and the widest opening a bin has, mm (a 1200 x 800 mm pallet box),
-  // and its longest side over its shortest (a gap beside a rack is longer).
+  // ... and the widest opening a bin has, mm (a 1200 x 800 mm pallet box), and its longest side over its shortest (a
+  // gap beside a rack is longer). Higher: larger or narrower openings taken for bins.
   double max_opening_mm = 1500;
   double max_opening_aspect = 5;
 };

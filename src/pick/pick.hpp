@@ -40,6 +40,8 @@ enum class RankStrategy {
   kScore,          // detection score first
   kCentre,         // closest to the bin centre (in the floor plane) first
 };
+// One ranking term: RankPicks adds weight x the term scaled to [0, 1] over the picks (best 1). Higher weight: the
+// term decides more of the order; 0 = ignored.
 struct RankTerm {
   RankStrategy strategy = RankStrategy::kHighest;
   double weight = 1.0;
@@ -50,102 +52,68 @@ RankStrategy ParseRankStrategy(const std::string& name);
 // "highest*1+occlusion_free*0.5"
 std::string DescribeStrategy(const std::vector<RankTerm>& terms);
 
-// Seed 000, Algorithm 1. C and H come from the bin when known (C = depth of
-// the floor centre, H = inner height); L = the largest model diameter.
+// LayeredSearch (seed 000, Algorithm 1): depth bands searched top down. C and H come from the bin when known (C = depth
+// of the floor centre, H = inner height); L = the largest model diameter.
 struct LayerSearchConfig {
   double s_min = 0.3;            // S_min: a layer counts once a detection scores above this
   double delta_mm = 10;          // Delta: band widening (each side) when nothing scores above S_min
   int max_widenings = 3;         // widenings per layer before stepping down
   double layer_height_mm = 0;    // L; 0 = largest diameter of the models
-  // Start the first band at the top of the pile (robust nearest depth inside the
-  // bin) instead of at the rim (C - H) when that is lower. Same result, fewer empty bands.
+  // Start the first band at the top of the pile (robust nearest depth inside the bin) instead of at the rim (C - H)
+  // when that is lower. Same result, fewer empty bands.
   bool start_at_pile_top = true;
   double pile_top_percentile = 0.002;  // fraction of in-bin points allowed above the pile top (noise)
-  // Band 1's near edge is the depth of this many-th nearest in-bin pixel on a
-  // surface when that is nearer than the band's start: a part standing out of
-  // the pile (fewer pixels than the percentile, or above the rim) is not cut,
-  // and the bands' far edges stay where Algorithm 1 puts them.
+  // Band 1's near edge moves to the depth of this many-th nearest in-bin surface pixel when that is nearer than the
+  // band's start, so a part standing out of the pile is not cut; the far edges stay. Lower: more noise pixels count.
   int top_layer_pixels = 5;
-  // ... less this many times PickConfig::depth_noise_mm: a top surface's pixels
-  // scatter by the noise, and a band edge 2 mm above a tee's top cut enough of
-  // them (Kinect, sigma 1.9 mm) for it to be read rolled 25 deg about its run.
+  // ... less this many sigmas of depth noise (PickConfig::depth_noise_mm): a top surface's pixels scatter by it.
+  // Lower: a band edge cuts a top face's pixels and the part is misread.
   double top_edge_noise_sigmas = 3;
   bool stop_at_first_pick = true;  // stop after the first layer that yields a feasible pick with clear clearance
-  // The detection ROI starts this many sampling steps of the finest model
-  // (+ 2 sigma of noise) above the floor (BinRoi): the floor's own samples
-  // stay out of voting, and a part lying on the floor keeps most of its
-  // surface inside (a 9 mm pin under a fixed 5 mm margin kept a 4 mm sliver).
+  // The detection ROI starts this many sampling steps of the finest model (+ 2 sigma of noise) above the floor
+  // (BinRoi). Higher: fewer floor samples vote, less of a part lying on the floor stays inside.
   double floor_margin_steps = 1.5;
-  // When no layer gave a clear pick, the bottom layer is searched once more
-  // with the ROI starting only this many steps (+ 2 sigma) above the floor: a
-  // part lying flat on the floor, thinner than the margin (a 4 mm disc plate
-  // under 8 mm), is found there. Not the default margin, which keeps the
-  // floor's samples out of every layer's voting (at 0.5 steps, stacked cards
-  // read wrong: simulated card bins, top-1 2/4 -> 0/4).
+  // When no layer gave a clear pick, the bottom layer is searched once more with the ROI starting only this many steps
+  // (+ 2 sigma) above the floor, for parts lying flat and thinner than floor_margin_steps. Used for that pass only.
   double floor_pass_margin_steps = 0.5;
 };
 
+// PlanPicks, LayeredSearch, FullSearch and DetectInBin: which instances are pickable, how, and in which order.
 struct PickConfig {
   std::vector<RankTerm> strategy = {{RankStrategy::kHighest, 1.0}, {RankStrategy::kOcclusionFree, 1.0}, {RankStrategy::kScore, 1.0}};
   double min_score = 0.3;                 // instances scoring below are rejected
   double max_tilt_deg = 40;               // approach vs the bin's vertical (camera axis without a bin)
   double max_occlusion = 0.05;            // occluded fraction of the instance's silhouette above which it is rejected
-  // Sensor depth noise (1 sigma, mm, at the working distance). Every depth
-  // tolerance below is widened by 2 sigma (flatness and support by 2.5 sigma
-  // plus sigma: a plane seen through the noise). Negative: measured on the
-  // depth image (EstimateDepthNoise over the bin's pixels, or the whole image
-  // without a bin; PickResult::depth_noise_mm). 0 = an ideal sensor.
+  // Sensor depth noise, 1 sigma, mm at the working distance; every depth tolerance below is widened by 2 sigma
+  // (flatness and support by 2.5 sigma plus sigma). < 0: measured on the depth image (EstimateDepthNoise over the bin's
+  // pixels, else the whole image; PickResult::depth_noise_mm); 0 = an ideal sensor.
   double depth_noise_mm = -1;
   double occlusion_tolerance_mm = 3;      // observed nearer than the model surface by more = occluded
   int occlusion_edge_erosion_px = 1;      // silhouette rim: counted only where not seen behind the target (pose error, mixed pixels)
-  // Occluded pixels count in connected regions, as something lying on the
-  // part: a region that no other detection explains and that is confined to
-  // this band along the silhouette's outline is the real part differing from
-  // its CAD model or the pose's lateral error (a cup's rim a few mm wider),
-  // not an occluder. An unexplained region off the outline (a recess the
-  // sensor smooths over) counts only beyond max_interior_occlusion of the
-  // silhouette.
+  // Occluded pixels count in connected regions. An unexplained region (no other detection's) confined to a band of
+  // occlusion_rim_mm, mm, along the outline is CAD or pose error, not an occluder; one off the outline counts only
+  // beyond max_interior_occlusion of the silhouette (fraction). Higher: fewer occlusions counted, occluders missed.
   double occlusion_rim_mm = 4;
   double max_interior_occlusion = 0.1;
-  // The scene seen through the part: silhouette pixels (less the eroded rim)
-  // whose measurement lies farther than the occlusion tolerance behind the
-  // rendered surface. A part in view cannot be seen through, so beyond this
-  // fraction of the silhouette the pose is wrong (a reading laid across
-  // neighbouring parts or hovering over the floor) and the instance is
-  // rejected. Correct picks showed at most 0.5 % on fresh bracket bins and
-  // 2.3 % on the real IC-BIN cups (CAD wider than the cup), wrong readings of
-  // brackets 5-12 % (docs/experiments/user-defaults.md). Not off the 4 mm rim
-  // band as occlusion is: a wrong reading is seen through mostly near its
-  // outline.
+  // Fraction of the silhouette (less the eroded rim) where the scene lies farther than occlusion_tolerance_mm behind
+  // the rendered surface, above which the pose is wrong and the instance rejected (a part cannot be seen through).
+  // Lower: more wrong readings rejected, and correct ones whose CAD is wider than the part.
   double max_seen_through = 0.05;
-  // The scene seen behind the rim counts only this far (mm) inside the
-  // outline and beyond the eroded pixel (the lateral agreement of part, CAD
-  // and pose, as DetectConfig::verify.pixel_radius_min_mm): 1 pixel at 640 x
-  // 480, 4 at a Zivid's 0.27 mm, where correct pins were seen through 8-16 %
-  // along their rims.
+  // The scene seen behind the part is not counted within this far inside the outline, mm, beyond the eroded pixel
+  // (part, CAD and pose agree laterally to about this; as DetectConfig::verify.pixel_radius_min_mm). Higher: more
+  // rim error tolerated, and wrong readings, seen through mostly near their outline, pass.
   double seen_through_rim_mm = 1.0;
-  // A detected part level with the target's surface (within the tolerance)
-  // covers it where its rendered surface lies in front of the target's by
-  // more than this many depth_noise_mm (at least 1 mm) and explains the
-  // measurement better. Both surfaces are renders, so the margin is for the
-  // poses' errors, not the pixels' noise: at 2 sigma a disc lying 2.5 mm
-  // over the target's rim went unseen (bench_pick at 640 x 480).
+  // A detected part level with the target's surface covers it where its rendered surface lies in front of the target's
+  // by more than this many sigmas of depth noise (at least 1 mm) and explains the measurement better. Higher: fewer
+  // occluders seen, thin parts lying on the target missed.
   double occluder_in_front_sigmas = 1.0;
-  // Two detections whose rendered surfaces coincide (within the occluder's
-  // in-front margin) over more than this fraction of the target's silhouette
-  // interpenetrate: at least one pose is wrong (a disc lying on another's rim,
-  // estimated sunk into it), and which lies on top cannot be told. The
-  // target ranks after every pick without a conflict (Pick::conflicting_instance),
-  // so that the bin is not left with two parts neither of which is offered.
-  // Like max_occlusion: at 0.1 a ring read 7 mm too high, level with the ring
-  // lying on it over 9.6 % of its silhouette, was the top pick. 1 turns the check off.
+  // Two detections whose rendered surfaces coincide (within that margin) over more than this fraction of the target's
+  // silhouette interpenetrate; the target then ranks after every pick without a conflict (Pick::conflicting_instance).
+  // 1 = off. Higher: fewer picks demoted, more wrong poses offered first.
   double max_pose_conflict = 0.05;
   double own_point_tolerance_mm = 4;      // scene points within this of the target's surface are the target's own
-  // ... in depth, on its rendered silhouette or up to this far beside it (the
-  // pose's lateral error and mixed pixels), in whole pixels at the part's
-  // depth and at least one. A fixed 2 px was 7.6 mm at half the Kinect's
-  // resolution: an undetected ring flush against the target, where the open
-  // finger goes down 6 mm out, was taken for the target's own surface.
+  // ... in depth, on its rendered silhouette or up to this far beside it, mm (whole pixels at the part's depth, at
+  // least one). Higher: more pose error tolerated, neighbours flush against the target taken for the target.
   double own_point_halo_mm = 3;
   // Suction support (the disc of radius cup_radius under the cup).
   double min_support_fraction = 0.9;      // of the cup disc covered by flat, valid data
@@ -154,71 +122,50 @@ struct PickConfig {
   double support_cell_mm = 1.5;           // disc sampling step
   // Parallel jaws.
   double jaw_margin_mm = 1;               // grasp width must be <= max_opening - 2 * margin
-  // A jaw grasp whose fingers would reach into the bin floor (a rod or ring
-  // lying on it: the finger tips go below the contacts) is backed off along its
-  // approach so that the jaws close higher on the part (LiftGraspOffFloor), as
-  // far as the fingers still overlap the part between them by
-  // jaw_min_contact_mm along the approach (JawLiftLimit), and by at most
-  // max_grasp_lift_mm.
+  // A jaw grasp whose fingers would reach into the bin floor is backed off along its approach (LiftGraspOffFloor) by at
+  // most max_grasp_lift_mm, mm, keeping jaw_min_contact_mm, mm, of finger overlap with the part (JawLiftLimit).
   double max_grasp_lift_mm = 10;
   double jaw_min_contact_mm = 4;
-  // The open jaws may be moved up to this along the closing axis, off the
-  // contacts' midpoint, where that clears the part's own surface by more (the
-  // finger inside a ring's hole): the part is pushed by up to this as they close.
+  // The open jaws may move up to this along the closing axis off the contacts' midpoint, mm, where that clears the
+  // part's own surface by more (CentreJawsOnPart). Higher: more grasps clear; the part is pushed that far on closing.
   double max_jaw_shift_mm = 2;
   // Collisions.
   double sweep_margin_mm = 1;             // primitives inflated by this
-  // Parallel: the gripper must clear the target's own model surface by this
-  // (CheckGripperClearsPart). The pose is known only to a few mm. Before the
-  // jaw centring (max_jaw_shift_mm) 2-3 mm rejected most ring rim grasps (the
-  // finger in the ring's hole clears its wall by 2.1 mm at the contacts'
-  // midpoint); with it, 2 mm loses no pick on bench_pick and a tee read 1.7 mm
-  // off no longer has a finger on its own branch (BENCHMARKS.md).
+  // Parallel: the gripper must clear the target's own model surface by this, mm (CheckGripperClearsPart); the pose is
+  // known only to a few mm. Higher: fingers kept off the part under larger pose errors, fewer grasps in holes.
   double self_clearance_mm = 2;
   int min_collision_points = 3;           // fewer colliding points are treated as noise
-  // Model samples of a detected neighbour in the gripper's way (CheckGripperClearsNeighbours)
-  // that reject the grasp: the samples are a sampling step apart, 1 is a graze.
+  // Model samples of a detected neighbour in the gripper's way (CheckGripperClearsNeighbours) that reject the grasp;
+  // the samples are a sampling step apart, 1 is a graze.
   int min_neighbour_samples = 2;
-  // A pose whose model reaches further than this into the bin's floor or walls
-  // is physically impossible (typically a part matched into the floor plane).
+  // A pose whose model reaches further than this into the bin's floor or walls, mm, is rejected as impossible
+  // (typically a part matched into the floor plane).
   double max_bin_penetration_mm = 5;
   double bin_point_margin_mm = 3;         // scene points this close to a wall or the floor belong to the bin (checked analytically)
-  // Clearance under measurement uncertainty. A pixel fixes a surface only to
-  // within its footprint (z / f) across the ray and the depth noise along it,
-  // so a sweep that clears other parts' measured points by less than that may
-  // still graze them (a finger tip on the edge of a neighbour lying level with
-  // the target). Each grasp is checked twice: nominally (the measured points,
-  // above), then with every point of another part (not the target's, not the
-  // bin's) standing for its ray interval z +/- clearance_depth_sigmas sigma and
-  // the primitives inflated by clearance_footprint_fraction of a pixel
-  // footprint at the grasp depth; the other detections' model surfaces
-  // (CheckGripperClearsNeighbours) are cleared by that inflation too, their
-  // poses being known no better than the points. A grasp that passes only the
-  // nominal check is "tight": used when the instance has no clear grasp, and
-  // such picks rank after every clear pick (RankPicks).
+  // Clearance under measurement uncertainty (MeasurementUncertainty): each grasp is checked nominally, then with other
+  // parts' points (and detections' model surfaces) widened as below. Passing only the nominal check is "tight": such
+  // picks rank after every clear one. Higher: fewer clear picks, fewer grazed neighbours.
   double clearance_depth_sigmas = 2;          // x depth_noise_mm, along the viewing ray (either way)
   double clearance_footprint_fraction = 0.5;  // x pixel footprint (mm per pixel at the grasp depth), across the ray
-  // A pixel without depth within this many pixels of another part's measured
-  // points stands for that part over their depth range (the projector shadow
-  // and edge holes hide the flank a finger goes down beside); 0 = holes are free space.
+  // A pixel without depth within this many pixels of another part's measured points stands for that part over their
+  // depth range (shadows hide the flank a finger goes down beside); 0 = holes are free space.
   int clearance_hole_window_px = 1;
   GripperModel gripper = SuctionGripperPreset();
   std::optional<BinModel> bin;            // none: detected from the depth image when detect_bin is set
-  // Only these pixels are searched for the bin and the parts (CLI --roi);
-  // collisions are still checked against the whole image.
+  // Only these pixels are searched for the bin and the parts (CLI --roi); collisions are still checked against the
+  // whole image. None: the whole image.
   std::optional<PixelRect> roi_px;
   bool detect_bin = true;
   BinDetectConfig bin_detect;
   Pose3d T_base_camera = Pose3d::Identity();
-  // Yaw reference (001 §4.1): the robot base x axis; the yaw is reported about
-  // the approach axis relative to it, folded to the smaller of the two jaw-symmetric choices.
+  // Yaw reference (001 §4.1), in the robot base frame; the yaw is reported about the approach axis relative to it,
+  // folded to the smaller of the two jaw-symmetric choices.
   Vec3d yaw_reference_base = Vec3d::UnitX();
   std::size_t max_picks = 0;              // 0 = every feasible instance
   int max_grasps_per_instance = 64;       // grasps checked per instance (best quality first, within the tilt limit)
-  // A parallel grasp (not from a user's grasp file) whose approach is beyond
-  // max_tilt_deg is turned about its closing axis to the approach nearest the
-  // vertical: the jaws hold the same contacts (a rod lying flat is taken from
-  // above, not along its axis).
+  // A parallel grasp (not from a user's grasp file) whose approach is beyond max_tilt_deg is turned about its closing
+  // axis to the approach nearest the vertical, on the same contacts. Off: such grasps are rejected for tilt, and no
+  // grasp is turned away from a bin wall.
   bool reaim_parallel_grasps = true;
   LayerSearchConfig layers;
   int threads = 0;  // 0 = all cores; results do not depend on it
