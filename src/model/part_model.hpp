@@ -16,31 +16,31 @@ namespace binpick {
 // How the grasps of a part are generated at training (GenerateGrasps).
 struct GraspConfig {
   double cup_radius_mm = 10.0;         // suction cup radius
-  // The cup seals where the patch under it deviates from its tangent plane by
-  // at most this (a bellows lip follows a cylinder of 35 mm radius or more:
-  // a sag of r^2 / 2R) with normals within max_normal_deviation_deg: the
-  // same bounds as the scene's support check (PickConfig::max_flatness_mm,
-  // max_support_normal_deg).
+  // The cup seals where the patch under it deviates from its tangent plane by at most flat_tolerance_mm, mm, with
+  // normals within max_normal_deviation_deg, degrees: the same bounds as the scene's support check
+  // (PickConfig::max_flatness_mm, max_support_normal_deg). Higher: more suction grasps, on patches that may not seal.
   double flat_tolerance_mm = 1.5;
   double max_normal_deviation_deg = 20.0;
+  // Suction grasps kept at most, best quality first (each a cup radius from the others or facing over 60 deg away).
   std::size_t max_suction = 64;
+  // Parallel grasps: the contacts' distance within [min_jaw_width_mm, max_jaw_width_mm], mm (max: the gripper's
+  // opening; must be positive).
   double max_jaw_width_mm = 80.0;
   double min_jaw_width_mm = 1.0;
   double antipodal_angle_deg = 15.0;   // each contact normal within this of the closing axis
+  // Parallel grasps kept at most, best quality first.
   std::size_t max_parallel = 32;
-  // Spread over the part: at most this many parallel grasps are kept with
-  // centres within parallel_region_rel x diameter of each other. Ranked by
-  // quality alone, the list filled up with turns of one pinch near the centre
-  // of mass (the tee: 32 grasps at its junction, none on the run).
+  // Spread over the part: at most max_parallel_per_region grasps with centres within parallel_region_rel x the diameter
+  // of each other (here "_rel" is of the diameter). A higher count or a smaller region: the grasps bunch where the
+  // quality is highest (near the centre of mass).
   std::size_t max_parallel_per_region = 4;
   double parallel_region_rel = 0.15;
 };
 
 // Training parameters; stored in the model file. Defaults live here only.
 struct TrainConfig {
-  // Sampling step relative to the model diameter (Drost 2010 uses 0.05;
-  // Hinterstoisser 2016 / Vidal 2018 use about 0.025-0.04). 0.04 balances
-  // accuracy against speed for bin-picking-sized parts.
+  // Sampling step, fraction of the model diameter (Drost 2010: 0.05; Hinterstoisser 2016 / Vidal 2018: about
+  // 0.025-0.04). Lower: finer detail and accuracy, larger table, slower training and detection.
   double sampling_rel = 0.04;
   // Angle quantisation step, degrees (Drost 2010: 12 deg, 30 bins over 2 pi).
   double angle_step_deg = 12.0;
@@ -48,21 +48,15 @@ struct TrainConfig {
   int view_count = 162;
   // Keep only point pairs seen together from at least one view (Hinterstoisser 2016).
   bool visible_pairs_only = true;
-  // Symmetry detection tolerance, relative to the diameter.
+  // Symmetry detection tolerance, fraction of the diameter (here "_rel" is of the diameter). Higher: near-symmetric
+  // parts are treated as symmetric.
   double symmetry_tolerance_rel = 0.01;
   // The grasps generated; their cup radius and jaw width are stored in the
   // model file.
   GraspConfig grasps;
-  // Which samples are PPF reference points (SymmetryReferenceMask): every
-  // one, as Drost 2010 does (kNone), or one per orbit of a continuous
-  // symmetry (kContinuous: a ring's or disc's table shrinks to its profile,
-  // ~20x).
-  // Under a symmetry the pairs of a sample's image vote for the same poses as
-  // the sample's own, so an orbit needs one reference. On the simulated
-  // 30-part bins (72 bins, 1768 instances) kContinuous found 1690 with 26
-  // false detections against 1685 / 30 for kNone, in 0.94x the median time
-  // (disc 0.84x, ring 0.87x; benchmark-history.md). Not stored in the model
-  // file: the table shows which it was.
+  // Which samples are PPF reference points (SymmetryReferenceMask): every one, as Drost 2010 does (kNone), or one per
+  // orbit of a continuous symmetry (kContinuous: a ring's or disc's table shrinks to its profile, ~20x; the pairs of
+  // an orbit vote for the same poses). Not stored in the model file: the table shows which it was.
   enum class OrbitReferences { kNone, kContinuous };
   OrbitReferences orbit_references = OrbitReferences::kContinuous;
   int threads = 0;  // 0 = all cores; results do not depend on it (not stored in the model file)
