@@ -547,7 +547,7 @@ int ChooseBinHoldingTheParts(const DetectScene& scene, const std::vector<const P
 namespace {
 
 // The bin a search runs in: given, detected, or of several in view the one
-// holding the parts (its box search kept in `found`), with the noise measured
+// holding the parts (its box search kept in `chosen_by_box`), with the noise measured
 // inside it.
 struct SearchBin {
   BinSearchResult r;  // all but `found`
